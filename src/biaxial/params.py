@@ -1,0 +1,175 @@
+"""Run parameters: defaults, loading, overriding and validation.
+
+All parameters live in one flat, dotted namespace (``k``, ``isotropic.strain``, ...). Their
+types, ranges, units and defaults are defined once, in ``schemas/params.schema.yaml``; config
+files may write them flat (``isotropic.strain: 0.01``) or nested (``isotropic: {strain: 0.01}``).
+Everything is validated before any expensive work starts; errors name the offending key.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Mapping
+from functools import cache
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from biaxial.errors import ParameterError
+
+SCHEMA_RESOURCE = "schemas/params.schema.yaml"
+__all__ = ["ParameterError", "defaults", "load", "validate"]
+
+
+@cache
+def schema() -> dict[str, Any]:
+    """The JSON schema of the run parameters (see ``schemas/params.schema.yaml``)."""
+    text = resources.files("biaxial").joinpath(SCHEMA_RESOURCE).read_text()
+    return yaml.safe_load(text)
+
+
+def schema_path() -> Path:
+    """Filesystem path of the parameter schema (for ``$ref`` from the workflow schema)."""
+    return Path(str(resources.files("biaxial").joinpath(SCHEMA_RESOURCE)))
+
+
+def defaults() -> dict[str, Any]:
+    """All parameters at their default values (the paper's Table 1 and documented choices)."""
+    return {key: spec["default"] for key, spec in schema()["properties"].items()}
+
+
+def describe(key: str) -> str:
+    """One-line description (with unit) of a parameter."""
+    return schema()["properties"][key]["description"]
+
+
+def flatten(mapping: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
+    """Flatten nested mappings to dotted keys: ``{"shear": {"strain": 1}} -> {"shear.strain": 1}``."""
+    flat: dict[str, Any] = {}
+    for key, value in mapping.items():
+        dotted = f"{prefix}{key}"
+        if isinstance(value, Mapping):
+            flat.update(flatten(value, prefix=f"{dotted}."))
+        else:
+            flat[dotted] = value
+    return flat
+
+
+def validate(params: Mapping[str, Any]) -> dict[str, Any]:
+    """Check a flat parameter mapping against the schema and cross-field rules.
+
+    Returns a complete parameter set (defaults filled in, integers as ``int``). Raises
+    :class:`ParameterError` naming the first offending key.
+    """
+    import jsonschema
+
+    flat = flatten(params)
+    props = schema()["properties"]
+    unknown = sorted(set(flat) - set(props))
+    if unknown:
+        raise ParameterError(f"unknown parameter {unknown[0]!r}")
+    full = defaults()
+    full.update(flat)
+    for key, value in full.items():
+        if isinstance(value, bool):
+            raise ParameterError(f"parameter {key!r}: expected a number, got {value!r}")
+        if isinstance(value, float) and not math.isfinite(value):
+            raise ParameterError(f"parameter {key!r}: {value!r} is not finite")
+        if props[key]["type"] == "integer" and isinstance(value, float) and value.is_integer():
+            full[key] = int(value)
+    validator = jsonschema.Draft202012Validator(schema())
+    for error in sorted(validator.iter_errors(full), key=lambda e: list(e.path)):
+        key = error.path[0] if error.path else "?"
+        raise ParameterError(f"parameter {key!r}: {error.message}")
+    for key in props:
+        if props[key]["type"] == "number":
+            full[key] = float(full[key])
+    if full["r_min"] >= full["r_max"]:
+        raise ParameterError(
+            f"parameters 'r_min' and 'r_max': r_min = {full['r_min']} must be below r_max = {full['r_max']}"
+        )
+    return full
+
+
+def parse_value(text: str) -> Any:
+    """Parse the VALUE of ``--set KEY=VALUE`` as YAML (numbers, 1e-3, lists...)."""
+    try:
+        return yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        raise ParameterError(f"cannot parse value {text!r}: {exc}") from None
+
+
+def parse_overrides(items: Iterable[str]) -> dict[str, Any]:
+    """Turn ``["k=5000", "shear.strain=0.05"]`` into a flat mapping."""
+    overrides: dict[str, Any] = {}
+    for item in items:
+        key, sep, value = item.partition("=")
+        if not sep or not key.strip():
+            raise ParameterError(f"--set expects KEY=VALUE, got {item!r}")
+        overrides[key.strip()] = parse_value(value.strip())
+    return overrides
+
+
+def read_config(path: str | Path) -> dict[str, Any]:
+    """Read a YAML parameter file (flat or nested); its ``parameters:`` block if it has one.
+
+    A workflow config (``config/config.yaml``) keeps run parameters under ``parameters:``
+    beside ``seeds`` and ``studies``; a plain parameter file holds them at top level.
+    """
+    path = Path(path)
+    try:
+        content = yaml.safe_load(path.read_text())
+    except OSError as exc:
+        raise ParameterError(f"cannot read config file {str(path)!r}: {exc.strerror}") from None
+    except yaml.YAMLError as exc:
+        raise ParameterError(f"config file {str(path)!r} is not valid YAML: {exc}") from None
+    if content is None:
+        return {}
+    if not isinstance(content, Mapping):
+        raise ParameterError(f"config file {str(path)!r} must hold a mapping of parameters")
+    if "parameters" in content:
+        content = content["parameters"] or {}
+    return flatten(content)
+
+
+def load(config: str | Path | None = None, overrides: Iterable[str] = ()) -> dict[str, Any]:
+    """Defaults, then the config file, then ``--set`` overrides; validated."""
+    params: dict[str, Any] = {}
+    if config is not None:
+        params.update(read_config(config))
+    params.update(parse_overrides(overrides))
+    return validate(params)
+
+
+# --- derived quantities ---------------------------------------------------------------------
+
+
+def mass(radius: Any, density: float) -> Any:
+    """Disc mass density*pi*r^2, kg (2D: density in kg/m^2)."""
+    return density * math.pi * radius**2
+
+
+def contact_time(k: float, m_min: float) -> float:
+    """Undamped contact half-period t_c = pi/sqrt(2k/m_min) of the smallest pair, s (eq. 6).
+
+    The reduced mass of two smallest discs is m_min/2.
+    """
+    return math.pi / math.sqrt(2.0 * k / m_min)
+
+
+def time_step(params: Mapping[str, Any]) -> float:
+    """dt = dt_fraction * t_c, s (eq. 6: t_c/50 ~ 1.3e-5 s for Table 1)."""
+    m_min = mass(params["r_min"], params["density"])
+    return params["dt_fraction"] * contact_time(params["k"], m_min)
+
+
+def mean_diameter(params: Mapping[str, Any]) -> float:
+    """Mean disc diameter for radii uniform in [r_min, r_max], m."""
+    return params["r_min"] + params["r_max"]
+
+
+def inertial_number(strain_rate: float, params: Mapping[str, Any]) -> float:
+    """I = rate * d_mean * sqrt(density/p0), dimensionless."""
+    return strain_rate * mean_diameter(params) * math.sqrt(params["density"] / params["p0"])

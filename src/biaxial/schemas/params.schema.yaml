@@ -1,0 +1,129 @@
+# Every run parameter of biaxial: type, range, default, unit and meaning.
+# One flat, dotted namespace shared by config files, --set KEY=VALUE, netCDF attributes
+# and the experiment database. Defaults are the paper's Table 1 and documented choices for
+# what the paper leaves open. This file is the single source of truth for defaults.
+$schema: "https://json-schema.org/draft/2020-12/schema"
+title: biaxial run parameters
+type: object
+additionalProperties: false
+properties:
+  n_particles:
+    type: integer
+    minimum: 2
+    default: 1000
+    description: "number of discs (paper: 1000)"
+  r_min:
+    type: number
+    exclusiveMinimum: 0
+    default: 3.7e-3
+    description: "smallest disc radius, m (paper: 3.7e-3)"
+  r_max:
+    type: number
+    exclusiveMinimum: 0
+    default: 7.4e-3
+    description: "largest disc radius, m; radii uniform in [r_min, r_max] (paper: 7.4e-3)"
+  density:
+    type: number
+    exclusiveMinimum: 0
+    default: 20.0
+    description: "areal particle density rho, kg/m^2; mass = rho*pi*r^2 (Table 1)"
+  k:
+    type: number
+    exclusiveMinimum: 0
+    default: 10000.0
+    description: "normal contact stiffness, N/m (Table 1, eq. 5)"
+  gamma_p:
+    type: number
+    minimum: 0
+    default: 0.2938
+    description: "normal contact damping, N s/m, not scaled by mass (Table 1, eq. 5); e = 0.8 for the smallest pair"
+  gamma_b:
+    type: number
+    minimum: 0
+    default: 0.0294
+    description: "background damping on the peculiar velocity, N s/m (Table 1, eq. 2)"
+  gamma_w:
+    type: number
+    minimum: 0
+    default: 10.0
+    description: "wall damping of the stress-controlled preparation, N s/m (Table 1, eqs. 7-8)"
+  p0:
+    type: number
+    exclusiveMinimum: 0
+    default: 100.0
+    description: "target isotropic pressure of the preparation, N/m (Table 1)"
+  wall_mass:
+    type: number
+    exclusiveMinimum: 0
+    default: 0.01
+    description: "wall mass m_w of the stress-controlled preparation, kg (eqs. 7-8; not given in the paper)"
+  dt_fraction:
+    type: number
+    exclusiveMinimum: 0
+    maximum: 1
+    default: 0.02
+    description: "time step as a fraction of the contact time t_c = pi/sqrt(2k/m_min) of the smallest pair (paper: 1/50, eq. 6)"
+  verlet_skin:
+    type: number
+    exclusiveMinimum: 0
+    maximum: 5
+    default: 0.3
+    description: "Verlet-list skin in units of r_min (numerical setting; results do not depend on it)"
+  n_samples:
+    type: integer
+    minimum: 2
+    default: 201
+    description: "number of measurement points along a ramp, equally spaced in time, both ends included"
+  isotropic.strain:
+    type: number
+    exclusiveMinimum: 0
+    maximum: 0.5
+    default: 0.01
+    description: "final volumetric strain eps_v of the isotropic compression (compression positive)"
+  isotropic.duration:
+    type: number
+    exclusiveMinimum: 0
+    default: 0.32
+    description: "duration T of the isotropic half-cosine ramp, s (peak inertial number 2.5e-4 at the defaults)"
+  shear.strain:
+    type: number
+    exclusiveMinimum: 0
+    maximum: 0.5
+    default: 0.1
+    description: "final deviatoric strain gamma of the pure shear (x compressed, y extended)"
+  shear.duration:
+    type: number
+    exclusiveMinimum: 0
+    default: 1.6
+    description: "duration T of the pure-shear half-cosine ramp, s (peak inertial number 4.9e-4 at the defaults)"
+  prepare.packing_fraction:
+    type: number
+    exclusiveMinimum: 0
+    maximum: 0.5
+    default: 0.3
+    description: "area fraction of the dilute random start of the preparation"
+  prepare.pressure_tol:
+    type: number
+    exclusiveMinimum: 0
+    default: 1.0e-3
+    description: "preparation stops when |p - p0|/p0 is below this ..."
+  prepare.shear_tol:
+    type: number
+    exclusiveMinimum: 0
+    default: 1.0e-3
+    description: "... and |tau|/p is below this ..."
+  prepare.kinetic_tol:
+    type: number
+    exclusiveMinimum: 0
+    default: 1.0e-8
+    description: "... and the kinetic energy per particle over p0*r_mean^2 is below this"
+  prepare.check_interval:
+    type: number
+    exclusiveMinimum: 0
+    default: 0.005
+    description: "time between two checks of the stop criteria, s"
+  prepare.max_time:
+    type: number
+    exclusiveMinimum: 0
+    default: 30.0
+    description: "simulated time after which a preparation that has not met its criteria fails, s"
