@@ -1,0 +1,167 @@
+"""Ensembles: stacking the runs of one study point and protocol over their random seeds.
+
+The ensemble file holds every data variable of the runs with dimensions
+(``realization``, ``sample``), coordinate ``seed`` on ``realization`` (sorted), the runs'
+``sample`` coordinates (``time`` and the driving strain), and for every data variable
+``<var>_mean`` and ``<var>_std`` over realizations.
+
+Statistics: the mean is the plain arithmetic mean; the standard deviation is the sample
+standard deviation (``ddof=1``), the unbiased estimator of the variance between realizations.
+With a single realization it is NaN (undefined), not 0. NaN values are not skipped: a NaN in
+any realization makes that sample's mean and std NaN, so missing data cannot pass unseen.
+
+Per-run numbers that differ between seeds (``n_steps``, ``wall_seconds``,
+``ns_per_particle_step``) become coordinates on ``realization``, not data variables.
+"""
+
+from __future__ import annotations
+
+import warnings
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from biaxial import params
+from biaxial.errors import InputFileError
+
+DRIVING_STRAIN = {"isotropic": "eps_v", "shear": "gamma"}
+PER_RUN_ATTRS = ("n_steps", "wall_seconds", "ns_per_particle_step")
+# Sample coordinates of two runs agree if they differ by float rounding only (they are the
+# same prescribed ramp, recomputed from each run's own box lengths).
+COORD_RTOL = 1e-9
+COORD_ATOL = 1e-12
+
+
+def _read_run(path: Path) -> Any:
+    from biaxial.files import open_netcdf
+
+    run = open_netcdf(path, "run", required=("seed", "protocol"))
+    protocol = run.attrs["protocol"]
+    if protocol not in DRIVING_STRAIN:
+        raise InputFileError(f"run file {str(path)!r}: unknown protocol {protocol!r}")
+    if "sample" not in run.dims or DRIVING_STRAIN[protocol] not in run.coords:
+        raise InputFileError(
+            f"run file {str(path)!r} lacks the 'sample' dimension or its "
+            f"'{DRIVING_STRAIN[protocol]}' coordinate"
+        )
+    return run
+
+
+def _run_parameters(run: Any, path: Path) -> dict[str, Any]:
+    missing = [key for key in params.defaults() if key not in run.attrs]
+    if missing:
+        raise InputFileError(f"run file {str(path)!r} lacks parameter attribute {missing[0]!r}")
+    return {key: run.attrs[key] for key in params.defaults()}
+
+
+def _check_consistent(runs: Sequence[Any], paths: Sequence[Path]) -> None:
+    """All runs share protocol, parameters, variables and sample coordinates, seeds differ."""
+    first, first_path = runs[0], paths[0]
+    reference = _run_parameters(first, first_path)
+    seen: dict[int, Path] = {}
+    for run, path in zip(runs, paths, strict=True):
+        seed = int(run.attrs["seed"])
+        if seed in seen:
+            raise InputFileError(f"run files {str(seen[seed])!r} and {str(path)!r} have the same seed {seed}")
+        seen[seed] = path
+        if run.attrs["protocol"] != first.attrs["protocol"]:
+            raise InputFileError(
+                f"run file {str(path)!r} has protocol {run.attrs['protocol']!r}, "
+                f"but {str(first_path)!r} has {first.attrs['protocol']!r}"
+            )
+        for key, value in _run_parameters(run, path).items():
+            if not np.array_equal(value, reference[key]):
+                raise InputFileError(
+                    f"run file {str(path)!r} has parameter {key!r} = {value!r}, "
+                    f"but {str(first_path)!r} has {reference[key]!r}"
+                )
+        if set(run.data_vars) != set(first.data_vars):
+            odd = sorted(set(run.data_vars) ^ set(first.data_vars))
+            raise InputFileError(
+                f"run file {str(path)!r} and {str(first_path)!r} differ in variables {odd}"
+            )
+        if run.sizes["sample"] != first.sizes["sample"]:
+            raise InputFileError(
+                f"run file {str(path)!r} has {run.sizes['sample']} samples, "
+                f"but {str(first_path)!r} has {first.sizes['sample']}"
+            )
+        for name, coord in first.coords.items():
+            if coord.dims != ("sample",):
+                continue
+            if name not in run.coords or not np.allclose(
+                run[name].values, coord.values, rtol=COORD_RTOL, atol=COORD_ATOL
+            ):
+                raise InputFileError(
+                    f"run file {str(path)!r}: sample coordinate {name!r} differs from {str(first_path)!r}"
+                )
+
+
+def _joined(runs: Sequence[Any], attr: str) -> str:
+    values = sorted({str(run.attrs.get(attr, "unknown")) for run in runs})
+    return ", ".join(values)
+
+
+def stack(paths: Sequence[str | Path]) -> Any:
+    """Build the ensemble Dataset of the given run files (see the module docstring).
+
+    Raises :class:`InputFileError` naming the odd file if the runs do not belong together.
+    """
+    import xarray as xr
+
+    if not paths:
+        raise InputFileError("no run files given")
+    paths = [Path(p) for p in paths]
+    runs = [_read_run(path) for path in paths]
+    _check_consistent(runs, paths)
+    order = np.argsort([int(run.attrs["seed"]) for run in runs], kind="stable")
+    runs = [runs[i] for i in order]
+    first = runs[0]
+    seeds = np.array([int(run.attrs["seed"]) for run in runs], dtype=np.int64)
+
+    coords: dict[str, Any] = {name: first[name] for name in first.coords}
+    coords["seed"] = ("realization", seeds, {"long_name": "random seed of the preparation"})
+    for attr in PER_RUN_ATTRS:
+        if all(attr in run.attrs for run in runs):
+            coords[attr] = ("realization", np.array([run.attrs[attr] for run in runs]),
+                            {"long_name": f"{attr} of each run"})
+
+    data_vars: dict[str, Any] = {}
+    for name in first.data_vars:
+        values = np.stack([run[name].values for run in runs])
+        var_attrs = dict(first[name].attrs)
+        dims = ("realization", *first[name].dims)
+        data_vars[name] = (dims, values, var_attrs)
+        if not np.issubdtype(values.dtype, np.number):
+            continue
+        label = var_attrs.get("long_name", name)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)  # std of one realization is NaN
+            mean = values.mean(axis=0)
+            std = values.std(axis=0, ddof=1) if len(runs) > 1 else np.full(mean.shape, np.nan)
+        data_vars[f"{name}_mean"] = (dims[1:], mean, {**var_attrs, "long_name": f"mean of {label} over realizations"})
+        data_vars[f"{name}_std"] = (
+            dims[1:], std,
+            {**var_attrs, "long_name": f"standard deviation (ddof=1) of {label} over realizations"},
+        )
+
+    attrs: dict[str, Any] = dict(_run_parameters(first, paths[0]))
+    attrs.update(
+        protocol=first.attrs["protocol"],
+        n_realizations=len(runs),
+        std_ddof=1,
+        biaxial_version=_joined(runs, "biaxial_version"),
+        numba_version=_joined(runs, "numba_version"),
+        source_runs=", ".join(str(paths[i]) for i in order),
+    )
+    return xr.Dataset(data_vars=data_vars, coords=coords, attrs=attrs)
+
+
+def gather(paths: Sequence[str | Path], out: str | Path) -> Any:
+    """Stack the run files into an ensemble and write it atomically to ``out``."""
+    from biaxial.files import write_netcdf
+
+    ensemble = stack(paths)
+    write_netcdf(ensemble, out)
+    return ensemble
