@@ -1,0 +1,366 @@
+"""Model parameters from the DEM ensembles (paper sec. 4), with bootstrap confidence intervals.
+
+Estimators, each applied to ensemble-mean curves (DESIGN.md convention, compression positive):
+
+- B (eq. 14): half the slope of a straight line sigma_v = c + 2B eps_v fitted over the
+  isotropic ramp (window as fractions of the final eps_v).
+- G: the initial slope 2G S0 of tau(gamma) (S0 = 1, the sample starts isotropic), taken as the
+  linear coefficient of a least-squares polynomial of degree ``shear_slope_degree`` over
+  |gamma| <= ``shear_window``. A straight line (degree 1) is biased low by the curvature of
+  tau(gamma) by about window/(2 gamma_c), gamma_c = s_max p0 / 2G ~ 0.007; degree 2 removes
+  that first-order bias. ``window_dependence`` lists both over several windows.
+- s_max (eq. 19): mean of tau/sigma_v over the last ``plateau_fraction`` of the shear ramp,
+  accepted as a plateau only if a straight line through tau/sigma_v changes by less than
+  ``plateau_tolerance`` times its level over that range.
+- A0, A_max, beta_A (eq. 21): least-squares fit (scipy curve_fit) of eq. 21 to the normalised
+  anisotropy a = A/2B of eq. 24 (from the stiffness tensor) over the whole shear ramp, as the
+  paper's Fig. 6; A0 = a0 * 2B and A_max = a_max * 2B with B from the isotropic fit (the model's
+  B), and A_max_over_2B = a_max. beta_A is identifiable only if beta_A |gamma_max| >= 3.
+
+Uncertainty: the 95 % interval is the 2.5-97.5 percentile range over ``n_bootstrap`` resamples
+of the realizations (with replacement; the mean curves are refitted), with a fixed seed;
+``spread`` is the standard deviation of fits to single realizations. Realizations of the two
+protocols are resampled jointly when both files hold the same seeds (same packings).
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from collections.abc import Callable
+from dataclasses import asdict, dataclass
+from typing import Any
+
+import numpy as np
+from scipy.optimize import OptimizeWarning, curve_fit
+
+from biaxial import params as run_params
+from biaxial.errors import FitError
+from biaxial.model import anisotropy_monotonic
+
+S0 = 1.0
+PARAMETERS = ("B", "G", "s_max", "A0", "A_max", "beta_A", "A_max_over_2B")
+UNITS = {"B": "N/m", "G": "N/m", "s_max": "1", "A0": "N/m", "A_max": "N/m", "beta_A": "1",
+         "A_max_over_2B": "1"}
+SHEAR_WINDOWS = (2.5e-4, 5e-4, 1e-3, 2e-3, 4e-3, 8e-3)
+BULK_WINDOWS = ((0.0, 0.25), (0.0, 0.5), (0.5, 1.0), (0.0, 1.0))
+PLATEAU_FRACTIONS = (0.5, 0.3, 0.2, 0.1)
+
+
+@dataclass(frozen=True)
+class FitSettings:
+    """Fit windows and bootstrap options (see the module docstring for their meaning)."""
+
+    bulk_window: tuple[float, float] = (0.0, 1.0)
+    shear_window: float = 2e-3
+    shear_slope_degree: int = 2
+    plateau_fraction: float = 0.3
+    plateau_tolerance: float = 0.1
+    min_points: int = 5
+    min_beta_gamma: float = 3.0
+    n_bootstrap: int = 200
+    bootstrap_seed: int = 20240611
+
+
+@dataclass(frozen=True)
+class Curves:
+    """Curves one fit uses: isotropic sigma_v(eps_v); shear sigma_v, tau, a = A/2B vs gamma."""
+
+    eps_v: np.ndarray
+    sigma_v_iso: np.ndarray
+    gamma: np.ndarray
+    sigma_v_shear: np.ndarray
+    tau_shear: np.ndarray
+    anisotropy: np.ndarray
+
+
+def _window(x: np.ndarray, low: float, high: float, parameter: str, what: str,
+            min_points: int) -> np.ndarray:
+    """Boolean mask of low <= x <= high; FitError naming ``parameter`` if too few points."""
+    mask = (x >= low) & (x <= high)
+    count = int(mask.sum())
+    if count < min_points:
+        raise FitError(
+            f"{parameter}: only {count} samples with {what} in [{low:.4g}, {high:.4g}] "
+            f"(need {min_points})"
+        )
+    return mask
+
+
+def bulk_modulus(eps_v: np.ndarray, sigma_v: np.ndarray, window: tuple[float, float],
+                 min_points: int = 5) -> float:
+    """B (N/m): half the least-squares slope of sigma_v vs eps_v; window in fractions of eps_v[-1]."""
+    eps_end = eps_v[-1]
+    mask = _window(eps_v, window[0] * eps_end, window[1] * eps_end, "B", "eps_v", min_points)
+    slope = np.polyfit(eps_v[mask], sigma_v[mask], 1)[0]
+    return 0.5 * float(slope)
+
+
+def initial_shear_slope(gamma: np.ndarray, tau: np.ndarray, gamma_window: float,
+                        degree: int = 2, min_points: int = 5) -> float:
+    """2G S0 (N/m): linear coefficient of a degree-``degree`` polynomial tau(gamma) near 0."""
+    mask = _window(np.abs(gamma), 0.0, gamma_window, "G", "|gamma|", max(min_points, degree + 2))
+    coefficients = np.polynomial.polynomial.polyfit(gamma[mask], tau[mask], degree)
+    return float(coefficients[1])
+
+
+def stress_ratio_plateau(gamma: np.ndarray, tau: np.ndarray, sigma_v: np.ndarray,
+                         fraction: float, tolerance: float, min_points: int = 5) -> float:
+    """s_max (1): plateau of sign(gamma) tau/sigma_v over the last ``fraction`` of the ramp."""
+    magnitude = np.abs(gamma)
+    low = (1.0 - fraction) * magnitude.max()
+    mask = _window(magnitude, low, magnitude.max(), "s_max", "|gamma|", min_points)
+    ratio = np.sign(gamma[-1]) * tau[mask] / sigma_v[mask]
+    level = float(np.mean(ratio))
+    slope = np.polyfit(magnitude[mask], ratio, 1)[0]
+    change = abs(slope) * (magnitude.max() - low)
+    if level <= 0.0:
+        raise FitError(f"s_max: tau/sigma_v over |gamma| >= {low:.4g} is {level:.3g}, not positive")
+    if change > tolerance * level:
+        raise FitError(
+            f"s_max: no plateau of tau/sigma_v over |gamma| in [{low:.4g}, {magnitude.max():.4g}]: "
+            f"it changes by {change:.3g} there, more than {tolerance:g} x its level {level:.3g}"
+        )
+    return level
+
+
+def anisotropy_evolution(gamma: np.ndarray, anisotropy: np.ndarray, min_beta_gamma: float = 3.0,
+                         min_points: int = 5) -> tuple[float, float, float]:
+    """(a0, a_max, beta_A) from a least-squares fit of eq. 21 to a(gamma) (monotonic shear)."""
+    direction = float(np.sign(gamma[-1] - gamma[0]))
+    if direction == 0.0 or np.any(np.diff(gamma) * direction < 0.0):
+        raise FitError("A_max, beta_A: eq. 21 needs a monotonic shear path; gamma reverses")
+    if gamma.size < max(min_points, 4):
+        raise FitError(f"A_max, beta_A: only {gamma.size} samples along the shear ramp")
+    gamma_max = float(np.abs(gamma).max())
+    span = anisotropy[-max(1, gamma.size // 10):].mean() - anisotropy[0]
+    rise = (anisotropy - anisotropy[0]) / span if span != 0.0 else np.zeros_like(anisotropy)
+    half = np.abs(gamma[np.argmax(rise >= 0.5)]) if np.any(rise >= 0.5) else gamma_max / 10.0
+    guess = (anisotropy[0], direction * (anisotropy[0] + span), math.log(2.0) / max(half, 1e-12))
+
+    def eq21(g: np.ndarray, a0: float, a_max: float, beta: float) -> np.ndarray:
+        return anisotropy_monotonic(g, a0, a_max, beta, direction)
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", OptimizeWarning)
+        try:
+            (a0, a_max, beta), covariance = curve_fit(
+                eq21, gamma, anisotropy, p0=guess,
+                bounds=([-np.inf, -np.inf, 0.0], [np.inf, np.inf, np.inf]), maxfev=5000,
+            )
+        except (RuntimeError, OptimizeWarning, ValueError) as exc:
+            raise FitError(f"A_max, beta_A: the least-squares fit of eq. 21 failed ({exc})") from None
+    if not np.all(np.isfinite(covariance)):
+        raise FitError("A_max, beta_A: eq. 21 parameters are not identifiable (singular fit)")
+    if a_max <= 0.0:
+        raise FitError(f"A_max: anisotropy saturates against the shear direction (a_max = {a_max:.3g})")
+    if beta * gamma_max < min_beta_gamma:
+        raise FitError(
+            f"beta_A: beta_A*|gamma_max| = {beta * gamma_max:.2f} < {min_beta_gamma:g}; the shear "
+            f"ramp (|gamma_max| = {gamma_max:.3g}) is too short to separate A_max from beta_A"
+        )
+    return float(a0), float(a_max), float(beta)
+
+
+def estimate(curves: Curves, settings: FitSettings) -> dict[str, float]:
+    """All model parameters (keys of ``PARAMETERS``) from one set of curves."""
+    bulk = bulk_modulus(curves.eps_v, curves.sigma_v_iso, settings.bulk_window, settings.min_points)
+    slope = initial_shear_slope(curves.gamma, curves.tau_shear, settings.shear_window,
+                                settings.shear_slope_degree, settings.min_points)
+    s_max = stress_ratio_plateau(curves.gamma, curves.tau_shear, curves.sigma_v_shear,
+                                 settings.plateau_fraction, settings.plateau_tolerance,
+                                 settings.min_points)
+    a0, a_max, beta = anisotropy_evolution(curves.gamma, curves.anisotropy,
+                                           settings.min_beta_gamma, settings.min_points)
+    return {"B": bulk, "G": slope / (2.0 * S0), "s_max": s_max, "A0": a0 * 2.0 * bulk,
+            "A_max": a_max * 2.0 * bulk, "beta_A": beta, "A_max_over_2B": a_max}
+
+
+class Realizations:
+    """Per-realization curves of both ensembles; ``mean(iso_rows, shear_rows)`` gives Curves."""
+
+    def __init__(self, isotropic: Any, shear: Any) -> None:
+        iso_seeds = [int(s) for s in isotropic["seed"].values]
+        shear_seeds = [int(s) for s in shear["seed"].values]
+        self.paired = sorted(iso_seeds) == sorted(shear_seeds) and len(set(iso_seeds)) == len(
+            iso_seeds)
+        if self.paired:  # same packings: align the shear rows on the isotropic seed order
+            shear = shear.isel(realization=[shear_seeds.index(s) for s in iso_seeds])
+        self.eps_v = isotropic["eps_v"].values
+        self.gamma = shear["gamma"].values
+        self.sigma_v_iso = isotropic["sigma_v"].values
+        self.sigma_v_shear = shear["sigma_v"].values
+        self.tau_shear = shear["tau"].values
+        self.anisotropy = shear["anisotropy"].values
+        self.n_isotropic = self.sigma_v_iso.shape[0]
+        self.n_shear = self.tau_shear.shape[0]
+
+    def mean(self, iso_rows: np.ndarray, shear_rows: np.ndarray) -> Curves:
+        return Curves(
+            eps_v=self.eps_v,
+            sigma_v_iso=self.sigma_v_iso[iso_rows].mean(axis=0),
+            gamma=self.gamma,
+            sigma_v_shear=self.sigma_v_shear[shear_rows].mean(axis=0),
+            tau_shear=self.tau_shear[shear_rows].mean(axis=0),
+            anisotropy=self.anisotropy[shear_rows].mean(axis=0),
+        )
+
+    def everything(self) -> Curves:
+        return self.mean(np.arange(self.n_isotropic), np.arange(self.n_shear))
+
+
+def _collect(curve_sets: list[Curves], settings: FitSettings) -> tuple[np.ndarray, int]:
+    """Estimates for each set (rows; NaN where a fit failed) and the number of failures."""
+    values = np.full((len(curve_sets), len(PARAMETERS)), np.nan)
+    failures = 0
+    for row, curves in enumerate(curve_sets):
+        try:
+            estimates = estimate(curves, settings)
+        except FitError:
+            failures += 1
+            continue
+        values[row] = [estimates[name] for name in PARAMETERS]
+    return values, failures
+
+
+def bootstrap(data: Realizations, settings: FitSettings) -> tuple[np.ndarray, int]:
+    """Estimates for ``n_bootstrap`` resamples of the realizations (rows), and failures."""
+    rng = np.random.default_rng(settings.bootstrap_seed)
+    curve_sets = []
+    for _ in range(settings.n_bootstrap):
+        iso_rows = rng.integers(0, data.n_isotropic, data.n_isotropic)
+        shear_rows = iso_rows if data.paired else rng.integers(0, data.n_shear, data.n_shear)
+        curve_sets.append(data.mean(iso_rows, shear_rows))
+    return _collect(curve_sets, settings)
+
+
+def per_realization(data: Realizations, settings: FitSettings) -> tuple[np.ndarray, int]:
+    """Estimates from single realizations (isotropic i with shear i), and failures."""
+    count = min(data.n_isotropic, data.n_shear)
+    return _collect([data.mean(np.array([i]), np.array([i])) for i in range(count)], settings)
+
+
+def _try(function: Callable[[], float]) -> tuple[float, str | None]:
+    try:
+        return function(), None
+    except FitError as exc:
+        return math.nan, str(exc)
+
+
+def window_dependence(curves: Curves, settings: FitSettings) -> list[dict[str, Any]]:
+    """Estimates of B, G (2G S0 / 2) and s_max over several windows (the defaults included)."""
+    rows = []
+
+    def add(parameter: str, method: str, window: list[float], count: int,
+            function: Callable[[], float]) -> None:
+        value, note = _try(function)
+        row = {"parameter": parameter, "method": method, "window": [float(x) for x in window],
+               "n_points": count, "value": value}
+        if note:
+            row["note"] = note
+        rows.append(row)
+
+    eps_end = curves.eps_v[-1]
+    for low, high in BULK_WINDOWS:
+        count = int(np.sum((curves.eps_v >= low * eps_end) & (curves.eps_v <= high * eps_end)))
+        add("B", "line sigma_v(eps_v)", [low * eps_end, high * eps_end], count,
+            lambda lo=low, hi=high: bulk_modulus(curves.eps_v, curves.sigma_v_iso, (lo, hi),
+                                                 settings.min_points))
+    for degree, label in ((1, "line tau(gamma)"), (2, "quadratic tau(gamma)")):
+        for width in SHEAR_WINDOWS:
+            count = int(np.sum(np.abs(curves.gamma) <= width))
+            add("G", label, [0.0, width], count,
+                lambda w=width, d=degree: initial_shear_slope(
+                    curves.gamma, curves.tau_shear, w, d, settings.min_points) / (2.0 * S0))
+    gamma_max = float(np.abs(curves.gamma).max())
+    for fraction in PLATEAU_FRACTIONS:
+        low = (1.0 - fraction) * gamma_max
+        count = int(np.sum(np.abs(curves.gamma) >= low))
+        add("s_max", "mean tau/sigma_v", [low, gamma_max], count,
+            lambda f=fraction: stress_ratio_plateau(
+                curves.gamma, curves.tau_shear, curves.sigma_v_shear, f,
+                settings.plateau_tolerance, settings.min_points))
+    return rows
+
+
+METHODS = {
+    "B": "half the slope of a least-squares line sigma_v(eps_v), isotropic ensemble mean, "
+         "eps_v in bulk_window_eps_v",
+    "G": "2G S0 / 2 with S0 = 1: linear coefficient of a least-squares polynomial "
+         "(degree shear_slope_degree) tau(gamma), shear ensemble mean, |gamma| <= shear_window",
+    "s_max": "mean of tau/sigma_v of the shear ensemble means over plateau_range_gamma "
+             "(a plateau: its change there < plateau_tolerance x its level)",
+    "A0": "2B x a0, a0 from a least-squares fit of eq. 21 to A/2B (eq. 24), shear ensemble mean",
+    "A_max": "2B x a_max, a_max from a least-squares fit of eq. 21 to A/2B (eq. 24), "
+             "shear ensemble mean",
+    "beta_A": "least-squares fit of eq. 21 to A/2B (eq. 24), shear ensemble mean",
+    "A_max_over_2B": "a_max of the least-squares fit of eq. 21 to A/2B (eq. 24)",
+}
+
+
+def run_parameters(isotropic: Any, shear: Any) -> dict[str, Any]:
+    """Run parameters of the study point from the ensemble attributes (isotropic.* from its file)."""
+    found = {}
+    for key in run_params.defaults():
+        source = isotropic if key.startswith("isotropic.") else shear
+        value = source.attrs.get(key, isotropic.attrs.get(key))
+        if value is not None:
+            found[key] = value.item() if hasattr(value, "item") else value
+    return found
+
+
+def fit_ensembles(isotropic: Any, shear: Any, settings: FitSettings | None = None
+                  ) -> dict[str, Any]:
+    """The fit record (the layout of fit.json) for an isotropic and a shear ensemble Dataset.
+
+    Raises :class:`FitError` if a parameter cannot be identified from the ensemble means.
+    """
+    settings = settings or FitSettings()
+    data = Realizations(isotropic, shear)
+    curves = data.everything()
+    best = estimate(curves, settings)
+    notes = []
+    n_realizations = min(data.n_isotropic, data.n_shear)
+    if max(data.n_isotropic, data.n_shear) > 1:
+        boot, boot_failures = bootstrap(data, settings)
+        low, high = np.nanpercentile(boot, [2.5, 97.5], axis=0) if boot_failures < len(
+            boot) else np.full((2, len(PARAMETERS)), np.nan)
+        if boot_failures:
+            notes.append(f"{boot_failures} of {settings.n_bootstrap} bootstrap resamples "
+                         "could not be fitted; the interval uses the others")
+    else:
+        low = high = np.full(len(PARAMETERS), np.nan)
+        boot_failures = 0
+        notes.append("single realization: no bootstrap interval and no spread (NaN)")
+    if n_realizations > 1:
+        singles, single_failures = per_realization(data, settings)
+        spread = (np.nanstd(singles, axis=0, ddof=1) if n_realizations - single_failures > 1
+                  else np.full(len(PARAMETERS), np.nan))
+        if single_failures:
+            notes.append(f"{single_failures} of {n_realizations} single realizations could not "
+                         "be fitted; the spread uses the others")
+    else:
+        spread = np.full(len(PARAMETERS), np.nan)
+    eps_end = float(curves.eps_v[-1])
+    gamma_max = float(np.abs(curves.gamma).max())
+    record_settings = {
+        **{key: value for key, value in asdict(settings).items() if key != "bulk_window"},
+        "bulk_window_fraction": list(settings.bulk_window),
+        "bulk_window_eps_v": [settings.bulk_window[0] * eps_end, settings.bulk_window[1] * eps_end],
+        "plateau_range_gamma": [(1.0 - settings.plateau_fraction) * gamma_max, gamma_max],
+        "anisotropy_range_gamma": [0.0, gamma_max],
+        "n_realizations_isotropic": data.n_isotropic,
+        "n_realizations_shear": data.n_shear,
+        "paired_realizations": data.paired,
+        "bootstrap_failures": boot_failures,
+        "confidence_level": 0.95,
+        "notes": notes,
+        "run_parameters": run_parameters(isotropic, shear),
+    }
+    parameters = {
+        name: {"value": best[name], "ci_low": float(low[i]), "ci_high": float(high[i]),
+               "spread": float(spread[i]), "unit": UNITS[name], "method": METHODS[name]}
+        for i, name in enumerate(PARAMETERS)
+    }
+    return {"n_realizations": n_realizations, "S0": S0, "settings": record_settings,
+            "parameters": parameters, "window_dependence": window_dependence(curves, settings)}

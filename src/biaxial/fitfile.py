@@ -1,0 +1,80 @@
+"""The fit record on disk: ``fit.json`` (read by predict, figures, tables and the database)
+and ``fit.csv`` beside it (one row per parameter). NaN is written as JSON null."""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+from pathlib import Path
+from typing import Any
+
+from biaxial.errors import InputFileError
+from biaxial.files import write_text
+
+CSV_COLUMNS = ("parameter", "value", "ci_low", "ci_high", "spread", "unit", "method")
+PARAMETER_KEYS = ("value", "ci_low", "ci_high", "spread", "unit", "method")
+
+
+def _to_json(value: Any) -> Any:
+    """Plain JSON types: NaN/inf floats to None, numpy scalars to Python, recursively."""
+    if isinstance(value, dict):
+        return {str(key): _to_json(item) for key, item in value.items()}
+    if isinstance(value, list | tuple):
+        return [_to_json(item) for item in value]
+    if hasattr(value, "item"):  # numpy scalar
+        value = value.item()
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
+
+
+def _from_json(value: Any) -> Any:
+    """Inverse of the NaN handling for the numbers of a parameter entry."""
+    return math.nan if value is None else value
+
+
+def csv_text(record: dict[str, Any]) -> str:
+    """One row per fitted parameter (columns ``CSV_COLUMNS``; NaN as empty)."""
+    buffer = io.StringIO()
+    writer = csv.writer(buffer, lineterminator="\n")
+    writer.writerow(CSV_COLUMNS)
+    for name, entry in record["parameters"].items():
+        row = [name] + [entry[key] for key in PARAMETER_KEYS]
+        writer.writerow(["" if isinstance(x, float) and math.isnan(x) else x for x in row])
+    return buffer.getvalue()
+
+
+def write_fit(record: dict[str, Any], path: str | Path) -> Path:
+    """Write ``path`` (JSON) and the CSV beside it (same stem); returns the CSV path."""
+    path = Path(path)
+    write_text(json.dumps(_to_json(record), indent=2, allow_nan=False) + "\n", path)
+    csv_path = path.with_suffix(".csv")
+    write_text(csv_text(record), csv_path)
+    return csv_path
+
+
+def read_fit(path: str | Path) -> dict[str, Any]:
+    """Read a fit.json; null numbers become NaN. InputFileError names the file and the key."""
+    path = Path(path)
+    try:
+        record = json.loads(path.read_text())
+    except OSError as exc:
+        raise InputFileError(f"fit file {str(path)!r} cannot be read: {exc.strerror}") from None
+    except json.JSONDecodeError as exc:
+        raise InputFileError(f"fit file {str(path)!r} is not valid JSON: {exc}") from None
+    for key in ("n_realizations", "S0", "settings", "parameters", "window_dependence"):
+        if not isinstance(record, dict) or key not in record:
+            raise InputFileError(f"fit file {str(path)!r} lacks the key {key!r}")
+    from biaxial.fit import PARAMETERS
+
+    for name in PARAMETERS:
+        entry = record["parameters"].get(name)
+        if not isinstance(entry, dict) or any(key not in entry for key in PARAMETER_KEYS):
+            raise InputFileError(f"fit file {str(path)!r}: parameter {name!r} is missing or incomplete")
+        for key in ("value", "ci_low", "ci_high", "spread"):
+            entry[key] = _from_json(entry[key])
+        if not math.isfinite(entry["value"]):
+            raise InputFileError(f"fit file {str(path)!r}: parameter {name!r} has no value")
+    return record
