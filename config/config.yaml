@@ -1,0 +1,39 @@
+# The paper reproduction: `snakemake --cores 2` runs this file.
+# Checked against workflow/schemas/config.schema.yaml before any job starts; parameter names,
+# units and ranges: src/biaxial/schemas/params.schema.yaml (`biaxial prepare --help` lists them).
+# Flat dotted names throughout (`shear.strain`, not nested mappings).
+
+parameters:
+  # Table 1 and section 2.4 of the paper
+  n_particles: 1000
+  r_min: 3.7e-3          # m
+  r_max: 7.4e-3          # m, radii uniform in [r_min, r_max]
+  density: 20.0          # kg/m^2
+  k: 10000.0             # N/m, contact stiffness
+  gamma_p: 0.2938        # N s/m, contact damping (restitution 0.8 for the smallest pair)
+  gamma_b: 0.0294        # N s/m, background damping
+  gamma_w: 10.0          # N s/m, wall damping of the preparation
+  p0: 100.0              # N/m, preparation pressure
+  dt_fraction: 0.02      # dt = t_c/50 (eq. 6)
+  # what the paper leaves open (documented choices)
+  wall_mass: 0.01        # kg, wall mass of the stress-controlled preparation (eqs. 7-8)
+  n_samples: 201         # measurement points per ramp
+  # protocols: half-cosine ramps from the prepared packing
+  isotropic.strain: 0.01     # final eps_v
+  isotropic.duration: 0.32   # s
+  shear.strain: 0.1          # final gamma (x compressed, y extended, constant area)
+  shear.duration: 1.6        # s
+
+# realizations: a count n means seeds 1..n; or a list, e.g. [1, 2, 3]
+seeds: 100
+
+# Named sweeps. Each point = `parameters` above + the study's values; lists form a Cartesian
+# product, scalars are fixed, `points:` lists explicit points. A point's results live under
+# results/points/<id>/ where <id> hashes its full parameter set, so a point shared by two
+# studies runs once, and adding a value to a sweep runs only the new point's jobs.
+studies:
+  paper: {}
+  # stiffness: {k: [5000.0, 10000.0, 20000.0]}
+  # size: {n_particles: [250, 1000, 4000]}
+  # pressure_rate: {p0: [50.0, 100.0, 200.0], shear.duration: [0.8, 1.6]}
+  # picked: {points: [{k: 5000.0, p0: 50.0}, {k: 20000.0, p0: 200.0}]}

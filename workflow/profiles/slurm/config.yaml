@@ -1,0 +1,35 @@
+# SLURM via snakemake-executor-plugin-slurm (pip install -e ".[slurm]"). Use it *instead of*
+# the default profile:   snakemake --workflow-profile workflow/profiles/slurm
+# Adapt `slurm_partition` and the limits below to your cluster (see README, "SLURM").
+executor: slurm
+jobs: 50                      # SLURM jobs (batches) in flight at once
+rerun-incomplete: true
+show-failed-logs: true
+latency-wait: 30
+retries: 1
+# The plugin prefers sacct; squeue also works where no accounting database exists.
+slurm-status-command: squeue
+slurm-init-seconds-before-status-checks: 5
+default-resources:
+  mem_mb: 1000
+  runtime: 30                 # minutes
+  cpus_per_task: 1
+  # slurm_partition: "compute"
+set-resources:
+  warmup: {runtime: 20, mem_mb: 1500}
+  prepare: {runtime: 60, mem_mb: 1000}
+  run: {runtime: 60, mem_mb: 1000}
+  gather: {runtime: 15, mem_mb: 2000}
+  fit: {runtime: 20, mem_mb: 2000}
+  predict: {runtime: 20, mem_mb: 2000}
+  figures: {runtime: 20, mem_mb: 2000}
+  database: {runtime: 10, mem_mb: 1000}
+# A seed's prepare and its two runs form one group component; `seeds=2` packs two seeds
+# (6 jobs) into one SLURM job, run 2 at a time inside it. 100 seeds -> 50 submissions
+# instead of 300. Raise the number (and `group-components`' CPUs via --cores / cpus_per_task)
+# on nodes with more cores.
+groups:
+  - prepare=seeds
+  - run=seeds
+group-components:
+  - seeds=2

@@ -1,0 +1,47 @@
+# Schema of the workflow config (config/config.yaml, config/smoke.yaml), checked with
+# snakemake.utils.validate before any job runs. Run parameters are not repeated here: the
+# Snakefile (workflow/rules/common.smk) checks the `parameters:` block, and every point of
+# every study after the sweep is expanded, against the installed package's own parameter
+# schema (src/biaxial/schemas/params.schema.yaml: the single source of truth for names, types,
+# ranges and defaults), again with snakemake.utils.validate.
+$schema: "https://json-schema.org/draft/2020-12/schema"
+title: biaxial workflow config
+type: object
+additionalProperties: false
+required: [parameters, seeds, studies]
+properties:
+  parameters:
+    description: "base run parameters (flat dotted names); anything omitted takes its default"
+    type: [object, "null"]
+  seeds:
+    description: "a count n (seeds 1..n) or an explicit list of seeds; each seed is one realization"
+    oneOf:
+      - type: integer
+        minimum: 1
+      - type: array
+        minItems: 1
+        uniqueItems: true
+        items: {type: integer, minimum: 0}
+  studies:
+    description: "named sweeps; each point of a study = parameters + the study's values"
+    type: object
+    minProperties: 1
+    propertyNames: {pattern: "^[A-Za-z][A-Za-z0-9_-]*$"}
+    additionalProperties: {$ref: "#/$defs/study"}
+$defs:
+  value:
+    type: [number, integer]
+  study:
+    description: >-
+      a mapping of parameter -> value (fixed) or list of values (swept; several lists form a
+      Cartesian product), or `points:` with a list of explicit parameter mappings
+    type: [object, "null"]
+    properties:
+      points:
+        type: array
+        minItems: 1
+        items: {type: object}
+    additionalProperties:
+      oneOf:
+        - {$ref: "#/$defs/value"}
+        - {type: array, minItems: 1, items: {$ref: "#/$defs/value"}}
