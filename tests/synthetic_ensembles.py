@@ -107,3 +107,24 @@ def write_pair(directory: Path, seed: int = 0, **kwargs) -> tuple[Path, Path]:
     write_netcdf(model_ensemble("isotropic", seed=seed, **kwargs), iso)
     write_netcdf(model_ensemble("shear", seed=seed + 1, **kwargs), shear)
     return iso, shear
+
+
+def fit_record(parameters: ModelParameters = TRUE_PARAMETERS, A0: float = 0.0,
+               n_realizations: int = 8) -> dict:
+    """A fit record (fit.json layout) holding known parameters, intervals +-1 %."""
+    values = {"B": parameters.B, "G": parameters.G, "s_max": parameters.s_max, "A0": A0,
+              "A_max": parameters.A_max, "beta_A": parameters.beta_A,
+              "A_max_over_2B": parameters.A_max / (2.0 * parameters.B)}
+    units = {"B": "N/m", "G": "N/m", "A0": "N/m", "A_max": "N/m"}
+    settings = {"bulk_window_eps_v": [0.0, 0.01], "shear_window": 2e-3,
+                "plateau_range_gamma": [0.07, 0.1], "run_parameters": run_params.defaults()}
+    return {
+        "n_realizations": n_realizations, "S0": 1.0, "settings": settings,
+        "parameters": {
+            name: {"value": value, "ci_low": value - 0.01 * abs(value),
+                   "ci_high": value + 0.01 * abs(value), "spread": 0.05 * abs(value),
+                   "unit": units.get(name, "1"), "method": "known"}
+            for name, value in values.items()
+        },
+        "window_dependence": [],
+    }

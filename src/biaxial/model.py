@@ -62,18 +62,36 @@ def anisotropy_monotonic(
 
 
 def _rates(
-    state: np.ndarray, deps_v: float, dgamma: float, direction: float, params: ModelParameters
-) -> np.ndarray:
+    state: tuple[float, float, float], deps_v: float, dgamma: float, direction: float,
+    params: ModelParameters,
+) -> tuple[float, float, float]:
     """d(sigma_v, tau, A)/ds along a segment with strain increments (deps_v, dgamma) per unit s."""
     sigma_v, tau, anisotropy = state
     stress_ratio_factor = 1.0 - (tau / sigma_v) * direction / params.s_max  # S, eq. 19
     phi = stress_ratio_factor if params.phi == "S" else 1.0
-    return np.array(
-        [
-            2.0 * params.B * deps_v + anisotropy * stress_ratio_factor * dgamma,
-            anisotropy * deps_v + 2.0 * params.G * stress_ratio_factor * dgamma,
-            params.beta_A * phi * (params.A_max - direction * anisotropy) * dgamma,
-        ]
+    return (
+        2.0 * params.B * deps_v + anisotropy * stress_ratio_factor * dgamma,
+        anisotropy * deps_v + 2.0 * params.G * stress_ratio_factor * dgamma,
+        params.beta_A * phi * (params.A_max - direction * anisotropy) * dgamma,
+    )
+
+
+def _rk4_step(
+    state: tuple[float, float, float], h: float, deps_v: float, dgamma: float, direction: float,
+    params: ModelParameters,
+) -> tuple[float, float, float]:
+    """One classical Runge-Kutta step of length h (in the segment parameter s)."""
+
+    def shifted(rates: tuple[float, float, float], factor: float) -> tuple[float, float, float]:
+        return tuple(x + factor * r for x, r in zip(state, rates, strict=True))
+
+    k1 = _rates(state, deps_v, dgamma, direction, params)
+    k2 = _rates(shifted(k1, 0.5 * h), deps_v, dgamma, direction, params)
+    k3 = _rates(shifted(k2, 0.5 * h), deps_v, dgamma, direction, params)
+    k4 = _rates(shifted(k3, h), deps_v, dgamma, direction, params)
+    return tuple(
+        x + h / 6.0 * (a + 2.0 * b + 2.0 * c + d)
+        for x, a, b, c, d in zip(state, k1, k2, k3, k4, strict=True)
     )
 
 
@@ -105,16 +123,12 @@ def integrate(
     stress_ratio_factor = np.ones(n_samples)
     h = 1.0 / substeps
     for i in range(1, n_samples):
-        deps_v = eps_v[i] - eps_v[i - 1]
-        dgamma = gamma[i] - gamma[i - 1]
+        deps_v = float(eps_v[i] - eps_v[i - 1])
+        dgamma = float(gamma[i] - gamma[i - 1])
         direction = float(np.sign(dgamma))
-        state = states[i - 1].copy()
+        state = tuple(float(x) for x in states[i - 1])
         for _ in range(substeps):
-            k1 = _rates(state, deps_v, dgamma, direction, params)
-            k2 = _rates(state + 0.5 * h * k1, deps_v, dgamma, direction, params)
-            k3 = _rates(state + 0.5 * h * k2, deps_v, dgamma, direction, params)
-            k4 = _rates(state + h * k3, deps_v, dgamma, direction, params)
-            state = state + h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+            state = _rk4_step(state, h, deps_v, dgamma, direction, params)
         states[i] = state
         stress_ratio_factor[i] = 1.0 - state[1] / state[0] * direction / params.s_max
     def stress(column: int, long_name: str) -> tuple:

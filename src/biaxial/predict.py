@@ -1,0 +1,86 @@
+"""Model predictions along the DEM strain paths, and their deviation from the DEM ensembles.
+
+The model (eqs. 18-20, ``biaxial.model``) runs with the fitted B, G, s_max, A_max, beta_A
+along the ensemble-mean strain path (eps_v, gamma) of each protocol, from the measured
+ensemble-mean sigma_v and tau of sample 0 and the fitted A0, once with Phi = 1 (the paper)
+and once with Phi = S.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+import xarray as xr
+
+from biaxial.inputs import PROTOCOLS, strain_path
+from biaxial.model import PHI_CHOICES, ModelParameters, integrate
+
+PREDICTED = ("sigma_v", "tau", "A", "S")
+ERROR_COLUMNS = ("protocol", "phi", "quantity", "rms_deviation", "rms_over_std", "rms_over_p0")
+
+
+def model_parameters(fit_record: Mapping[str, Any], phi: str) -> ModelParameters:
+    """ModelParameters from a fit record (fit.json layout)."""
+    values = {name: entry["value"] for name, entry in fit_record["parameters"].items()}
+    return ModelParameters(B=values["B"], G=values["G"], s_max=values["s_max"],
+                           A_max=values["A_max"], beta_A=values["beta_A"], phi=phi)
+
+
+def predict(fit_record: Mapping[str, Any], ensembles: Mapping[str, Any],
+            substeps: int = 8) -> xr.Dataset:
+    """Predicted sigma_v, tau, A, S for each protocol ('isotropic', 'shear') and Phi.
+
+    Variables ``<protocol>_<quantity>`` on dimensions (``phi``, ``<protocol>_sample``), with
+    the strain path as coordinates ``<protocol>_eps_v``, ``<protocol>_gamma`` and the time
+    ``<protocol>_time`` (s). Stresses and A in N/m.
+    """
+    A0 = fit_record["parameters"]["A0"]["value"]
+    variables: dict[str, Any] = {}
+    coords: dict[str, Any] = {"phi": list(PHI_CHOICES)}
+    for protocol in PROTOCOLS:
+        ensemble = ensembles[protocol]
+        eps_v, gamma = strain_path(ensemble)
+        sigma_v0 = float(ensemble["sigma_v"].isel(sample=0).mean("realization"))
+        tau0 = float(ensemble["tau"].isel(sample=0).mean("realization"))
+        runs = [integrate(model_parameters(fit_record, phi), eps_v, gamma, sigma_v0, tau0, A0,
+                          substeps) for phi in PHI_CHOICES]
+        dim = f"{protocol}_sample"
+        for quantity in PREDICTED:
+            stacked = np.stack([run[quantity].values for run in runs])
+            variables[f"{protocol}_{quantity}"] = (("phi", dim), stacked,
+                                                   dict(runs[0][quantity].attrs))
+        coords[f"{protocol}_eps_v"] = (dim, eps_v, {"units": "1", "long_name": "eps_v"})
+        coords[f"{protocol}_gamma"] = (dim, gamma, {"units": "1", "long_name": "gamma"})
+        coords[f"{protocol}_time"] = (dim, ensemble["time"].values, {"units": "s"})
+    attrs = {f"fit_{name}": entry["value"] for name, entry in fit_record["parameters"].items()}
+    attrs.update(S0=fit_record["S0"], substeps=substeps,
+                 phi_note="Phi = '1' (the paper) or 'S' in dA/dgamma (eq. 20)")
+    return xr.Dataset(variables, coords=coords, attrs=attrs)
+
+
+def _rms(values: np.ndarray) -> float:
+    return float(np.sqrt(np.mean(np.square(values))))
+
+
+def error_table(prediction: xr.Dataset, ensembles: Mapping[str, Any]) -> list[dict[str, Any]]:
+    """RMS deviation of predicted sigma_v and tau from the ensemble mean (N/m), relative to the
+    RMS ensemble std along the path and to p0. NaN relative to std for one realization."""
+    rows = []
+    for protocol in PROTOCOLS:
+        ensemble = ensembles[protocol]
+        p0 = float(ensemble.attrs["p0"])
+        for phi in PHI_CHOICES:
+            for quantity in ("sigma_v", "tau"):
+                mean = ensemble[quantity].mean("realization").values
+                spread = ensemble[quantity].std("realization").values
+                predicted = prediction[f"{protocol}_{quantity}"].sel(phi=phi).values
+                rms = _rms(predicted - mean)
+                scale = _rms(spread) if ensemble.sizes["realization"] > 1 else math.nan
+                rows.append({"protocol": protocol, "phi": phi, "quantity": quantity,
+                             "rms_deviation": rms,
+                             "rms_over_std": rms / scale if scale > 0 else math.nan,
+                             "rms_over_p0": rms / p0})
+    return rows
