@@ -73,6 +73,11 @@ def validate(params: Mapping[str, Any]) -> dict[str, Any]:
     full = defaults()
     full.update(flat)
     for key, value in full.items():
+        if isinstance(value, str):  # YAML 1.1 reads 2e4 (no dot) as a string
+            try:
+                full[key] = value = float(value)
+            except ValueError:
+                pass
         if isinstance(value, bool):
             raise ParameterError(f"parameter {key!r}: expected a number, got {value!r}")
         if isinstance(value, float) and not math.isfinite(value):
@@ -94,7 +99,12 @@ def validate(params: Mapping[str, Any]) -> dict[str, Any]:
 
 
 def parse_value(text: str) -> Any:
-    """Parse the VALUE of ``--set KEY=VALUE`` as YAML (numbers, 1e-3, lists...)."""
+    """Parse the VALUE of ``--set KEY=VALUE``: a Python number (``2e4`` too), else YAML."""
+    for convert in (int, float):
+        try:
+            return convert(text)
+        except ValueError:
+            pass
     try:
         return yaml.safe_load(text)
     except yaml.YAMLError as exc:

@@ -1,0 +1,41 @@
+"""``biaxial bench``: engine speed in ns per particle-step for N, 4N and 16N discs."""
+
+from __future__ import annotations
+
+import argparse
+
+from biaxial.commands import add_param_options, load_params
+
+HELP = ("benchmark the engine: pure shear of a jammed, pre-sheared packing (and its 2x2 and 4x4 "
+        "periodic tilings); prints ns per particle-step and particle-steps per second (medians)")
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--seed", type=int, default=1, help="seed of the benchmark packing")
+    parser.add_argument("--tilings", type=int, nargs="+", default=[1, 2, 4],
+                        help="tiling factors t: benchmark N = n_particles * t^2")
+    parser.add_argument("--steps", type=int, default=5000, help="time steps per repeat")
+    parser.add_argument("--repeats", type=int, default=5, help="repeats per size (median reported)")
+    add_param_options(parser)
+
+
+def main(args: argparse.Namespace) -> None:
+    import time
+
+    started = time.perf_counter()
+    p = load_params(args)
+    from biaxial.errors import ParameterError
+
+    if args.steps < 1 or args.repeats < 1 or min(args.tilings) < 1:
+        raise ParameterError("--steps, --repeats and --tilings must be positive")
+    from biaxial.bench import run_benchmark
+
+    results = run_benchmark(p, args.seed, tuple(args.tilings), args.steps, args.repeats)
+    print(f"{'N':>7} {'ns/particle-step (min median max)':>36} {'particle-steps/s':>17}")
+    for res in results:
+        low, median, high = res.ns_per_particle_step
+        print(f"{res.n_particles:>7} {low:>11.1f} {median:>11.1f} {high:>11.1f} {res.particle_steps_per_second:>17.3e}")
+    base = results[0].ns_per_particle_step[1]
+    growth = ", ".join(f"{r.n_particles}: {r.ns_per_particle_step[1] / base:.2f}" for r in results[1:])
+    print(f"cost per particle-step relative to N = {results[0].n_particles}: {growth or '-'}; "
+          f"whole benchmark {time.perf_counter() - started:.1f} s")

@@ -1,0 +1,43 @@
+"""``biaxial prepare``: a static isotropic packing at p0 from stress-controlled walls."""
+
+from __future__ import annotations
+
+import argparse
+
+from biaxial.commands import add_out_option, add_param_options, load_params
+
+HELP = ("prepare a jammed packing: random dilute discs compressed by stress-controlled walls "
+        "(paper eqs. 7-8) until static at p0; writes a packing netCDF")
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--seed", type=int, required=True, help="random seed of radii and positions (>= 0)")
+    add_param_options(parser)
+    add_out_option(parser, "packing netCDF to write (atomically)")
+
+
+def main(args: argparse.Namespace) -> None:
+    from biaxial.errors import ParameterError
+
+    p = load_params(args)
+    if args.seed < 0:
+        raise ParameterError(f"--seed must be >= 0, got {args.seed}")
+
+    from biaxial.dem.protocols import prepare
+    from biaxial.dem.state import packing_dataset
+    from biaxial.files import provenance, write_netcdf
+
+    prep = prepare(p, args.seed)
+    m = prep.measurement
+    attrs = {**p, "seed": args.seed, **provenance(), "n_steps": prep.n_steps,
+             "time": prep.time, "wall_seconds": prep.wall_seconds,
+             "ns_per_particle_step": prep.wall_seconds * 1e9 / (prep.n_steps * prep.state.n),
+             "pressure": prep.pressure, "tau": prep.tau,
+             "coordination": m["coordination"],
+             "coordination_nonrattler": m["coordination_nonrattler"],
+             "rattler_fraction": m["rattler_fraction"]}
+    write_netcdf(packing_dataset(prep.state, attrs), args.out)
+    print(f"prepared {prep.state.n} discs (seed {args.seed}) in {prep.n_steps} steps "
+          f"({prep.time:.3g} s simulated, {prep.wall_seconds:.1f} s wall): p = {prep.pressure:.4g} N/m, "
+          f"tau/p = {prep.tau / prep.pressure:.2e}, Z = {m['coordination_nonrattler']:.3f} "
+          f"without {m['rattler_fraction']:.1%} rattlers -> {args.out}")

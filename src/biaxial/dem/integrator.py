@@ -1,0 +1,159 @@
+"""Velocity-Verlet time stepping of discs in a deforming periodic box (eq. 2).
+
+One step of length dt:
+
+1. half kick   v += dt/2 (f - gamma_b v) / m
+2. drift       x += dt v, then the box moves L -> L' and positions follow affinely,
+               x -> x L'/L (peculiar velocities are left as they are)
+3. forces      f = contact forces at the new positions (eq. 5)
+4. half kick   v += dt/2 (f - gamma_b v) / m
+
+The box either follows a prescribed path (``box_path`` of length n_total + 1, one value per
+step boundary: the strain-controlled protocols) or is driven by the stress-controlled walls of
+eqs. 7-8, m_w d2L_x/dt2 = -gamma_w dL_x/dt + (sigma_xx - p0) L_y (and x <-> y), integrated by
+the same velocity-Verlet scheme (the preparation).
+
+The kernel returns early with ``REBUILD`` when the neighbour list might miss a contact
+(after step 2, before step 3); the caller rebuilds and calls again with ``resume`` set,
+which completes the interrupted step first. It also returns early, with a status naming the
+cause, when the motion becomes unphysical (``UNSTABLE_*``), so that nothing unstable is
+ever measured or written.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from biaxial.dem.forces import contact_forces
+from biaxial.dem.neighbours import needs_rebuild
+
+DONE = 0
+REBUILD = 1
+UNSTABLE_MOTION = 2
+UNSTABLE_NONFINITE = 3
+UNSTABLE_OVERLAP = 4
+UNSTABLE_BOX = 5
+
+STATUS_CAUSE = {
+    UNSTABLE_MOTION: "a particle moved more than a quarter of r_min in one time step",
+    UNSTABLE_NONFINITE: "positions or velocities became non-finite",
+    UNSTABLE_OVERLAP: "an overlap exceeded half the sum of the two radii",
+    UNSTABLE_BOX: "the box collapsed or exploded (a box length left (0, 1e6) m or became non-finite)",
+}
+
+# box[] slots: current lengths, wall velocities, stress of the last force evaluation (N/m)
+LX, LY, VLX, VLY, SXX, SYY, SXY = range(7)
+BOX_SLOTS = 7
+MAX_REL_OVERLAP = 0.5
+
+
+@njit(cache=True, error_model="numpy", fastmath={"contract", "arcp", "nsz"})
+def _kick(vx, vy, fx, fy, inv_mass, gamma_b, half_dt):  # pragma: no cover - compiled
+    for i in range(vx.shape[0]):
+        c = half_dt * inv_mass[i]
+        vx[i] += c * (fx[i] - gamma_b * vx[i])
+        vy[i] += c * (fy[i] - gamma_b * vy[i])
+
+
+@njit(cache=True, error_model="numpy", fastmath={"contract", "arcp", "nsz"})
+def _drift(x, y, vx, vy, dt, scale_x, scale_y, x_ref, y_ref, ref_scale_x, ref_scale_y):  # pragma: no cover
+    """Move, map affinely; return (max squared displacement since the list build, max squared step)."""
+    max_disp_sq = 0.0
+    max_step_sq = 0.0
+    for i in range(x.shape[0]):
+        step_x = dt * vx[i]
+        step_y = dt * vy[i]
+        xi = (x[i] + step_x) * scale_x
+        yi = (y[i] + step_y) * scale_y
+        x[i] = xi
+        y[i] = yi
+        dx = xi - x_ref[i] * ref_scale_x
+        dy = yi - y_ref[i] * ref_scale_y
+        max_disp_sq = max(max_disp_sq, dx * dx + dy * dy)
+        max_step_sq = max(max_step_sq, step_x * step_x + step_y * step_y)
+    return max_disp_sq, max_step_sq
+
+
+@njit(cache=True, error_model="numpy")
+def _wall_kick(box, gamma_w, wall_mass, p0, half_dt):  # pragma: no cover - compiled
+    """Half kick of the wall velocities by eqs. 7-8."""
+    c = half_dt / wall_mass
+    box[VLX] += c * ((box[SXX] - p0) * box[LY] - gamma_w * box[VLX])
+    box[VLY] += c * ((box[SYY] - p0) * box[LX] - gamma_w * box[VLY])
+
+
+@njit(cache=True, error_model="numpy")
+def advance(x, y, vx, vy, r, inv_mass, fx, fy, box,
+            pair_start, pair_j, pair_sx, pair_sy, x_ref, y_ref, Lx_ref, Ly_ref, r_max, skin,
+            k, gamma_p, gamma_b, dt, n_steps, resume,
+            walls, box_path_x, box_path_y, step0, wall_mass, gamma_w, p0,
+            max_step):  # pragma: no cover - compiled
+    """Advance up to ``n_steps`` steps; return (completed steps, status).
+
+    ``walls`` selects the stress-controlled box (eqs. 7-8) instead of the prescribed
+    ``box_path_x/y`` (indexed by the global step number ``step0 + completed``). On entry
+    ``fx, fy`` and ``box[SXX:]`` must hold the forces and stress of the current positions.
+    """
+    half_dt = 0.5 * dt
+    area_ref_inv = 1.0
+    done = 0
+    max_step_sq = max_step * max_step
+    while done < n_steps:
+        Lx = box[LX]
+        Ly = box[LY]
+        if not resume:
+            _kick(vx, vy, fx, fy, inv_mass, gamma_b, half_dt)
+            if walls:
+                _wall_kick(box, gamma_w, wall_mass, p0, half_dt)
+                Lx_new = Lx + dt * box[VLX]
+                Ly_new = Ly + dt * box[VLY]
+            else:
+                Lx_new = box_path_x[step0 + done + 1]
+                Ly_new = box_path_y[step0 + done + 1]
+            if not (0.0 < Lx_new < 1e6 and 0.0 < Ly_new < 1e6):
+                return done, UNSTABLE_BOX
+            scale_x = Lx_new / Lx
+            scale_y = Ly_new / Ly
+            disp_sq, step_sq = _drift(x, y, vx, vy, dt, scale_x, scale_y, x_ref, y_ref,
+                                      Lx_new / Lx_ref, Ly_new / Ly_ref)
+            box[LX] = Lx_new
+            box[LY] = Ly_new
+            if not walls:
+                box[VLX] = np.log(scale_x) / dt * Lx_new
+                box[VLY] = np.log(scale_y) / dt * Ly_new
+            if not (step_sq <= max_step_sq):
+                return done, UNSTABLE_MOTION if np.isfinite(step_sq) else UNSTABLE_NONFINITE
+            if needs_rebuild(disp_sq, Lx_new, Ly_new, Lx_ref, Ly_ref, r_max, skin):
+                return done, REBUILD
+        resume = False
+        Lx = box[LX]
+        Ly = box[LY]
+        s_xx, s_yy, s_xy, max_rel = contact_forces(
+            x, y, vx, vy, r, pair_start, pair_j, pair_sx, pair_sy, Lx, Ly,
+            box[VLX] / Lx, box[VLY] / Ly, k, gamma_p, fx, fy)
+        area_ref_inv = 1.0 / (Lx * Ly)
+        box[SXX] = s_xx * area_ref_inv
+        box[SYY] = s_yy * area_ref_inv
+        box[SXY] = s_xy * area_ref_inv
+        _kick(vx, vy, fx, fy, inv_mass, gamma_b, half_dt)
+        if walls:
+            _wall_kick(box, gamma_w, wall_mass, p0, half_dt)
+        done += 1
+        if max_rel > MAX_REL_OVERLAP:
+            return done, UNSTABLE_OVERLAP
+    return done, DONE
+
+
+@njit(cache=True, error_model="numpy")
+def evaluate_forces(x, y, vx, vy, r, fx, fy, box, pair_start, pair_j, pair_sx, pair_sy, k, gamma_p):  # pragma: no cover
+    """Forces and stress of the current state into ``fx, fy, box[SXX:]``; returns max overlap ratio."""
+    Lx = box[LX]
+    Ly = box[LY]
+    s_xx, s_yy, s_xy, max_rel = contact_forces(
+        x, y, vx, vy, r, pair_start, pair_j, pair_sx, pair_sy, Lx, Ly,
+        box[VLX] / Lx, box[VLY] / Ly, k, gamma_p, fx, fy)
+    box[SXX] = s_xx / (Lx * Ly)
+    box[SYY] = s_yy / (Lx * Ly)
+    box[SXY] = s_xy / (Lx * Ly)
+    return max_rel

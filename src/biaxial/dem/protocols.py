@@ -1,0 +1,156 @@
+"""The paper's protocols: stress-controlled preparation (Sec. 2.5) and the strain-controlled
+isotropic compression and pure shear (Sec. 2.3), each producing a file-ready result.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from biaxial import params as parameters
+from biaxial.dem.box import PROTOCOLS, protocol_path
+from biaxial.dem.measure import VARIABLES
+from biaxial.dem.simulation import Simulation
+from biaxial.dem.state import State, random_state
+from biaxial.errors import ParameterError, SimulationError
+
+CONSECUTIVE_CHECKS = 2  # the stop criteria must hold at this many successive checks
+
+
+@dataclass
+class Preparation:
+    """A packing made by :func:`prepare`, with how it was reached."""
+
+    state: State
+    time: float  # simulated s
+    n_steps: int
+    wall_seconds: float
+    pressure: float  # N/m
+    tau: float  # N/m
+    kinetic_per_particle: float  # J, over p0 r_mean^2 in the criterion
+    measurement: dict[str, float]
+
+
+def prepare(p: dict[str, Any], seed: int) -> Preparation:
+    """Random dilute discs compressed by stress-controlled walls (eqs. 7-8) to a static p0.
+
+    Stops when, at ``CONSECUTIVE_CHECKS`` successive checks ``prepare.check_interval`` s
+    apart, |p - p0|/p0 < prepare.pressure_tol, |tau|/p < prepare.shear_tol and the kinetic
+    energy per particle < prepare.kinetic_tol * p0 r_mean^2. Raises SimulationError when
+    this is not reached within prepare.max_time s.
+    """
+    started = time.perf_counter()
+    sim = Simulation(random_state(p, seed), p)
+    p0 = p["p0"]
+    r_mean = 0.5 * (p["r_min"] + p["r_max"])
+    energy_scale = p0 * r_mean**2
+    check_steps = max(1, round(p["prepare.check_interval"] / sim.dt))
+    max_steps = math.ceil(p["prepare.max_time"] / sim.dt)
+    passed = 0
+    while True:
+        sim.run_walls(check_steps, p["wall_mass"], p["gamma_w"], p0)
+        sigma_xx, sigma_yy, _ = sim.stress
+        pressure = 0.5 * (sigma_xx + sigma_yy)
+        tau = 0.5 * (sigma_xx - sigma_yy)
+        kinetic = sim.kinetic_energy / sim.state.n
+        met = (
+            abs(pressure - p0) / p0 < p["prepare.pressure_tol"]
+            and abs(tau) < p["prepare.shear_tol"] * abs(pressure)
+            and kinetic < p["prepare.kinetic_tol"] * energy_scale
+        )
+        passed = passed + 1 if met else 0
+        if passed >= CONSECUTIVE_CHECKS:
+            break
+        if sim.n_steps >= max_steps:
+            raise SimulationError(
+                f"preparation (seed {seed}) did not converge within prepare.max_time = "
+                f"{p['prepare.max_time']} s: |p - p0|/p0 = {abs(pressure - p0) / p0:.3g} "
+                f"(tol {p['prepare.pressure_tol']}), |tau|/p = {abs(tau) / max(pressure, 1e-300):.3g} "
+                f"(tol {p['prepare.shear_tol']}), kinetic energy per particle / (p0 r_mean^2) = "
+                f"{kinetic / energy_scale:.3g} (tol {p['prepare.kinetic_tol']}); "
+                "check wall_mass, gamma_w and the tolerances"
+            )
+    sim.stop_walls()
+    return Preparation(
+        state=sim.state, time=sim.time, n_steps=sim.n_steps,
+        wall_seconds=time.perf_counter() - started, pressure=pressure, tau=tau,
+        kinetic_per_particle=kinetic, measurement=sim.measure(),
+    )
+
+
+@dataclass
+class RampSchedule:
+    """Time grid of a ramp: ``n_steps`` steps of ``dt`` s, samples at ``sample_steps``."""
+
+    dt: float
+    n_steps: int
+    sample_steps: np.ndarray
+
+    @classmethod
+    def for_ramp(cls, duration: float, dt_max: float, n_samples: int) -> RampSchedule:
+        """The largest dt <= dt_max that divides ``duration`` evenly; samples equally spaced."""
+        n_steps = math.ceil(duration / dt_max - 1e-9)
+        if n_samples > n_steps + 1:
+            raise ParameterError(
+                f"parameter 'n_samples': {n_samples} samples need at least {n_samples - 1} time "
+                f"steps but the ramp has {n_steps}"
+            )
+        sample_steps = np.rint(np.linspace(0, n_steps, n_samples)).astype(np.int64)
+        return cls(dt=duration / n_steps, n_steps=n_steps, sample_steps=sample_steps)
+
+
+def run_protocol(state: State, p: dict[str, Any], protocol: str) -> tuple[Any, Simulation]:
+    """Isotropic compression or pure shear of ``state`` along a half-cosine ramp.
+
+    Returns the per-run xarray Dataset (DESIGN.md: dim ``sample``, coords ``time`` and the
+    driving strain) without the file attributes, and the finished simulation.
+    """
+    import xarray as xr
+
+    if protocol not in PROTOCOLS:
+        raise ParameterError(f"unknown protocol {protocol!r} (choose from {', '.join(PROTOCOLS)})")
+    strain, duration = p[f"{protocol}.strain"], p[f"{protocol}.duration"]
+    schedule = RampSchedule.for_ramp(duration, parameters.time_step(p), p["n_samples"])
+    path = protocol_path(protocol, strain, duration)
+    Lx0, Ly0 = state.Lx, state.Ly
+    times = np.arange(schedule.n_steps + 1) * schedule.dt
+    Lx_path, Ly_path = path.box_lengths(Lx0, Ly0, times)
+
+    started = time.perf_counter()
+    sim = Simulation(state, p, dt=schedule.dt)
+    records = [sim.measure()]
+    for first, last in zip(schedule.sample_steps[:-1], schedule.sample_steps[1:], strict=True):
+        sim.follow_path(Lx_path[first:last + 1], Ly_path[first:last + 1])
+        records.append(sim.measure())
+    wall_seconds = time.perf_counter() - started
+
+    columns = {name: np.array([rec[name] for rec in records]) for name in records[0]}
+    columns["eps_xx"] = -np.log(columns["Lx"] / Lx0)
+    columns["eps_yy"] = -np.log(columns["Ly"] / Ly0)
+    columns["eps_v"] = 0.5 * (columns["eps_xx"] + columns["eps_yy"])
+    columns["gamma"] = 0.5 * (columns["eps_xx"] - columns["eps_yy"])
+    driving = "eps_v" if protocol == "isotropic" else "gamma"
+    coords = {
+        "time": ("sample", schedule.sample_steps * schedule.dt, {"units": "s", "long_name": "time since the start of the ramp"}),
+        driving: ("sample", columns[driving], {"units": VARIABLES[driving][0], "long_name": VARIABLES[driving][1]}),
+    }
+    data_vars = {
+        name: ("sample", columns[name], {"units": unit, "long_name": long})
+        for name, (unit, long) in VARIABLES.items() if name != driving
+    }
+    ds = xr.Dataset(data_vars, coords=coords)
+    n_particle_steps = schedule.n_steps * state.n
+    ds.attrs.update({
+        "protocol": protocol,
+        "dt": schedule.dt,
+        "n_steps": schedule.n_steps,
+        "n_neighbour_builds": sim.neighbours.n_builds,
+        "wall_seconds": wall_seconds,
+        "ns_per_particle_step": wall_seconds * 1e9 / n_particle_steps,
+        "peak_inertial_number": parameters.inertial_number(path.eps_xx.peak_rate, p),
+    })
+    return ds, sim

@@ -1,0 +1,150 @@
+"""The simulation object: a state, its neighbour list and forces, advanced by the kernels.
+
+Python-level bookkeeping only (rebuild loop, status handling, timing); all per-particle work
+happens in the numba kernels of ``forces``, ``integrator``, ``neighbours`` and ``measure``.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Any
+
+import numpy as np
+
+from biaxial import params as parameters
+from biaxial.dem import integrator as kernel
+from biaxial.dem.measure import derived, raw_sums
+from biaxial.dem.neighbours import NeighbourList
+from biaxial.dem.state import State
+from biaxial.errors import SimulationError
+
+
+class Simulation:
+    """Discs of ``state`` with the contact law and time step of the parameters ``p``.
+
+    Attributes: ``state`` (current, re-sorted at neighbour rebuilds), ``dt`` (s), ``time``
+    (s simulated), ``n_steps`` (steps taken), ``kernel_seconds`` (wall time in the stepping
+    kernels), ``neighbours`` (the :class:`NeighbourList`).
+    """
+
+    def __init__(self, state: State, p: dict[str, Any], dt: float | None = None):
+        self.state = state
+        self.p = p
+        self.k = float(p["k"])
+        self.gamma_p = float(p["gamma_p"])
+        self.gamma_b = float(p["gamma_b"])
+        self.dt = float(parameters.time_step(p) if dt is None else dt)
+        self.r_max = float(state.r.max())
+        self.skin = float(p["verlet_skin"] * p["r_min"])
+        self.max_step = 0.25 * float(state.r.min())
+        self.box = np.zeros(kernel.BOX_SLOTS)
+        self.box[kernel.LX] = state.Lx
+        self.box[kernel.LY] = state.Ly
+        self.fx = np.zeros(state.n)
+        self.fy = np.zeros(state.n)
+        self.neighbours = NeighbourList(self.skin, self.r_max)
+        self.time = 0.0
+        self.n_steps = 0
+        self.kernel_seconds = 0.0
+        self._rebuild()
+        self.evaluate_forces()
+
+    # --- internals ------------------------------------------------------------------------
+
+    def _sync_box(self) -> None:
+        self.state.Lx = float(self.box[kernel.LX])
+        self.state.Ly = float(self.box[kernel.LY])
+
+    def _rebuild(self) -> None:
+        self._sync_box()
+        self.neighbours.rebuild(self.state)
+        if self.fx.shape[0] != self.state.n:
+            self.fx = np.zeros(self.state.n)
+            self.fy = np.zeros(self.state.n)
+
+    def evaluate_forces(self) -> None:
+        """Recompute forces and stress (eq. 22) of the current positions and velocities."""
+        s, nl = self.state, self.neighbours
+        kernel.evaluate_forces(s.x, s.y, s.vx, s.vy, s.r, self.fx, self.fy, self.box,
+                               nl.pair_start, nl.pair_j, nl.pair_sx, nl.pair_sy,
+                               self.k, self.gamma_p)
+
+    def _advance(self, n_steps: int, walls: bool, path_x: np.ndarray, path_y: np.ndarray,
+                 wall: tuple[float, float, float]) -> None:
+        done_total = 0
+        resume = False
+        started = time.perf_counter()
+        while done_total < n_steps:
+            s, nl = self.state, self.neighbours
+            done, status = kernel.advance(
+                s.x, s.y, s.vx, s.vy, s.r, s.inv_mass, self.fx, self.fy, self.box,
+                nl.pair_start, nl.pair_j, nl.pair_sx, nl.pair_sy, nl.x_ref, nl.y_ref,
+                nl.Lx_ref, nl.Ly_ref, self.r_max, self.skin,
+                self.k, self.gamma_p, self.gamma_b, self.dt, n_steps - done_total, resume,
+                walls, path_x, path_y, done_total, wall[0], wall[1], wall[2],
+                self.max_step)
+            done_total += done
+            if status == kernel.REBUILD:
+                # the interrupted step has drifted; its forces and second kick follow the
+                # rebuild (the re-sort permutes velocities with positions; forces are redone)
+                self._rebuild()
+                resume = True
+            elif status != kernel.DONE:
+                self.n_steps += done_total
+                self.time += done_total * self.dt
+                self._sync_box()
+                raise SimulationError(
+                    f"unstable simulation at t = {self.time:.6g} s (step {self.n_steps}): "
+                    f"{kernel.STATUS_CAUSE[status]}; dt = {self.dt:.3g} s "
+                    f"(dt_fraction = {self.p['dt_fraction']}) is too large or the loading too violent"
+                )
+            else:
+                resume = False
+        self.kernel_seconds += time.perf_counter() - started
+        self.n_steps += n_steps
+        self.time += n_steps * self.dt
+        self._sync_box()
+
+    # --- public -----------------------------------------------------------------------------
+
+    def follow_path(self, Lx_path: np.ndarray, Ly_path: np.ndarray) -> None:
+        """Take ``len(Lx_path) - 1`` steps with the box at ``Lx_path[n], Ly_path[n]`` after step n.
+
+        ``Lx_path[0], Ly_path[0]`` must be the current box.
+        """
+        Lx_path = np.ascontiguousarray(Lx_path, dtype=np.float64)
+        Ly_path = np.ascontiguousarray(Ly_path, dtype=np.float64)
+        if not (np.isclose(Lx_path[0], self.box[kernel.LX], rtol=1e-12)
+                and np.isclose(Ly_path[0], self.box[kernel.LY], rtol=1e-12)):
+            raise ValueError("a box path must start at the current box")
+        self._advance(len(Lx_path) - 1, False, Lx_path, Ly_path, (1.0, 0.0, 0.0))
+
+    def run_walls(self, n_steps: int, wall_mass: float, gamma_w: float, p0: float) -> None:
+        """Take ``n_steps`` steps with the stress-controlled walls of eqs. 7-8."""
+        empty = np.empty(0)
+        self._advance(n_steps, True, empty, empty, (wall_mass, gamma_w, p0))
+
+    def stop_walls(self) -> None:
+        """Bring the box to rest (wall velocities zero)."""
+        self.box[kernel.VLX] = 0.0
+        self.box[kernel.VLY] = 0.0
+
+    @property
+    def stress(self) -> tuple[float, float, float]:
+        """(sigma_xx, sigma_yy, sigma_xy) of the last force evaluation, N/m (eq. 22)."""
+        return (float(self.box[kernel.SXX]), float(self.box[kernel.SYY]),
+                float(self.box[kernel.SXY]))
+
+    @property
+    def kinetic_energy(self) -> float:
+        """Kinetic energy of the peculiar velocities, J."""
+        s = self.state
+        return float(0.5 * np.sum((s.vx**2 + s.vy**2) / s.inv_mass))
+
+    def measure(self) -> dict[str, float]:
+        """All measured quantities of the current state (see ``measure.VARIABLES``)."""
+        s, nl = self.state, self.neighbours
+        Lx, Ly = float(self.box[kernel.LX]), float(self.box[kernel.LY])
+        raw = raw_sums(s.x, s.y, s.vx, s.vy, s.r, s.inv_mass, nl.pair_start, nl.pair_j,
+                       nl.pair_sx, nl.pair_sy, Lx, Ly, self.k)
+        return derived(raw, Lx, Ly, s.n)

@@ -1,0 +1,210 @@
+"""Particle state of the periodic biaxial box, random initial states, and packing files.
+
+Velocities are *peculiar* velocities: relative to the homogeneous affine flow of the deforming
+box, v_affine(x) = (dLx/dt / Lx * x, dLy/dt / Ly * y). The box deformation carries positions
+affinely (x -> x Lx'/Lx), the integrator moves them by the peculiar velocity, background
+damping acts on the peculiar velocity and the kinetic energy is the peculiar one. Contact
+damping sees the full relative velocity, the affine part included.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numba import njit
+
+from biaxial import params as parameters
+from biaxial.errors import InputFileError, SimulationError
+
+PARTICLE_KEYS = ("n_particles", "r_min", "r_max", "density")
+
+
+@dataclass
+class State:
+    """Discs in a periodic box. Arrays are float64 of length N, SI units.
+
+    ``ids`` maps the current storage order (which the neighbour list re-sorts) to the
+    particle labels of the packing file.
+    """
+
+    x: np.ndarray
+    y: np.ndarray
+    vx: np.ndarray
+    vy: np.ndarray
+    r: np.ndarray
+    inv_mass: np.ndarray
+    Lx: float
+    Ly: float
+    ids: np.ndarray = field(default=None)  # type: ignore[assignment]
+
+    def __post_init__(self) -> None:
+        if self.ids is None:
+            self.ids = np.arange(self.x.shape[0])
+
+    @property
+    def n(self) -> int:
+        return int(self.x.shape[0])
+
+    def permute(self, order: np.ndarray) -> None:
+        """Re-index every per-particle array: new particle k is old particle order[k]."""
+        for name in ("x", "y", "vx", "vy", "r", "inv_mass", "ids"):
+            setattr(self, name, np.ascontiguousarray(getattr(self, name)[order]))
+
+    def in_label_order(self) -> dict[str, np.ndarray]:
+        """Positions (wrapped into the box), velocities and radii sorted by particle label."""
+        back = np.argsort(self.ids, kind="stable")
+        x = np.mod(self.x[back], self.Lx)
+        y = np.mod(self.y[back], self.Ly)
+        return {"x": x, "y": y, "vx": self.vx[back], "vy": self.vy[back], "r": self.r[back]}
+
+
+def make_state(x, y, vx, vy, r, Lx: float, Ly: float, density: float) -> State:
+    """A :class:`State` from arrays (copied, float64) and the areal density (kg/m^2)."""
+    arrays = [np.array(a, dtype=np.float64) for a in (x, y, vx, vy, r)]
+    inv_mass = 1.0 / parameters.mass(arrays[4], density)
+    return State(*arrays, inv_mass=inv_mass, Lx=float(Lx), Ly=float(Ly))
+
+
+@njit(cache=True, error_model="numpy")
+def _place_without_overlap(r, L, rng_uniform, max_tries):  # pragma: no cover - compiled
+    """Random sequential placement of discs (largest first) in a periodic square box L.
+
+    ``rng_uniform`` holds pre-drawn uniform numbers (2 per try), so the result depends on
+    the seed only. Returns positions and a success flag.
+    """
+    n = r.shape[0]
+    x = np.empty(n)
+    y = np.empty(n)
+    cell = 2.0 * r.max()
+    n_cells = max(1, int(L / cell))
+    head = -np.ones(n_cells * n_cells, dtype=np.int64)
+    nxt = -np.ones(n, dtype=np.int64)
+    draw = 0
+    for i in range(n):
+        placed = False
+        for _ in range(max_tries):
+            if draw + 2 > rng_uniform.shape[0]:
+                return x, y, False
+            xi = rng_uniform[draw] * L
+            yi = rng_uniform[draw + 1] * L
+            draw += 2
+            cx = min(int(xi / L * n_cells), n_cells - 1)
+            cy = min(int(yi / L * n_cells), n_cells - 1)
+            ok = True
+            for dy in range(-1, 2):
+                for dx in range(-1, 2):
+                    c = ((cy + dy) % n_cells) * n_cells + (cx + dx) % n_cells
+                    j = head[c]
+                    while j >= 0 and ok:
+                        lx = x[j] - xi
+                        ly = y[j] - yi
+                        lx -= L * np.rint(lx / L)
+                        ly -= L * np.rint(ly / L)
+                        if lx * lx + ly * ly < (r[i] + r[j]) ** 2:
+                            ok = False
+                        j = nxt[j]
+            if ok:
+                x[i] = xi
+                y[i] = yi
+                c = cy * n_cells + cx
+                nxt[i] = head[c]
+                head[c] = i
+                placed = True
+                break
+        if not placed:
+            return x, y, False
+    return x, y, True
+
+
+def random_state(p: dict[str, Any], seed: int) -> State:
+    """Radii uniform in [r_min, r_max], placed at random without overlap, at rest.
+
+    The square box has area fraction ``prepare.packing_fraction``. Same seed, same state.
+    """
+    rng = np.random.Generator(np.random.PCG64(seed))
+    n = p["n_particles"]
+    r = rng.uniform(p["r_min"], p["r_max"], size=n)
+    r = -np.sort(-r)  # largest first: random sequential placement succeeds more easily
+    L = math.sqrt(np.sum(np.pi * r**2) / p["prepare.packing_fraction"])
+    max_tries = 1000
+    x, y, ok = _place_without_overlap(r, L, rng.uniform(size=2 * n * 50), max_tries)
+    if not ok:
+        raise SimulationError(
+            f"could not place {n} discs without overlap at prepare.packing_fraction = "
+            f"{p['prepare.packing_fraction']}: lower it"
+        )
+    # shuffle labels so that label order carries no size order
+    labels = rng.permutation(n)
+    zeros = np.zeros(n)
+    return make_state(x[labels], y[labels], zeros, zeros, r[labels], L, L, p["density"])
+
+
+def tile(state: State, n_x: int, n_y: int, density: float) -> State:
+    """Periodic images of a state side by side: an n_x by n_y larger periodic state."""
+    shift_x, shift_y = np.meshgrid(np.arange(n_x) * state.Lx, np.arange(n_y) * state.Ly, indexing="ij")
+    x = (np.mod(state.x, state.Lx)[None, :] + shift_x.ravel()[:, None]).ravel()
+    y = (np.mod(state.y, state.Ly)[None, :] + shift_y.ravel()[:, None]).ravel()
+    copies = n_x * n_y
+    return make_state(x, y, np.tile(state.vx, copies), np.tile(state.vy, copies), np.tile(state.r, copies),
+                      state.Lx * n_x, state.Ly * n_y, density)
+
+
+# --- packing files --------------------------------------------------------------------------
+
+PACKING_VARIABLES = {
+    "x": ("m", "x position"),
+    "y": ("m", "y position"),
+    "r": ("m", "radius"),
+    "vx": ("m/s", "x peculiar velocity"),
+    "vy": ("m/s", "y peculiar velocity"),
+}
+
+
+def packing_dataset(state: State, attrs: dict[str, Any]) -> Any:
+    """The packing netCDF content: per-particle arrays on ``particle``, box in attributes."""
+    import xarray as xr
+
+    arrays = state.in_label_order()
+    data_vars = {
+        name: ("particle", arrays[name], {"units": unit, "long_name": long})
+        for name, (unit, long) in PACKING_VARIABLES.items()
+    }
+    ds = xr.Dataset(data_vars, coords={"particle": np.arange(state.n)})
+    ds.attrs.update(attrs)
+    ds.attrs.update({"Lx": state.Lx, "Ly": state.Ly})
+    return ds
+
+
+def load_packing(path: str | Path, p: dict[str, Any]) -> tuple[State, dict[str, Any]]:
+    """Read a packing file; check it is well-formed and matches the particle parameters.
+
+    Returns the state and the file's attributes. Raises :class:`InputFileError` naming the
+    file and the cause.
+    """
+    from biaxial.files import open_netcdf
+
+    ds = open_netcdf(path, "packing", required=(*PACKING_VARIABLES, "Lx", "Ly"))
+    name = str(path)
+    arrays = {k: np.asarray(ds[k].values, dtype=np.float64) for k in PACKING_VARIABLES}
+    n = arrays["x"].shape[0]
+    if any(a.ndim != 1 or a.shape[0] != n for a in arrays.values()) or n < 2:
+        raise InputFileError(f"packing file {name!r}: x, y, r, vx, vy must be 1-D of one length >= 2")
+    Lx, Ly = float(ds.attrs["Lx"]), float(ds.attrs["Ly"])
+    if not all(np.all(np.isfinite(a)) for a in arrays.values()) or not (Lx > 0 and Ly > 0):
+        raise InputFileError(f"packing file {name!r} holds non-finite values or a non-positive box")
+    if np.any(arrays["r"] <= 0):
+        raise InputFileError(f"packing file {name!r} holds non-positive radii")
+    for key in PARTICLE_KEYS:
+        if key in ds.attrs and not math.isclose(float(ds.attrs[key]), float(p[key]), rel_tol=1e-12):
+            raise InputFileError(
+                f"packing file {name!r} was prepared with {key} = {ds.attrs[key]} but the run "
+                f"asks for {key} = {p[key]}"
+            )
+    if n != p["n_particles"]:
+        raise InputFileError(f"packing file {name!r} holds {n} particles, n_particles = {p['n_particles']}")
+    state = make_state(arrays["x"], arrays["y"], arrays["vx"], arrays["vy"], arrays["r"], Lx, Ly, p["density"])
+    return state, dict(ds.attrs)

@@ -1,0 +1,61 @@
+"""Small builders shared by the engine tests (independent of the code under test where it matters)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from biaxial import params
+from biaxial.dem.simulation import Simulation
+from biaxial.dem.state import make_state
+
+
+def engine_params(**overrides) -> dict:
+    p = params.defaults()
+    p.update(overrides)
+    return params.validate(p)
+
+
+def dense_random_state(n, Lx, Ly, seed, p, velocity=0.05, edge_fraction=0.3):
+    """Random discs, overlapping (area fraction ~0.9), a share of them on the box edges and corners."""
+    rng = np.random.default_rng(seed)
+    r = rng.uniform(p["r_min"], p["r_max"], n)
+    x = rng.uniform(0, Lx, n)
+    y = rng.uniform(0, Ly, n)
+    n_edge = int(edge_fraction * n)
+    eps = 1e-9
+    x[: n_edge // 3] = rng.choice([eps, Lx - eps], n_edge // 3)
+    y[n_edge // 3: 2 * n_edge // 3] = rng.choice([eps, Ly - eps], 2 * n_edge // 3 - n_edge // 3)
+    corner = slice(2 * n_edge // 3, n_edge)
+    n_corner = n_edge - 2 * n_edge // 3
+    jitter = rng.uniform(0, 0.5 * p["r_min"], (2, n_corner))
+    x[corner] = np.mod(rng.choice([1.0, -1.0], n_corner) * (eps + jitter[0]), Lx)
+    y[corner] = np.mod(rng.choice([1.0, -1.0], n_corner) * (eps + jitter[1]), Ly)
+    vx = rng.normal(0, velocity, n)
+    vy = rng.normal(0, velocity, n)
+    return make_state(x, y, vx, vy, r, Lx, Ly, p["density"])
+
+
+def constant_box_steps(sim: Simulation, n_steps: int) -> None:
+    """Advance ``n_steps`` with the box held fixed."""
+    sim.follow_path(np.full(n_steps + 1, sim.box[0]), np.full(n_steps + 1, sim.box[1]))
+
+
+def brute_force_forces(state, k, gamma_p, rate_x=0.0, rate_y=0.0):
+    """O(N^2) contact forces with the minimum image, written independently with numpy."""
+    x, y, vx, vy, r = state.x, state.y, state.vx, state.vy, state.r
+    Lx, Ly = state.Lx, state.Ly
+    lx = x[None, :] - x[:, None]
+    ly = y[None, :] - y[:, None]
+    lx -= Lx * np.round(lx / Lx)
+    ly -= Ly * np.round(ly / Ly)
+    d = np.hypot(lx, ly)
+    np.fill_diagonal(d, np.inf)
+    overlap = r[:, None] + r[None, :] - d
+    touching = overlap > 0
+    nx = np.where(touching, lx / d, 0.0)
+    ny = np.where(touching, ly / d, 0.0)
+    rel_vx = vx[None, :] - vx[:, None] + rate_x * lx
+    rel_vy = vy[None, :] - vy[:, None] + rate_y * ly
+    overlap_rate = -(nx * rel_vx + ny * rel_vy)
+    fn = np.where(touching, k * overlap + gamma_p * overlap_rate, 0.0)
+    return -(fn * nx).sum(axis=1), -(fn * ny).sum(axis=1)

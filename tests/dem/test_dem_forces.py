@@ -1,0 +1,105 @@
+"""Forces through the cell list + Verlet list equal a brute-force O(N^2) evaluation."""
+
+import numpy as np
+import pytest
+from helpers import brute_force_forces, dense_random_state, engine_params
+
+from biaxial.dem import box, neighbours
+from biaxial.dem.simulation import Simulation
+from biaxial.dem.state import make_state, random_state
+
+
+def sim_forces_in_label_order(sim):
+    order = np.argsort(sim.state.ids)
+    return sim.fx[order], sim.fy[order]
+
+
+def state_in_label_order(state, p):
+    order = np.argsort(state.ids)
+    return make_state(state.x[order], state.y[order], state.vx[order], state.vy[order],
+                      state.r[order], state.Lx, state.Ly, p["density"])
+
+
+@pytest.mark.parametrize("aspect", [1.0, 0.37, 2.9])
+@pytest.mark.parametrize("seed", [1, 2])
+def test_forces_equal_brute_force_with_edges_and_corners(aspect, seed):
+    p = engine_params()
+    n = 400
+    area = n * np.pi * ((p["r_min"] + p["r_max"]) / 2) ** 2 / 0.9
+    Lx, Ly = np.sqrt(area * aspect), np.sqrt(area / aspect)
+    state = dense_random_state(n, Lx, Ly, seed, p)
+    reference = state_in_label_order(state, p)
+    sim = Simulation(state, p)
+    fx, fy = sim_forces_in_label_order(sim)
+    bx, by = brute_force_forces(reference, p["k"], p["gamma_p"])
+    scale = np.abs(bx).max()
+    assert scale > 0
+    np.testing.assert_allclose(fx, bx, rtol=0, atol=1e-12 * scale)
+    np.testing.assert_allclose(fy, by, rtol=0, atol=1e-12 * scale)
+
+
+def test_forces_equal_brute_force_after_large_deformation():
+    """Pure shear to gamma ~ 0.8 (aspect ratio e^1.6 ~ 5) with list rebuilds on the way."""
+    p = engine_params(**{"gamma_b": 0.0, "n_particles": 600, "prepare.packing_fraction": 0.5})
+    state = random_state(p, seed=3)
+    L = state.Lx
+    rng = np.random.default_rng(0)
+    state.vx[:], state.vy[:] = rng.normal(0, 0.3, (2, state.n))
+    sim = Simulation(state, p)
+    path = box.protocol_path("shear", 1.2, 0.05)
+    t = np.arange(2001) * (0.05 / 2000)
+    Lx, Ly = path.box_lengths(L, L, t)
+    sim.follow_path(Lx[:1200], Ly[:1200])  # stop mid-ramp, where the affine rate is large
+    assert sim.neighbours.n_builds > 2
+    assert sim.state.Ly / sim.state.Lx > 4.5
+    assert sim.measure()["n_contacts"] > 20
+    sim.evaluate_forces()  # at the full-step velocities the test uses (steps use half-step ones)
+    fx, fy = sim_forces_in_label_order(sim)
+    reference = state_in_label_order(sim.state, p)
+    rate_x, rate_y = sim.box[2] / sim.box[0], sim.box[3] / sim.box[1]
+    assert rate_x < 0 < rate_y  # x compressed, y extended
+    bx, by = brute_force_forces(reference, p["k"], p["gamma_p"], rate_x, rate_y)
+    scale = np.abs(bx).max()
+    np.testing.assert_allclose(fx, bx, rtol=0, atol=1e-9 * scale)
+    np.testing.assert_allclose(fy, by, rtol=0, atol=1e-9 * scale)
+
+
+def test_cell_list_and_all_pairs_build_the_same_list():
+    p = engine_params()
+    n = 300
+    L = np.sqrt(n * np.pi * 0.0055**2 / 0.85)
+    state = dense_random_state(n, 1.3 * L, L / 1.3, 4, p)
+    nl = neighbours.NeighbourList(0.3 * p["r_min"], state.r.max())
+    nl.rebuild(state)
+    assert nl.pair_start[-1] > n
+    pairs_cells = set()
+    for i in range(n):
+        for q in range(nl.pair_start[i], nl.pair_start[i + 1]):
+            a, b = state.ids[i], state.ids[nl.pair_j[q]]
+            pairs_cells.add((min(a, b), max(a, b)))
+    start, js, _, _ = neighbours.build_all_pairs(state.x, state.y, state.r, state.Lx, state.Ly, nl.skin)
+    pairs_all = {(min(state.ids[i], state.ids[j]), max(state.ids[i], state.ids[j]))
+                 for i in range(n) for j in js[start[i]:start[i + 1]]}
+    assert pairs_cells == pairs_all
+
+
+def test_rebuild_criterion_is_conservative():
+    """No contact is ever missed: compare contacts of the list with brute force at every step."""
+    p = engine_params(**{"gamma_b": 0.0, "n_particles": 200, "prepare.packing_fraction": 0.5})
+    state = random_state(p, seed=5)
+    L = state.Lx
+    rng = np.random.default_rng(1)
+    state.vx[:], state.vy[:] = rng.normal(0, 0.5, (2, state.n))
+    sim = Simulation(state, p)
+    path = box.protocol_path("isotropic", 0.15, 0.01)
+    t = np.arange(401) * (0.01 / 400)
+    Lx, Ly = path.box_lengths(L, L, t)
+    for step in range(400):
+        sim.follow_path(Lx[step:step + 2], Ly[step:step + 2])
+        sim.evaluate_forces()
+        fx, _ = sim_forces_in_label_order(sim)
+        reference = state_in_label_order(sim.state, p)
+        bx, _ = brute_force_forces(reference, p["k"], p["gamma_p"], sim.box[2] / sim.box[0], sim.box[3] / sim.box[1])
+        np.testing.assert_allclose(fx, bx, rtol=0, atol=1e-9 * max(np.abs(bx).max(), 1e-3))
+    assert sim.neighbours.n_builds > 3
+    assert sim.measure()["n_contacts"] > 50
