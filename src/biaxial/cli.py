@@ -16,7 +16,7 @@ from collections.abc import Sequence
 from biaxial import __version__
 from biaxial.errors import BiaxialError
 
-COMMANDS = ("prepare", "run", "gather", "fit", "predict", "figures", "db", "bench")
+COMMANDS = ("prepare", "run", "gather", "fit", "predict", "figures", "db", "bench", "tables")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -44,7 +44,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         args.handler(args)
     except BiaxialError as exc:
-        print(f"biaxial {args.command}: error: {exc}", file=sys.stderr)
+        message = " ".join(str(exc).split())  # one line, whatever the cause's own formatting
+        print(f"biaxial {args.command}: error: {message}", file=sys.stderr)
         return exc.exit_code
     except KeyboardInterrupt:
         print(f"biaxial {args.command}: interrupted, nothing written", file=sys.stderr)
