@@ -50,19 +50,25 @@ def unit_of(key: str) -> str:
 
 
 def format_value(value: Any) -> str:
-    """Numbers to 4 significant digits, NaN/None as an em dash, others as text."""
+    """Numbers to 5 significant digits (integers in full), NaN/None as an em dash."""
     if value is None or (isinstance(value, float) and math.isnan(value)):
         return "—"
     if isinstance(value, bool) or not isinstance(value, int | float):
         return str(value)
-    return f"{value:.4g}"
+    if float(value).is_integer() and abs(value) < 1e9:
+        return str(int(value))
+    return f"{value:.5g}"
 
 
 def markdown(columns: Sequence[str], rows: Sequence[Row]) -> str:
-    """A GitHub-flavoured Markdown table."""
+    """A GitHub-flavoured Markdown table (pipes inside cells escaped)."""
+
+    def cell(value: Any) -> str:
+        return format_value(value).replace("|", "\\|")
+
     lines = ["| " + " | ".join(columns) + " |", "|" + "---|" * len(columns)]
     for row in rows:
-        lines.append("| " + " | ".join(format_value(row.get(c)) for c in columns) + " |")
+        lines.append("| " + " | ".join(cell(row.get(c)) for c in columns) + " |")
     return "\n".join(lines) + "\n"
 
 

@@ -1,0 +1,108 @@
+"""Tables 1-2 and the sweep table (biaxial.tables, biaxial tables)."""
+
+import copy
+import math
+
+import pytest
+
+from biaxial.fitfile import write_fit
+from biaxial.tables import (
+    PAPER_FIT,
+    csv_text,
+    format_value,
+    markdown,
+    relative_difference,
+    sweep_markdown,
+    sweep_table,
+    table1,
+    table2,
+    unit_of,
+    write_table,
+)
+from cli_runner import run_cli
+from synthetic_ensembles import fit_record
+
+
+@pytest.mark.parametrize(("key", "unit"), [
+    ("k", "N/m"), ("gamma_p", "N s/m"), ("density", "kg/m^2"), ("r_max", "m"),
+    ("isotropic.duration", "s"), ("wall_mass", "kg"), ("n_samples", ""), ("dt_fraction", ""),
+    ("shear.strain", ""),
+])
+def test_unit_of_reads_the_schema_description(key, unit):
+    assert unit_of(key) == unit
+
+
+def test_format_value():
+    assert format_value(5210.0) == "5210"
+    assert format_value(0.0260083) == "0.026008"
+    assert format_value(math.nan) == "—"
+    assert format_value(None) == "—"
+    assert format_value("N/m") == "N/m"
+
+
+def test_markdown_and_csv_render_rows():
+    rows = [{"a": 1.5, "b": "x|y"}, {"a": math.nan, "b": "z"}]
+    text = markdown(["a", "b"], rows).splitlines()
+    assert text == ["| a | b |", "|---|---|", "| 1.5 | x\\|y |", "| — | z |"]
+    assert csv_text(["a", "b"], rows).splitlines() == ["a,b", "1.5,x|y", ",z"]
+
+
+def test_write_table_writes_markdown_and_csv(tmp_path):
+    md, csv = write_table(["a"], [{"a": 2}], tmp_path / "t.md", title="Title")
+    assert md.read_text().startswith("Title\n\n| a |")
+    assert csv.read_text() == "a\n2\n"
+
+
+def test_table1_lists_parameters_with_units_and_paper_values():
+    rows = {row["parameter"]: row for row in table1({"k": 5000.0, "shear.strain": 0.2})}
+    assert rows["k"]["unit"] == "N/m" and rows["k"]["paper"] == 10000.0
+    assert rows["shear.strain"]["paper"] is None
+    assert "stiffness" in rows["k"]["description"]
+
+
+def test_relative_difference_is_by_magnitude():
+    assert relative_difference(-2.0, 1.0) == pytest.approx(1.0)
+    assert math.isnan(relative_difference(1.0, 0.0))
+
+
+def test_table2_compares_with_the_paper():
+    record = fit_record()
+    record["parameters"]["B"]["value"] = 2.0 * PAPER_FIT["B"]
+    rows = {row["parameter"]: row for row in table2(record)}
+    assert rows["B"]["relative_difference"] == pytest.approx(1.0)
+    assert math.isnan(rows["A0"]["relative_difference"])
+    assert rows["s_max"]["paper"] == 0.08
+
+
+def sweep_points():
+    points = []
+    for k, two_b in ((20000.0, 20000.0), (5000.0, 5000.0), (10000.0, 10000.0)):
+        record = copy.deepcopy(fit_record())
+        record["settings"]["run_parameters"]["k"] = k
+        record["parameters"]["B"]["value"] = two_b / 2.0
+        points.append((f"k{int(k)}", record))
+    return points
+
+
+def test_sweep_table_lists_the_varied_parameters_sorted():
+    columns, rows = sweep_table(sweep_points())
+    assert columns[:3] == ["point", "k", "n_realizations"]
+    assert "p0" not in columns and "B_ci_low" in columns
+    assert [row["k"] for row in rows] == [5000.0, 10000.0, 20000.0]
+    assert [row["B"] for row in rows] == [2500.0, 5000.0, 10000.0]
+    text = sweep_markdown(columns, rows)
+    assert "| k5000 | 5000 | 8 | 2500 [" in text
+    assert "B_ci_low" not in text
+
+
+def test_tables_command_writes_the_sweep(tmp_path, capsys, monkeypatch):
+    paths = []
+    for label, record in sweep_points():
+        path = tmp_path / label / "fit.json"
+        write_fit(record, path)
+        paths.append(str(path))
+    out = tmp_path / "sweep.md"
+    assert run_cli(monkeypatch, ["tables", "--fits", *paths, "--out", str(out)]) == 0
+    assert "varied: k" in capsys.readouterr().out
+    assert out.read_text().count("\n| k") == 3
+    assert out.with_suffix(".csv").read_text().startswith("point,k,n_realizations,B,")
