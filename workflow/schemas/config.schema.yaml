@@ -28,6 +28,22 @@ properties:
     minProperties: 1
     propertyNames: {pattern: "^[A-Za-z][A-Za-z0-9_-]*$"}
     additionalProperties: {$ref: "#/$defs/study"}
+  fit:
+    description: "options of `biaxial fit` (see `biaxial fit --help`); omitted ones keep their defaults"
+    type: object
+    additionalProperties: false
+    properties:
+      bulk_window:
+        type: array
+        items: {type: number, minimum: 0, maximum: 1}
+        minItems: 2
+        maxItems: 2
+      shear_window: {type: number, exclusiveMinimum: 0}
+      shear_slope_degree: {enum: [1, 2]}
+      plateau_fraction: {type: number, exclusiveMinimum: 0, maximum: 1}
+      plateau_tolerance: {type: number, exclusiveMinimum: 0}
+      n_bootstrap: {type: integer, minimum: 1}
+      bootstrap_seed: {type: integer, minimum: 0}
 $defs:
   value:
     type: [number, integer]
