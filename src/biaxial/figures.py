@@ -28,6 +28,7 @@ EPS_V = r"volumetric strain $\varepsilon_v$"
 GAMMA = r"deviatoric strain $\gamma$"
 FIT_LINE = {"color": "m", "linestyle": "--", "linewidth": 1.0}
 MODEL_LINE = {"color": "tab:green", "linewidth": 1.2}
+LEGEND = {"loc": "best", "framealpha": 0.8, "edgecolor": "none", "borderaxespad": 0.3}
 FIGURE_NAMES = ("fig3_isotropic", "fig4_shear", "fig5_shear_zoom", "fig6_anisotropy",
                 "fig7_model")
 
@@ -76,7 +77,7 @@ def figure3(isotropic: Any, fit_record: Mapping[str, Any]) -> Figure:
     top.set_ylabel(SIGMA_V)
     bottom.set_ylabel(TAU)
     bottom.set_xlabel(EPS_V)
-    top.legend(loc="upper left", frameon=False)
+    top.legend(**LEGEND)
     return figure
 
 
@@ -113,7 +114,7 @@ def figure4(shear: Any, fit_record: Mapping[str, Any]) -> Figure:
     bottom.plot(shear["gamma"].values[in_range], level * sigma_mean[in_range], color="m",
                 linestyle=":", linewidth=1.0, label=rf"$s_{{max}}\sigma_v$, $s_{{max}}$ = "
                 f"{abs(level):.3f}")
-    bottom.legend(loc="lower right", frameon=False)
+    bottom.legend(**LEGEND)
     return figure
 
 
@@ -133,8 +134,8 @@ def figure5(shear: Any, fit_record: Mapping[str, Any], zoom: float | None = None
         ax.axvline(window * np.sign(gamma[-1]), color="0.6", linewidth=0.5, linestyle=":")
     bottom.annotate("fit window", (window * np.sign(gamma[-1]), 0.05), xycoords=("data",
                     "axes fraction"), fontsize=6, color="0.4", ha="left")
-    top.legend(loc="upper left", frameon=False)
-    bottom.legend(loc="upper left", frameon=False)
+    top.legend(**LEGEND)
+    bottom.legend(**LEGEND)
     return figure
 
 
@@ -158,7 +159,7 @@ def figure6(shear: Any, fit_record: Mapping[str, Any]) -> Figure:
             label=rf"initial slope {direction * slope:.2f}, saturation {direction * a_max:.4f}")
     ax.set_xlabel(GAMMA)
     ax.set_ylabel(r"anisotropy $A/2B$")
-    ax.legend(loc="lower right" if direction > 0 else "upper right", frameon=False)
+    ax.legend(**LEGEND)
     return figure
 
 
@@ -172,7 +173,7 @@ def figure7(shear: Any, fit_record: Mapping[str, Any], prediction: Any) -> Figur
                  linestyle=style, label=label)
         bottom.plot(gamma, prediction["shear_tau"].sel(phi=phi).values, **MODEL_LINE,
                     linestyle=style, label=label)
-    bottom.legend(loc="lower right", frameon=False)
+    bottom.legend(**LEGEND)
     return figure
 
 
