@@ -122,3 +122,17 @@ def test_too_many_samples_for_the_steps_is_a_parameter_error(small_packing, smal
     p.update({"shear.duration": 1e-4, "n_samples": 50})
     with pytest.raises(ParameterError, match="n_samples"):
         run_protocol(copy_state(small_packing.state, p), p, "shear")
+
+
+def test_a_violent_ramp_is_flagged_as_not_quasi_static(small_packing, small_params):
+    p = dict(small_params)
+    p.update({"shear.strain": 0.05, "shear.duration": 0.02, "n_samples": 11})
+    fast, _ = run_protocol(copy_state(small_packing.state, p), p, "shear")
+    assert fast.attrs["peak_inertial_number"] > 1e-3
+    assert "not quasi-static" in fast.attrs["quasi_static_warning"]
+    assert "peak inertial number" in fast.attrs["quasi_static_warning"]
+    p.update({"shear.strain": 0.005, "shear.duration": 0.2})
+    slow, _ = run_protocol(copy_state(small_packing.state, p), p, "shear")
+    assert slow.attrs["peak_inertial_number"] < 1e-3
+    assert slow.attrs["quasi_static_warning"] == ""
+    assert slow.attrs["max_kinetic_to_elastic"] < fast.attrs["max_kinetic_to_elastic"]

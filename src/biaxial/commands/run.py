@@ -32,6 +32,10 @@ def main(args: argparse.Namespace) -> None:
     ds.attrs.update({**p, "seed": int(packing_attrs.get("seed", -1)), **provenance(),
                      "packing": args.packing.name})
     write_netcdf(ds, args.out)
+    if ds.attrs["quasi_static_warning"]:
+        import sys
+
+        print(f"biaxial run: warning: {ds.attrs['quasi_static_warning']}", file=sys.stderr)
     driving = "eps_v" if args.protocol == "isotropic" else "gamma"
     print(f"{args.protocol}: {driving} 0 -> {float(ds[driving][-1]):.4g} in {ds.attrs['n_steps']} steps, "
           f"{ds.attrs['wall_seconds']:.1f} s wall ({ds.attrs['ns_per_particle_step']:.1f} ns per particle-step); "

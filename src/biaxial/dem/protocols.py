@@ -19,6 +19,9 @@ from biaxial.dem.state import State, random_state
 from biaxial.errors import ParameterError, SimulationError
 
 CONSECUTIVE_CHECKS = 2  # the stop criteria must hold at this many successive checks
+# Beyond these a ramp is flagged as not quasi-static (attribute ``quasi_static_warning``):
+QUASI_STATIC_INERTIAL_NUMBER = 1e-3  # peak I = rate d_mean sqrt(density/p0)
+QUASI_STATIC_KINETIC_RATIO = 1e-2  # median over the samples of kinetic / elastic energy
 
 
 @dataclass
@@ -144,6 +147,8 @@ def run_protocol(state: State, p: dict[str, Any], protocol: str) -> tuple[Any, S
     }
     ds = xr.Dataset(data_vars, coords=coords)
     n_particle_steps = schedule.n_steps * state.n
+    peak_inertial = parameters.inertial_number(path.eps_xx.peak_rate, p)
+    kinetic_ratio = columns["kinetic_energy"] / np.maximum(columns["elastic_energy"], 1e-300)
     ds.attrs.update({
         "protocol": protocol,
         "dt": schedule.dt,
@@ -151,6 +156,21 @@ def run_protocol(state: State, p: dict[str, Any], protocol: str) -> tuple[Any, S
         "n_neighbour_builds": sim.neighbours.n_builds,
         "wall_seconds": wall_seconds,
         "ns_per_particle_step": wall_seconds * 1e9 / n_particle_steps,
-        "peak_inertial_number": parameters.inertial_number(path.eps_xx.peak_rate, p),
+        "peak_inertial_number": peak_inertial,
+        "max_kinetic_to_elastic": float(kinetic_ratio.max()),
+        "median_kinetic_to_elastic": float(np.median(kinetic_ratio)),
+        "quasi_static_warning": quasi_static_warning(peak_inertial, float(np.median(kinetic_ratio))),
     })
     return ds, sim
+
+
+def quasi_static_warning(peak_inertial: float, median_kinetic_ratio: float) -> str:
+    """Empty when the ramp is quasi-static, else a message naming what is exceeded."""
+    reasons = []
+    if peak_inertial > QUASI_STATIC_INERTIAL_NUMBER:
+        reasons.append(f"peak inertial number {peak_inertial:.3g} > {QUASI_STATIC_INERTIAL_NUMBER:g}")
+    if median_kinetic_ratio > QUASI_STATIC_KINETIC_RATIO:
+        reasons.append(f"median kinetic/elastic energy {median_kinetic_ratio:.3g} > {QUASI_STATIC_KINETIC_RATIO:g}")
+    if not reasons:
+        return ""
+    return "not quasi-static: " + "; ".join(reasons) + " (lengthen the ramp duration)"
