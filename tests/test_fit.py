@@ -14,6 +14,7 @@ from biaxial.fit import (
     Realizations,
     anisotropy_evolution,
     bulk_modulus,
+    estimate,
     fit_ensembles,
     initial_shear_slope,
     stress_ratio_plateau,
@@ -79,6 +80,18 @@ def test_single_realization_has_no_interval_and_says_so():
         assert math.isnan(entry["ci_low"]) and math.isnan(entry["ci_high"])
         assert math.isnan(entry["spread"])
     assert any("single realization" in note for note in record["settings"]["notes"])
+
+
+def test_failed_parameter_leaves_the_others_when_not_strict():
+    data = Realizations(model_ensemble("isotropic", n_realizations=2),
+                        model_ensemble("shear", n_realizations=2, strain=0.004, seed=1))
+    curves = data.everything()
+    with pytest.raises(FitError, match="^s_max"):
+        estimate(curves, FAST)
+    tolerant = estimate(curves, FAST, strict=False)
+    assert math.isnan(tolerant["s_max"]) and math.isnan(tolerant["beta_A"])
+    assert tolerant["B"] == pytest.approx(TRUTH["B"], rel=1e-3)
+    assert tolerant["G"] == pytest.approx(TRUTH["G"], rel=0.1)
 
 
 def test_bulk_modulus_is_half_the_slope():

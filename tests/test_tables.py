@@ -17,6 +17,7 @@ from biaxial.tables import (
     table1,
     table2,
     unit_of,
+    window_table,
     write_table,
 )
 from cli_runner import run_cli
@@ -48,9 +49,22 @@ def test_markdown_and_csv_render_rows():
 
 
 def test_write_table_writes_markdown_and_csv(tmp_path):
-    md, csv = write_table(["a"], [{"a": 2}], tmp_path / "t.md", title="Title")
-    assert md.read_text().startswith("Title\n\n| a |")
+    md, csv = write_table(["a"], [{"a": 2}], tmp_path / "t.md", title="Title", appendix="More")
+    assert md.read_text() == "Title\n\n| a |\n|---|\n| 2 |\n\nMore"
     assert csv.read_text() == "a\n2\n"
+
+
+def test_window_table_lists_each_window():
+    record = fit_record()
+    record["window_dependence"] = [
+        {"parameter": "G", "method": "line", "window": [0.0, 0.001], "n_points": 9,
+         "value": 580.0},
+        {"parameter": "G", "method": "line", "window": [0.0, 0.0001], "n_points": 2,
+         "value": math.nan, "note": "G: only 2 samples"},
+    ]
+    lines = window_table(record).splitlines()
+    assert lines[-2] == "| G | line | [0, 0.001] | 9 | 580 |  |"
+    assert lines[-1] == "| G | line | [0, 0.0001] | 2 | — | G: only 2 samples |"
 
 
 def test_table1_lists_parameters_with_units_and_paper_values():

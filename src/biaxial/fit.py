@@ -162,16 +162,32 @@ def anisotropy_evolution(gamma: np.ndarray, anisotropy: np.ndarray, min_beta_gam
     return float(a0), float(a_max), float(beta)
 
 
-def estimate(curves: Curves, settings: FitSettings) -> dict[str, float]:
-    """All model parameters (keys of ``PARAMETERS``) from one set of curves."""
-    bulk = bulk_modulus(curves.eps_v, curves.sigma_v_iso, settings.bulk_window, settings.min_points)
-    slope = initial_shear_slope(curves.gamma, curves.tau_shear, settings.shear_window,
-                                settings.shear_slope_degree, settings.min_points)
-    s_max = stress_ratio_plateau(curves.gamma, curves.tau_shear, curves.sigma_v_shear,
-                                 settings.plateau_fraction, settings.plateau_tolerance,
-                                 settings.min_points)
-    a0, a_max, beta = anisotropy_evolution(curves.gamma, curves.anisotropy,
-                                           settings.min_beta_gamma, settings.min_points)
+def estimate(curves: Curves, settings: FitSettings, strict: bool = True) -> dict[str, float]:
+    """All model parameters (keys of ``PARAMETERS``) from one set of curves.
+
+    With ``strict`` a parameter that cannot be identified raises :class:`FitError`; otherwise
+    it (and what derives from it) is NaN and the others are still estimated.
+    """
+
+    def attempt(function: Callable[[], Any], size: int = 1) -> Any:
+        try:
+            return function()
+        except FitError:
+            if strict:
+                raise
+            return math.nan if size == 1 else (math.nan,) * size
+
+    bulk = attempt(lambda: bulk_modulus(curves.eps_v, curves.sigma_v_iso, settings.bulk_window,
+                                        settings.min_points))
+    slope = attempt(lambda: initial_shear_slope(curves.gamma, curves.tau_shear,
+                                                settings.shear_window,
+                                                settings.shear_slope_degree, settings.min_points))
+    s_max = attempt(lambda: stress_ratio_plateau(curves.gamma, curves.tau_shear,
+                                                 curves.sigma_v_shear, settings.plateau_fraction,
+                                                 settings.plateau_tolerance, settings.min_points))
+    a0, a_max, beta = attempt(lambda: anisotropy_evolution(curves.gamma, curves.anisotropy,
+                                                           settings.min_beta_gamma,
+                                                           settings.min_points), size=3)
     return {"B": bulk, "G": slope / (2.0 * S0), "s_max": s_max, "A0": a0 * 2.0 * bulk,
             "A_max": a_max * 2.0 * bulk, "beta_A": beta, "A_max_over_2B": a_max}
 
@@ -209,22 +225,14 @@ class Realizations:
         return self.mean(np.arange(self.n_isotropic), np.arange(self.n_shear))
 
 
-def _collect(curve_sets: list[Curves], settings: FitSettings) -> tuple[np.ndarray, int]:
-    """Estimates for each set (rows; NaN where a fit failed) and the number of failures."""
-    values = np.full((len(curve_sets), len(PARAMETERS)), np.nan)
-    failures = 0
-    for row, curves in enumerate(curve_sets):
-        try:
-            estimates = estimate(curves, settings)
-        except FitError:
-            failures += 1
-            continue
-        values[row] = [estimates[name] for name in PARAMETERS]
-    return values, failures
+def _collect(curve_sets: list[Curves], settings: FitSettings) -> np.ndarray:
+    """Estimates for each set (rows, columns ``PARAMETERS``; NaN where a parameter failed)."""
+    return np.array([[estimate(curves, settings, strict=False)[name] for name in PARAMETERS]
+                     for curves in curve_sets])
 
 
-def bootstrap(data: Realizations, settings: FitSettings) -> tuple[np.ndarray, int]:
-    """Estimates for ``n_bootstrap`` resamples of the realizations (rows), and failures."""
+def bootstrap(data: Realizations, settings: FitSettings) -> np.ndarray:
+    """Estimates for ``n_bootstrap`` resamples of the realizations (rows; NaN: failed)."""
     rng = np.random.default_rng(settings.bootstrap_seed)
     curve_sets = []
     for _ in range(settings.n_bootstrap):
@@ -234,8 +242,8 @@ def bootstrap(data: Realizations, settings: FitSettings) -> tuple[np.ndarray, in
     return _collect(curve_sets, settings)
 
 
-def per_realization(data: Realizations, settings: FitSettings) -> tuple[np.ndarray, int]:
-    """Estimates from single realizations (isotropic i with shear i), and failures."""
+def per_realization(data: Realizations, settings: FitSettings) -> np.ndarray:
+    """Estimates from single realizations, isotropic i with shear i (rows; NaN: failed)."""
     count = min(data.n_isotropic, data.n_shear)
     return _collect([data.mean(np.array([i]), np.array([i])) for i in range(count)], settings)
 
@@ -309,6 +317,32 @@ def run_parameters(isotropic: Any, shear: Any) -> dict[str, Any]:
     return found
 
 
+def _failures(values: np.ndarray, notes: list[str], what: str, used_for: str) -> dict[str, int]:
+    """Count NaN estimates per parameter; add a note for each parameter that had some."""
+    counts = {name: int(np.sum(~np.isfinite(values[:, i]))) for i, name in enumerate(PARAMETERS)}
+    for name, count in counts.items():
+        if count:
+            notes.append(f"{name}: {count} of {len(values)} {what} could not be fitted; "
+                         f"the {used_for} uses the others")
+    return counts
+
+
+def _nan_percentiles(values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """2.5 and 97.5 percentiles per column over finite entries (NaN if none)."""
+    low, high = np.full(values.shape[1], np.nan), np.full(values.shape[1], np.nan)
+    for column in range(values.shape[1]):
+        finite = values[np.isfinite(values[:, column]), column]
+        if finite.size:
+            low[column], high[column] = np.percentile(finite, [2.5, 97.5])
+    return low, high
+
+
+def _nan_std(values: np.ndarray) -> np.ndarray:
+    """Sample standard deviation per column over finite entries (NaN if fewer than two)."""
+    return np.array([np.std(c[np.isfinite(c)], ddof=1) if np.sum(np.isfinite(c)) > 1
+                     else np.nan for c in values.T])
+
+
 def fit_ensembles(isotropic: Any, shear: Any, settings: FitSettings | None = None
                   ) -> dict[str, Any]:
     """The fit record (the layout of fit.json) for an isotropic and a shear ensemble Dataset.
@@ -321,26 +355,19 @@ def fit_ensembles(isotropic: Any, shear: Any, settings: FitSettings | None = Non
     best = estimate(curves, settings)
     notes = []
     n_realizations = min(data.n_isotropic, data.n_shear)
+    nan = np.full(len(PARAMETERS), np.nan)
+    low = high = spread = nan
+    bootstrap_failures: dict[str, int] = {}
     if max(data.n_isotropic, data.n_shear) > 1:
-        boot, boot_failures = bootstrap(data, settings)
-        low, high = np.nanpercentile(boot, [2.5, 97.5], axis=0) if boot_failures < len(
-            boot) else np.full((2, len(PARAMETERS)), np.nan)
-        if boot_failures:
-            notes.append(f"{boot_failures} of {settings.n_bootstrap} bootstrap resamples "
-                         "could not be fitted; the interval uses the others")
+        resampled = bootstrap(data, settings)
+        bootstrap_failures = _failures(resampled, notes, "bootstrap resamples", "interval")
+        low, high = _nan_percentiles(resampled)
     else:
-        low = high = np.full(len(PARAMETERS), np.nan)
-        boot_failures = 0
         notes.append("single realization: no bootstrap interval and no spread (NaN)")
     if n_realizations > 1:
-        singles, single_failures = per_realization(data, settings)
-        spread = (np.nanstd(singles, axis=0, ddof=1) if n_realizations - single_failures > 1
-                  else np.full(len(PARAMETERS), np.nan))
-        if single_failures:
-            notes.append(f"{single_failures} of {n_realizations} single realizations could not "
-                         "be fitted; the spread uses the others")
-    else:
-        spread = np.full(len(PARAMETERS), np.nan)
+        singles = per_realization(data, settings)
+        _failures(singles, notes, "single realizations", "spread")
+        spread = _nan_std(singles)
     eps_end = float(curves.eps_v[-1])
     gamma_max = float(np.abs(curves.gamma).max())
     record_settings = {
@@ -352,7 +379,7 @@ def fit_ensembles(isotropic: Any, shear: Any, settings: FitSettings | None = Non
         "n_realizations_isotropic": data.n_isotropic,
         "n_realizations_shear": data.n_shear,
         "paired_realizations": data.paired,
-        "bootstrap_failures": boot_failures,
+        "bootstrap_failures": bootstrap_failures,
         "confidence_level": 0.95,
         "notes": notes,
         "run_parameters": run_parameters(isotropic, shear),

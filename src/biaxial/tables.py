@@ -85,11 +85,13 @@ def csv_text(columns: Sequence[str], rows: Sequence[Row]) -> str:
 
 
 def write_table(columns: Sequence[str], rows: Sequence[Row], path_md: str | Path,
-                title: str = "") -> tuple[Path, Path]:
-    """Write ``path_md`` (Markdown, with an optional title line) and the .csv beside it."""
+                title: str = "", appendix: str = "") -> tuple[Path, Path]:
+    """Write ``path_md`` (Markdown: optional title line, the table, optional appendix text)
+    and the .csv beside it (the table only)."""
     path_md = Path(path_md)
     heading = f"{title}\n\n" if title else ""
-    write_text(heading + markdown(columns, rows), path_md)
+    tail = f"\n{appendix}" if appendix else ""
+    write_text(heading + markdown(columns, rows) + tail, path_md)
     path_csv = path_md.with_suffix(".csv")
     write_text(csv_text(columns, rows), path_csv)
     return path_md, path_csv
@@ -126,6 +128,17 @@ def table2(fit_record: Mapping[str, Any]) -> list[dict[str, Any]]:
             "description": PAPER_FIT_DESCRIPTION.get(name, ""),
         })
     return rows
+
+
+WINDOW_COLUMNS = ("parameter", "method", "window", "n_points", "value", "note")
+
+
+def window_table(fit_record: Mapping[str, Any]) -> str:
+    """Markdown: how B, G and s_max depend on the fit window (``window_dependence``)."""
+    rows = [{**row, "window": "[" + ", ".join(format_value(x) for x in row["window"]) + "]",
+             "note": row.get("note", "")} for row in fit_record["window_dependence"]]
+    return ("How the estimates depend on the fit window (eps_v for B, |gamma| for G and s_max):"
+            "\n\n" + markdown(WINDOW_COLUMNS, rows))
 
 
 def sweep_table(points: Sequence[tuple[str, Mapping[str, Any]]]

@@ -29,7 +29,14 @@ def main(args: argparse.Namespace) -> None:
     from biaxial.fit import run_parameters
     from biaxial.fitfile import read_fit
     from biaxial.inputs import load_ensemble
-    from biaxial.tables import TABLE1_COLUMNS, TABLE2_COLUMNS, table1, table2, write_table
+    from biaxial.tables import (
+        TABLE1_COLUMNS,
+        TABLE2_COLUMNS,
+        table1,
+        table2,
+        window_table,
+        write_table,
+    )
 
     ensembles = {"isotropic": load_ensemble(args.isotropic, "isotropic"),
                  "shear": load_ensemble(args.shear, "shear")}
@@ -42,5 +49,5 @@ def main(args: argparse.Namespace) -> None:
     paths += write_table(TABLE2_COLUMNS, table2(record), args.outdir / "table2.md",
                          title=f"Table 2: model parameters (S0 = {record['S0']}; 95 % bootstrap "
                          f"intervals over {record['n_realizations']} realizations; paper values "
-                         "by magnitude)")
+                         "by magnitude)", appendix=window_table(record))
     print(f"biaxial figures: {len(paths)} files in {args.outdir} (Figs. 3-7, Tables 1-2)")
