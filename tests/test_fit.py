@@ -181,13 +181,17 @@ def test_window_dependence_includes_the_default_windows():
 def test_fit_command_writes_json_and_csv(tmp_path, capsys, monkeypatch):
     iso, shear = write_pair(tmp_path, n_realizations=1)
     out = tmp_path / "point" / "fit.json"
-    code = run_cli(monkeypatch, ["fit", "--isotropic", str(iso), "--shear", str(shear), "--out", str(out),
-                     "--n-bootstrap", "5"])
+    code = run_cli(monkeypatch, ["fit", "--isotropic", str(iso), "--shear", str(shear),
+                                 "--out", str(out), "--n-bootstrap", "5",
+                                 "--shear-window", "0.003", "--bulk-window", "0", "0.5"])
     assert code == 0
     assert "biaxial fit:" in capsys.readouterr().out
     record = json.loads(out.read_text())
     assert set(record) == {"n_realizations", "S0", "settings", "parameters", "window_dependence"}
     assert set(record["parameters"]) == set(PARAMETERS)
+    assert record["settings"]["shear_window"] == 0.003
+    assert record["settings"]["bulk_window_eps_v"] == pytest.approx([0.0, 0.005])
+    assert record["settings"]["inputs"] == {"isotropic": "iso.nc", "shear": "shear.nc"}
     for entry in record["parameters"].values():
         assert set(entry) == {"value", "ci_low", "ci_high", "spread", "unit", "method"}
         assert entry["ci_low"] is None  # NaN written as null
