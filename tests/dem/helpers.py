@@ -6,7 +6,7 @@ import numpy as np
 
 from biaxial import params
 from biaxial.dem.simulation import Simulation
-from biaxial.dem.state import make_state
+from biaxial.dem.state import make_state, random_state
 
 
 def engine_params(**overrides) -> dict:
@@ -40,17 +40,29 @@ def constant_box_steps(sim: Simulation, n_steps: int) -> None:
     sim.follow_path(np.full(n_steps + 1, sim.box[0]), np.full(n_steps + 1, sim.box[1]))
 
 
-def brute_force_forces(state, k, gamma_p, rate_x=0.0, rate_y=0.0):
-    """O(N^2) contact forces with the minimum image, written independently with numpy."""
-    x, y, vx, vy, r = state.x, state.y, state.vx, state.vy, state.r
-    Lx, Ly = state.Lx, state.Ly
-    lx = x[None, :] - x[:, None]
-    ly = y[None, :] - y[:, None]
-    lx -= Lx * np.round(lx / Lx)
-    ly -= Ly * np.round(ly / Ly)
+def all_pairs(state):
+    """Minimum-image branch vectors l[i, j] = x_j - x_i, distances (inf on the diagonal), overlaps."""
+    lx = state.x[None, :] - state.x[:, None]
+    ly = state.y[None, :] - state.y[:, None]
+    lx -= state.Lx * np.round(lx / state.Lx)
+    ly -= state.Ly * np.round(ly / state.Ly)
     d = np.hypot(lx, ly)
     np.fill_diagonal(d, np.inf)
-    overlap = r[:, None] + r[None, :] - d
+    return lx, ly, d, state.r[:, None] + state.r[None, :] - d
+
+
+def moving_random_state(p, seed, velocity):
+    """A random non-overlapping state (``prepare.packing_fraction``) with Gaussian velocities."""
+    state = random_state(p, seed)
+    rng = np.random.default_rng(seed)
+    state.vx[:], state.vy[:] = rng.normal(0, velocity, (2, state.n))
+    return state
+
+
+def brute_force_forces(state, k, gamma_p, rate_x=0.0, rate_y=0.0):
+    """O(N^2) contact forces with the minimum image, written independently with numpy."""
+    vx, vy = state.vx, state.vy
+    lx, ly, d, overlap = all_pairs(state)
     touching = overlap > 0
     nx = np.where(touching, lx / d, 0.0)
     ny = np.where(touching, ly / d, 0.0)

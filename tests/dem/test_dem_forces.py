@@ -2,11 +2,11 @@
 
 import numpy as np
 import pytest
-from helpers import brute_force_forces, dense_random_state, engine_params
+from helpers import brute_force_forces, dense_random_state, engine_params, moving_random_state
 
 from biaxial.dem import box, neighbours
 from biaxial.dem.simulation import Simulation
-from biaxial.dem.state import make_state, random_state
+from biaxial.dem.state import make_state
 
 
 def sim_forces_in_label_order(sim):
@@ -41,10 +41,8 @@ def test_forces_equal_brute_force_with_edges_and_corners(aspect, seed):
 def test_forces_equal_brute_force_after_large_deformation():
     """Pure shear to gamma ~ 0.8 (aspect ratio e^1.6 ~ 5) with list rebuilds on the way."""
     p = engine_params(**{"gamma_b": 0.0, "n_particles": 600, "prepare.packing_fraction": 0.5})
-    state = random_state(p, seed=3)
+    state = moving_random_state(p, 3, velocity=0.3)
     L = state.Lx
-    rng = np.random.default_rng(0)
-    state.vx[:], state.vy[:] = rng.normal(0, 0.3, (2, state.n))
     sim = Simulation(state, p)
     path = box.protocol_path("shear", 1.2, 0.05)
     t = np.arange(2001) * (0.05 / 2000)
@@ -86,10 +84,8 @@ def test_cell_list_and_all_pairs_build_the_same_list():
 def test_rebuild_criterion_is_conservative():
     """No contact is ever missed: compare contacts of the list with brute force at every step."""
     p = engine_params(**{"gamma_b": 0.0, "n_particles": 200, "prepare.packing_fraction": 0.5})
-    state = random_state(p, seed=5)
+    state = moving_random_state(p, 5, velocity=0.5)
     L = state.Lx
-    rng = np.random.default_rng(1)
-    state.vx[:], state.vy[:] = rng.normal(0, 0.5, (2, state.n))
     sim = Simulation(state, p)
     path = box.protocol_path("isotropic", 0.15, 0.01)
     t = np.arange(401) * (0.01 / 400)

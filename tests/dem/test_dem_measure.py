@@ -2,7 +2,7 @@
 
 import numpy as np
 import pytest
-from helpers import engine_params
+from helpers import all_pairs, engine_params
 from test_dem_integrator import jammed_ish_state
 
 from biaxial.dem.simulation import Simulation
@@ -34,14 +34,9 @@ def test_stress_equals_an_independent_virial_sum():
     p = engine_params(**{"n_particles": 300, "prepare.packing_fraction": 0.5})
     state = jammed_ish_state(5, p, 0.0)
     m = Simulation(state, p).measure()
-    x, y, r, Lx, Ly = state.x, state.y, state.r, state.Lx, state.Ly
-    lx = x[None, :] - x[:, None]
-    ly = y[None, :] - y[:, None]
-    lx -= Lx * np.round(lx / Lx)
-    ly -= Ly * np.round(ly / Ly)
-    d = np.hypot(lx, ly)
-    np.fill_diagonal(d, np.inf)
-    overlap = np.clip(r[:, None] + r[None, :] - d, 0, None)
+    Lx, Ly = state.Lx, state.Ly
+    lx, ly, d, overlap = all_pairs(state)
+    overlap = np.clip(overlap, 0, None)
     f = p["k"] * overlap / d  # force magnitude over distance; half of each pair counted twice
     sigma = np.array([[np.sum(f * lx * lx), np.sum(f * lx * ly)],
                       [np.sum(f * ly * lx), np.sum(f * ly * ly)]]) / (2 * Lx * Ly)
@@ -90,14 +85,7 @@ def test_triangular_lattice_stiffness_and_stress_are_analytic(rotation):
 
 
 def contact_matrix(state):
-    x, y, r, Lx, Ly = state.x, state.y, state.r, state.Lx, state.Ly
-    lx = x[None, :] - x[:, None]
-    ly = y[None, :] - y[:, None]
-    lx -= Lx * np.round(lx / Lx)
-    ly -= Ly * np.round(ly / Ly)
-    d = np.hypot(lx, ly)
-    np.fill_diagonal(d, np.inf)
-    return d < r[:, None] + r[None, :]
+    return all_pairs(state)[3] > 0
 
 
 def test_rattlers_are_peeled_iteratively(small_packing, small_params):

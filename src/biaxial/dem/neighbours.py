@@ -64,6 +64,16 @@ def cell_order(x, y, Lx, Ly, n_cells_x, n_cells_y):  # pragma: no cover - compil
     return order, cell_start
 
 
+@njit(cache=True, error_model="numpy", inline="always")
+def _periodic_cell(c, n_cells):  # pragma: no cover - compiled
+    """Cell index c wrapped into [0, n_cells) and the image shift (-1, 0 or 1) it implies."""
+    if c < 0:
+        return c + n_cells, -1.0
+    if c >= n_cells:
+        return c - n_cells, 1.0
+    return c, 0.0
+
+
 @njit(cache=True, error_model="numpy")
 def _scan_cells(x, y, r, Lx, Ly, skin, n_cells_x, n_cells_y, cell_start,
                 count_only, pair_start, pair_j, pair_sx, pair_sy):  # pragma: no cover
@@ -81,23 +91,9 @@ def _scan_cells(x, y, r, Lx, Ly, skin, n_cells_x, n_cells_y, cell_start,
                 ri = r[i]
                 slot = 0 if count_only else pair_start[i]
                 for dy in range(-1, 2):
-                    ny = cy + dy
-                    sy = 0.0
-                    if ny < 0:
-                        ny += n_cells_y
-                        sy = -1.0
-                    elif ny >= n_cells_y:
-                        ny -= n_cells_y
-                        sy = 1.0
+                    ny, sy = _periodic_cell(cy + dy, n_cells_y)
                     for dx in range(-1, 2):
-                        nx = cx + dx
-                        sx = 0.0
-                        if nx < 0:
-                            nx += n_cells_x
-                            sx = -1.0
-                        elif nx >= n_cells_x:
-                            nx -= n_cells_x
-                            sx = 1.0
+                        nx, sx = _periodic_cell(cx + dx, n_cells_x)
                         c2 = ny * n_cells_x + nx
                         for j in range(max(cell_start[c2], i + 1), cell_start[c2 + 1]):
                             lx = x[j] + sx * Lx - xi
