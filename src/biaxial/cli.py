@@ -19,7 +19,9 @@ from biaxial.errors import BiaxialError
 COMMANDS = ("prepare", "run", "gather", "fit", "predict", "figures", "db", "bench", "tables")
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(command: str | None = None) -> argparse.ArgumentParser:
+    """The argument parser; only ``command``'s own options are built (``add_arguments`` may
+    import what computing its defaults needs), the other sub-commands carry just their help."""
     parser = argparse.ArgumentParser(
         prog="biaxial",
         description="2D frictionless DEM biaxial box: prepare packings, run isotropic compression "
@@ -33,14 +35,16 @@ def build_parser() -> argparse.ArgumentParser:
             name, help=module.HELP, description=module.HELP,
             formatter_class=argparse.ArgumentDefaultsHelpFormatter,
         )
-        module.add_arguments(sub)
+        if name == command:
+            module.add_arguments(sub)
         sub.set_defaults(handler=module.main)
     return parser
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = build_parser()
-    args = parser.parse_args(argv)
+    argv = list(sys.argv[1:] if argv is None else argv)
+    command = next((arg for arg in argv if not arg.startswith("-")), None)
+    args = build_parser(command).parse_args(argv)
     try:
         args.handler(args)
     except BiaxialError as exc:
