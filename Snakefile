@@ -39,3 +39,6 @@ rule all:
     input:
         DATABASE,
         [figure_outputs(point) for point in POINTS],
+
+
+include: "workflow/rules/accuracy.smk"

@@ -44,6 +44,9 @@ properties:
       plateau_tolerance: {type: number, exclusiveMinimum: 0}
       n_bootstrap: {type: integer, minimum: 1}
       bootstrap_seed: {type: integer, minimum: 0}
+  accuracy:
+    description: "the accuracy study (workflow/rules/accuracy.smk); its keys are checked by biaxial.accuracy.settings"
+    type: object
 $defs:
   value:
     type: [number, integer]
