@@ -1,0 +1,221 @@
+"""Stability map of the time step: where velocity Verlet with eq. 5 stays stable and accurate.
+
+Two systems, each with and without damping, probed over a grid of ``dt_fraction`` (dt in
+units of the contact time t_c of the smallest pair, eq. 6):
+
+- *two discs*: a head-on collision of two smallest discs, compared with the analytic linear
+  spring-dashpot (contact time pi/omega, restitution exp(-eta pi/omega)). "Damped" means the
+  contact damping gamma_p of the parameters; background damping is off for this system (it
+  acts during the free flight, outside the analytic solution).
+- *dense packing*: a jammed packing at p0 compressed isotropically by ``strain`` over
+  ``contact_times`` t_c; its final sigma_v and tau are compared with the run at the smallest
+  dt_fraction of the grid, relative to the stress increment of that run. "Damped" means
+  gamma_p and gamma_b of the parameters, "undamped" both zero.
+
+A probe is unstable when the engine refuses it (:class:`SimulationError`, whose cause is
+kept), or when the motion is amplified instead of damped: for the collision a restitution
+above ``AMPLIFIED_RESTITUTION`` (the contact oscillation grows while the discs touch: omega dt
+beyond the scheme's limit, 2 for undamped velocity Verlet, i.e. dt_fraction > 2/pi), or discs
+that never separate; for the packing a kinetic energy above the elastic energy at the end.
+Between the largest stable and the smallest unstable value of the grid (and likewise for
+accurate), the limit is refined by bisection in log dt_fraction.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import asdict, dataclass
+from typing import Any
+
+import numpy as np
+
+from biaxial import params
+from biaxial.errors import SimulationError
+
+SYSTEMS = ("two discs", "dense packing")
+DAMPING = ("damped", "undamped")
+PROBE_COLUMNS = ("system", "damping", "dt_fraction", "stable", "error", "cause")
+AMPLIFIED_RESTITUTION = 1.1
+AMPLIFIED_KINETIC_TO_ELASTIC = 1.0
+LIMIT_COLUMNS = ("system", "damping", "largest_stable", "smallest_unstable", "largest_accurate",
+                 "smallest_inaccurate", "tolerance", "cause")
+
+
+@dataclass(frozen=True)
+class Probe:
+    """One run at one dt_fraction: stable or not (with the cause), and its relative error."""
+
+    system: str
+    damping: str
+    dt_fraction: float
+    stable: bool
+    error: float  # relative error against the reference, NaN when unstable
+    cause: str  # why it is unstable, or ""
+
+
+def analytic_collision(p: Mapping[str, Any]) -> tuple[float, float]:
+    """(contact time s, restitution) of two smallest discs with stiffness k and damping gamma_p."""
+    m_reduced = params.mass(p["r_min"], p["density"]) / 2.0
+    eta = p["gamma_p"] / (2.0 * m_reduced)
+    omega = math.sqrt(p["k"] / m_reduced - eta**2)
+    return math.pi / omega, math.exp(-eta * math.pi / omega)
+
+
+def collide(p: Mapping[str, Any], speed: float = 0.01) -> tuple[float, float]:
+    """Simulate the head-on collision at the time step of ``p``: (contact time s, restitution).
+
+    Raises SimulationError when the engine refuses a step, or when the discs do not separate
+    within 20 contact times.
+    """
+    from biaxial.dem.simulation import Simulation
+    from biaxial.dem.state import make_state
+
+    r = p["r_min"]
+    box = 40.0 * r
+    gap = 1e-3 * r
+    state = make_state([0.5 * box - r - gap / 2, 0.5 * box + r + gap / 2], [0.5 * box] * 2,
+                       [speed, -speed], [0.0, 0.0], [r, r], box, box, p["density"])
+    sim = Simulation(state, dict(p))
+    t_contact, _ = analytic_collision(p)
+    hold = np.full(2, box)
+    previous_gap, previous_time, start = math.inf, 0.0, None
+    while sim.time < 20.0 * t_contact + gap / speed:
+        sim.follow_path(hold, hold)
+        order = np.argsort(sim.state.ids)
+        x = sim.state.x[order]
+        distance = abs(x[1] - x[0]) - 2.0 * r
+        crossing = previous_time + sim.dt * previous_gap / (previous_gap - distance) \
+            if math.isfinite(previous_gap) else sim.time
+        if start is None and distance < 0.0:
+            start = crossing
+        elif start is not None and distance >= 0.0:
+            v = sim.state.vx[order]
+            return crossing - start, (v[1] - v[0]) / (2.0 * speed)
+        previous_gap, previous_time = distance, sim.time
+    raise SimulationError(f"the two discs did not separate (dt_fraction = {p['dt_fraction']})")
+
+
+def two_disc_probe(p: Mapping[str, Any], dt_fraction: float, damping: str) -> Probe:
+    """The collision at ``dt_fraction``; error = max relative error of contact time and e."""
+    q = params.validate({**p, "dt_fraction": dt_fraction, "gamma_b": 0.0,
+                         "gamma_p": p["gamma_p"] if damping == "damped" else 0.0})
+    exact_time, exact_e = analytic_collision(q)
+    try:
+        duration, restitution = collide(q)
+    except SimulationError as exc:
+        return Probe("two discs", damping, dt_fraction, False, math.nan, str(exc))
+    if not restitution <= AMPLIFIED_RESTITUTION:
+        return Probe("two discs", damping, dt_fraction, False, math.nan,
+                     f"the collision amplifies the motion: restitution {restitution:.4g} > "
+                     f"{AMPLIFIED_RESTITUTION} (dt_fraction = {dt_fraction:.4g})")
+    error = max(abs(duration / exact_time - 1.0), abs(restitution / exact_e - 1.0))
+    return Probe("two discs", damping, dt_fraction, True, error, "")
+
+
+def dense_stress(state: Any, p: Mapping[str, Any], settings: Any
+                 ) -> tuple[float, float, float, float]:
+    """(sigma_v at start, sigma_v at end, tau at end) in N/m of the dense probe ramp, and its
+    final kinetic over elastic energy."""
+    from biaxial.dem.protocols import run_protocol
+
+    t_c = params.time_step({**p, "dt_fraction": 1.0})
+    q = params.validate({**p, "n_samples": 2, "isotropic.strain": settings.strain,
+                         "isotropic.duration": settings.contact_times * t_c})
+    ds, _ = run_protocol(copy.deepcopy(state), q, "isotropic")
+    ratio = float(ds.kinetic_energy[-1]) / max(float(ds.elastic_energy[-1]), 1e-300)
+    return float(ds.sigma_v[0]), float(ds.sigma_v[-1]), float(ds.tau[-1]), ratio
+
+
+def dense_prober(state: Any, p: Mapping[str, Any], settings: Any, damping: str,
+                 reference_fraction: float) -> Callable[[float], Probe]:
+    """A function dt_fraction -> Probe of the dense packing, against ``reference_fraction``."""
+    gammas = ({} if damping == "damped" else {"gamma_p": 0.0, "gamma_b": 0.0})
+    base = {**p, **gammas}
+    start, end, tau, _ = dense_stress(state, {**base, "dt_fraction": reference_fraction},
+                                      settings)
+    increment = abs(end - start)
+
+    def probe(dt_fraction: float) -> Probe:
+        try:
+            _, end_f, tau_f, ratio = dense_stress(state, {**base, "dt_fraction": dt_fraction},
+                                                  settings)
+        except SimulationError as exc:
+            return Probe("dense packing", damping, dt_fraction, False, math.nan, str(exc))
+        if not ratio <= AMPLIFIED_KINETIC_TO_ELASTIC:
+            return Probe("dense packing", damping, dt_fraction, False, math.nan,
+                         f"the packing heats up: kinetic/elastic energy {ratio:.3g} > "
+                         f"{AMPLIFIED_KINETIC_TO_ELASTIC:g} at the end (dt_fraction = {dt_fraction:.4g})")
+        error = max(abs(end_f - end), abs(tau_f - tau)) / increment
+        return Probe("dense packing", damping, dt_fraction, True, error, "")
+
+    return probe
+
+
+def _bisect(probe: Callable[[float], Probe], good: float, bad: float, steps: int,
+            ok: Callable[[Probe], bool], probes: list[Probe]) -> tuple[float, float]:
+    """Narrow [good, bad] (ok at good, not at bad) in log dt_fraction; probes are collected."""
+    for _ in range(steps):
+        middle = math.sqrt(good * bad)
+        result = probe(middle)
+        probes.append(result)
+        good, bad = (middle, bad) if ok(result) else (good, middle)
+    return good, bad
+
+
+def _stable(probe: Probe) -> bool:
+    return probe.stable
+
+
+def limits(probe: Callable[[float], Probe], grid: Sequence[float], tolerance: float,
+           refine_steps: int) -> tuple[dict[str, Any], list[Probe]]:
+    """Scan ``grid`` (ascending), then bisect the stable and the accurate limits.
+
+    Returns the limits row (LIMIT_COLUMNS without system/damping) and every probe made.
+    A limit beyond the grid is NaN on its open side.
+    """
+    probes = [probe(f) for f in grid]
+
+    def accurate(result: Probe) -> bool:
+        return result.stable and result.error <= tolerance
+
+    row: dict[str, Any] = {"tolerance": tolerance, "cause": ""}
+    for name, ok in (("stable", _stable), ("accurate", accurate)):
+        passing = [p.dt_fraction for p in probes[:len(grid)] if ok(p)]
+        failing = [p.dt_fraction for p in probes[:len(grid)] if not ok(p)]
+        good = max((f for f in passing if not failing or f < min(failing)), default=math.nan)
+        bad = min(failing, default=math.nan)
+        if math.isfinite(good) and math.isfinite(bad):
+            good, bad = _bisect(probe, good, bad, refine_steps, ok, probes)
+        largest = "largest_stable" if name == "stable" else "largest_accurate"
+        smallest = "smallest_unstable" if name == "stable" else "smallest_inaccurate"
+        row[largest], row[smallest] = good, bad
+    unstable = [p for p in probes if not p.stable]
+    if unstable:
+        row["cause"] = min(unstable, key=lambda p: p.dt_fraction).cause
+    return row, probes
+
+
+def stability_map(p: Mapping[str, Any], settings: Any) -> tuple[list[dict[str, Any]],
+                                                                 list[dict[str, Any]]]:
+    """Limits (rows of LIMIT_COLUMNS) and all probes (rows of PROBE_COLUMNS) for both systems
+    with and without damping. ``settings`` is a :class:`StabilitySettings`."""
+    from biaxial.dem.protocols import prepare
+
+    grid = sorted(settings.dt_fractions)
+    packing_params = params.validate({**p, "n_particles": settings.n_particles})
+    state = prepare(packing_params, settings.seed).state
+    limit_rows, probe_rows = [], []
+    for system in SYSTEMS:
+        for damping in DAMPING:
+            if system == "two discs":
+                def probe(f: float, d: str = damping) -> Probe:
+                    return two_disc_probe(p, f, d)
+            else:
+                probe = dense_prober(state, packing_params, settings, damping, grid[0])
+            row, probes = limits(probe, grid, settings.tolerance, settings.refine_steps)
+            limit_rows.append({"system": system, "damping": damping, **row})
+            unique = {result.dt_fraction: result for result in probes}
+            probe_rows.extend(asdict(unique[f]) for f in sorted(unique))
+    return limit_rows, probe_rows
