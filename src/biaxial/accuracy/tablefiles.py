@@ -1,0 +1,56 @@
+"""CSV files of the accuracy study: written atomically, read back with their types."""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+from biaxial.errors import InputFileError
+from biaxial.files import write_text
+
+
+def write_rows(rows: Sequence[Mapping[str, Any]], path: str | Path,
+               columns: Sequence[str] | None = None) -> None:
+    """Rows as CSV (columns: ``columns`` or the keys of the first row); NaN as empty."""
+    columns = list(columns or (rows[0].keys() if rows else []))
+    buffer = io.StringIO()
+    writer = csv.DictWriter(buffer, columns, extrasaction="ignore", lineterminator="\n")
+    writer.writeheader()
+    for row in rows:
+        writer.writerow({k: "" if isinstance(v, float) and math.isnan(v) else v
+                         for k, v in row.items()})
+    write_text(buffer.getvalue(), path)
+
+
+def _typed(text: str) -> Any:
+    if text == "":
+        return math.nan
+    if text in ("True", "False"):
+        return text == "True"
+    try:
+        return int(text)
+    except ValueError:
+        pass
+    try:
+        return float(text)
+    except ValueError:
+        return text
+
+
+def read_rows(path: str | Path, required: Sequence[str] = ()) -> list[dict[str, Any]]:
+    """Rows of a CSV written by :func:`write_rows` (numbers, booleans and NaN restored),
+    except text columns (``cause``), which stay text."""
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except OSError as exc:
+        raise InputFileError(f"table {str(path)!r} cannot be read: {exc.strerror}") from None
+    reader = csv.DictReader(io.StringIO(text))
+    missing = [c for c in required if c not in (reader.fieldnames or [])]
+    if missing:
+        raise InputFileError(f"table {str(path)!r} lacks the column {missing[0]!r}")
+    return [{k: (v if k == "cause" else _typed(v)) for k, v in row.items()} for row in reader]
