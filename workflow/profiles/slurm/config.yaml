@@ -3,6 +3,8 @@
 # Adapt `slurm_partition` and the limits below to your cluster (see README, "SLURM").
 executor: slurm
 jobs: 50                      # SLURM jobs (batches) in flight at once
+cores: 2                      # CPUs of one batch: its jobs are stacked in layers of at most this
+                              # many (does not limit the cluster as a whole; `jobs` does)
 rerun-incomplete: true
 show-failed-logs: true
 latency-wait: 30
@@ -25,9 +27,9 @@ set-resources:
   figures: {runtime: 20, mem_mb: 2000}
   database: {runtime: 10, mem_mb: 1000}
 # A seed's prepare and its two runs form one group component; `seeds=2` packs two seeds
-# (6 jobs) into one SLURM job, run 2 at a time inside it. 100 seeds -> 50 submissions
-# instead of 300. Raise the number (and `group-components`' CPUs via --cores / cpus_per_task)
-# on nodes with more cores.
+# (6 jobs) into one SLURM job, run `cores` at a time inside it: 100 seeds -> 50 submissions
+# instead of 300. On bigger nodes raise both numbers, e.g. seeds=8 with cores: 8; a batch
+# asking for more CPUs than a node has pends forever.
 groups:
   - prepare=seeds
   - run=seeds
