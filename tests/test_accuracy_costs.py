@@ -34,4 +34,5 @@ def test_estimate_command_counts_every_point_and_seed(tmp_path, monkeypatch, cap
     out = capsys.readouterr().out
     assert "18 points x 100 realizations" in out  # 1 + 4 + 7 + 4 + 2 (baseline shared)
     hours = float(out.split("about ")[1].split(" CPU hours")[0])
-    assert 100 < hours < 1e5
+    # the slowest ramp alone: 100 x 1000 discs x (7.8 + 78 + 0.5) s / 1.3e-5 s x 100 ns = 18 h
+    assert 18 < hours < 100
