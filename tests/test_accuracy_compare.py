@@ -33,7 +33,7 @@ def test_a_stiffer_point_deviates_in_2B_only():
     reference = ensembles()
     stiffer = ensembles(dataclasses.replace(TRUE_PARAMETERS, B=1.05 * TRUE_PARAMETERS.B), seed=10)
     result = compare.deviation(stiffer, reference, SETTINGS, n_bootstrap=40, seed=1)
-    assert result["status"] == "ok"
+    assert set(result["status"].values()) == {"ok"} and result["cause"] == ""
     delta, low, high = result["deviation"]["2B"]
     assert delta == pytest.approx(0.05, abs=0.005)
     assert low > 0.0 and low <= delta <= high
@@ -54,9 +54,12 @@ def test_short_shear_ramp_is_reported_as_a_failed_fit_with_its_cause():
     short = ensembles(strain=0.02, seed=20)  # beta_A * gamma_max = 1.4 < 3
     short = compare.Ensembles(reference.isotropic, short.shear)
     result = compare.deviation(short, reference, SETTINGS, n_bootstrap=5, seed=1)
-    assert result["status"] == "failed"
     assert "beta_A" in result["cause"] and "too short" in result["cause"]
-    assert result["values"] == {} and result["deviation"] == {}
+    for q in ("beta_A", "A_max_over_2B"):  # no number for what cannot be identified
+        assert result["status"][q] == "failed"
+        assert all(math.isnan(x) for x in result["deviation"][q])
+    assert result["status"]["2B"] == "ok"  # the isotropic ramp is the reference's own
+    assert result["deviation"]["2B"] == (0.0, 0.0, 0.0)
 
 
 def test_statistical_spread_shrinks_as_one_over_sqrt_realizations():

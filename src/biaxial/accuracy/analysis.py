@@ -123,9 +123,10 @@ def analyse(manifest: Mapping[str, Any], points_dir: str | Path) -> StudyResults
                       "reference": pid == knob["reference"]}
             result = compare.deviation(ensembles, reference, settings, n_boot, boot_seed)
             for q in QUANTITIES:
-                delta, low, high = result["deviation"].get(q, (math.nan,) * 3)
+                delta, low, high = result["deviation"][q]
                 results.deviations.append({
-                    **common, "quantity": q, "status": result["status"], "cause": result["cause"],
+                    **common, "quantity": q, "status": result["status"][q],
+                    "cause": result["cause"],
                     "fitted": result["values"].get(q, math.nan), "deviation": delta,
                     "ci_low": low, "ci_high": high,
                     "significant": bool(low > 0 or high < 0) if math.isfinite(low) else False,

@@ -5,7 +5,9 @@ Fitted quantities (relative to the reference): 2B, 2G S0, s_max, A_max/2B, beta_
 interval of a deviation comes from a bootstrap over realizations; when both points hold the
 same seeds the resamples are paired (the same seeds drawn for both), which keeps the
 correlation of points that share packings (e.g. two ramp speeds) out of the interval.
-A point whose fit fails keeps the FitError's cause instead of numbers.
+A quantity that cannot be identified at a point (e.g. beta_A from too short a shear ramp)
+gets no numbers and the point keeps the FitError's cause; the other quantities of the point
+are still compared.
 """
 
 from __future__ import annotations
@@ -60,14 +62,16 @@ class Ensembles:
         """The model parameters (``biaxial.fit.PARAMETERS``) of all realizations; FitError."""
         return estimate(self.data.everything(), settings)
 
-    def fit(self, rows: np.ndarray | None, settings: FitSettings) -> dict[str, float]:
-        """Quantities from the mean over ``rows`` (all realizations if None); FitError."""
+    def fit(self, rows: np.ndarray | None, settings: FitSettings,
+            strict: bool = True) -> dict[str, float]:
+        """Quantities from the mean over ``rows`` (all realizations if None). With ``strict``
+        an unidentifiable parameter raises FitError, otherwise its quantities are NaN."""
         if rows is None:
             curves = self.data.everything()
         else:
             shear_rows = rows if self.data.paired else rows % self.data.n_shear
             curves = self.data.mean(rows % self.data.n_isotropic, shear_rows)
-        return quantities(estimate(curves, settings))
+        return quantities(estimate(curves, settings, strict=strict))
 
 
 def _relative(value: float, reference: float) -> float:
@@ -78,35 +82,39 @@ def deviation(point: Ensembles, reference: Ensembles, settings: FitSettings,
               n_bootstrap: int, seed: int) -> dict[str, Any]:
     """Relative deviation of each quantity from the reference, with a 95 % bootstrap interval.
 
-    Returns ``{"status": "ok"|"failed", "cause": str, "values": {q: value}, "deviation":
-    {q: (delta, low, high)}, "bootstrap_failures": int}``; deviations are (point - ref)/ref.
+    Returns ``{"status": {q: "ok"|"failed"}, "cause": str, "values": {q: value},
+    "deviation": {q: (delta, low, high)}, "bootstrap_failures": int}``; deviations are
+    (point - ref)/ref, NaN for a failed quantity; ``cause`` names the first FitError of the
+    point (or of the reference), "" when both fit completely.
     """
-    try:
-        values = point.fit(None, settings)
-        ref_values = reference.fit(None, settings)
-    except FitError as exc:
-        return {"status": "failed", "cause": str(exc), "values": {}, "deviation": {},
-                "bootstrap_failures": 0}
+    cause = ""
+    for label, ensembles in (("", point), ("reference: ", reference)):
+        try:
+            ensembles.fit(None, settings)
+        except FitError as exc:
+            cause = cause or f"{label}{exc}"
+    values = point.fit(None, settings, strict=False)
+    ref_values = reference.fit(None, settings, strict=False)
     paired = point.seeds == reference.seeds
     rng = np.random.default_rng(seed)
-    samples, failures = [], 0
-    for _ in range(n_bootstrap):
+    table = np.full((n_bootstrap, len(QUANTITIES)), np.nan)
+    for row in range(n_bootstrap):
         rows = rng.integers(0, point.n_realizations, point.n_realizations)
         ref_rows = rows if paired else rng.integers(0, reference.n_realizations,
                                                     reference.n_realizations)
-        try:
-            a, b = point.fit(rows, settings), reference.fit(ref_rows, settings)
-        except FitError:
-            failures += 1
-            continue
-        samples.append([_relative(a[q], b[q]) for q in QUANTITIES])
-    result: dict[str, Any] = {"status": "ok", "cause": "", "values": values,
+        a = point.fit(rows, settings, strict=False)
+        b = reference.fit(ref_rows, settings, strict=False)
+        table[row] = [_relative(a[q], b[q]) for q in QUANTITIES]
+    failures = int(np.sum(~np.all(np.isfinite(table), axis=1)))
+    result: dict[str, Any] = {"status": {}, "cause": cause, "values": values,
                               "bootstrap_failures": failures, "deviation": {}}
-    table = np.array(samples) if samples else np.full((1, len(QUANTITIES)), np.nan)
-    low, high = np.nanpercentile(table, [2.5, 97.5], axis=0)
     for i, q in enumerate(QUANTITIES):
-        result["deviation"][q] = (_relative(values[q], ref_values[q]), float(low[i]),
-                                  float(high[i]))
+        delta = _relative(values[q], ref_values[q])
+        column = table[:, i][np.isfinite(table[:, i])]
+        low, high = np.percentile(column, [2.5, 97.5]) if column.size else (math.nan, math.nan)
+        ok = math.isfinite(delta)
+        result["status"][q] = "ok" if ok else "failed"
+        result["deviation"][q] = (delta, float(low), float(high)) if ok else (math.nan,) * 3
     return result
 
 

@@ -69,11 +69,10 @@ def deviation_section(deviations: Sequence[Mapping[str, Any]], cost: Sequence[Ma
         for entry in knob["points"]:
             mine = {r["quantity"]: r for r in deviations
                     if r["knob"] == knob["name"] and r["point"] == entry["point"]}
-            first = mine[QUANTITIES[0]]
             cells = []
             for q in QUANTITIES:
                 r = mine[q]
-                if first["status"] != "ok":
+                if r["status"] != "ok":
                     cells.append("fit failed")
                 elif r["reference"]:
                     cells.append(f"ref. {_num(r['fitted'], 4)}")
