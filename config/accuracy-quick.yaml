@@ -46,7 +46,8 @@ accuracy:
     ramp: {study: acc_ramp, parameter: shear.duration, careful: largest}
     n_particles: {study: acc_size, parameter: n_particles, careful: largest}
     prepare_tolerance: {study: acc_prepare, parameter: prepare.pressure_tol, careful: smallest}
-  realizations: [2, 3, 5]
+  realizations: [2, 3, 5]          # resampled from the baseline's 5 realizations
+  candidate_realizations: [2, 3, 5, 10, 20, 50, 100]   # beyond 5: c/sqrt(nN) extrapolated
   targets: {2B: 0.01, 2G_S0: 0.05, s_max: 0.05, A_max_over_2B: 0.10, beta_A: 0.10}
   paper_seeds: 100
   n_bootstrap: 100

@@ -46,6 +46,7 @@ accuracy:
     n_particles: {study: acc_size, parameter: n_particles, careful: largest}
     prepare_tolerance: {study: acc_prepare, parameter: prepare.pressure_tol, careful: smallest}
   realizations: [5, 10, 20, 50, 100]     # resampled from the baseline's realizations
+  candidate_realizations: [5, 10, 20, 50, 100, 200, 500]  # beyond 100: c/sqrt(nN) extrapolated
   targets: {2B: 0.01, 2G_S0: 0.05, s_max: 0.05, A_max_over_2B: 0.10, beta_A: 0.10}
   paper_seeds: 100
   n_bootstrap: 200

@@ -106,3 +106,11 @@ def test_targets_default_to_the_issues_values():
     assert targets == {"2B": 0.01, "2G_S0": 0.05, "s_max": 0.05, "A_max_over_2B": 0.10,
                        "beta_A": 0.10}
     assert all(math.isfinite(v) for v in targets.values())
+
+
+def test_candidate_realizations_default_to_the_resampled_ones():
+    config = load(QUICK)
+    assert accuracy_settings.from_config(config).candidate_realizations[-1] == 100
+    del config["accuracy"]["candidate_realizations"]
+    settings = accuracy_settings.from_config(config)
+    assert settings.candidate_realizations == settings.realizations == (2, 3, 5)

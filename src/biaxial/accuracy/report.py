@@ -123,7 +123,7 @@ def statistics_section(results: Any, paper_size: int, baseline_size: int) -> str
 
 
 def recommendation_section(best: Mapping[str, Any], targets: Mapping[str, float],
-                           paper_seconds: float) -> str:
+                           paper_seconds: float, measured_realizations: int) -> str:
     verdict = ("meets every target" if best["met"] else
                "**no tested combination meets every target**; this is the closest one "
                f"(worst error/target = {best['worst_over_target']:.2f})")
@@ -132,7 +132,10 @@ def recommendation_section(best: Mapping[str, Any], targets: Mapping[str, float]
     choice = ", ".join(f"{k} = {v:g}" for k, v in best["choice"].items())
     return (f"Cheapest tested combination (one value per knob, n realizations) whose estimated "
             f"error (sum of the knobs' deviations + c/sqrt(nN)) {verdict}:\n\n"
-            f"- {choice}, **{best['n_realizations']} realizations**\n"
+            f"- {choice}, **{best['n_realizations']} realizations**"
+            + (f" (more than the {measured_realizations} simulated: their statistical error is "
+               "extrapolated with c/sqrt(nN))" if best["n_realizations"] > measured_realizations
+               else "") + "\n"
             f"- estimated CPU time {best['cpu_seconds_per_realization']:.3g} s per realization, "
             f"{best['cpu_seconds']:.3g} s in total; the paper's settings (1000 discs, "
             f"dt = t_c/50, its ramps, 100 realizations) need an estimated {paper_seconds:.3g} s: "
@@ -204,7 +207,8 @@ def render(results: Any, limits: Sequence[Mapping[str, Any]], best: Mapping[str,
         "## Stress curves against the reference mean\n", curves_section(results.curves, manifest),
         "## Statistical and systematic error\n",
         statistics_section(results, 100 * 1000, baseline_size),
-        "## Recommendation\n", recommendation_section(best, manifest["targets"], paper_seconds),
+        "## Recommendation\n",
+        recommendation_section(best, manifest["targets"], paper_seconds, len(manifest["seeds"])),
         "## Model choice: Phi = 1 or Phi = S\n", phi_section(results.phi),
         "## Where the methods fail\n", failures_section(results.failures, limits),
         "## Cost of every point\n", cost_section(results.cost),

@@ -8,7 +8,10 @@ Example (see ``config/accuracy.yaml``)::
       knobs:
         dt_fraction: {study: acc_dt, parameter: dt_fraction, careful: smallest}
         ramp: {study: acc_ramp, parameter: shear.duration, careful: largest}
-      realizations: [5, 10, 20, 50, 100]
+      realizations: [5, 10, 20, 50, 100]  # resampled from the baseline's realizations
+      candidate_realizations: [5, 10, 20, 50, 100, 200]  # for the recommendation (default:
+                                                     # realizations); beyond the seeds it
+                                                     # extrapolates c/sqrt(nN)
       targets: {2B: 0.01, 2G_S0: 0.05}   # relative; omitted quantities keep the defaults
       stability: {dt_fractions: [0.01, 0.1, 1.0]}
 
@@ -72,6 +75,7 @@ class AccuracySettings:
     knobs: tuple[Knob, ...]
     realizations: tuple[int, ...]
     targets: dict[str, float]
+    candidate_realizations: tuple[int, ...] = ()
     paper_seeds: int = 100
     n_bootstrap: int = 200
     bootstrap_seed: int = 5
@@ -104,7 +108,8 @@ def from_config(config: Mapping[str, Any]) -> AccuracySettings:
     block = config.get("accuracy")
     if not isinstance(block, Mapping):
         _fail("the config has no 'accuracy:' block (run with --configfile config/accuracy.yaml)")
-    known = {"label", "baseline_study", "knobs", "realizations", "targets", "paper_seeds",
+    known = {"label", "baseline_study", "knobs", "realizations", "candidate_realizations",
+             "targets", "paper_seeds",
              "n_bootstrap", "bootstrap_seed", "stability"}
     unknown = sorted(set(block) - known)
     if unknown:
@@ -138,9 +143,13 @@ def from_config(config: Mapping[str, Any]) -> AccuracySettings:
     n_seeds = _seed_count(config.get("seeds"))
     if realizations[-1] > n_seeds:
         _fail(f"realizations: {realizations[-1]} is more than the {n_seeds} seeds of the config")
+    candidates = tuple(sorted(int(n) for n in block.get("candidate_realizations") or realizations))
+    if candidates[0] < 1:
+        _fail("candidate_realizations: realization counts must be >= 1")
     return AccuracySettings(
         label=str(block.get("label", "accuracy study")), baseline_study=baseline,
         knobs=tuple(knobs), realizations=realizations, targets=targets,
+        candidate_realizations=candidates,
         paper_seeds=int(block.get("paper_seeds", 100)),
         n_bootstrap=int(block.get("n_bootstrap", 200)),
         bootstrap_seed=int(block.get("bootstrap_seed", 5)),

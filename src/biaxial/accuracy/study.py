@@ -88,6 +88,7 @@ def build_manifest(settings: AccuracySettings, points: Mapping[str, Mapping[str,
         "baseline": baseline,
         "knobs": knobs,
         "realizations": list(settings.realizations),
+        "candidate_realizations": list(settings.candidate_realizations),
         "targets": dict(settings.targets),
         "paper": {"parameters": params.defaults(), "seeds": settings.paper_seeds},
         "n_bootstrap": settings.n_bootstrap,
@@ -111,7 +112,8 @@ def read_manifest(path: str | Path) -> dict[str, Any]:
         manifest = yaml.safe_load(path.read_text())
     except (OSError, yaml.YAMLError) as exc:
         raise InputFileError(f"accuracy manifest {str(path)!r} cannot be read ({exc})") from None
-    for key in ("label", "seeds", "baseline", "knobs", "realizations", "targets", "paper",
+    for key in ("label", "seeds", "baseline", "knobs", "realizations", "candidate_realizations",
+                "targets", "paper",
                 "points", "fit", "stability"):
         if not isinstance(manifest, dict) or key not in manifest:
             raise InputFileError(f"accuracy manifest {str(path)!r} lacks the key {key!r}")

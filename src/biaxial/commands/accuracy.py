@@ -71,7 +71,7 @@ def run_report(args: argparse.Namespace) -> None:
     baseline_cost = next(r for r in results.cost if r["point"] == manifest["baseline"])
     rate = sorted(r["ns_per_particle_step"] for r in results.cost)[len(results.cost) // 2]
     best = recommend(knob_options(results.deviations, results.cost, manifest),
-                     manifest["points"][manifest["baseline"]], manifest["realizations"],
+                     manifest["points"][manifest["baseline"]], manifest["candidate_realizations"],
                      results.constants, manifest["targets"], rate, baseline_cost["prepare_time_s"])
     paper = manifest["paper"]
     paper_seconds = estimated_seconds(paper["parameters"], paper["seeds"], rate,
