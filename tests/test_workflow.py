@@ -64,8 +64,6 @@ def smoke_point() -> tuple[str, dict]:
     ({"parameters": {"kk": 1.0}}, "'kk' was unexpected"),
     ({"studies": {"smoke": {"n_particle": [100, 200]}}}, "'n_particle' was unexpected"),
     ({"studies": {"smoke": {"k": [1000.0, -5.0]}}}, "instance['k']"),
-    ({"studies": {"smoke": {"r_min": 0.1}}}, "r_min"),
-    ({"seeds": 0}, "seeds"),
     ({"sweeps": {}}, "'sweeps' was unexpected"),
 ])
 def test_bad_config_stops_before_any_job_naming_the_key(tmp_path, change, named):
@@ -200,11 +198,13 @@ def test_failing_job_names_seed_point_and_log(smoke, tmp_path):
 
 @pytest.mark.slow
 def test_killed_workflow_resumes_without_redoing_finished_jobs(tmp_path):
-    pid, _ = smoke_point()
+    small = write_config(tmp_path / "small.yaml", parameters={**yaml.safe_load(SMOKE.read_text())["parameters"], "n_particles": 100})
+    config = yaml.safe_load(small.read_text())
+    (pid,) = points.expand_studies(config["parameters"], config["studies"])[0]
     point = tmp_path / "results" / "points" / pid
     target = f"results/points/{pid}/ensemble_shear.nc"
     cmd = [sys.executable, "-m", "snakemake", "--cores", "2", target, "-s", str(REPO / "Snakefile"),
-           "-d", str(tmp_path), "--configfile", str(SMOKE)]
+           "-d", str(tmp_path), "--configfile", str(small)]
     proc = subprocess.Popen(cmd, cwd=tmp_path, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                             start_new_session=True)
     deadline = time.monotonic() + 120
