@@ -64,6 +64,7 @@ def smoke_point() -> tuple[str, dict]:
     ({"parameters": {"kk": 1.0}}, "'kk' was unexpected"),
     ({"studies": {"smoke": {"n_particle": [100, 200]}}}, "'n_particle' was unexpected"),
     ({"studies": {"smoke": {"k": [1000.0, -5.0]}}}, "instance['k']"),
+    ({"studies": {"smoke": {"k": [1000.0], "points": [{"p0": 5.0}]}}}, "study 'smoke': a study lists explicit 'points'"),
     ({"sweeps": {}}, "'sweeps' was unexpected"),
 ])
 def test_bad_config_stops_before_any_job_naming_the_key(tmp_path, change, named):

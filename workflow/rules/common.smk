@@ -24,9 +24,11 @@ def expand_config(config):
     except WorkflowError as exc:
         raise WorkflowError(f"config: parameters: {validation_summary(exc)}") from None
     for name, study in config["studies"].items():
-        for number, candidate in enumerate(
-            biaxial_points.study_points(config["parameters"], study), start=1
-        ):
+        try:
+            candidates = biaxial_points.study_points(config["parameters"], study)
+        except ParameterError as exc:
+            raise WorkflowError(f"config: study {name!r}: {exc}") from None
+        for number, candidate in enumerate(candidates, start=1):
             try:
                 validate(candidate, str(biaxial_params.schema_path()))
             except WorkflowError as exc:
