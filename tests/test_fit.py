@@ -86,12 +86,25 @@ def test_failed_parameter_leaves_the_others_when_not_strict():
     data = Realizations(model_ensemble("isotropic", n_realizations=2),
                         model_ensemble("shear", n_realizations=2, strain=0.004, seed=1))
     curves = data.everything()
-    with pytest.raises(FitError, match="^s_max"):
-        estimate(curves, FAST)
+    with pytest.raises(FitError, match="^s_max: no plateau.*; beta_A: beta_A"):
+        estimate(curves, FAST)  # one message naming every parameter that failed
     tolerant = estimate(curves, FAST, strict=False)
     assert math.isnan(tolerant["s_max"]) and math.isnan(tolerant["beta_A"])
     assert tolerant["B"] == pytest.approx(TRUTH["B"], rel=1e-3)
     assert tolerant["G"] == pytest.approx(TRUTH["G"], rel=0.1)
+
+
+def test_checks_off_return_the_estimate_the_checks_would_refuse():
+    gamma, curve = shear_curve(strain=0.004)
+    level = stress_ratio_plateau(gamma, curve["tau"].values, curve["sigma_v"].values, 0.3, 0.8,
+                                 0.1, check=False)
+    ratio = curve["tau"].values / curve["sigma_v"].values
+    in_range = (gamma >= 0.5 * 0.004) & (gamma <= 0.8 * 0.004)
+    assert level == pytest.approx(np.mean(ratio[in_range]))
+    short = half_cosine(0.02, 201)
+    a0, a_max, beta = anisotropy_evolution(short, anisotropy_monotonic(short, 0.0, 0.026, 72.4),
+                                           check=False)
+    assert (a_max, beta) == pytest.approx((0.026, 72.4), rel=1e-6)
 
 
 def test_bulk_modulus_is_half_the_slope():
@@ -120,15 +133,19 @@ def test_too_few_points_in_the_shear_window_is_a_fit_error():
 
 def test_stress_ratio_plateau_recovers_s_max():
     gamma, curve = shear_curve()
-    s_max = stress_ratio_plateau(gamma, curve["tau"].values, curve["sigma_v"].values, 0.3, 0.1)
-    # the model's tau/sigma_v is within ~1e-5 of s_max for gamma >= 0.07 (exponential approach)
-    assert s_max == pytest.approx(TRUE_PARAMETERS.s_max, rel=1e-4)
+    s_max = stress_ratio_plateau(gamma, curve["tau"].values, curve["sigma_v"].values, 0.3, 0.8,
+                                 0.1)
+    # the model approaches s_max monotonically: the range mean lies between its start and s_max
+    ratio = curve["tau"].values / curve["sigma_v"].values
+    at_start = ratio[np.argmax(gamma >= 0.05)]
+    assert at_start < s_max < TRUE_PARAMETERS.s_max
+    assert TRUE_PARAMETERS.s_max - at_start < 1e-3 * TRUE_PARAMETERS.s_max
 
 
 def test_plateau_not_reached_is_a_fit_error():
     gamma, curve = shear_curve(strain=0.004)
     with pytest.raises(FitError, match="^s_max: no plateau"):
-        stress_ratio_plateau(gamma, curve["tau"].values, curve["sigma_v"].values, 0.3, 0.1)
+        stress_ratio_plateau(gamma, curve["tau"].values, curve["sigma_v"].values, 0.3, 0.8, 0.1)
 
 
 def test_anisotropy_fit_recovers_eq21():

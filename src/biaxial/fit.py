@@ -9,9 +9,12 @@ Estimators, each applied to ensemble-mean curves (DESIGN.md convention, compress
   |gamma| <= ``shear_window``. A straight line (degree 1) is biased low by the curvature of
   tau(gamma) by about window/(2 gamma_c), gamma_c = s_max p0 / 2G ~ 0.007; degree 2 removes
   that first-order bias. ``window_dependence`` lists both over several windows.
-- s_max (eq. 19): mean of tau/sigma_v over the last ``plateau_fraction`` of the shear ramp,
-  accepted as a plateau only if a straight line through tau/sigma_v changes by less than
-  ``plateau_tolerance`` times its level over that range.
+- s_max (eq. 19): mean of tau/sigma_v over |gamma| in [plateau_end - plateau_fraction,
+  plateau_end] x |gamma_max|, accepted as a plateau only if a straight line through
+  tau/sigma_v changes by less than ``plateau_tolerance`` times its level over that range. The
+  default range [0.5, 0.8] lies past the onset of the critical state and before the
+  half-cosine ramp slows below 80 % of its peak rate: the DEM stress ratio relaxes as the ramp
+  comes to rest, which the rate-independent model does not describe.
 - A0, A_max, beta_A (eq. 21): least-squares fit (scipy curve_fit) of eq. 21 to the normalised
   anisotropy a = A/2B of eq. 24 (from the stiffness tensor) over the whole shear ramp, as the
   paper's Fig. 6; A0 = a0 * 2B and A_max = a_max * 2B with B from the isotropic fit (the model's
@@ -44,7 +47,7 @@ UNITS = {"B": "N/m", "G": "N/m", "s_max": "1", "A0": "N/m", "A_max": "N/m", "bet
          "A_max_over_2B": "1"}
 SHEAR_WINDOWS = (2.5e-4, 5e-4, 1e-3, 2e-3, 4e-3, 8e-3)
 BULK_WINDOWS = ((0.0, 0.25), (0.0, 0.5), (0.5, 1.0), (0.0, 1.0))
-PLATEAU_FRACTIONS = (0.5, 0.3, 0.2, 0.1)
+PLATEAU_RANGES = ((0.3, 0.6), (0.5, 0.8), (0.6, 0.9), (0.7, 1.0), (0.8, 1.0), (0.9, 1.0))
 
 
 @dataclass(frozen=True)
@@ -55,6 +58,7 @@ class FitSettings:
     shear_window: float = 2e-3
     shear_slope_degree: int = 2
     plateau_fraction: float = 0.3
+    plateau_end: float = 0.8
     plateau_tolerance: float = 0.1
     min_points: int = 5
     min_beta_gamma: float = 3.0
@@ -104,29 +108,46 @@ def initial_shear_slope(gamma: np.ndarray, tau: np.ndarray, gamma_window: float,
     return float(coefficients[1])
 
 
+def plateau_range(gamma: np.ndarray, fraction: float, end: float) -> tuple[float, float]:
+    """|gamma| range [end - fraction, end] x max|gamma| of the s_max plateau."""
+    gamma_max = float(np.abs(gamma).max())
+    return (end - fraction) * gamma_max, end * gamma_max
+
+
 def stress_ratio_plateau(gamma: np.ndarray, tau: np.ndarray, sigma_v: np.ndarray,
-                         fraction: float, tolerance: float, min_points: int = 5) -> float:
-    """s_max (1): plateau of sign(gamma) tau/sigma_v over the last ``fraction`` of the ramp."""
+                         fraction: float, end: float, tolerance: float,
+                         min_points: int = 5, check: bool = True) -> float:
+    """s_max (1): plateau of sign(gamma) tau/sigma_v over ``plateau_range``.
+
+    With ``check``, FitError unless the level is positive and flat within ``tolerance``.
+    """
     magnitude = np.abs(gamma)
-    low = (1.0 - fraction) * magnitude.max()
-    mask = _window(magnitude, low, magnitude.max(), "s_max", "|gamma|", min_points)
+    low, high = plateau_range(gamma, fraction, end)
+    mask = _window(magnitude, low, high, "s_max", "|gamma|", min_points)
     ratio = np.sign(gamma[-1]) * tau[mask] / sigma_v[mask]
     level = float(np.mean(ratio))
+    if not check:
+        return level
     slope = np.polyfit(magnitude[mask], ratio, 1)[0]
-    change = abs(slope) * (magnitude.max() - low)
+    change = abs(slope) * (high - low)
     if level <= 0.0:
-        raise FitError(f"s_max: tau/sigma_v over |gamma| >= {low:.4g} is {level:.3g}, not positive")
+        raise FitError(f"s_max: tau/sigma_v over |gamma| in [{low:.4g}, {high:.4g}] is "
+                       f"{level:.3g}, not positive")
     if change > tolerance * level:
         raise FitError(
-            f"s_max: no plateau of tau/sigma_v over |gamma| in [{low:.4g}, {magnitude.max():.4g}]: "
+            f"s_max: no plateau of tau/sigma_v over |gamma| in [{low:.4g}, {high:.4g}]: "
             f"it changes by {change:.3g} there, more than {tolerance:g} x its level {level:.3g}"
         )
     return level
 
 
 def anisotropy_evolution(gamma: np.ndarray, anisotropy: np.ndarray, min_beta_gamma: float = 3.0,
-                         min_points: int = 5) -> tuple[float, float, float]:
-    """(a0, a_max, beta_A) from a least-squares fit of eq. 21 to a(gamma) (monotonic shear)."""
+                         min_points: int = 5, check: bool = True) -> tuple[float, float, float]:
+    """(a0, a_max, beta_A) from a least-squares fit of eq. 21 to a(gamma) (monotonic shear).
+
+    With ``check``, FitError if a_max <= 0 or beta_A |gamma_max| < ``min_beta_gamma``;
+    a path that reverses or a fit that fails is always a FitError.
+    """
     direction = float(np.sign(gamma[-1] - gamma[0]))
     if direction == 0.0 or np.any(np.diff(gamma) * direction < 0.0):
         raise FitError("A_max, beta_A: eq. 21 needs a monotonic shear path; gamma reverses")
@@ -152,6 +173,8 @@ def anisotropy_evolution(gamma: np.ndarray, anisotropy: np.ndarray, min_beta_gam
             raise FitError(f"A_max, beta_A: the least-squares fit of eq. 21 failed ({exc})") from None
     if not np.all(np.isfinite(covariance)):
         raise FitError("A_max, beta_A: eq. 21 parameters are not identifiable (singular fit)")
+    if not check:
+        return float(a0), float(a_max), float(beta)
     if a_max <= 0.0:
         raise FitError(f"A_max: anisotropy saturates against the shear direction (a_max = {a_max:.3g})")
     if beta * gamma_max < min_beta_gamma:
@@ -162,19 +185,25 @@ def anisotropy_evolution(gamma: np.ndarray, anisotropy: np.ndarray, min_beta_gam
     return float(a0), float(a_max), float(beta)
 
 
-def estimate(curves: Curves, settings: FitSettings, strict: bool = True) -> dict[str, float]:
+def estimate(curves: Curves, settings: FitSettings, strict: bool = True,
+             checks: bool = True) -> dict[str, float]:
     """All model parameters (keys of ``PARAMETERS``) from one set of curves.
 
-    With ``strict`` a parameter that cannot be identified raises :class:`FitError`; otherwise
-    it (and what derives from it) is NaN and the others are still estimated.
+    With ``strict`` any parameter that cannot be identified raises one :class:`FitError`
+    naming each of them and why; otherwise it (and what derives from it) is NaN and the others
+    are still estimated. Without
+    ``checks`` the acceptance tests (plateau flatness, a_max > 0, beta_A |gamma_max|) are
+    skipped: the bootstrap and the single-realization spread use the estimators as such, so
+    that their distributions are not cut by tests meant for the ensemble mean.
     """
+
+    errors: list[str] = []
 
     def attempt(function: Callable[[], Any], size: int = 1) -> Any:
         try:
             return function()
-        except FitError:
-            if strict:
-                raise
+        except FitError as exc:
+            errors.append(str(exc))
             return math.nan if size == 1 else (math.nan,) * size
 
     bulk = attempt(lambda: bulk_modulus(curves.eps_v, curves.sigma_v_iso, settings.bulk_window,
@@ -184,10 +213,13 @@ def estimate(curves: Curves, settings: FitSettings, strict: bool = True) -> dict
                                                 settings.shear_slope_degree, settings.min_points))
     s_max = attempt(lambda: stress_ratio_plateau(curves.gamma, curves.tau_shear,
                                                  curves.sigma_v_shear, settings.plateau_fraction,
-                                                 settings.plateau_tolerance, settings.min_points))
+                                                 settings.plateau_end, settings.plateau_tolerance,
+                                                 settings.min_points, checks))
     a0, a_max, beta = attempt(lambda: anisotropy_evolution(curves.gamma, curves.anisotropy,
                                                            settings.min_beta_gamma,
-                                                           settings.min_points), size=3)
+                                                           settings.min_points, checks), size=3)
+    if strict and errors:
+        raise FitError("; ".join(errors))
     return {"B": bulk, "G": slope / (2.0 * S0), "s_max": s_max, "A0": a0 * 2.0 * bulk,
             "A_max": a_max * 2.0 * bulk, "beta_A": beta, "A_max_over_2B": a_max}
 
@@ -226,9 +258,10 @@ class Realizations:
 
 
 def _collect(curve_sets: list[Curves], settings: FitSettings) -> np.ndarray:
-    """Estimates for each set (rows, columns ``PARAMETERS``; NaN where a parameter failed)."""
-    return np.array([[estimate(curves, settings, strict=False)[name] for name in PARAMETERS]
-                     for curves in curve_sets])
+    """Estimates for each set (rows, columns ``PARAMETERS``; NaN where a fit failed), without
+    the acceptance checks (see ``estimate``)."""
+    return np.array([[estimate(curves, settings, strict=False, checks=False)[name]
+                      for name in PARAMETERS] for curves in curve_sets])
 
 
 def bootstrap(data: Realizations, settings: FitSettings) -> np.ndarray:
@@ -280,13 +313,12 @@ def window_dependence(curves: Curves, settings: FitSettings) -> list[dict[str, A
             add("G", label, [0.0, width], count,
                 lambda w=width, d=degree: initial_shear_slope(
                     curves.gamma, curves.tau_shear, w, d, settings.min_points) / (2.0 * S0))
-    gamma_max = float(np.abs(curves.gamma).max())
-    for fraction in PLATEAU_FRACTIONS:
-        low = (1.0 - fraction) * gamma_max
-        count = int(np.sum(np.abs(curves.gamma) >= low))
-        add("s_max", "mean tau/sigma_v", [low, gamma_max], count,
-            lambda f=fraction: stress_ratio_plateau(
-                curves.gamma, curves.tau_shear, curves.sigma_v_shear, f,
+    for start, end in PLATEAU_RANGES:
+        low, high = plateau_range(curves.gamma, end - start, end)
+        count = int(np.sum((np.abs(curves.gamma) >= low) & (np.abs(curves.gamma) <= high)))
+        add("s_max", "mean tau/sigma_v", [low, high], count,
+            lambda f=end - start, e=end: stress_ratio_plateau(
+                curves.gamma, curves.tau_shear, curves.sigma_v_shear, f, e,
                 settings.plateau_tolerance, settings.min_points))
     return rows
 
@@ -374,7 +406,8 @@ def fit_ensembles(isotropic: Any, shear: Any, settings: FitSettings | None = Non
         **{key: value for key, value in asdict(settings).items() if key != "bulk_window"},
         "bulk_window_fraction": list(settings.bulk_window),
         "bulk_window_eps_v": [settings.bulk_window[0] * eps_end, settings.bulk_window[1] * eps_end],
-        "plateau_range_gamma": [(1.0 - settings.plateau_fraction) * gamma_max, gamma_max],
+        "plateau_range_gamma": list(plateau_range(curves.gamma, settings.plateau_fraction,
+                                                  settings.plateau_end)),
         "anisotropy_range_gamma": [0.0, gamma_max],
         "n_realizations_isotropic": data.n_isotropic,
         "n_realizations_shear": data.n_shear,

@@ -32,7 +32,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         default=defaults.shear_slope_degree,
                         help="polynomial degree fitted to tau(gamma) in the shear window")
     parser.add_argument("--plateau-fraction", type=float, default=defaults.plateau_fraction,
-                        help="s_max from the last fraction of the shear ramp")
+                        help="length of the s_max range, as a fraction of max |gamma|")
+    parser.add_argument("--plateau-end", type=float, default=defaults.plateau_end,
+                        help="end of the s_max range, as a fraction of max |gamma| (before the "
+                        "ramp comes to rest)")
     parser.add_argument("--plateau-tolerance", type=float, default=defaults.plateau_tolerance,
                         help="largest change of tau/sigma_v over the plateau range, relative to "
                         "its level")
@@ -59,12 +62,14 @@ def main(args: argparse.Namespace) -> None:
     low, high = args.bulk_window
     if not 0.0 <= low < high <= 1.0:
         raise ParameterError(f"--bulk-window needs 0 <= LOW < HIGH <= 1, got {low} {high}")
-    if not 0.0 < args.plateau_fraction <= 1.0 or args.shear_window <= 0.0:
-        raise ParameterError("--plateau-fraction must be in (0, 1] and --shear-window positive")
+    if not 0.0 < args.plateau_fraction <= args.plateau_end <= 1.0:
+        raise ParameterError("--plateau-fraction and --plateau-end need 0 < FRACTION <= END <= 1")
+    if args.shear_window <= 0.0:
+        raise ParameterError(f"--shear-window must be positive, got {args.shear_window}")
     settings = FitSettings(
         bulk_window=(low, high), shear_window=args.shear_window,
         shear_slope_degree=args.shear_slope_degree, plateau_fraction=args.plateau_fraction,
-        plateau_tolerance=args.plateau_tolerance, n_bootstrap=args.n_bootstrap,
+        plateau_end=args.plateau_end, plateau_tolerance=args.plateau_tolerance, n_bootstrap=args.n_bootstrap,
         bootstrap_seed=args.bootstrap_seed,
     )
     isotropic = load_ensemble(args.isotropic, "isotropic")
