@@ -38,16 +38,21 @@ def shear_curve(parameters=TRUE_PARAMETERS, strain=0.1, n_samples=201):
 
 
 def test_fit_recovers_known_parameters_within_their_cis():
-    """Fixed seeds; each 95 % interval holds its true value (a probabilistic check)."""
-    isotropic = model_ensemble("isotropic", n_realizations=12, seed=3)
-    shear = model_ensemble("shear", n_realizations=12, seed=4)
-    record = fit_ensembles(isotropic, shear, FAST)
-    assert record["n_realizations"] == 12
-    for name in PARAMETERS:
-        entry = record["parameters"][name]
-        assert entry["ci_low"] <= TRUTH[name] <= entry["ci_high"], name
-        assert entry["ci_low"] <= entry["value"] <= entry["ci_high"], name
-        assert entry["spread"] > 0.0, name
+    """95 % intervals over 4 independent ensembles x 7 parameters: at most 4 of the 28 may
+    miss their true value (binomial probability of 5 or more misses: 1.2 %)."""
+    misses = []
+    for seed in (3, 5, 7, 9):
+        isotropic = model_ensemble("isotropic", n_realizations=12, seed=seed)
+        shear = model_ensemble("shear", n_realizations=12, seed=seed + 1)
+        record = fit_ensembles(isotropic, shear, FAST)
+        assert record["n_realizations"] == 12
+        for name in PARAMETERS:
+            entry = record["parameters"][name]
+            assert entry["ci_low"] <= entry["value"] <= entry["ci_high"], name
+            assert entry["spread"] > 0.0, name
+            if not entry["ci_low"] <= TRUTH[name] <= entry["ci_high"]:
+                misses.append((seed, name))
+    assert len(misses) <= 4, misses
 
 
 def test_spread_of_single_realizations_scales_with_the_noise():
@@ -192,7 +197,10 @@ def test_window_dependence_includes_the_default_windows():
     default_g = [r for r in rows if r["parameter"] == "G" and r["method"].startswith("quadratic")
                  and r["window"] == [0.0, FAST.shear_window]]
     assert default_g[0]["value"] == pytest.approx(record["parameters"]["G"]["value"])
-    assert {r["parameter"] for r in rows} == {"B", "G", "s_max"}
+    assert {r["parameter"] for r in rows} == {"B", "G", "s_max", "A_max_over_2B", "beta_A"}
+    default_beta = [r for r in rows if r["parameter"] == "beta_A"
+                    and r["window"][1] == pytest.approx(FAST.anisotropy_end * 0.1)]
+    assert default_beta[0]["value"] == pytest.approx(record["parameters"]["beta_A"]["value"])
 
 
 def test_fit_command_writes_json_and_csv(tmp_path, capsys, monkeypatch):

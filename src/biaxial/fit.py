@@ -16,8 +16,9 @@ Estimators, each applied to ensemble-mean curves (DESIGN.md convention, compress
   half-cosine ramp slows below 80 % of its peak rate: the DEM stress ratio relaxes as the ramp
   comes to rest, which the rate-independent model does not describe.
 - A0, A_max, beta_A (eq. 21): least-squares fit (scipy curve_fit) of eq. 21 to the normalised
-  anisotropy a = A/2B of eq. 24 (from the stiffness tensor) over the whole shear ramp, as the
-  paper's Fig. 6; A0 = a0 * 2B and A_max = a_max * 2B with B from the isotropic fit (the model's
+  anisotropy a = A/2B of eq. 24 (from the stiffness tensor), as the paper's Fig. 6, over
+  |gamma| <= anisotropy_end x |gamma_max| (default 0.8: the same end as the s_max range, since
+  A/2B also relaxes as the ramp comes to rest); A0 = a0 * 2B and A_max = a_max * 2B with B from the isotropic fit (the model's
   B), and A_max_over_2B = a_max. beta_A is identifiable only if beta_A |gamma_max| >= 3.
 
 Uncertainty: the 95 % interval is the 2.5-97.5 percentile range over ``n_bootstrap`` resamples
@@ -47,6 +48,7 @@ UNITS = {"B": "N/m", "G": "N/m", "s_max": "1", "A0": "N/m", "A_max": "N/m", "bet
          "A_max_over_2B": "1"}
 SHEAR_WINDOWS = (2.5e-4, 5e-4, 1e-3, 2e-3, 4e-3, 8e-3)
 BULK_WINDOWS = ((0.0, 0.25), (0.0, 0.5), (0.5, 1.0), (0.0, 1.0))
+ANISOTROPY_ENDS = (0.6, 0.8, 0.9, 1.0)
 PLATEAU_RANGES = ((0.3, 0.6), (0.5, 0.8), (0.6, 0.9), (0.7, 1.0), (0.8, 1.0), (0.9, 1.0))
 
 
@@ -59,6 +61,7 @@ class FitSettings:
     shear_slope_degree: int = 2
     plateau_fraction: float = 0.3
     plateau_end: float = 0.8
+    anisotropy_end: float = 0.8
     plateau_tolerance: float = 0.1
     min_points: int = 5
     min_beta_gamma: float = 3.0
@@ -185,6 +188,12 @@ def anisotropy_evolution(gamma: np.ndarray, anisotropy: np.ndarray, min_beta_gam
     return float(a0), float(a_max), float(beta)
 
 
+def anisotropy_mask(gamma: np.ndarray, end: float) -> np.ndarray:
+    """Samples with |gamma| <= end x max|gamma|, the range of the eq. 21 fit."""
+    magnitude = np.abs(gamma)
+    return magnitude <= end * magnitude.max() * (1.0 + 1e-12)
+
+
 def estimate(curves: Curves, settings: FitSettings, strict: bool = True,
              checks: bool = True) -> dict[str, float]:
     """All model parameters (keys of ``PARAMETERS``) from one set of curves.
@@ -215,9 +224,10 @@ def estimate(curves: Curves, settings: FitSettings, strict: bool = True,
                                                  curves.sigma_v_shear, settings.plateau_fraction,
                                                  settings.plateau_end, settings.plateau_tolerance,
                                                  settings.min_points, checks))
-    a0, a_max, beta = attempt(lambda: anisotropy_evolution(curves.gamma, curves.anisotropy,
-                                                           settings.min_beta_gamma,
-                                                           settings.min_points, checks), size=3)
+    in_range = anisotropy_mask(curves.gamma, settings.anisotropy_end)
+    a0, a_max, beta = attempt(lambda: anisotropy_evolution(
+        curves.gamma[in_range], curves.anisotropy[in_range], settings.min_beta_gamma,
+        settings.min_points, checks), size=3)
     if strict and errors:
         raise FitError("; ".join(errors))
     return {"B": bulk, "G": slope / (2.0 * S0), "s_max": s_max, "A0": a0 * 2.0 * bulk,
@@ -288,8 +298,16 @@ def _try(function: Callable[[], float]) -> tuple[float, str | None]:
         return math.nan, str(exc)
 
 
+def _try_tuple(function: Callable[[], tuple[float, ...]]) -> tuple[tuple[float, ...], str | None]:
+    try:
+        return function(), None
+    except FitError as exc:
+        return (math.nan,) * 3, str(exc)
+
+
 def window_dependence(curves: Curves, settings: FitSettings) -> list[dict[str, Any]]:
-    """Estimates of B, G (2G S0 / 2) and s_max over several windows (the defaults included)."""
+    """Estimates of B, G (2G S0 / 2), s_max, A_max/2B and beta_A over several windows (the
+    defaults included)."""
     rows = []
 
     def add(parameter: str, method: str, window: list[float], count: int,
@@ -320,6 +338,17 @@ def window_dependence(curves: Curves, settings: FitSettings) -> list[dict[str, A
             lambda f=end - start, e=end: stress_ratio_plateau(
                 curves.gamma, curves.tau_shear, curves.sigma_v_shear, f, e,
                 settings.plateau_tolerance, settings.min_points))
+    gamma_max = float(np.abs(curves.gamma).max())
+    for end in ANISOTROPY_ENDS:
+        mask = anisotropy_mask(curves.gamma, end)
+        fitted, note = _try_tuple(lambda m=mask: anisotropy_evolution(
+            curves.gamma[m], curves.anisotropy[m], settings.min_beta_gamma, settings.min_points))
+        for name, value in (("A_max_over_2B", fitted[1]), ("beta_A", fitted[2])):
+            row = {"parameter": name, "method": "eq. 21 fit to A/2B",
+                   "window": [0.0, end * gamma_max], "n_points": int(mask.sum()), "value": value}
+            if note:
+                row["note"] = note
+            rows.append(row)
     return rows
 
 
@@ -330,11 +359,14 @@ METHODS = {
          "(degree shear_slope_degree) tau(gamma), shear ensemble mean, |gamma| <= shear_window",
     "s_max": "mean of tau/sigma_v of the shear ensemble means over plateau_range_gamma "
              "(a plateau: its change there < plateau_tolerance x its level)",
-    "A0": "2B x a0, a0 from a least-squares fit of eq. 21 to A/2B (eq. 24), shear ensemble mean",
+    "A0": "2B x a0, a0 from a least-squares fit of eq. 21 to A/2B (eq. 24), shear ensemble "
+          "mean, |gamma| in anisotropy_range_gamma",
     "A_max": "2B x a_max, a_max from a least-squares fit of eq. 21 to A/2B (eq. 24), "
-             "shear ensemble mean",
-    "beta_A": "least-squares fit of eq. 21 to A/2B (eq. 24), shear ensemble mean",
-    "A_max_over_2B": "a_max of the least-squares fit of eq. 21 to A/2B (eq. 24)",
+             "shear ensemble mean, |gamma| in anisotropy_range_gamma",
+    "beta_A": "least-squares fit of eq. 21 to A/2B (eq. 24), shear ensemble mean, |gamma| in "
+              "anisotropy_range_gamma",
+    "A_max_over_2B": "a_max of the least-squares fit of eq. 21 to A/2B (eq. 24), |gamma| in "
+                     "anisotropy_range_gamma",
 }
 
 
@@ -408,7 +440,7 @@ def fit_ensembles(isotropic: Any, shear: Any, settings: FitSettings | None = Non
         "bulk_window_eps_v": [settings.bulk_window[0] * eps_end, settings.bulk_window[1] * eps_end],
         "plateau_range_gamma": list(plateau_range(curves.gamma, settings.plateau_fraction,
                                                   settings.plateau_end)),
-        "anisotropy_range_gamma": [0.0, gamma_max],
+        "anisotropy_range_gamma": [0.0, settings.anisotropy_end * gamma_max],
         "n_realizations_isotropic": data.n_isotropic,
         "n_realizations_shear": data.n_shear,
         "paired_realizations": data.paired,

@@ -36,6 +36,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--plateau-end", type=float, default=defaults.plateau_end,
                         help="end of the s_max range, as a fraction of max |gamma| (before the "
                         "ramp comes to rest)")
+    parser.add_argument("--anisotropy-end", type=float, default=defaults.anisotropy_end,
+                        help="end of the eq. 21 fit range, as a fraction of max |gamma|")
     parser.add_argument("--plateau-tolerance", type=float, default=defaults.plateau_tolerance,
                         help="largest change of tau/sigma_v over the plateau range, relative to "
                         "its level")
@@ -64,12 +66,14 @@ def main(args: argparse.Namespace) -> None:
         raise ParameterError(f"--bulk-window needs 0 <= LOW < HIGH <= 1, got {low} {high}")
     if not 0.0 < args.plateau_fraction <= args.plateau_end <= 1.0:
         raise ParameterError("--plateau-fraction and --plateau-end need 0 < FRACTION <= END <= 1")
+    if not 0.0 < args.anisotropy_end <= 1.0:
+        raise ParameterError(f"--anisotropy-end must be in (0, 1], got {args.anisotropy_end}")
     if args.shear_window <= 0.0:
         raise ParameterError(f"--shear-window must be positive, got {args.shear_window}")
     settings = FitSettings(
         bulk_window=(low, high), shear_window=args.shear_window,
         shear_slope_degree=args.shear_slope_degree, plateau_fraction=args.plateau_fraction,
-        plateau_end=args.plateau_end, plateau_tolerance=args.plateau_tolerance, n_bootstrap=args.n_bootstrap,
+        plateau_end=args.plateau_end, anisotropy_end=args.anisotropy_end, plateau_tolerance=args.plateau_tolerance, n_bootstrap=args.n_bootstrap,
         bootstrap_seed=args.bootstrap_seed,
     )
     isotropic = load_ensemble(args.isotropic, "isotropic")
