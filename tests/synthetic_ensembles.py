@@ -117,7 +117,8 @@ def fit_record(parameters: ModelParameters = TRUE_PARAMETERS, A0: float = 0.0,
               "A_max_over_2B": parameters.A_max / (2.0 * parameters.B)}
     units = {"B": "N/m", "G": "N/m", "A0": "N/m", "A_max": "N/m"}
     settings = {"bulk_window_eps_v": [0.0, 0.01], "shear_window": 2e-3,
-                "plateau_range_gamma": [0.07, 0.1], "run_parameters": run_params.defaults()}
+                "plateau_range_gamma": [0.05, 0.08], "anisotropy_range_gamma": [0.0, 0.08],
+                "run_parameters": run_params.defaults()}
     return {
         "n_realizations": n_realizations, "S0": 1.0, "settings": settings,
         "parameters": {

@@ -80,8 +80,9 @@ def test_figure6_shows_eq21_with_its_slope_and_saturation(ensembles):
     gamma = ensembles["shear"]["gamma"].values
     a_max = RECORD["parameters"]["A_max_over_2B"]["value"]
     beta = RECORD["parameters"]["beta_A"]["value"]
+    fitted = gamma <= RECORD["settings"]["anisotropy_range_gamma"][1]
     np.testing.assert_allclose(line(figure, 0, "eq. 21").get_ydata(),
-                               anisotropy_monotonic(gamma, 0.0, a_max, beta))
+                               anisotropy_monotonic(gamma[fitted], 0.0, a_max, beta))
     guide = line(figure, 0, "initial slope")
     x, y = guide.get_xdata(), guide.get_ydata()
     assert (y[1] - y[0]) / (x[1] - x[0]) == pytest.approx(beta * a_max)  # initial slope

@@ -140,8 +140,8 @@ def figure5(shear: Any, fit_record: Mapping[str, Any], zoom: float | None = None
 
 
 def figure6(shear: Any, fit_record: Mapping[str, Any]) -> Figure:
-    """Fig. 6: A/2B (eq. 24) vs gamma with the eq. 21 fit (green), its initial slope and its
-    saturation level (magenta dashed)."""
+    """Fig. 6: A/2B (eq. 24) vs gamma with the eq. 21 fit (green; dotted beyond its range), its
+    initial slope and its saturation level (magenta dashed)."""
     gamma = shear["gamma"].values
     direction = float(np.sign(gamma[-1]))
     figure, (ax,) = _figure(1, 2.3)
@@ -150,8 +150,11 @@ def figure6(shear: Any, fit_record: Mapping[str, Any]) -> Figure:
     a0 = _parameter(fit_record, "A0") / bulk2
     a_max = _parameter(fit_record, "A_max_over_2B")
     beta = _parameter(fit_record, "beta_A")
-    ax.plot(gamma, anisotropy_monotonic(gamma, a0, a_max, beta, direction), **MODEL_LINE,
+    fitted = np.abs(gamma) <= fit_record["settings"]["anisotropy_range_gamma"][1] * (1 + 1e-12)
+    curve = anisotropy_monotonic(gamma, a0, a_max, beta, direction)
+    ax.plot(gamma[fitted], curve[fitted], **MODEL_LINE,
             label=rf"eq. 21: $A_{{max}}/2B$ = {a_max:.4f}, $\beta_A$ = {beta:.1f}")
+    ax.plot(gamma[~fitted], curve[~fitted], **{**MODEL_LINE, "linestyle": ":"})
     slope = beta * (direction * a_max - a0)  # d(A/2B)/d|gamma| at gamma = 0
     corner = (direction * a_max - a0) / slope if slope else 0.0
     magnitude = np.array([0.0, corner, np.abs(gamma).max()])
