@@ -99,17 +99,13 @@ def test_failed_parameter_leaves_the_others_when_not_strict():
     assert tolerant["G"] == pytest.approx(TRUTH["G"], rel=0.1)
 
 
-def test_checks_off_return_the_estimate_the_checks_would_refuse():
+def test_plateau_check_off_returns_the_mean_the_check_would_refuse():
     gamma, curve = shear_curve(strain=0.004)
     level = stress_ratio_plateau(gamma, curve["tau"].values, curve["sigma_v"].values, 0.3, 0.8,
                                  0.1, check=False)
     ratio = curve["tau"].values / curve["sigma_v"].values
     in_range = (gamma >= 0.5 * 0.004) & (gamma <= 0.8 * 0.004)
     assert level == pytest.approx(np.mean(ratio[in_range]))
-    short = half_cosine(0.02, 201)
-    a0, a_max, beta = anisotropy_evolution(short, anisotropy_monotonic(short, 0.0, 0.026, 72.4),
-                                           check=False)
-    assert (a_max, beta) == pytest.approx((0.026, 72.4), rel=1e-6)
 
 
 def test_bulk_modulus_is_half_the_slope():

@@ -145,11 +145,11 @@ def stress_ratio_plateau(gamma: np.ndarray, tau: np.ndarray, sigma_v: np.ndarray
 
 
 def anisotropy_evolution(gamma: np.ndarray, anisotropy: np.ndarray, min_beta_gamma: float = 3.0,
-                         min_points: int = 5, check: bool = True) -> tuple[float, float, float]:
+                         min_points: int = 5) -> tuple[float, float, float]:
     """(a0, a_max, beta_A) from a least-squares fit of eq. 21 to a(gamma) (monotonic shear).
 
-    With ``check``, FitError if a_max <= 0 or beta_A |gamma_max| < ``min_beta_gamma``;
-    a path that reverses or a fit that fails is always a FitError.
+    FitError if the path reverses, the fit fails, a_max <= 0, or beta_A |gamma_max| <
+    ``min_beta_gamma`` (A_max and beta_A then trade off and are not separately identified).
     """
     direction = float(np.sign(gamma[-1] - gamma[0]))
     if direction == 0.0 or np.any(np.diff(gamma) * direction < 0.0):
@@ -176,8 +176,6 @@ def anisotropy_evolution(gamma: np.ndarray, anisotropy: np.ndarray, min_beta_gam
             raise FitError(f"A_max, beta_A: the least-squares fit of eq. 21 failed ({exc})") from None
     if not np.all(np.isfinite(covariance)):
         raise FitError("A_max, beta_A: eq. 21 parameters are not identifiable (singular fit)")
-    if not check:
-        return float(a0), float(a_max), float(beta)
     if a_max <= 0.0:
         raise FitError(f"A_max: anisotropy saturates against the shear direction (a_max = {a_max:.3g})")
     if beta * gamma_max < min_beta_gamma:
@@ -200,10 +198,11 @@ def estimate(curves: Curves, settings: FitSettings, strict: bool = True,
 
     With ``strict`` any parameter that cannot be identified raises one :class:`FitError`
     naming each of them and why; otherwise it (and what derives from it) is NaN and the others
-    are still estimated. Without
-    ``checks`` the acceptance tests (plateau flatness, a_max > 0, beta_A |gamma_max|) are
-    skipped: the bootstrap and the single-realization spread use the estimators as such, so
-    that their distributions are not cut by tests meant for the ensemble mean.
+    are still estimated. Without ``checks`` the plateau-flatness test of s_max is skipped: it
+    judges the shape of the ensemble-mean curve, while single realizations fluctuate too much
+    in the critical state to pass it, and cutting them out would bias the bootstrap and the
+    spread. Degenerate eq. 21 fits (a_max <= 0, beta_A |gamma_max| too small) are refused in
+    every case.
     """
 
     errors: list[str] = []
@@ -227,7 +226,7 @@ def estimate(curves: Curves, settings: FitSettings, strict: bool = True,
     in_range = anisotropy_mask(curves.gamma, settings.anisotropy_end)
     a0, a_max, beta = attempt(lambda: anisotropy_evolution(
         curves.gamma[in_range], curves.anisotropy[in_range], settings.min_beta_gamma,
-        settings.min_points, checks), size=3)
+        settings.min_points), size=3)
     if strict and errors:
         raise FitError("; ".join(errors))
     return {"B": bulk, "G": slope / (2.0 * S0), "s_max": s_max, "A0": a0 * 2.0 * bulk,
@@ -269,7 +268,7 @@ class Realizations:
 
 def _collect(curve_sets: list[Curves], settings: FitSettings) -> np.ndarray:
     """Estimates for each set (rows, columns ``PARAMETERS``; NaN where a fit failed), without
-    the acceptance checks (see ``estimate``)."""
+    the plateau test (see ``estimate``)."""
     return np.array([[estimate(curves, settings, strict=False, checks=False)[name]
                       for name in PARAMETERS] for curves in curve_sets])
 
