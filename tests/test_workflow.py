@@ -161,7 +161,7 @@ def test_smoke_database_rows(smoke):
     assert con.execute("SELECT COUNT(*) FROM ensembles WHERE n_realizations = ?", (n_seeds,)).fetchone()[0] == 2
     fitted = {row[0] for row in con.execute("SELECT parameter FROM fits WHERE point_id = ?", (pid,))}
     assert set(FITTED) <= fitted
-    result = subprocess.run(["biaxial", "db", "runs", "--db", str(workdir / "results" / "experiments.sqlite"),
+    result = subprocess.run([sys.executable, "-m", "biaxial.cli", "db", "runs", "--db", str(workdir / "results" / "experiments.sqlite"),
                              "--where", "protocol=shear"], capture_output=True, text=True, check=True)
     assert len(result.stdout.strip().splitlines()) == 1 + n_seeds
 
