@@ -148,7 +148,7 @@ def anisotropy_evolution(gamma: np.ndarray, anisotropy: np.ndarray, min_beta_gam
                          min_points: int = 5) -> tuple[float, float, float]:
     """(a0, a_max, beta_A) from a least-squares fit of eq. 21 to a(gamma) (monotonic shear).
 
-    FitError if the path reverses, the fit fails, a_max <= 0, or beta_A |gamma_max| <
+    FitError if the path reverses, the fit fails, beta_A <= 0, a_max <= 0, or beta_A |gamma_max| <
     ``min_beta_gamma`` (A_max and beta_A then trade off and are not separately identified).
     """
     direction = float(np.sign(gamma[-1] - gamma[0]))
@@ -165,17 +165,23 @@ def anisotropy_evolution(gamma: np.ndarray, anisotropy: np.ndarray, min_beta_gam
     def eq21(g: np.ndarray, a0: float, a_max: float, beta: float) -> np.ndarray:
         return anisotropy_monotonic(g, a0, a_max, beta, direction)
 
+    def eq21_jacobian(g: np.ndarray, a0: float, a_max: float, beta: float) -> np.ndarray:
+        decay = np.exp(-beta * np.abs(g))
+        return np.column_stack([decay, direction * (1.0 - decay),
+                                -np.abs(g) * decay * (a0 - direction * a_max)])
+
     with warnings.catch_warnings():
         warnings.simplefilter("error", OptimizeWarning)
         try:
             (a0, a_max, beta), covariance = curve_fit(
-                eq21, gamma, anisotropy, p0=guess,
-                bounds=([-np.inf, -np.inf, 0.0], [np.inf, np.inf, np.inf]), maxfev=5000,
+                eq21, gamma, anisotropy, p0=guess, jac=eq21_jacobian, maxfev=5000,
             )
         except (RuntimeError, OptimizeWarning, ValueError) as exc:
             raise FitError(f"A_max, beta_A: the least-squares fit of eq. 21 failed ({exc})") from None
     if not np.all(np.isfinite(covariance)):
         raise FitError("A_max, beta_A: eq. 21 parameters are not identifiable (singular fit)")
+    if beta <= 0.0:
+        raise FitError(f"beta_A: the fit of eq. 21 gives beta_A = {beta:.3g} <= 0 (no saturation)")
     if a_max <= 0.0:
         raise FitError(f"A_max: anisotropy saturates against the shear direction (a_max = {a_max:.3g})")
     if beta * gamma_max < min_beta_gamma:
