@@ -77,6 +77,13 @@ def on_failure(stage, seeded=True):
     )
 
 
+def point_values(point):
+    """The parameter set of a point of the config (a clear error for an unknown id)."""
+    if point not in POINTS:
+        raise WorkflowError(f"point {point} is in no study of the config (its parameters are unknown)")
+    return POINTS[point]
+
+
 def runs_of(point, protocol):
     return expand(RUN, point=point, protocol=protocol, seed=SEEDS)
 
@@ -96,7 +103,7 @@ rule point_params:
     output:
         PARAMS_FILE,
     params:
-        values=lambda wc: POINTS[wc.point],
+        values=lambda wc: point_values(wc.point),
     run:
         import yaml
 
