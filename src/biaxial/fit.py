@@ -40,9 +40,11 @@ from scipy.optimize import OptimizeWarning, curve_fit
 
 from biaxial import params as run_params
 from biaxial.errors import FitError
+from biaxial.fit_settings import FitSettings
 from biaxial.model import anisotropy_monotonic
 
 S0 = 1.0
+__all__ = ["PARAMETERS", "Curves", "FitSettings", "Realizations", "estimate", "fit_ensembles"]
 PARAMETERS = ("B", "G", "s_max", "A0", "A_max", "beta_A", "A_max_over_2B")
 UNITS = {"B": "N/m", "G": "N/m", "s_max": "1", "A0": "N/m", "A_max": "N/m", "beta_A": "1",
          "A_max_over_2B": "1"}
@@ -50,23 +52,6 @@ SHEAR_WINDOWS = (2.5e-4, 5e-4, 1e-3, 2e-3, 4e-3, 8e-3)
 BULK_WINDOWS = ((0.0, 0.25), (0.0, 0.5), (0.5, 1.0), (0.0, 1.0))
 ANISOTROPY_ENDS = (0.6, 0.8, 0.9, 1.0)
 PLATEAU_RANGES = ((0.3, 0.6), (0.5, 0.8), (0.6, 0.9), (0.7, 1.0), (0.8, 1.0), (0.9, 1.0))
-
-
-@dataclass(frozen=True)
-class FitSettings:
-    """Fit windows and bootstrap options (see the module docstring for their meaning)."""
-
-    bulk_window: tuple[float, float] = (0.0, 1.0)
-    shear_window: float = 2e-3
-    shear_slope_degree: int = 2
-    plateau_fraction: float = 0.3
-    plateau_end: float = 0.8
-    anisotropy_end: float = 0.8
-    plateau_tolerance: float = 0.1
-    min_points: int = 5
-    min_beta_gamma: float = 3.0
-    n_bootstrap: int = 200
-    bootstrap_seed: int = 20240611
 
 
 @dataclass(frozen=True)

@@ -48,14 +48,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def _defaults():
-    from biaxial.fit import FitSettings
+    from biaxial.fit_settings import FitSettings
 
     return FitSettings()
 
 
 def main(args: argparse.Namespace) -> None:
     from biaxial.errors import ParameterError
-    from biaxial.fit import FitSettings, fit_ensembles
+    from biaxial.fit import fit_ensembles
+    from biaxial.fit_settings import FitSettings
     from biaxial.fitfile import write_fit
     from biaxial.inputs import load_ensemble
 
