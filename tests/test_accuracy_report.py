@@ -5,6 +5,7 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
+import pytest
 import xarray as xr
 
 from biaxial import points
@@ -29,23 +30,24 @@ CONFIG = {
 }
 
 
-def _with_costs(ensemble: xr.Dataset, seconds: float) -> xr.Dataset:
+def _with_costs(ensemble: xr.Dataset, steps: int) -> xr.Dataset:
     n = ensemble.sizes["realization"]
     shape = (n, ensemble.sizes["sample"])
-    ensemble = ensemble.assign_coords(wall_seconds=("realization", np.full(n, seconds)),
-                                      ns_per_particle_step=("realization", np.full(n, 100.0)))
+    ensemble = ensemble.assign_coords(n_steps=("realization", np.full(n, steps)),
+                                      wall_seconds=("realization", np.full(n, 9.0)),
+                                      ns_per_particle_step=("realization", [100.0, 400.0, 100.0, 100.0]))
     return ensemble.assign(kinetic_energy=(("realization", "sample"), np.full(shape, 1e-9)),
                            elastic_energy=(("realization", "sample"), np.full(shape, 1e-3)))
 
 
-def write_point(directory, parameters, seconds):
+def write_point(directory, parameters, steps):
     for protocol in ("isotropic", "shear"):
         ensemble = model_ensemble(protocol, parameters, n_realizations=len(SEEDS), seeds=SEEDS,
                                   seed=7 if protocol == "shear" else 3)
-        write_netcdf(_with_costs(ensemble, seconds), directory / f"ensemble_{protocol}.nc")
+        write_netcdf(_with_costs(ensemble, steps), directory / f"ensemble_{protocol}.nc")
     for seed in SEEDS:
-        packing = xr.Dataset(attrs={"wall_seconds": seconds, "time": 0.5,
-                                    "ns_per_particle_step": 100.0})
+        packing = xr.Dataset(attrs={"n_steps": 2 * steps, "wall_seconds": 9.0, "time": 0.5,
+                                    "ns_per_particle_step": 250.0})
         write_netcdf(packing, directory / "packings" / f"seed{seed}.nc")
 
 
@@ -57,8 +59,8 @@ def test_report_finds_the_known_deviation_and_writes_everything(tmp_path, monkey
     coarse, fine = (entry["point"] for entry in knob["points"])
     assert fine == manifest["baseline"]
     stiffer = dataclasses.replace(TRUE_PARAMETERS, B=1.05 * TRUE_PARAMETERS.B)
-    write_point(tmp_path / "points" / coarse, stiffer, seconds=1.0)
-    write_point(tmp_path / "points" / fine, TRUE_PARAMETERS, seconds=2.0)
+    write_point(tmp_path / "points" / coarse, stiffer, steps=1000)
+    write_point(tmp_path / "points" / fine, TRUE_PARAMETERS, steps=2000)
     manifest_path = tmp_path / "accuracy" / "study.yaml"
     write_text(study.manifest_text(manifest), manifest_path)
     probes = tmp_path / "accuracy" / "stability.csv"
@@ -77,8 +79,12 @@ def test_report_finds_the_known_deviation_and_writes_everything(tmp_path, monkey
     rows = read_rows(out / "deviations.csv")
     (bulk,) = [r for r in rows if r["point"] == coarse and r["quantity"] == "2B"]
     assert abs(bulk["deviation"] - 0.05) < 0.005 and bulk["significant"] is True
-    cost = {r["point"]: r["per_realization_s"] for r in read_rows(out / "cost.csv")}
-    assert cost == {coarse: 3.0, fine: 6.0}  # preparation + two runs, seconds each
+    cost = {r["point"]: r for r in read_rows(out / "cost.csv")}
+    # fastest rate 100 ns x 1000 discs (the ensembles' n_particles) x (2 + 1 + 1) x steps
+    assert cost[coarse]["per_realization_s"] == pytest.approx(0.4)
+    assert cost[fine]["per_realization_s"] == pytest.approx(0.8)
+    assert cost[fine]["total_s"] == pytest.approx(4 * 0.8)
+    assert cost[fine]["wall_per_realization_s"] == pytest.approx(27.0)
     report = (out / "REPORT.md").read_text()
     for heading in ("## Stability map", "## Fitted quantities against the reference",
                     "## Recommendation", "## Model choice: Phi = 1 or Phi = S",

@@ -39,7 +39,7 @@ class StudyResults:
     phi: list[dict[str, Any]] = field(default_factory=list)
     failures: list[dict[str, Any]] = field(default_factory=list)
     constants: dict[str, float] = field(default_factory=dict)
-    slopes: dict[str, float] = field(default_factory=dict)
+    slopes: dict[str, dict[str, float]] = field(default_factory=dict)
 
 
 def load_point(points_dir: Path, point: str, seeds: list[int]) -> tuple[compare.Ensembles, list[Path]]:
@@ -139,29 +139,34 @@ def analyse(manifest: Mapping[str, Any], points_dir: str | Path) -> StudyResults
 
 def _statistics(results: StudyResults, loaded: Mapping[str, Any], settings: Any, n_boot: int,
                 seed: int) -> None:
-    """Statistical error rows: the baseline resampled to each size, and every size-knob point
-    at its full size; then c_q and the measured exponent per quantity."""
+    """Statistical error rows: the baseline resampled to each size, and every other size-knob
+    point at its full size; then c_q (all rows) and the measured exponents in n (baseline
+    resampled) and in N (size knob and the baseline at its full size) per quantity."""
     manifest = results.manifest
     baseline = manifest["baseline"]
     sources = [("baseline resampled", baseline, n) for n in manifest["realizations"]]
     for knob in manifest["knobs"]:
         if knob["parameter"] == "n_particles":
             sources += [("size knob", entry["point"], loaded[entry["point"]][0].n_realizations)
-                        for entry in knob["points"]]
+                        for entry in knob["points"] if entry["point"] != baseline]
     for source, pid, n in sources:
-        try:
-            spread, failures = compare.resampled_spread(loaded[pid][0], n, settings, n_boot, seed)
-        except FitError:
-            continue  # the point's own fit failed: listed under failures already
+        spread, failures = compare.resampled_spread(loaded[pid][0], n, settings, n_boot, seed)
         n_particles = manifest["points"][pid]["n_particles"]
         for q in QUANTITIES:
             results.statistics.append({"source": source, "point": pid, "n_realizations": n,
                                        "n_particles": n_particles,
                                        "size": n * n_particles, "quantity": q,
                                        "relative_spread": spread[q], "failures": failures})
+    full = len(manifest["seeds"])
     for q in QUANTITIES:
         rows = [r for r in results.statistics if r["quantity"] == q]
-        sizes = [r["size"] for r in rows]
-        spreads = [r["relative_spread"] for r in rows]
-        results.constants[q] = statistics.fit_constant(sizes, spreads)
-        results.slopes[q] = statistics.slope(sizes, spreads)
+        results.constants[q] = statistics.fit_constant([r["size"] for r in rows],
+                                                       [r["relative_spread"] for r in rows])
+        in_n = [r for r in rows if r["source"] == "baseline resampled"]
+        in_N = [r for r in rows if r["source"] == "size knob"
+                or (r["source"] == "baseline resampled" and r["n_realizations"] == full)]
+        results.slopes[q] = {
+            "realizations": statistics.slope([r["size"] for r in in_n],
+                                             [r["relative_spread"] for r in in_n]),
+            "particles": statistics.slope([r["size"] for r in in_N],
+                                          [r["relative_spread"] for r in in_N])}

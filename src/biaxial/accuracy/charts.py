@@ -5,7 +5,8 @@
 - ``curves_rms``: RMS deviation of the mean stress curves from the reference mean (over p0)
   against each knob's value, with the statistical scale of the comparison dashed;
 - ``statistical_vs_systematic``: statistical error against realizations x N with c/sqrt(nN),
-  beside the systematic deviations of the dt and ramp knobs;
+  beside the systematic deviations of the dt and ramp knobs with the 95 % half-width of
+  their comparison (dotted);
 - ``stability_map``: error against dt_fraction for both systems with and without damping,
   unstable probes marked, limits drawn.
 """
@@ -80,12 +81,16 @@ def error_vs_cost(deviations: Sequence[dict], cost: Sequence[dict], targets: dic
                 and r["status"] == "ok" and abs(r["deviation"]) > 0]
         for k, knob in enumerate(knobs):
             mine = [r for r in rows if r["knob"] == knob]
+            labelled = False
             for significant in (True, False):
                 sel = [r for r in mine if r["significant"] == significant]
+                if not sel:
+                    continue
                 ax.plot([seconds[r["point"]] for r in sel], [abs(r["deviation"]) for r in sel],
                         MARKERS[k % len(MARKERS)], color=f"C{k}",
                         mfc=f"C{k}" if significant else "none",
-                        label=knob if significant or not any(x["significant"] for x in mine) else None)
+                        label=None if labelled else knob)
+                labelled = True
         c = np.array([seconds[r["point"]] for r in rows])
         e = np.array([abs(r["deviation"]) for r in rows])
         if rows:
@@ -150,14 +155,14 @@ def statistical_vs_systematic(statistics: Sequence[dict], constants: dict[str, f
         for i, q in enumerate(QUANTITIES):
             sel = sorted((r for r in deviations if r["knob"] == knob and r["quantity"] == q
                           and not r["reference"] and r["status"] == "ok"), key=lambda r: r["x"])
-            x = np.array([r["x"] for r in sel])
-            half = np.array([(r["ci_high"] - r["ci_low"]) / 2 for r in sel])
+            x = [r["x"] for r in sel]
             ax.plot(x, [abs(r["deviation"]) for r in sel], "o-", color=f"C{i}", ms=3,
                     label=QUANTITY_LABELS[q])
-            ax.fill_between(x, 1e-6, np.maximum(half, 1e-6), color=f"C{i}", alpha=0.12, lw=0)
+            ax.plot(x, [(r["ci_high"] - r["ci_low"]) / 2 for r in sel], ":", color=f"C{i}",
+                    lw=0.8)
         _log_axes(ax)
         ax.set_xlabel(axis_labels[knob])
-        ax.set_title(f"systematic: {knob} (shaded: 95 % statistical)", fontsize=8)
+        ax.set_title(f"systematic: {knob} (dotted: 95 % half-width)", fontsize=8)
     if len(axes) > 1:
         axes[1].legend(fontsize=6, framealpha=0.6)
     return _save(fig, outdir, "statistical_vs_systematic")

@@ -122,21 +122,20 @@ def resampled_spread(ensembles: Ensembles, size: int, settings: FitSettings, n_b
                      seed: int) -> tuple[dict[str, float], int]:
     """Relative standard deviation of each quantity over means of ``size`` realizations
     drawn with replacement (the statistical error of a ``size``-realization ensemble), and
-    the number of resamples whose fit failed."""
-    full = ensembles.fit(None, settings)
+    the number of resamples in which some quantity could not be fitted (each quantity's
+    spread uses the resamples that fitted it; NaN when fewer than two did)."""
+    full = ensembles.fit(None, settings, strict=False)
     rng = np.random.default_rng(seed)
-    samples, failures = [], 0
-    for _ in range(n_bootstrap):
-        try:
-            values = ensembles.fit(rng.integers(0, ensembles.n_realizations, size), settings)
-        except FitError:
-            failures += 1
-            continue
-        samples.append([values[q] for q in QUANTITIES])
-    if len(samples) < 2:
-        return {q: math.nan for q in QUANTITIES}, failures
-    spread = np.std(np.array(samples), axis=0, ddof=1)
-    return {q: float(spread[i] / abs(full[q])) for i, q in enumerate(QUANTITIES)}, failures
+    table = np.array([[values[q] for q in QUANTITIES] for values in (
+        ensembles.fit(rng.integers(0, ensembles.n_realizations, size), settings, strict=False)
+        for _ in range(n_bootstrap))])
+    failures = int(np.sum(~np.all(np.isfinite(table), axis=1)))
+    spread = {}
+    for i, q in enumerate(QUANTITIES):
+        column = table[:, i][np.isfinite(table[:, i])]
+        spread[q] = (float(np.std(column, ddof=1) / abs(full[q]))
+                     if column.size >= 2 and math.isfinite(full[q]) else math.nan)
+    return spread, failures
 
 
 def curve_errors(point: Ensembles, reference: Ensembles) -> list[dict[str, Any]]:

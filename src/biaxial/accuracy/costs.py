@@ -1,8 +1,11 @@
 """Cost of a study point (CPU seconds per realization from its files) and cost estimates.
 
-Measured: the ``wall_seconds`` of each run (a coordinate on ``realization`` of the ensembles)
-and of each preparation (packing attribute); the engine is single-threaded, so wall seconds
-of a run are its CPU seconds. Process start-up and file I/O are not included.
+Measured: the ``wall_seconds`` and ``n_steps`` of each run (coordinates on ``realization`` of
+the ensembles) and of each preparation (packing attributes). On a machine shared with other
+jobs wall seconds are not CPU seconds (a run waiting for a core still counts), so the CPU
+cost is taken as particle-steps x the point's fastest measured ns per particle-step (its
+least disturbed file), and the wall seconds are kept beside it. Process start-up and file I/O
+are not included.
 
 Estimated: CPU s = (s per particle-step) x N x steps x realizations, with steps = the ramp
 steps of both protocols (duration/dt) + the preparation's simulated time / dt.
@@ -21,26 +24,31 @@ from biaxial import params
 
 
 def point_cost(isotropic: Any, shear: Any, packings: Sequence[str | Path]) -> dict[str, float]:
-    """Mean CPU seconds per realization of preparation, isotropic and shear runs, their sum,
-    the median ns per particle-step and the preparations' median simulated time (s)."""
+    """CPU seconds per realization (preparation, isotropic and shear run, their sum and the
+    total over realizations), the measured wall seconds per realization, the point's fastest
+    ns per particle-step, and the preparations' median simulated time (s)."""
     from biaxial.files import open_netcdf
 
-    prep_seconds, prep_times, prep_rates = [], [], []
+    n_particles = int(isotropic.attrs["n_particles"])
+    prep_steps, prep_seconds, prep_times, rates = [], [], [], []
     for path in packings:
         attrs = open_netcdf(path, "packing").attrs
+        prep_steps.append(float(attrs["n_steps"]))
         prep_seconds.append(float(attrs["wall_seconds"]))
         prep_times.append(float(attrs["time"]))
-        prep_rates.append(float(attrs["ns_per_particle_step"]))
-    run_rates = [*isotropic["ns_per_particle_step"].values, *shear["ns_per_particle_step"].values]
-    cost = {
-        "prepare_s": float(np.mean(prep_seconds)),
-        "isotropic_s": float(np.mean(isotropic["wall_seconds"].values)),
-        "shear_s": float(np.mean(shear["wall_seconds"].values)),
-        "ns_per_particle_step": float(np.median(run_rates + prep_rates)),
-        "prepare_time_s": float(np.median(prep_times)),
-    }
-    cost["per_realization_s"] = cost["prepare_s"] + cost["isotropic_s"] + cost["shear_s"]
+        rates.append(float(attrs["ns_per_particle_step"]))
+    rates += [*isotropic["ns_per_particle_step"].values, *shear["ns_per_particle_step"].values]
+    rate = float(min(rates))
+    steps = {"prepare": float(np.mean(prep_steps)),
+             "isotropic": float(np.mean(isotropic["n_steps"].values)),
+             "shear": float(np.mean(shear["n_steps"].values))}
+    cost = {f"{stage}_s": rate * 1e-9 * n_particles * count for stage, count in steps.items()}
+    cost["per_realization_s"] = sum(cost.values())
     cost["total_s"] = cost["per_realization_s"] * int(isotropic.sizes["realization"])
+    cost["wall_per_realization_s"] = float(np.mean(prep_seconds) + np.mean(
+        isotropic["wall_seconds"].values) + np.mean(shear["wall_seconds"].values))
+    cost["ns_per_particle_step"] = rate
+    cost["prepare_time_s"] = float(np.median(prep_times))
     return cost
 
 

@@ -9,9 +9,11 @@ from typing import Any
 from biaxial import params
 from biaxial.accuracy.settings import QUANTITIES, QUANTITY_LABELS
 
+PAPER_N = 1000  # discs in the paper
+
 
 def _pct(value: float) -> str:
-    return "n/a" if not math.isfinite(value) else f"{100 * value:+.2f} %"
+    return "n/a" if not math.isfinite(value) else f"{100 * value:+.3g} %"
 
 
 def _num(value: float, digits: int = 3) -> str:
@@ -62,8 +64,8 @@ def deviation_section(deviations: Sequence[Mapping[str, Any]], cost: Sequence[Ma
     inertial = {r["point"]: r["I_shear"] for r in cost}
     text = ("Relative deviation from the knob's reference, with the 95 % bootstrap interval "
             "(paired over seeds); **bold** where the interval excludes zero (a resolved "
-            "systematic error). Cost: measured CPU s per realization (preparation + both "
-            "runs).\n\n![error vs cost](error_vs_cost.png)\n")
+            "systematic error). Cost: CPU s per realization (preparation + both runs; see "
+            "the cost table).\n\n![error vs cost](error_vs_cost.png)\n")
     for knob in manifest["knobs"]:
         rows = []
         for entry in knob["points"]:
@@ -109,27 +111,51 @@ def curves_section(curves: Sequence[Mapping[str, Any]], manifest: Mapping[str, A
 
 
 def statistics_section(results: Any, paper_size: int, baseline_size: int) -> str:
-    rows = [[QUANTITY_LABELS[q], _num(results.constants[q]), _num(results.slopes[q], 2),
-             _pct(results.constants[q] / math.sqrt(baseline_size)).lstrip("+"),
-             _pct(results.constants[q] / math.sqrt(paper_size)).lstrip("+")]
-            for q in QUANTITIES]
-    return ("Statistical error: relative standard deviation of each fitted quantity over "
-            "ensembles of n realizations of N discs, fitted as c/sqrt(nN) (exponent measured "
-            "in the next column; -0.5 is pure statistics). Systematic error: the deviations of "
-            "the dt and ramp knobs above, resolved where bold.\n\n"
+    targets = results.manifest["targets"]
+    rows, unresolved = [], []
+    for q in QUANTITIES:
+        c = results.constants[q]
+        # 95 % half-width of the difference of two independent ensembles at the baseline's nN
+        resolution = 1.96 * math.sqrt(2.0) * c / math.sqrt(baseline_size)
+        if not resolution <= targets[q]:
+            unresolved.append(f"{QUANTITY_LABELS[q]} (±{100 * resolution:.2g} % against a "
+                              f"{100 * targets[q]:g} % target)")
+        needed = math.ceil((c / targets[q]) ** 2 / PAPER_N) if math.isfinite(c) else math.nan
+        rows.append([QUANTITY_LABELS[q], _num(c), _num(results.slopes[q]["realizations"], 2),
+                     _num(results.slopes[q]["particles"], 2),
+                     f"{100 * c / math.sqrt(baseline_size):.3g} %",
+                     f"{100 * resolution:.3g} %", f"{100 * c / math.sqrt(paper_size):.3g} %",
+                     needed])
+    text = ("Statistical error: relative standard deviation of each fitted quantity over "
+            "ensembles of n realizations of N discs (the baseline resampled to n; the size "
+            "knob's points at their n), fitted as c/sqrt(nN); the measured exponents in n and "
+            "in N are -0.5 for pure statistics. Systematic error: the deviations of the dt and "
+            "ramp knobs above, resolved where bold.\n\n"
             "![statistical vs systematic](statistical_vs_systematic.png)\n\n"
-            + _table(["quantity", "c", "measured exponent", "at the baseline's nN",
-                      "at the paper's nN (100 x 1000)"], rows))
+            + _table(["quantity", "c", "exponent in n", "exponent in N", "at the baseline's nN",
+                      "95 % resolution of a deviation", "at the paper's nN (100 x 1000)",
+                      f"realizations of {PAPER_N} discs for the target (statistics only)"], rows))
+    if unresolved:
+        text += ("\n**Resolution.** At this study's size a deviation is resolved only beyond "
+                 "the 95 % resolution above, which exceeds the target for "
+                 + ", ".join(unresolved) + ": for these the study cannot tell a setting that "
+                 "meets the target from one that misses it, and its deviations (and the "
+                 "recommendation built on them) are dominated by noise. Percentile-bootstrap "
+                 "intervals from a handful of realizations are also too narrow, so a few "
+                 "'resolved' deviations are expected by chance.\n")
+    return text
 
 
 def recommendation_section(best: Mapping[str, Any], targets: Mapping[str, float],
-                           paper_seconds: float, measured_realizations: int) -> str:
+                           paper_seconds: float, measured_realizations: int,
+                           references: Mapping[str, Any]) -> str:
     verdict = ("meets every target" if best["met"] else
                "**no tested combination meets every target**; this is the closest one "
                f"(worst error/target = {best['worst_over_target']:.2f})")
     rows = [[QUANTITY_LABELS[q], f"{100 * targets[q]:g} %", f"{100 * best['errors'][q]:.2f} %"]
             for q in QUANTITIES]
     choice = ", ".join(f"{k} = {v:g}" for k, v in best["choice"].items())
+    careful = [k for k, v in best["choice"].items() if v == references[k]]
     return (f"Cheapest tested combination (one value per knob, n realizations) whose estimated "
             f"error (sum of the knobs' deviations + c/sqrt(nN)) {verdict}:\n\n"
             f"- {choice}, **{best['n_realizations']} realizations**"
@@ -140,7 +166,12 @@ def recommendation_section(best: Mapping[str, Any], targets: Mapping[str, float]
             f"{best['cpu_seconds']:.3g} s in total; the paper's settings (1000 discs, "
             f"dt = t_c/50, its ramps, 100 realizations) need an estimated {paper_seconds:.3g} s: "
             f"**{best['cpu_seconds'] / paper_seconds:.2g} x the paper's cost**\n\n"
-            + _table(["quantity", "target", "estimated error"], rows))
+            + _table(["quantity", "target", "estimated error"], rows)
+            + (f"\nAt their reference (most careful tested value): {', '.join(careful)}. The "
+               "reference has no measured error of its own, so for these knobs no cheaper "
+               "tested value was shown to be good enough; with deviations dominated by noise "
+               "(see Resolution above) this says more about the study's size than about the "
+               "knob.\n" if careful else ""))
 
 
 def phi_section(phi: Sequence[Mapping[str, Any]]) -> str:
@@ -166,7 +197,8 @@ def phi_section(phi: Sequence[Mapping[str, Any]]) -> str:
             f"mean, over p0, averaged over the {len(cases) // 4} fitted points "
             f"(`biaxial.predict.error_table`, as in predict_errors.csv). Phi = S is better in "
             f"{better} of {len(pairs)} cases; on average **{winner} predicts better** "
-            f"({_num(mean_one)} p0 with Phi = 1, {_num(mean_s)} p0 with Phi = S).\n\n"
+            f"({_num(mean_one)} p0 with Phi = 1, {_num(mean_s)} p0 with Phi = S, a "
+            f"{100 * abs(mean_s - mean_one) / mean_one:.2g} % difference).\n\n"
             + _table(["protocol", "quantity", "Phi = 1", "Phi = S", "S better"], rows))
 
 
@@ -184,10 +216,15 @@ def failures_section(failures: Sequence[Mapping[str, Any]], limits: Sequence[Map
 def cost_section(cost: Sequence[Mapping[str, Any]]) -> str:
     rows = [[f"`{r['point']}`", r["n_particles"], f"{r['dt_fraction']:g}", _num(r["I_isotropic"], 2),
              _num(r["I_shear"], 2), _num(r["prepare_s"]), _num(r["isotropic_s"]), _num(r["shear_s"]),
-             _num(r["per_realization_s"]), _num(r["total_s"]), _num(r["ns_per_particle_step"])]
+             _num(r["per_realization_s"]), _num(r["total_s"]), _num(r["wall_per_realization_s"]),
+             _num(r["ns_per_particle_step"])]
             for r in cost]
-    return _table(["point", "N", "dt_fraction", "I iso", "I shear", "prepare s", "isotropic s",
-                   "shear s", "per realization s", "total s", "ns/particle-step"], rows)
+    return ("CPU seconds = particle-steps (from the run and packing files) x the point's fastest "
+            "measured ns per particle-step; the measured wall seconds per realization beside "
+            "them include waiting for a core on a shared machine.\n\n"
+            + _table(["point", "N", "dt_fraction", "I iso", "I shear", "prepare CPU s",
+                      "isotropic CPU s", "shear CPU s", "per realization CPU s", "total CPU s",
+                      "wall s per realization", "ns/particle-step"], rows))
 
 
 def render(results: Any, limits: Sequence[Mapping[str, Any]], best: Mapping[str, Any],
@@ -206,9 +243,10 @@ def render(results: Any, limits: Sequence[Mapping[str, Any]], best: Mapping[str,
         deviation_section(results.deviations, results.cost, manifest),
         "## Stress curves against the reference mean\n", curves_section(results.curves, manifest),
         "## Statistical and systematic error\n",
-        statistics_section(results, 100 * 1000, baseline_size),
+        statistics_section(results, 100 * PAPER_N, baseline_size),
         "## Recommendation\n",
-        recommendation_section(best, manifest["targets"], paper_seconds, len(manifest["seeds"])),
+        recommendation_section(best, manifest["targets"], paper_seconds, len(manifest["seeds"]),
+                               {k["name"]: k["points"][-1]["value"] for k in manifest["knobs"]}),
         "## Model choice: Phi = 1 or Phi = S\n", phi_section(results.phi),
         "## Where the methods fail\n", failures_section(results.failures, limits),
         "## Cost of every point\n", cost_section(results.cost),
