@@ -102,6 +102,8 @@ rule point_params:
     """The full parameter set of a study point, flat dotted keys (a `--config` file)."""
     output:
         PARAMS_FILE,
+    benchmark:
+        BENCHMARKS + "/{point}/params.tsv"
     params:
         values=lambda wc: point_values(wc.point),
     run:
@@ -117,6 +119,8 @@ rule manifest:
     """Which points each study holds, with seeds and protocols: the database's index."""
     output:
         MANIFEST,
+    benchmark:
+        BENCHMARKS + "/manifest.tsv"
     params:
         content={"seeds": SEEDS, "protocols": list(PROTOCOLS), "studies": STUDIES},
     run:
