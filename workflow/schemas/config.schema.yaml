@@ -41,6 +41,8 @@ properties:
       shear_window: {type: number, exclusiveMinimum: 0}
       shear_slope_degree: {enum: [1, 2]}
       plateau_fraction: {type: number, exclusiveMinimum: 0, maximum: 1}
+      plateau_end: {type: number, exclusiveMinimum: 0, maximum: 1}
+      anisotropy_end: {type: number, exclusiveMinimum: 0, maximum: 1}
       plateau_tolerance: {type: number, exclusiveMinimum: 0}
       n_bootstrap: {type: integer, minimum: 1}
       bootstrap_seed: {type: integer, minimum: 0}
