@@ -30,12 +30,19 @@ CONFIG = {
 }
 
 
+N_ENSEMBLE = 1000  # n_particles of the synthetic ensembles (the package defaults)
+
+
+def wall(steps: int) -> float:
+    """Synthetic job time: 100 ns per particle-step and 0.5 s per job."""
+    return 1e-7 * steps * N_ENSEMBLE + 0.5
+
+
 def _with_costs(ensemble: xr.Dataset, steps: int) -> xr.Dataset:
     n = ensemble.sizes["realization"]
     shape = (n, ensemble.sizes["sample"])
     ensemble = ensemble.assign_coords(n_steps=("realization", np.full(n, steps)),
-                                      wall_seconds=("realization", np.full(n, 9.0)),
-                                      ns_per_particle_step=("realization", [100.0, 400.0, 100.0, 100.0]))
+                                      wall_seconds=("realization", np.full(n, wall(steps))))
     return ensemble.assign(kinetic_energy=(("realization", "sample"), np.full(shape, 1e-9)),
                            elastic_energy=(("realization", "sample"), np.full(shape, 1e-3)))
 
@@ -46,8 +53,8 @@ def write_point(directory, parameters, steps):
                                   seed=7 if protocol == "shear" else 3)
         write_netcdf(_with_costs(ensemble, steps), directory / f"ensemble_{protocol}.nc")
     for seed in SEEDS:
-        packing = xr.Dataset(attrs={"n_steps": 2 * steps, "wall_seconds": 9.0, "time": 0.5,
-                                    "ns_per_particle_step": 250.0})
+        packing = xr.Dataset(attrs={"n_steps": 2 * steps, "wall_seconds": wall(2 * steps),
+                                    "time": 0.5})
         write_netcdf(packing, directory / "packings" / f"seed{seed}.nc")
 
 
@@ -80,11 +87,13 @@ def test_report_finds_the_known_deviation_and_writes_everything(tmp_path, monkey
     (bulk,) = [r for r in rows if r["point"] == coarse and r["quantity"] == "2B"]
     assert abs(bulk["deviation"] - 0.05) < 0.005 and bulk["significant"] is True
     cost = {r["point"]: r for r in read_rows(out / "cost.csv")}
-    # fastest rate 100 ns x 1000 discs (the ensembles' n_particles) x (2 + 1 + 1) x steps
-    assert cost[coarse]["per_realization_s"] == pytest.approx(0.4)
-    assert cost[fine]["per_realization_s"] == pytest.approx(0.8)
-    assert cost[fine]["total_s"] == pytest.approx(4 * 0.8)
-    assert cost[fine]["wall_per_realization_s"] == pytest.approx(27.0)
+    assert cost[coarse]["ns_per_particle_step"] == pytest.approx(100.0)  # calibration
+    assert cost[coarse]["seconds_per_job"] == pytest.approx(0.5)
+    # 100 ns x 1000 discs x (2 + 1 + 1) x steps + 3 jobs x 0.5 s
+    assert cost[coarse]["per_realization_s"] == pytest.approx(0.4 + 1.5)
+    assert cost[fine]["per_realization_s"] == pytest.approx(0.8 + 1.5)
+    assert cost[fine]["total_s"] == pytest.approx(4 * 2.3)
+    assert cost[fine]["wall_per_realization_s"] == pytest.approx(wall(4000) + 2 * wall(2000))
     report = (out / "REPORT.md").read_text()
     for heading in ("## Stability map", "## Fitted quantities against the reference",
                     "## Recommendation", "## Model choice: Phi = 1 or Phi = S",

@@ -79,7 +79,7 @@ def phi_errors(ensembles: compare.Ensembles, parameters: Mapping[str, float]) ->
 
 def analyse(manifest: Mapping[str, Any], points_dir: str | Path) -> StudyResults:
     """Every table of the study (see the module docstring)."""
-    from biaxial.accuracy.costs import point_cost
+    from biaxial.accuracy.costs import calibrate, job_samples, point_cost
 
     points_dir = Path(points_dir)
     results = StudyResults(manifest=dict(manifest))
@@ -87,10 +87,16 @@ def analyse(manifest: Mapping[str, Any], points_dir: str | Path) -> StudyResults
     seeds = [int(s) for s in manifest["seeds"]]
     n_boot, boot_seed = int(manifest["n_bootstrap"]), int(manifest["bootstrap_seed"])
     loaded = {pid: load_point(points_dir, pid, seeds) for pid in manifest["points"]}
+    work, seconds = [], []
+    for ensembles, packings in loaded.values():
+        more_work, more_seconds, _ = job_samples(ensembles.isotropic, ensembles.shear, packings)
+        work += more_work
+        seconds += more_seconds
+    rate, per_job = calibrate(work, seconds)
     fitted: dict[str, dict[str, float] | None] = {}
     for pid, (ensembles, packings) in loaded.items():
         p = manifest["points"][pid]
-        cost = point_cost(ensembles.isotropic, ensembles.shear, packings)
+        cost = point_cost(ensembles.isotropic, ensembles.shear, packings, rate, per_job)
         inertial = study.peak_inertial_numbers(p)
         verdicts = quasi_static_warnings(ensembles, p)
         results.cost.append({"point": pid, "n_particles": p["n_particles"],

@@ -1,14 +1,17 @@
 """Cost of a study point (CPU seconds per realization from its files) and cost estimates.
 
-Measured: the ``wall_seconds`` and ``n_steps`` of each run (coordinates on ``realization`` of
-the ensembles) and of each preparation (packing attributes). On a machine shared with other
-jobs wall seconds are not CPU seconds (a run waiting for a core still counts), so the CPU
-cost is taken as particle-steps x the point's fastest measured ns per particle-step (its
-least disturbed file), and the wall seconds are kept beside it. Process start-up and file I/O
-are not included.
+Every run and preparation file holds its ``n_steps`` and ``wall_seconds`` (runs: coordinates
+on ``realization`` of the ensembles; packings: attributes). Each file is one process, and its
+wall seconds include a fixed part (loading the cached numba kernels, the first measurement)
+beside the stepping itself, so the study calibrates
 
-Estimated: CPU s = (s per particle-step) x N x steps x realizations, with steps = the ramp
-steps of both protocols (duration/dt) + the preparation's simulated time / dt.
+    seconds of one job = a x particle-steps + b
+
+by least squares over all its files (a: s per particle-step, b: s per job, b >= 0), and a
+realization (preparation + isotropic + shear run) costs a N (steps) + 3 b. On a machine shared
+with other jobs wall seconds exceed CPU seconds; the calibration then over-estimates the cost
+of every point by about the same factor, which cancels in the cost ratios. Process start-up
+(Python imports) and file I/O are not included.
 """
 
 from __future__ import annotations
@@ -22,32 +25,55 @@ import numpy as np
 
 from biaxial import params
 
+JOBS_PER_REALIZATION = 3  # preparation, isotropic run, shear run
 
-def point_cost(isotropic: Any, shear: Any, packings: Sequence[str | Path]) -> dict[str, float]:
-    """CPU seconds per realization (preparation, isotropic and shear run, their sum and the
-    total over realizations), the measured wall seconds per realization, the point's fastest
-    ns per particle-step, and the preparations' median simulated time (s)."""
+
+def job_samples(isotropic: Any, shear: Any, packings: Sequence[str | Path]
+                ) -> tuple[list[float], list[float], list[float]]:
+    """(particle-steps, wall seconds, simulated preparation times) of a point's files."""
     from biaxial.files import open_netcdf
 
     n_particles = int(isotropic.attrs["n_particles"])
-    prep_steps, prep_seconds, prep_times, rates = [], [], [], []
+    work, seconds, prep_times = [], [], []
     for path in packings:
         attrs = open_netcdf(path, "packing").attrs
-        prep_steps.append(float(attrs["n_steps"]))
-        prep_seconds.append(float(attrs["wall_seconds"]))
+        work.append(float(attrs["n_steps"]) * n_particles)
+        seconds.append(float(attrs["wall_seconds"]))
         prep_times.append(float(attrs["time"]))
-        rates.append(float(attrs["ns_per_particle_step"]))
-    rates += [*isotropic["ns_per_particle_step"].values, *shear["ns_per_particle_step"].values]
-    rate = float(min(rates))
-    steps = {"prepare": float(np.mean(prep_steps)),
-             "isotropic": float(np.mean(isotropic["n_steps"].values)),
-             "shear": float(np.mean(shear["n_steps"].values))}
-    cost = {f"{stage}_s": rate * 1e-9 * n_particles * count for stage, count in steps.items()}
+    for ensemble in (isotropic, shear):
+        work += [float(n) * n_particles for n in ensemble["n_steps"].values]
+        seconds += [float(t) for t in ensemble["wall_seconds"].values]
+    return work, seconds, prep_times
+
+
+def calibrate(work: Sequence[float], seconds: Sequence[float]) -> tuple[float, float]:
+    """(ns per particle-step, s per job) of seconds = a work + b, least squares with b >= 0."""
+    x, y = np.asarray(work, dtype=float), np.asarray(seconds, dtype=float)
+    if np.unique(x).size >= 2:
+        a, b = np.polyfit(x, y, 1)
+        if a > 0 and b >= 0:
+            return float(a * 1e9), float(b)
+    return float(np.sum(x * y) / np.sum(x * x) * 1e9), 0.0
+
+
+def point_cost(isotropic: Any, shear: Any, packings: Sequence[str | Path],
+               ns_per_particle_step: float, seconds_per_job: float) -> dict[str, float]:
+    """CPU seconds per realization (preparation, isotropic, shear, their sum and the total
+    over realizations) with the study's calibration, the measured wall seconds per
+    realization, and the preparations' median simulated time (s)."""
+    work, seconds, prep_times = job_samples(isotropic, shear, packings)
+    n_prep, n_iso = len(packings), int(isotropic.sizes["realization"])
+    parts = {"prepare": work[:n_prep], "isotropic": work[n_prep:n_prep + n_iso],
+             "shear": work[n_prep + n_iso:]}
+    cost = {f"{stage}_s": ns_per_particle_step * 1e-9 * float(np.mean(values)) + seconds_per_job
+            for stage, values in parts.items()}
     cost["per_realization_s"] = sum(cost.values())
-    cost["total_s"] = cost["per_realization_s"] * int(isotropic.sizes["realization"])
-    cost["wall_per_realization_s"] = float(np.mean(prep_seconds) + np.mean(
-        isotropic["wall_seconds"].values) + np.mean(shear["wall_seconds"].values))
-    cost["ns_per_particle_step"] = rate
+    cost["total_s"] = cost["per_realization_s"] * n_iso
+    cost["wall_per_realization_s"] = float(
+        np.mean(seconds[:n_prep]) + np.mean(seconds[n_prep:n_prep + n_iso])
+        + np.mean(seconds[n_prep + n_iso:]))
+    cost["ns_per_particle_step"] = ns_per_particle_step
+    cost["seconds_per_job"] = seconds_per_job
     cost["prepare_time_s"] = float(np.median(prep_times))
     return cost
 
@@ -61,7 +87,9 @@ def estimated_steps(p: Mapping[str, Any], prepare_time: float) -> float:
 
 
 def estimated_seconds(p: Mapping[str, Any], realizations: int, ns_per_particle_step: float,
-                      prepare_time: float) -> float:
+                      prepare_time: float, seconds_per_job: float = 0.0) -> float:
     """Estimated CPU seconds of ``realizations`` realizations of the parameter set ``p``."""
     steps = estimated_steps(p, prepare_time)
-    return ns_per_particle_step * 1e-9 * p["n_particles"] * steps * realizations
+    per_realization = (ns_per_particle_step * 1e-9 * p["n_particles"] * steps
+                       + JOBS_PER_REALIZATION * seconds_per_job)
+    return per_realization * realizations

@@ -10,8 +10,8 @@ knob deviations are measured one knob at a time, so the sum is an upper estimate
 cancellation between knobs; a measured deviation also contains the noise of its comparison,
 which makes the estimate conservative. A knob value whose fit failed is not eligible.
 
-Cost of a setting: ``costs.estimated_seconds`` with the combined parameters and the measured
-s per particle-step; the preparation's simulated time scales with each chosen value's measured
+Cost of a setting: ``costs.estimated_seconds`` with the combined parameters and the study's
+cost calibration (s per particle-step, s per job); the preparation's simulated time scales with each chosen value's measured
 preparation time relative to the baseline's.
 """
 
@@ -46,7 +46,7 @@ def combined_parameters(baseline: Mapping[str, Any],
 def recommend(knobs: Mapping[str, Sequence[Mapping[str, Any]]], baseline: Mapping[str, Any],
               realizations: Sequence[int], constants: Mapping[str, float],
               targets: Mapping[str, float], ns_per_particle_step: float,
-              prepare_time: float) -> dict[str, Any]:
+              prepare_time: float, seconds_per_job: float = 0.0) -> dict[str, Any]:
     """Search every combination of tested knob values and realization counts.
 
     ``knobs`` maps knob name to its options: dicts with ``value``, ``changed`` (parameters),
@@ -66,7 +66,7 @@ def recommend(knobs: Mapping[str, Sequence[Mapping[str, Any]]], baseline: Mappin
             continue
         worst = max(errors[q] / targets[q] for q in QUANTITIES)
         prep = prepare_time * math.prod(o["prepare_ratio"] for o in options)
-        seconds = estimated_seconds(p, n, ns_per_particle_step, prep)
+        seconds = estimated_seconds(p, n, ns_per_particle_step, prep, seconds_per_job)
         candidate = {"choice": dict(zip(names, (o["value"] for o in options), strict=True)),
                      "points": [o["point"] for o in options], "n_realizations": n,
                      "parameters": p, "errors": errors, "worst_over_target": worst,

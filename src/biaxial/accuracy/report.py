@@ -216,15 +216,18 @@ def failures_section(failures: Sequence[Mapping[str, Any]], limits: Sequence[Map
 def cost_section(cost: Sequence[Mapping[str, Any]]) -> str:
     rows = [[f"`{r['point']}`", r["n_particles"], f"{r['dt_fraction']:g}", _num(r["I_isotropic"], 2),
              _num(r["I_shear"], 2), _num(r["prepare_s"]), _num(r["isotropic_s"]), _num(r["shear_s"]),
-             _num(r["per_realization_s"]), _num(r["total_s"]), _num(r["wall_per_realization_s"]),
-             _num(r["ns_per_particle_step"])]
+             _num(r["per_realization_s"]), _num(r["total_s"]), _num(r["wall_per_realization_s"])]
             for r in cost]
-    return ("CPU seconds = particle-steps (from the run and packing files) x the point's fastest "
-            "measured ns per particle-step; the measured wall seconds per realization beside "
-            "them include waiting for a core on a shared machine.\n\n"
+    first = cost[0]
+    return (f"CPU seconds of a job = {first['ns_per_particle_step']:.3g} ns x particle-steps + "
+            f"{first['seconds_per_job']:.3g} s (least squares over all run and packing files of "
+            "the study; the fixed part is loading the compiled kernels and the first "
+            "measurement, per process); three jobs per realization. The measured wall seconds "
+            "per realization are beside them (on a shared machine they include waiting for a "
+            "core).\n\n"
             + _table(["point", "N", "dt_fraction", "I iso", "I shear", "prepare CPU s",
                       "isotropic CPU s", "shear CPU s", "per realization CPU s", "total CPU s",
-                      "wall s per realization", "ns/particle-step"], rows))
+                      "wall s per realization"], rows))
 
 
 def render(results: Any, limits: Sequence[Mapping[str, Any]], best: Mapping[str, Any],

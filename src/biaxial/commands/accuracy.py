@@ -69,13 +69,14 @@ def run_report(args: argparse.Namespace) -> None:
     limits = read_rows(limits_path(args.stability), ("system", "damping", "largest_stable"))
     results = analyse(manifest, args.points_dir)
     baseline_cost = next(r for r in results.cost if r["point"] == manifest["baseline"])
-    rate = sorted(r["ns_per_particle_step"] for r in results.cost)[len(results.cost) // 2]
+    rate, per_job = baseline_cost["ns_per_particle_step"], baseline_cost["seconds_per_job"]
     best = recommend(knob_options(results.deviations, results.cost, manifest),
                      manifest["points"][manifest["baseline"]], manifest["candidate_realizations"],
-                     results.constants, manifest["targets"], rate, baseline_cost["prepare_time_s"])
+                     results.constants, manifest["targets"], rate, baseline_cost["prepare_time_s"],
+                     per_job)
     paper = manifest["paper"]
     paper_seconds = estimated_seconds(paper["parameters"], paper["seeds"], rate,
-                                      baseline_cost["prepare_time_s"])
+                                      baseline_cost["prepare_time_s"], per_job)
     out = args.outdir
     for name in ("deviations", "curves", "cost", "statistics", "phi", "failures"):
         write_rows(getattr(results, name), out / f"{name}.csv",
@@ -114,12 +115,13 @@ def run_estimate(args: argparse.Namespace) -> None:
         config = yaml.safe_load(args.config.read_text())
     except (OSError, yaml.YAMLError) as exc:
         raise InputFileError(f"config {str(args.config)!r} cannot be read ({exc})") from None
-    rows = read_rows(args.cost, ("ns_per_particle_step", "prepare_time_s"))
-    rate = sorted(r["ns_per_particle_step"] for r in rows)[len(rows) // 2]
+    rows = read_rows(args.cost, ("ns_per_particle_step", "seconds_per_job", "prepare_time_s"))
+    rate, per_job = rows[0]["ns_per_particle_step"], rows[0]["seconds_per_job"]
     prepare_time = max(r["prepare_time_s"] for r in rows)
     found, _ = points.expand_studies(config["parameters"] or {}, config["studies"])
     seeds = len(points.seed_list(config["seeds"]))
-    total = sum(estimated_seconds(p, seeds, rate, prepare_time) for p in found.values())
+    total = sum(estimated_seconds(p, seeds, rate, prepare_time, per_job) for p in found.values())
     print(f"biaxial accuracy estimate: {args.config}: {len(found)} points x {seeds} "
           f"realizations, about {total / 3600:.3g} CPU hours ({rate:.3g} ns per particle-step, "
-          f"preparations of {prepare_time:.3g} s simulated; start-up and I/O not included)")
+          f"{per_job:.3g} s per job, preparations of {prepare_time:.3g} s simulated; Python "
+          "start-up and I/O not included)")
