@@ -25,6 +25,7 @@ import numpy as np
 from biaxial.accuracy import compare, statistics, study
 from biaxial.accuracy.settings import QUANTITIES
 from biaxial.errors import FitError
+from biaxial.fit import FitSettings
 
 
 @dataclass
@@ -143,7 +144,7 @@ def analyse(manifest: Mapping[str, Any], points_dir: str | Path) -> StudyResults
     return results
 
 
-def _statistics(results: StudyResults, loaded: Mapping[str, Any], settings: Any, n_boot: int,
+def _statistics(results: StudyResults, loaded: Mapping[str, Any], settings: FitSettings, n_boot: int,
                 seed: int) -> None:
     """Statistical error rows: the baseline resampled to each size, and every other size-knob
     point at its full size; then c_q (all rows) and the measured exponents in n (baseline

@@ -32,6 +32,7 @@ from typing import Any
 import numpy as np
 
 from biaxial import params
+from biaxial.accuracy.settings import StabilitySettings
 from biaxial.errors import SimulationError
 
 SYSTEMS = ("two discs", "dense packing")
@@ -114,7 +115,7 @@ def two_disc_probe(p: Mapping[str, Any], dt_fraction: float, damping: str) -> Pr
     return Probe("two discs", damping, dt_fraction, True, error, "")
 
 
-def dense_stress(state: Any, p: Mapping[str, Any], settings: Any
+def dense_stress(state: Any, p: Mapping[str, Any], settings: StabilitySettings
                  ) -> tuple[float, float, float, float]:
     """(sigma_v at start, sigma_v at end, tau at end) in N/m of the dense probe ramp, and its
     final kinetic over elastic energy."""
@@ -128,7 +129,7 @@ def dense_stress(state: Any, p: Mapping[str, Any], settings: Any
     return float(ds.sigma_v[0]), float(ds.sigma_v[-1]), float(ds.tau[-1]), ratio
 
 
-def dense_prober(state: Any, p: Mapping[str, Any], settings: Any, damping: str,
+def dense_prober(state: Any, p: Mapping[str, Any], settings: StabilitySettings, damping: str,
                  reference_fraction: float) -> Callable[[float], Probe]:
     """A function dt_fraction -> Probe of the dense packing, against ``reference_fraction``."""
     gammas = ({} if damping == "damped" else {"gamma_p": 0.0, "gamma_b": 0.0})
@@ -197,10 +198,10 @@ def limits(probe: Callable[[float], Probe], grid: Sequence[float], tolerance: fl
     return row, probes
 
 
-def stability_map(p: Mapping[str, Any], settings: Any) -> tuple[list[dict[str, Any]],
-                                                                 list[dict[str, Any]]]:
+def stability_map(p: Mapping[str, Any], settings: StabilitySettings
+                  ) -> tuple[list[dict[str, Any]], list[dict[str, Any]]]:
     """Limits (rows of LIMIT_COLUMNS) and all probes (rows of PROBE_COLUMNS) for both systems
-    with and without damping. ``settings`` is a :class:`StabilitySettings`."""
+    with and without damping."""
     from biaxial.dem.protocols import prepare
 
     grid = sorted(settings.dt_fractions)
