@@ -14,6 +14,7 @@ from biaxial.accuracy.pareto import pareto_front
 from biaxial.accuracy.recommend import recommend
 from biaxial.accuracy.settings import QUANTITIES
 from biaxial.accuracy.statistics import fit_constant, slope
+from biaxial.errors import ParameterError
 from synthetic_ensembles import TRUE_PARAMETERS, model_ensemble
 
 SETTINGS = compare.fit_settings({"n_bootstrap": 10})
@@ -27,6 +28,8 @@ def ensembles(parameters=TRUE_PARAMETERS, seed=0, **kwargs) -> compare.Ensembles
 def test_fit_settings_take_the_config_fit_block():
     settings = compare.fit_settings({"bulk_window": [0.0, 0.5], "plateau_tolerance": 0.5})
     assert settings.bulk_window == (0.0, 0.5) and settings.plateau_tolerance == 0.5
+    with pytest.raises(ParameterError, match="fit: unknown option 'plateau_width'"):
+        compare.fit_settings({"plateau_width": 0.2})
 
 
 def test_a_stiffer_point_deviates_in_2B_only():

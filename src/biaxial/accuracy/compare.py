@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 
 from biaxial.accuracy.settings import QUANTITIES
-from biaxial.errors import FitError
+from biaxial.errors import FitError, ParameterError
 from biaxial.fit import FitSettings, Realizations, estimate
 
 CURVE_QUANTITIES = ("sigma_v", "tau")
@@ -30,7 +30,10 @@ DRIVING = {"isotropic": "eps_v", "shear": "gamma"}
 def fit_settings(options: Mapping[str, Any]) -> FitSettings:
     """FitSettings from the config's ``fit:`` block (the options of ``biaxial fit``)."""
     known = {f.name for f in fields(FitSettings)}
-    values = {key: value for key, value in options.items() if key in known}
+    unknown = sorted(set(options) - known)
+    if unknown:
+        raise ParameterError(f"fit: unknown option {unknown[0]!r} (known: {', '.join(sorted(known))})")
+    values = dict(options)
     if "bulk_window" in values:
         values["bulk_window"] = tuple(values["bulk_window"])
     return FitSettings(**values)
