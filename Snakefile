@@ -39,6 +39,7 @@ rule all:
     input:
         DATABASE,
         [figure_outputs(point) for point in POINTS],
+        expand(SWEEP_TABLE, study=STUDIES),
 
 
 include: "workflow/rules/accuracy.smk"

@@ -39,7 +39,9 @@ def make_run(seed: int, protocol: str, overrides: dict[str, Any] | None = None,
     data[other] = ("sample", rng.normal(scale=1e-4, size=n_samples), {"units": "1", "long_name": other})
     attrs = dict(run_params)
     attrs.update(seed=seed, protocol=protocol, biaxial_version="0.1.0+test", numba_version="0.0",
-                 n_steps=1000 + seed, wall_seconds=0.5 * seed, ns_per_particle_step=40.0 + seed)
+                 n_steps=1000 + seed, wall_seconds=0.5 * seed, ns_per_particle_step=40.0 + seed,
+                 peak_inertial_number=2e-4 * seed, max_kinetic_to_elastic=1e-3 * seed,
+                 quasi_static_warning="not quasi-static: test" if seed >= 5 else "")
     return xr.Dataset(data, coords=coords, attrs=attrs)
 
 

@@ -117,3 +117,15 @@ def test_missing_database_and_bad_where(tmp_path):
         db.query(tmp_path / "none.sqlite", "SELECT 1")
     with pytest.raises(ParameterError, match="KEY=VALUE"):
         db.filters(None, ["novalue"], db.RUN_COLUMNS)
+
+
+def test_runs_carry_the_quasi_static_diagnostics(tmp_path):
+    manifest, _ = make_results(tmp_path / "results", seeds=(1, 5))
+    out = tmp_path / "experiments.sqlite"
+    db.build(manifest, out)
+    with sqlite3.connect(out) as con:
+        flagged = con.execute(
+            "SELECT DISTINCT seed FROM runs WHERE quasi_static_warning != ''").fetchall()
+        inertial = dict(con.execute("SELECT seed, MAX(peak_inertial_number) FROM runs GROUP BY seed"))
+    assert flagged == [(5,)]
+    assert inertial == {1: pytest.approx(2e-4), 5: pytest.approx(1e-3)}

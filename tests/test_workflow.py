@@ -79,7 +79,8 @@ def test_paper_config_dry_run_is_the_full_study(tmp_path):
     assert result.returncode == 0, result.stderr
     counts = job_counts(result.stdout)
     assert counts == {"manifest": 1, "point_params": 1, "warmup": 1, "prepare": 100, "run": 200,
-                      "gather": 2, "fit": 1, "predict": 1, "figures": 1, "database": 1, "all": 1}
+                      "gather": 2, "fit": 1, "predict": 1, "figures": 1, "sweep_table": 1,
+                      "database": 1, "all": 1}
 
 
 @pytest.fixture(scope="module")
@@ -123,6 +124,9 @@ def test_smoke_makes_every_output(smoke):
         assert (workdir / "results" / "benchmarks" / f"{rule}.tsv").stat().st_size > 0
     for rule in ("fit", "predict", "figures"):
         assert (workdir / "results" / "benchmarks" / pid / f"{rule}.tsv").stat().st_size > 0
+    for study in yaml.safe_load(SMOKE.read_text())["studies"]:
+        table = (workdir / "results" / "studies" / study / "sweep.md").read_text()
+        assert pid in table and "beta_A" in table
 
 
 @pytest.mark.slow
@@ -177,7 +181,8 @@ def test_smoke_rerun_has_nothing_to_do_and_a_new_sweep_value_runs_only_its_point
     assert result.returncode == 0, result.stderr
     n_seeds = len(points.seed_list(config["seeds"]))
     assert job_counts(result.stdout) == {"manifest": 1, "point_params": 1, "prepare": n_seeds, "run": 2 * n_seeds,
-                                         "gather": 2, "fit": 1, "predict": 1, "figures": 1, "database": 1, "all": 1}
+                                         "gather": 2, "fit": 1, "predict": 1, "figures": 1,
+                                         "sweep_table": 1, "database": 1, "all": 1}
     old, _ = smoke_point()
     assert f"point={old}" not in result.stdout
 

@@ -8,9 +8,10 @@ then renamed, so readers never see a half-built database). Tables:
 - ``points``    (point_id, parameters JSON, path, one column per parameter by its dotted name,
   e.g. ``"shear.strain"`` - quote dotted names in SQL).
 - ``runs``      (run_id, study, point_id, protocol, seed, status, parameters, n_particles,
-  n_steps, wall_seconds, ns_per_particle_step, path, biaxial_version, numba_version,
-  created): one row per expected run and study it belongs to; status ``ok`` (file present),
-  ``missing`` (not yet made) or ``unreadable``.
+  n_steps, wall_seconds, ns_per_particle_step, peak_inertial_number, max_kinetic_to_elastic,
+  quasi_static_warning, path, biaxial_version, numba_version, created): one row per expected
+  run and study it belongs to; status ``ok`` (file present), ``missing`` (not yet made) or
+  ``unreadable``; ``quasi_static_warning`` is the run's own (empty when quasi-static).
 - ``ensembles`` (study, point_id, protocol, n_realizations, n_samples, path).
 - ``fits``      (study, point_id, parameter, value, ci_low, ci_high, spread, unit,
   n_realizations, method, path): one row per fitted model parameter (``B``, ``G``, ``s_max``,
@@ -38,7 +39,8 @@ DEFAULT_PATH = Path("results/experiments.sqlite")
 
 RUN_COLUMNS = (
     "run_id", "study", "point_id", "protocol", "seed", "status", "parameters", "n_particles",
-    "n_steps", "wall_seconds", "ns_per_particle_step", "path", "biaxial_version",
+    "n_steps", "wall_seconds", "ns_per_particle_step", "peak_inertial_number",
+    "max_kinetic_to_elastic", "quasi_static_warning", "path", "biaxial_version",
     "numba_version", "created",
 )
 ENSEMBLE_COLUMNS = ("study", "point_id", "protocol", "n_realizations", "n_samples", "path")
@@ -52,7 +54,8 @@ CREATE TABLE studies (study TEXT NOT NULL, point_id TEXT NOT NULL, PRIMARY KEY (
 CREATE TABLE runs (
     run_id TEXT NOT NULL, study TEXT NOT NULL, point_id TEXT NOT NULL, protocol TEXT NOT NULL,
     seed INTEGER NOT NULL, status TEXT NOT NULL, parameters TEXT, n_particles INTEGER,
-    n_steps INTEGER, wall_seconds REAL, ns_per_particle_step REAL, path TEXT NOT NULL,
+    n_steps INTEGER, wall_seconds REAL, ns_per_particle_step REAL, peak_inertial_number REAL,
+    max_kinetic_to_elastic REAL, quasi_static_warning TEXT, path TEXT NOT NULL,
     biaxial_version TEXT, numba_version TEXT, created TEXT, PRIMARY KEY (study, run_id));
 CREATE TABLE ensembles (
     study TEXT NOT NULL, point_id TEXT NOT NULL, protocol TEXT NOT NULL, n_realizations INTEGER,
@@ -114,6 +117,9 @@ def _run_row(study: str, point: str, protocol: str, seed: int, path: Path) -> tu
                 n_particles=attrs.get("n_particles"), n_steps=attrs.get("n_steps"),
                 wall_seconds=attrs.get("wall_seconds"),
                 ns_per_particle_step=attrs.get("ns_per_particle_step"),
+                peak_inertial_number=attrs.get("peak_inertial_number"),
+                max_kinetic_to_elastic=attrs.get("max_kinetic_to_elastic"),
+                quasi_static_warning=attrs.get("quasi_static_warning"),
                 biaxial_version=attrs.get("biaxial_version"),
                 numba_version=attrs.get("numba_version"), created=_created(path),
             )

@@ -28,3 +28,26 @@ rule figures:
     shell:
         "biaxial figures --isotropic {input.isotropic} --shear {input.shear} --fit {input.fit}"
         " --predict {input.predict} --outdir {params.outdir} > {log} 2>&1" + on_failure("figures", seeded=False)
+
+
+SWEEP_TABLE = RESULTS + "/studies/{study}/sweep.md"
+
+
+rule sweep_table:
+    """One row per point of a study: the parameters that vary, then every fitted value with
+    its interval (e.g. 2B against k for a stiffness sweep)."""
+    input:
+        lambda wc: [FIT.format(point=point) for point in STUDIES[wc.study]],
+    output:
+        md=SWEEP_TABLE,
+        csv=RESULTS + "/studies/{study}/sweep.csv",
+    log:
+        LOGS + "/studies/{study}/sweep_table.log",
+    benchmark:
+        BENCHMARKS + "/studies/{study}/sweep_table.tsv"
+    wildcard_constraints:
+        study="[A-Za-z][A-Za-z0-9_-]*",
+    shell:
+        "biaxial tables --fits {input} --out {output.md} > {log} 2>&1"
+        " || {{ rc=$?; echo 'sweep table failed for study {wildcards.study} (exit '$rc'); log: {log}' >&2;"
+        " tail -n 3 {log} >&2; exit $rc; }}"
