@@ -6,6 +6,7 @@ import stat
 import pytest
 
 from biaxial import files
+from biaxial.errors import InputFileError
 
 
 def test_atomic_write_leaves_nothing_on_failure(tmp_path):
@@ -25,3 +26,19 @@ def test_atomic_write_gives_the_umask_mode(tmp_path):
         os.umask(old)
     assert (tmp_path / "out.txt").read_text() == "done"
     assert stat.S_IMODE((tmp_path / "out.txt").stat().st_mode) == 0o644
+
+
+def test_yaml_mapping_reader_names_the_file_and_the_missing_key(tmp_path):
+    good = tmp_path / "good.yaml"
+    good.write_text("a: 1\nb: 2\n")
+    assert files.read_yaml_mapping(good, "thing", ("a", "b")) == {"a": 1, "b": 2}
+    with pytest.raises(InputFileError, match=r"thing .*good.yaml' lacks 'c'"):
+        files.read_yaml_mapping(good, "thing", ("a", "c"))
+    broken = tmp_path / "broken.yaml"
+    broken.write_text("a: [1\n")
+    with pytest.raises(InputFileError, match="cannot read thing"):
+        files.read_yaml_mapping(broken, "thing")
+    listed = tmp_path / "list.yaml"
+    listed.write_text("- 1\n")
+    with pytest.raises(InputFileError, match="does not hold a mapping"):
+        files.read_yaml_mapping(listed, "thing")

@@ -26,14 +26,13 @@ from __future__ import annotations
 import datetime as dt
 import json
 import sqlite3
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Iterable, Sequence
 from pathlib import Path
 from typing import Any
 
-import yaml
-
 from biaxial import params
 from biaxial.errors import InputFileError, ParameterError
+from biaxial.files import read_yaml_mapping
 
 DEFAULT_PATH = Path("results/experiments.sqlite")
 
@@ -90,15 +89,7 @@ def _netcdf_attrs(path: Path) -> dict[str, Any]:
 
 def read_manifest(path: str | Path) -> dict[str, Any]:
     """The workflow's ``studies.yaml``: ``seeds``, ``protocols`` and ``studies`` (name -> ids)."""
-    path = Path(path)
-    try:
-        manifest = yaml.safe_load(path.read_text())
-    except (OSError, yaml.YAMLError) as exc:
-        raise InputFileError(f"cannot read study manifest {str(path)!r}: {exc}") from None
-    for key in ("seeds", "protocols", "studies"):
-        if not isinstance(manifest, Mapping) or key not in manifest:
-            raise InputFileError(f"study manifest {str(path)!r} lacks {key!r}")
-    return manifest
+    return read_yaml_mapping(path, "study manifest", ("seeds", "protocols", "studies"))
 
 
 def _run_row(study: str, point: str, protocol: str, seed: int, path: Path) -> tuple:

@@ -74,6 +74,24 @@ def open_netcdf(path: str | Path, what: str, required: tuple[str, ...] = ()) -> 
     return dataset
 
 
+def read_yaml_mapping(path: str | Path, what: str, required: tuple[str, ...] = ()) -> dict[str, Any]:
+    """A YAML file holding a mapping with the ``required`` keys; InputFileError naming the
+    file and the cause otherwise."""
+    import yaml
+
+    path = Path(path)
+    try:
+        content = yaml.safe_load(path.read_text())
+    except (OSError, yaml.YAMLError) as exc:
+        raise InputFileError(f"cannot read {what} {str(path)!r}: {exc}") from None
+    if not isinstance(content, dict):
+        raise InputFileError(f"{what} {str(path)!r} does not hold a mapping")
+    missing = [key for key in required if key not in content]
+    if missing:
+        raise InputFileError(f"{what} {str(path)!r} lacks {', '.join(repr(k) for k in missing)}")
+    return content
+
+
 @cache
 def git_commit() -> str:
     """Commit of the source tree the package runs from, or 'unknown'."""

@@ -20,7 +20,8 @@ import yaml
 
 from biaxial import params
 from biaxial.accuracy.settings import AccuracySettings
-from biaxial.errors import InputFileError, ParameterError
+from biaxial.errors import ParameterError
+from biaxial.files import read_yaml_mapping
 
 
 def ramp_duration(inertial_number: float, strain: float, p: Mapping[str, Any]) -> float:
@@ -107,17 +108,9 @@ def manifest_text(manifest: Mapping[str, Any]) -> str:
 
 def read_manifest(path: str | Path) -> dict[str, Any]:
     """Read ``study.yaml``; InputFileError naming the file and the missing key."""
-    path = Path(path)
-    try:
-        manifest = yaml.safe_load(path.read_text())
-    except (OSError, yaml.YAMLError) as exc:
-        raise InputFileError(f"accuracy manifest {str(path)!r} cannot be read ({exc})") from None
-    for key in ("label", "seeds", "baseline", "knobs", "realizations", "candidate_realizations",
-                "targets", "paper",
-                "points", "fit", "stability"):
-        if not isinstance(manifest, dict) or key not in manifest:
-            raise InputFileError(f"accuracy manifest {str(path)!r} lacks the key {key!r}")
-    return manifest
+    return read_yaml_mapping(path, "accuracy manifest", (
+        "label", "seeds", "baseline", "knobs", "realizations", "candidate_realizations",
+        "targets", "paper", "points", "fit", "stability"))
 
 
 def knob_axis(parameter: str) -> tuple[str, str]:
