@@ -20,6 +20,25 @@ def state_in_label_order(state, p):
                       state.r[order], state.Lx, state.Ly, p["density"])
 
 
+def assert_list_forces_equal_brute_force(sim, p, rel):
+    """Forces of the current state (full-step velocities, the box's affine rate) against brute
+    force, to ``rel`` of the largest force; returns the affine rates (rate_x, rate_y)."""
+    sim.evaluate_forces()  # the steps themselves use half-step velocities
+    fx, fy = sim_forces_in_label_order(sim)
+    reference = state_in_label_order(sim.state, p)
+    rate_x, rate_y = sim.box[2] / sim.box[0], sim.box[3] / sim.box[1]
+    bx, by = brute_force_forces(reference, p["k"], p["gamma_p"], rate_x, rate_y)
+    scale = max(np.abs(bx).max(), 1e-3)
+    np.testing.assert_allclose(fx, bx, rtol=0, atol=rel * scale)
+    np.testing.assert_allclose(fy, by, rtol=0, atol=rel * scale)
+    return rate_x, rate_y
+
+
+def ramp_path(protocol, strain, duration, n_steps, L):
+    t = np.arange(n_steps + 1) * (duration / n_steps)
+    return box.protocol_path(protocol, strain, duration).box_lengths(L, L, t)
+
+
 @pytest.mark.parametrize("aspect", [1.0, 0.37, 2.9])
 @pytest.mark.parametrize("seed", [1, 2])
 def test_forces_equal_brute_force_with_edges_and_corners(aspect, seed):
@@ -42,24 +61,14 @@ def test_forces_equal_brute_force_after_large_deformation():
     """Pure shear to gamma ~ 0.8 (aspect ratio e^1.6 ~ 5) with list rebuilds on the way."""
     p = engine_params(**{"gamma_b": 0.0, "n_particles": 600, "prepare.packing_fraction": 0.5})
     state = moving_random_state(p, 3, velocity=0.3)
-    L = state.Lx
     sim = Simulation(state, p)
-    path = box.protocol_path("shear", 1.2, 0.05)
-    t = np.arange(2001) * (0.05 / 2000)
-    Lx, Ly = path.box_lengths(L, L, t)
+    Lx, Ly = ramp_path("shear", 1.2, 0.05, 2000, state.Lx)
     sim.follow_path(Lx[:1200], Ly[:1200])  # stop mid-ramp, where the affine rate is large
     assert sim.neighbours.n_builds > 2
     assert sim.state.Ly / sim.state.Lx > 4.5
     assert sim.measure()["n_contacts"] > 20
-    sim.evaluate_forces()  # at the full-step velocities the test uses (steps use half-step ones)
-    fx, fy = sim_forces_in_label_order(sim)
-    reference = state_in_label_order(sim.state, p)
-    rate_x, rate_y = sim.box[2] / sim.box[0], sim.box[3] / sim.box[1]
+    rate_x, rate_y = assert_list_forces_equal_brute_force(sim, p, 1e-9)
     assert rate_x < 0 < rate_y  # x compressed, y extended
-    bx, by = brute_force_forces(reference, p["k"], p["gamma_p"], rate_x, rate_y)
-    scale = np.abs(bx).max()
-    np.testing.assert_allclose(fx, bx, rtol=0, atol=1e-9 * scale)
-    np.testing.assert_allclose(fy, by, rtol=0, atol=1e-9 * scale)
 
 
 def test_cell_list_and_all_pairs_build_the_same_list():
@@ -85,17 +94,10 @@ def test_rebuild_criterion_is_conservative():
     """No contact is ever missed: compare contacts of the list with brute force at every step."""
     p = engine_params(**{"gamma_b": 0.0, "n_particles": 200, "prepare.packing_fraction": 0.5})
     state = moving_random_state(p, 5, velocity=0.5)
-    L = state.Lx
     sim = Simulation(state, p)
-    path = box.protocol_path("isotropic", 0.15, 0.01)
-    t = np.arange(401) * (0.01 / 400)
-    Lx, Ly = path.box_lengths(L, L, t)
+    Lx, Ly = ramp_path("isotropic", 0.15, 0.01, 400, state.Lx)
     for step in range(400):
         sim.follow_path(Lx[step:step + 2], Ly[step:step + 2])
-        sim.evaluate_forces()
-        fx, _ = sim_forces_in_label_order(sim)
-        reference = state_in_label_order(sim.state, p)
-        bx, _ = brute_force_forces(reference, p["k"], p["gamma_p"], sim.box[2] / sim.box[0], sim.box[3] / sim.box[1])
-        np.testing.assert_allclose(fx, bx, rtol=0, atol=1e-9 * max(np.abs(bx).max(), 1e-3))
+        assert_list_forces_equal_brute_force(sim, p, 1e-9)
     assert sim.neighbours.n_builds > 3
     assert sim.measure()["n_contacts"] > 50
