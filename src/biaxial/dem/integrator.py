@@ -84,6 +84,20 @@ def _wall_kick(box, gamma_w, wall_mass, p0, half_dt):  # pragma: no cover - comp
 
 
 @njit(cache=True, error_model="numpy")
+def evaluate_forces(x, y, vx, vy, r, fx, fy, box, pair_start, pair_j, pair_sx, pair_sy, k, gamma_p):  # pragma: no cover
+    """Forces and stress of the current state into ``fx, fy, box[SXX:]``; returns max overlap ratio."""
+    Lx = box[LX]
+    Ly = box[LY]
+    s_xx, s_yy, s_xy, max_rel = contact_forces(
+        x, y, vx, vy, r, pair_start, pair_j, pair_sx, pair_sy, Lx, Ly,
+        box[VLX] / Lx, box[VLY] / Ly, k, gamma_p, fx, fy)
+    box[SXX] = s_xx / (Lx * Ly)
+    box[SYY] = s_yy / (Lx * Ly)
+    box[SXY] = s_xy / (Lx * Ly)
+    return max_rel
+
+
+@njit(cache=True, error_model="numpy")
 def advance(x, y, vx, vy, r, inv_mass, fx, fy, box,
             pair_start, pair_j, pair_sx, pair_sy, x_ref, y_ref, Lx_ref, Ly_ref, r_max, skin,
             k, gamma_p, gamma_b, dt, n_steps, resume,
@@ -96,7 +110,6 @@ def advance(x, y, vx, vy, r, inv_mass, fx, fy, box,
     ``fx, fy`` and ``box[SXX:]`` must hold the forces and stress of the current positions.
     """
     half_dt = 0.5 * dt
-    area_ref_inv = 1.0
     done = 0
     max_step_sq = max_step * max_step
     while done < n_steps:
@@ -127,15 +140,8 @@ def advance(x, y, vx, vy, r, inv_mass, fx, fy, box,
             if needs_rebuild(disp_sq, Lx_new, Ly_new, Lx_ref, Ly_ref, r_max, skin):
                 return done, REBUILD
         resume = False
-        Lx = box[LX]
-        Ly = box[LY]
-        s_xx, s_yy, s_xy, max_rel = contact_forces(
-            x, y, vx, vy, r, pair_start, pair_j, pair_sx, pair_sy, Lx, Ly,
-            box[VLX] / Lx, box[VLY] / Ly, k, gamma_p, fx, fy)
-        area_ref_inv = 1.0 / (Lx * Ly)
-        box[SXX] = s_xx * area_ref_inv
-        box[SYY] = s_yy * area_ref_inv
-        box[SXY] = s_xy * area_ref_inv
+        max_rel = evaluate_forces(x, y, vx, vy, r, fx, fy, box, pair_start, pair_j, pair_sx,
+                                  pair_sy, k, gamma_p)
         _kick(vx, vy, fx, fy, inv_mass, gamma_b, half_dt)
         if walls:
             _wall_kick(box, gamma_w, wall_mass, p0, half_dt)
@@ -143,17 +149,3 @@ def advance(x, y, vx, vy, r, inv_mass, fx, fy, box,
         if max_rel > MAX_REL_OVERLAP:
             return done, UNSTABLE_OVERLAP
     return done, DONE
-
-
-@njit(cache=True, error_model="numpy")
-def evaluate_forces(x, y, vx, vy, r, fx, fy, box, pair_start, pair_j, pair_sx, pair_sy, k, gamma_p):  # pragma: no cover
-    """Forces and stress of the current state into ``fx, fy, box[SXX:]``; returns max overlap ratio."""
-    Lx = box[LX]
-    Ly = box[LY]
-    s_xx, s_yy, s_xy, max_rel = contact_forces(
-        x, y, vx, vy, r, pair_start, pair_j, pair_sx, pair_sy, Lx, Ly,
-        box[VLX] / Lx, box[VLY] / Ly, k, gamma_p, fx, fy)
-    box[SXX] = s_xx / (Lx * Ly)
-    box[SYY] = s_yy / (Lx * Ly)
-    box[SXY] = s_xy / (Lx * Ly)
-    return max_rel

@@ -58,9 +58,6 @@ class Simulation:
     def _rebuild(self) -> None:
         self._sync_box()
         self.neighbours.rebuild(self.state)
-        if self.fx.shape[0] != self.state.n:
-            self.fx = np.zeros(self.state.n)
-            self.fy = np.zeros(self.state.n)
 
     def evaluate_forces(self) -> None:
         """Recompute forces and stress (eq. 22) of the current positions and velocities."""
