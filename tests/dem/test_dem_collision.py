@@ -1,50 +1,17 @@
 """Two smallest discs colliding head-on against the analytic linear spring-dashpot."""
 
-import math
-
-import numpy as np
 import pytest
-from helpers import constant_box_steps, engine_params
+from helpers import engine_params
 
 from biaxial import params
-from biaxial.dem.simulation import Simulation
-from biaxial.dem.state import make_state
+from biaxial.accuracy import stability
+from biaxial.accuracy.stability import analytic_collision
 
 
-def analytic_collision(p):
-    """Contact duration and restitution of two equal discs of mass m (reduced mass m/2)."""
-    m = p["density"] * math.pi * p["r_min"] ** 2
-    m_red = m / 2
-    omega0_sq = p["k"] / m_red
-    eta = p["gamma_p"] / (2 * m_red)
-    omega = math.sqrt(omega0_sq - eta**2)
-    return math.pi / omega, math.exp(-eta * math.pi / omega)
-
-
-def collide(p, dt, v0=0.01):
-    """Simulate the head-on collision; return (contact duration, restitution coefficient)."""
-    r = p["r_min"]
-    L = 0.1
-    gap = 1e-3 * r
-    x = np.array([0.5 * L - r - gap / 2, 0.5 * L + r + gap / 2])
-    state = make_state(x, [0.5 * L, 0.5 * L], [v0, -v0], [0.0, 0.0], [r, r], L, L, p["density"])
-    sim = Simulation(state, p, dt=dt)
-    t_prev, d_prev = 0.0, np.inf
-    start = end = None
-    while end is None:
-        constant_box_steps(sim, 1)
-        s = sim.state
-        d = abs(s.x[1] - s.x[0]) - 2 * r  # gap: negative while in contact
-        if start is None and d < 0:
-            start = t_prev + dt * d_prev / (d_prev - d)  # linear interpolation of the crossing
-        elif start is not None and d >= 0:
-            end = t_prev + dt * d_prev / (d_prev - d)
-        t_prev, d_prev = sim.time, d
-        assert sim.time < 1.0, "the discs never separated"
-    order = np.argsort(sim.state.ids)
-    v_after = sim.state.vx[order]
-    restitution = (v_after[1] - v_after[0]) / (2 * v0)
-    return end - start, restitution
+def collide(p, dt):
+    """The head-on collision of two smallest discs at time step ``dt`` (s)."""
+    t_c = params.time_step({**p, "dt_fraction": 1.0})
+    return stability.collide(params.validate({**p, "dt_fraction": dt / t_c}))
 
 
 def test_defaults_give_the_papers_restitution():
