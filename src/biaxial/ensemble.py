@@ -24,9 +24,9 @@ from typing import Any
 import numpy as np
 
 from biaxial import params
+from biaxial.dem.box import DRIVING_STRAIN
 from biaxial.errors import InputFileError
 
-DRIVING_STRAIN = {"isotropic": "eps_v", "shear": "gamma"}
 PER_RUN_ATTRS = ("n_steps", "wall_seconds", "ns_per_particle_step")
 # Sample coordinates of two runs agree if they differ by float rounding only (they are the
 # same prescribed ramp, recomputed from each run's own box lengths).

@@ -12,11 +12,10 @@ from typing import Any
 
 import numpy as np
 
+from biaxial.dem.box import DRIVING_STRAIN
 from biaxial.errors import InputFileError
 from biaxial.files import open_netcdf
 
-PROTOCOLS = ("isotropic", "shear")
-DRIVING_STRAIN = {"isotropic": "eps_v", "shear": "gamma"}
 CURVES = ("eps_v", "gamma", "sigma_v", "tau", "A", "anisotropy")
 
 

@@ -24,10 +24,10 @@ from collections.abc import Mapping, Sequence
 from typing import Any
 
 from biaxial import params
+from biaxial.dem.box import PROTOCOLS  # noqa: F401 (points.PROTOCOLS is the workflow's list)
 from biaxial.errors import ParameterError
 
 ID_LENGTH = 12
-PROTOCOLS = ("isotropic", "shear")
 
 
 def point_id(parameters: Mapping[str, Any]) -> str:

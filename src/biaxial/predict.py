@@ -15,7 +15,8 @@ from typing import Any
 import numpy as np
 import xarray as xr
 
-from biaxial.inputs import PROTOCOLS, strain_path
+from biaxial.dem.box import PROTOCOLS
+from biaxial.inputs import strain_path
 from biaxial.model import PHI_CHOICES, ModelParameters, integrate
 
 PREDICTED = ("sigma_v", "tau", "A", "S")

@@ -20,11 +20,11 @@ from typing import Any
 import numpy as np
 
 from biaxial.accuracy.settings import QUANTITIES
+from biaxial.dem.box import DRIVING_STRAIN
 from biaxial.errors import FitError, ParameterError
 from biaxial.fit import FitSettings, Realizations, estimate
 
 CURVE_QUANTITIES = ("sigma_v", "tau")
-DRIVING = {"isotropic": "eps_v", "shear": "gamma"}
 
 
 def fit_settings(options: Mapping[str, Any]) -> FitSettings:
@@ -146,9 +146,9 @@ def curve_errors(point: Ensembles, reference: Ensembles) -> list[dict[str, Any]]
     along each ramp (on the reference's strain grid), over p0, with the statistical scale:
     the RMS standard error of the difference of the two means, over p0."""
     rows = []
-    for protocol in DRIVING:
+    for protocol in DRIVING_STRAIN:
         ours, ref = getattr(point, protocol), getattr(reference, protocol)
-        strain = DRIVING[protocol]
+        strain = DRIVING_STRAIN[protocol]
         x_ref, x_ours = ref[strain].values, ours[strain].values
         p0 = float(ref.attrs["p0"])
         for quantity in CURVE_QUANTITIES:

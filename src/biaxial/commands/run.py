@@ -23,6 +23,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def main(args: argparse.Namespace) -> None:
     p = load_params(args)
 
+    from biaxial.dem.box import DRIVING_STRAIN
     from biaxial.dem.protocols import run_protocol
     from biaxial.dem.state import load_packing
     from biaxial.files import provenance, write_netcdf
@@ -36,7 +37,7 @@ def main(args: argparse.Namespace) -> None:
         import sys
 
         print(f"biaxial run: warning: {ds.attrs['quasi_static_warning']}", file=sys.stderr)
-    driving = "eps_v" if args.protocol == "isotropic" else "gamma"
+    driving = DRIVING_STRAIN[args.protocol]
     print(f"{args.protocol}: {driving} 0 -> {float(ds[driving][-1]):.4g} in {ds.attrs['n_steps']} steps, "
           f"{ds.attrs['wall_seconds']:.1f} s wall ({ds.attrs['ns_per_particle_step']:.1f} ns per particle-step); "
           f"sigma_v {float(ds.sigma_v[0]):.4g} -> {float(ds.sigma_v[-1]):.4g} N/m, "

@@ -53,6 +53,7 @@ class StrainPath:
 
 
 PROTOCOLS = ("isotropic", "shear")
+DRIVING_STRAIN = {"isotropic": "eps_v", "shear": "gamma"}  # the strain each protocol ramps
 
 
 def protocol_path(protocol: str, strain: float, duration: float) -> StrainPath:

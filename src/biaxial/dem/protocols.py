@@ -12,7 +12,7 @@ from typing import Any
 import numpy as np
 
 from biaxial import params as parameters
-from biaxial.dem.box import PROTOCOLS, protocol_path
+from biaxial.dem.box import DRIVING_STRAIN, PROTOCOLS, protocol_path
 from biaxial.dem.measure import VARIABLES
 from biaxial.dem.simulation import Simulation
 from biaxial.dem.state import State, random_state
@@ -136,7 +136,7 @@ def run_protocol(state: State, p: dict[str, Any], protocol: str) -> tuple[Any, S
     columns["eps_yy"] = -np.log(columns["Ly"] / Ly0)
     columns["eps_v"] = 0.5 * (columns["eps_xx"] + columns["eps_yy"])
     columns["gamma"] = 0.5 * (columns["eps_xx"] - columns["eps_yy"])
-    driving = "eps_v" if protocol == "isotropic" else "gamma"
+    driving = DRIVING_STRAIN[protocol]
     coords = {
         "time": ("sample", schedule.sample_steps * schedule.dt, {"units": "s", "long_name": "time since the start of the ramp"}),
         driving: ("sample", columns[driving], {"units": VARIABLES[driving][0], "long_name": VARIABLES[driving][1]}),
