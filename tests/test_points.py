@@ -14,12 +14,32 @@ def test_point_id_is_stable_under_spelling_of_the_same_parameters():
     assert len(a) == points.ID_LENGTH and int(a, 16) >= 0
 
 
-def test_point_id_changes_with_any_parameter():
-    base = points.point_id({})
-    changed = {points.point_id({key: value + 1 if isinstance(value, int) else value * 1.1})
-               for key, value in params.defaults().items()}
-    assert base not in changed
-    assert len(changed) == len(params.defaults())
+def _changed(value):
+    return value + 1 if isinstance(value, int) else value * 1.1
+
+
+def test_point_id_changes_with_any_parameter_the_run_reads():
+    numeric = {key: value for key, value in params.defaults().items() if not isinstance(value, str)}
+    for base_point in ({}, {"loading": "quasistatic"}, {"prepare.method": "minimise"}):
+        base = points.point_id(base_point)
+        read = {key: value for key, value in numeric.items()
+                if not key.startswith("quasistatic.") or base_point}
+        changed = {points.point_id({**base_point, key: _changed(value)}) for key, value in read.items()}
+        assert base not in changed
+        assert len(changed) == len(read)
+    assert len({points.point_id({}), points.point_id({"loading": "quasistatic"}),
+                points.point_id({"prepare.method": "minimise"})}) == 3
+
+
+def test_dynamic_wall_prepared_point_hashes_what_it_hashed_before_the_other_methods():
+    # the id of a point that neither minimises nor sets its own preparation step leaves out
+    # the keys of those methods, so results made before them keep their ids
+    full = params.validate({"dt_fraction": 0.01, "prepare.dt_fraction": 0.01})
+    later = {"loading", "prepare.method", "prepare.dt_fraction"}
+    expected = {k: v for k, v in full.items() if k not in later and not k.startswith("quasistatic.")}
+    assert points.identity(full) == expected
+    assert points.point_id({"quasistatic.force_tol": 1e-9}) == points.point_id({})
+    assert points.point_id({"dt_fraction": 0.01}) != points.point_id({"dt_fraction": 0.01, "prepare.dt_fraction": 0.01})
 
 
 def test_sweep_lists_form_a_cartesian_product_over_the_base():

@@ -98,6 +98,27 @@ def validate(params: Mapping[str, Any]) -> dict[str, Any]:
     return full
 
 
+# What `biaxial prepare` reads, whatever the method; the method adds its own settings.
+_PREPARATION_COMMON = ("n_particles", "r_min", "r_max", "density", "k", "p0", "verlet_skin",
+                       "prepare.method", "prepare.packing_fraction", "prepare.pressure_tol",
+                       "prepare.shear_tol")
+_PREPARATION_METHOD = {
+    "walls": ("gamma_p", "gamma_b", "gamma_w", "wall_mass", "prepare.dt_fraction",
+              "prepare.kinetic_tol", "prepare.check_interval", "prepare.max_time"),
+    "minimise": ("quasistatic.force_tol", "quasistatic.max_iterations", "quasistatic.dt_max"),
+}
+
+
+def preparation_parameters(full: Mapping[str, Any]) -> dict[str, Any]:
+    """The parameters a packing depends on (a validated set in, a subset out).
+
+    Points that agree on these share their packings: a protocol-only change (ramp duration,
+    ramp time step, loading method, n_samples) never prepares again.
+    """
+    keys = _PREPARATION_COMMON + _PREPARATION_METHOD[full["prepare.method"]]
+    return {key: full[key] for key in keys}
+
+
 def parse_value(text: str) -> Any:
     """Parse the VALUE of ``--set KEY=VALUE``: a Python number (``2e4`` too), else YAML."""
     for convert in (int, float):
@@ -169,10 +190,14 @@ def contact_time(k: float, m_min: float) -> float:
     return math.pi / math.sqrt(2.0 * k / m_min)
 
 
-def time_step(params: Mapping[str, Any]) -> float:
-    """dt = dt_fraction * t_c, s (eq. 6: t_c/50 ~ 1.3e-5 s for Table 1)."""
+def time_step(params: Mapping[str, Any], fraction_key: str = "dt_fraction") -> float:
+    """dt = fraction * t_c, s (eq. 6: t_c/50 ~ 1.3e-5 s for Table 1).
+
+    ``fraction_key`` names the fraction: ``dt_fraction`` (ramps), ``prepare.dt_fraction``
+    (wall preparation) or ``quasistatic.dt_max`` (the minimiser's largest step).
+    """
     m_min = mass(params["r_min"], params["density"])
-    return params["dt_fraction"] * contact_time(params["k"], m_min)
+    return params[fraction_key] * contact_time(params["k"], m_min)
 
 
 def mean_diameter(params: Mapping[str, Any]) -> float:

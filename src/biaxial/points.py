@@ -30,14 +30,38 @@ from biaxial.errors import ParameterError
 ID_LENGTH = 12
 
 
+def identity(full: Mapping[str, Any]) -> dict[str, Any]:
+    """The part of a validated parameter set that a point's id hashes.
+
+    Methods added after the first results leave the id of a point alone while they reproduce
+    those results: ``loading`` is left out when dynamic, the minimiser's ``quasistatic.*``
+    settings when nothing minimises (dynamic loading of a wall-prepared packing),
+    ``prepare.method`` when it is the walls, and
+    ``prepare.dt_fraction`` when it equals ``dt_fraction`` (one step for both, as before).
+    Everything else, defaults included, is hashed.
+    """
+    kept = dict(full)
+    if kept["loading"] == "dynamic" and kept["prepare.method"] == "walls":
+        for key in [k for k in kept if k.startswith("quasistatic.")]:
+            del kept[key]
+    if kept["loading"] == "dynamic":
+        del kept["loading"]
+    if kept["prepare.method"] == "walls":
+        del kept["prepare.method"]
+    if kept["prepare.dt_fraction"] == kept["dt_fraction"]:
+        del kept["prepare.dt_fraction"]
+    return kept
+
+
 def point_id(parameters: Mapping[str, Any]) -> str:
-    """Stable id of a parameter set: the first 12 hex digits of the SHA-256 of its canonical JSON.
+    """Stable id of a parameter set: the first 12 hex digits of the SHA-256 of the canonical
+    JSON of its :func:`identity`.
 
     The set is validated (and completed with defaults) first, so ``k: 10000`` and
     ``k: 10000.0`` and an omitted ``k`` at its default all give the same id.
     """
     full = params.validate(parameters)
-    canonical = json.dumps(full, sort_keys=True, separators=(",", ":"))
+    canonical = json.dumps(identity(full), sort_keys=True, separators=(",", ":"))
     return hashlib.sha256(canonical.encode()).hexdigest()[:ID_LENGTH]
 
 

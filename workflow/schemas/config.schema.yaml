@@ -51,7 +51,7 @@ properties:
     type: object
 $defs:
   value:
-    type: [number, integer]
+    type: [number, integer, string]
   study:
     description: >-
       a mapping of parameter -> value (fixed) or list of values (swept; several lists form a

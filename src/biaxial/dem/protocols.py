@@ -47,7 +47,7 @@ def prepare(p: dict[str, Any], seed: int) -> Preparation:
     this is not reached within prepare.max_time s.
     """
     started = time.perf_counter()
-    sim = Simulation(random_state(p, seed), p)
+    sim = Simulation(random_state(p, seed), p, dt=parameters.time_step(p, "prepare.dt_fraction"))
     p0 = p["p0"]
     r_mean = 0.5 * (p["r_min"] + p["r_max"])
     energy_scale = p0 * r_mean**2

@@ -96,6 +96,43 @@ properties:
     exclusiveMinimum: 0
     default: 1.6
     description: "duration T of the pure-shear half-cosine ramp, s (peak inertial number 4.9e-4 at the defaults)"
+  loading:
+    type: string
+    enum: [dynamic, quasistatic]
+    default: dynamic
+    description: "how a protocol loads the packing: dynamic (half-cosine ramps of eq. 2 in time) or quasistatic (affine strain increments, each followed by an energy minimisation at fixed box: the rate-free limit)"
+  quasistatic.strain_step:
+    type: number
+    exclusiveMinimum: 0
+    default: 1.0e-4
+    description: "largest affine increment of the driving strain between two energy minimisations (loading: quasistatic); at most the largest spacing of the sample strains"
+  quasistatic.force_tol:
+    type: number
+    exclusiveMinimum: 0
+    default: 1.0e-6
+    description: "an energy minimisation has converged when the largest net force on a disc with three or more contacts is below this times the mean contact force (dimensionless)"
+  quasistatic.max_iterations:
+    type: integer
+    minimum: 1
+    default: 100000
+    description: "FIRE iterations allowed for one minimisation before it fails"
+  quasistatic.dt_max:
+    type: number
+    exclusiveMinimum: 0
+    maximum: 2
+    default: 0.2
+    description: "largest FIRE time step as a fraction of the contact time t_c (0.2 = 10 time steps of the dynamic method at dt_fraction 1/50); discs all carry the smallest disc's mass"
+  prepare.method:
+    type: string
+    enum: [walls, minimise]
+    default: walls
+    description: "walls: stress-controlled walls of eqs. 7-8 (the paper); minimise: energy minimisations at fixed box with box updates toward p0 and zero shear stress (enthalpy U + p0 Lx Ly, FIRE settings from quasistatic.*)"
+  prepare.dt_fraction:
+    type: number
+    exclusiveMinimum: 0
+    maximum: 1
+    default: 0.02
+    description: "time step of the wall preparation as a fraction of t_c (dt_fraction is the ramps' step, so ramps at another step share the packings)"
   prepare.packing_fraction:
     type: number
     exclusiveMinimum: 0
