@@ -17,6 +17,9 @@ from biaxial.files import write_netcdf
 from biaxial.model import ModelParameters, integrate
 
 TRUE_PARAMETERS = ModelParameters(B=5210.0, G=597.0, s_max=0.08, A_max=271.0, beta_A=72.4)
+# Ten times softer in shear: tau/sigma_v is still rising over the default s_max range
+# (gamma_c = s_max p0 / 2G = 0.067), so s_max has no plateau while eq. 21 is still identified.
+NO_PLATEAU = ModelParameters(B=5210.0, G=60.0, s_max=0.08, A_max=271.0, beta_A=72.4)
 
 
 def half_cosine(final: float, n_samples: int) -> np.ndarray:
@@ -101,10 +104,16 @@ def model_ensemble(
     )
 
 
-def write_pair(directory: Path, seed: int = 0, **kwargs) -> tuple[Path, Path]:
-    """Write an isotropic and a shear ensemble into ``directory``; return their paths."""
+def write_pair(directory: Path, seed: int = 0, shear_parameters: ModelParameters | None = None,
+               **kwargs) -> tuple[Path, Path]:
+    """Write an isotropic and a shear ensemble into ``directory``; return their paths.
+
+    ``shear_parameters`` (default: those of ``kwargs`` or the true ones) make the shear one.
+    """
     iso, shear = directory / "iso.nc", directory / "shear.nc"
     write_netcdf(model_ensemble("isotropic", seed=seed, **kwargs), iso)
+    if shear_parameters is not None:
+        kwargs = {**kwargs, "parameters": shear_parameters}
     write_netcdf(model_ensemble("shear", seed=seed + 1, **kwargs), shear)
     return iso, shear
 
@@ -124,8 +133,17 @@ def fit_record(parameters: ModelParameters = TRUE_PARAMETERS, A0: float = 0.0,
         "parameters": {
             name: {"value": value, "ci_low": value - 0.01 * abs(value),
                    "ci_high": value + 0.01 * abs(value), "spread": 0.05 * abs(value),
-                   "unit": units.get(name, "1"), "method": "known"}
+                   "unit": units.get(name, "1"), "method": "known", "reason": None}
             for name, value in values.items()
         },
         "window_dependence": [],
     }
+
+
+def unidentify(record: dict, *names: str, reason: str = "no plateau of tau/sigma_v") -> dict:
+    """``record`` (changed in place) with ``names`` unidentified as fit_ensembles leaves them."""
+    for name in names:
+        record["parameters"][name].update(value=float("nan"), ci_low=float("nan"),
+                                          ci_high=float("nan"), spread=float("nan"),
+                                          reason=f"{name}: {reason}")
+    return record

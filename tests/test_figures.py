@@ -19,7 +19,7 @@ from biaxial.fitfile import write_fit
 from biaxial.model import anisotropy_monotonic
 from biaxial.predict import predict
 from cli_runner import run_cli
-from synthetic_ensembles import fit_record, model_ensemble
+from synthetic_ensembles import fit_record, model_ensemble, unidentify
 
 RECORD = fit_record()
 
@@ -94,6 +94,40 @@ def test_figure7_draws_both_predictions(ensembles, prediction):
     for phi in ("1", "S"):
         drawn = line(figure, 1, rf"model, $\Phi$ = {phi}").get_ydata()
         np.testing.assert_allclose(drawn, prediction["shear_tau"].sel(phi=phi).values)
+
+
+def labels(figure, axis: int) -> list[str]:
+    return [a.get_label() for a in figure.axes[axis].get_lines()]
+
+
+def notes(figure, axis: int) -> list[str]:
+    return [t.get_text() for t in figure.axes[axis].texts if t.get_gid() == "note"]
+
+
+def test_unidentified_parameters_are_not_drawn_and_noted(ensembles):
+    record = unidentify(fit_record(), "s_max", "G")
+    shear = figure4(ensembles["shear"], record)
+    assert not [x for x in labels(shear, 1) if x.startswith(("$2GS_0$", "$s_{max}"))]
+    assert notes(shear, 1) == ["not drawn: G unidentified", "not drawn: s_max unidentified"]
+    assert "mean" in labels(shear, 1)  # the data are still drawn
+    zoom = figure5(ensembles["shear"], record, zoom=0.004)
+    assert any(x.startswith("$A_0S_0$") for x in labels(zoom, 0))
+    assert notes(zoom, 1) == ["not drawn: G unidentified"]
+    anisotropy = figure6(ensembles["shear"], unidentify(fit_record(), "beta_A"))
+    assert not [x for x in labels(anisotropy, 0) if x.startswith(("eq. 21", "initial slope"))]
+    assert notes(anisotropy, 0) == ["not drawn: beta_A unidentified"]
+    bulk = figure3(ensembles["isotropic"], unidentify(fit_record(), "B"))
+    assert not [x for x in labels(bulk, 0) if x.startswith("2B")]
+    assert notes(figure3(ensembles["isotropic"], RECORD), 0) == []
+    assert notes(bulk, 0) == ["not drawn: B unidentified"]
+
+
+def test_figure7_notes_a_missing_prediction(ensembles):
+    record = unidentify(fit_record(), "s_max")
+    figure = figure7(ensembles["shear"], record, predict(record, ensembles))
+    assert not [x for x in labels(figure, 1) if x.startswith("model")]
+    assert notes(figure, 1) == ["model not drawn: the model needs s_max (unidentified: no "
+                                "plateau of tau/sigma_v)"]
 
 
 @pytest.mark.slow

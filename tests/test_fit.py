@@ -1,5 +1,6 @@
 """Fits (biaxial.fit, biaxial.fitfile, biaxial fit) on synthetic ensembles from the model."""
 
+import csv
 import json
 import math
 from dataclasses import replace
@@ -16,13 +17,20 @@ from biaxial.fit import (
     bulk_modulus,
     estimate,
     fit_ensembles,
+    identify,
     initial_shear_slope,
     stress_ratio_plateau,
 )
 from biaxial.fitfile import read_fit
 from biaxial.model import anisotropy_monotonic, integrate
 from cli_runner import run_cli
-from synthetic_ensembles import TRUE_PARAMETERS, half_cosine, model_ensemble, write_pair
+from synthetic_ensembles import (
+    NO_PLATEAU,
+    TRUE_PARAMETERS,
+    half_cosine,
+    model_ensemble,
+    write_pair,
+)
 
 FAST = FitSettings(n_bootstrap=40)
 TRUTH = {
@@ -214,19 +222,103 @@ def test_fit_command_writes_json_and_csv(tmp_path, capsys, monkeypatch):
     assert record["settings"]["bulk_window_eps_v"] == pytest.approx([0.0, 0.005])
     assert record["settings"]["inputs"] == {"isotropic": "iso.nc", "shear": "shear.nc"}
     for entry in record["parameters"].values():
-        assert set(entry) == {"value", "ci_low", "ci_high", "spread", "unit", "method"}
+        assert set(entry) == {"value", "ci_low", "ci_high", "spread", "unit", "method", "reason"}
         assert entry["ci_low"] is None  # NaN written as null
+        assert entry["reason"] is None and entry["value"] is not None
     assert read_fit(out)["parameters"]["B"]["value"] == record["parameters"]["B"]["value"]
     header = (out.with_suffix(".csv")).read_text().splitlines()[0]
-    assert header == "parameter,value,ci_low,ci_high,spread,unit,method"
+    assert header == "parameter,value,ci_low,ci_high,spread,unit,method,reason"
 
 
-def test_fit_command_reports_a_fit_error(tmp_path, capsys, monkeypatch):
+def no_plateau_pair(n_realizations=4):
+    return (model_ensemble("isotropic", n_realizations=n_realizations, seed=1),
+            model_ensemble("shear", parameters=NO_PLATEAU, n_realizations=n_realizations, seed=2))
+
+
+def test_no_plateau_leaves_s_max_unidentified_and_fits_the_others():
+    record = fit_ensembles(*no_plateau_pair(), replace(FAST, n_bootstrap=20))
+    s_max = record["parameters"]["s_max"]
+    assert math.isnan(s_max["value"]) and math.isnan(s_max["ci_low"])
+    assert math.isnan(s_max["ci_high"]) and math.isnan(s_max["spread"])
+    assert s_max["reason"].startswith("s_max: no plateau of tau/sigma_v")
+    fitted = {name: entry for name, entry in record["parameters"].items() if name != "s_max"}
+    for name, entry in fitted.items():
+        assert entry["reason"] is None, name
+        assert entry["ci_low"] <= entry["value"] <= entry["ci_high"], name
+    assert fitted["B"]["value"] == pytest.approx(NO_PLATEAU.B, rel=1e-3)
+    assert fitted["G"]["value"] == pytest.approx(NO_PLATEAU.G, rel=0.15)
+    assert fitted["beta_A"]["value"] == pytest.approx(NO_PLATEAU.beta_A, rel=0.02)
+    # the bootstrap does not test the plateau, but an unidentified s_max gets no interval note
+    assert not any(note.startswith("s_max") for note in record["settings"]["notes"])
+
+
+def test_unidentified_bulk_modulus_takes_the_anisotropy_moduli_with_it():
+    data = Realizations(model_ensemble("isotropic", n_realizations=2),
+                        model_ensemble("shear", n_realizations=2, seed=1))
+    values, reasons, causes = identify(data.everything(), replace(FAST, bulk_window=(0.495, 0.5)))
+    assert set(reasons) == {"B", "A0", "A_max"}
+    assert reasons["B"] == causes[0] and reasons["B"].startswith("B: only")
+    assert "B is unidentified" in reasons["A_max"] and reasons["B"] in reasons["A_max"]
+    assert math.isnan(values["A_max"]) and math.isfinite(values["A_max_over_2B"])
+
+
+def test_fit_identifying_nothing_is_a_fit_error():
+    isotropic, shear = no_plateau_pair(2)
+    nothing = replace(FAST, bulk_window=(0.495, 0.5), shear_window=1e-6, anisotropy_end=0.01)
+    with pytest.raises(FitError, match="^no model parameter can be identified: B: only"):
+        fit_ensembles(isotropic, shear, nothing)
+
+
+def test_fit_command_writes_unidentified_parameters_and_warns(tmp_path, capsys, monkeypatch):
+    iso, shear = write_pair(tmp_path, n_realizations=3, shear_parameters=NO_PLATEAU)
+    out = tmp_path / "fit.json"
+    code = run_cli(monkeypatch, ["fit", "--isotropic", str(iso), "--shear", str(shear),
+                                 "--out", str(out), "--n-bootstrap", "10"])
+    assert code == 0
+    captured = capsys.readouterr()
+    warnings = captured.err.strip().splitlines()
+    assert len(warnings) == 1
+    assert warnings[0].startswith("biaxial fit: warning: s_max unidentified: no plateau")
+    assert "s_max = unidentified" in captured.out
+    entry = json.loads(out.read_text())["parameters"]["s_max"]
+    assert entry["value"] is None and entry["ci_low"] is None and entry["spread"] is None
+    assert entry["reason"].startswith("s_max: no plateau")
+    with out.with_suffix(".csv").open() as handle:
+        rows = {row["parameter"]: row for row in csv.DictReader(handle)}
+    assert [rows["s_max"][key] for key in ("value", "ci_low", "ci_high", "spread")] == [""] * 4
+    assert rows["s_max"]["reason"] == entry["reason"]
+    assert rows["B"]["reason"] == "" and float(rows["B"]["value"]) > 0
+    assert read_fit(out)["parameters"]["s_max"]["reason"] == entry["reason"]
+    assert math.isfinite(read_fit(out)["parameters"]["B"]["value"])
+
+
+def test_fit_command_fails_when_nothing_is_identified(tmp_path, capsys, monkeypatch):
     iso, shear = write_pair(tmp_path, n_realizations=2, strain=0.004)
     out = tmp_path / "fit.json"
-    code = run_cli(monkeypatch, ["fit", "--isotropic", str(iso), "--shear", str(shear), "--out", str(out)])
+    code = run_cli(monkeypatch, ["fit", "--isotropic", str(iso), "--shear", str(shear),
+                                 "--out", str(out), "--bulk-window", "0.495", "0.5",
+                                 "--shear-window", "1e-6"])
     assert code == FitError.exit_code
-    assert "s_max" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert "no model parameter can be identified" in err and "s_max" in err
+    assert len(err.strip().splitlines()) == 1
+    assert not out.exists() and not out.with_suffix(".csv").exists()
+
+
+@pytest.mark.parametrize(("options", "message"), [
+    (["--n-bootstrap", "0"], "'n_bootstrap' (--n-bootstrap) must be >= 1"),
+    (["--bulk-window", "0.5", "0.2"], "LOW < HIGH"),
+    (["--plateau-fraction", "0.5", "--plateau-end", "0.4"], "plateau_fraction"),
+    (["--anisotropy-end", "1.5"], "'anisotropy_end' (--anisotropy-end) must be <= 1"),
+    (["--shear-window", "0"], "must be > 0"),
+])
+def test_fit_command_refuses_an_option_out_of_range(tmp_path, capsys, monkeypatch, options,
+                                                    message):
+    out = tmp_path / "fit.json"
+    code = run_cli(monkeypatch, ["fit", "--isotropic", "i.nc", "--shear", "s.nc",
+                                 "--out", str(out), *options])
+    assert code == 2
+    assert message in capsys.readouterr().err
     assert not out.exists()
 
 
@@ -241,6 +333,21 @@ def test_fit_command_refuses_a_swapped_or_incomplete_file(tmp_path, capsys, monk
                      "--out", str(out)]) == 2
     assert "anisotropy" in capsys.readouterr().err
     assert not out.exists()
+
+
+def test_read_fit_refuses_a_parameter_without_value_or_reason(tmp_path):
+    isotropic, shear = no_plateau_pair(2)
+    record = fit_ensembles(isotropic, shear, replace(FAST, n_bootstrap=5))
+    path = tmp_path / "fit.json"
+    from biaxial.fitfile import write_fit
+
+    write_fit(record, path)
+    assert math.isnan(read_fit(path)["parameters"]["s_max"]["value"])
+    broken = json.loads(path.read_text())
+    broken["parameters"]["s_max"]["reason"] = None
+    path.write_text(json.dumps(broken))
+    with pytest.raises(Exception, match="parameter 's_max' has neither a value nor a reason"):
+        read_fit(path)
 
 
 def test_read_fit_names_a_missing_parameter(tmp_path):

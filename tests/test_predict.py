@@ -11,7 +11,7 @@ from biaxial.files import write_netcdf
 from biaxial.fitfile import read_fit, write_fit
 from biaxial.predict import error_table, predict
 from cli_runner import run_cli
-from synthetic_ensembles import fit_record, model_ensemble
+from synthetic_ensembles import fit_record, model_ensemble, unidentify
 
 
 def noise_free(n_realizations=2):
@@ -91,7 +91,7 @@ def test_predict_command_writes_predictions_and_error_tables(tmp_path, capsys, m
         xr.testing.assert_allclose(written.reset_coords(drop=True),
                                    expected.reset_coords(drop=True))
     header = (out.parent / "predict_errors.csv").read_text().splitlines()[0]
-    assert header == "protocol,phi,quantity,rms_deviation,rms_over_std,rms_over_p0"
+    assert header == "protocol,phi,quantity,rms_deviation,rms_over_std,rms_over_p0,note"
     assert (out.parent / "predict_errors.md").read_text().count("\n| shear |") == 4
 
 
@@ -102,3 +102,43 @@ def test_predict_command_refuses_a_broken_fit_file(tmp_path, capsys, monkeypatch
     assert code == InputFileError.exit_code
     assert "fit.json" in capsys.readouterr().err
     assert not (tmp_path / "p.nc").exists()
+
+
+def test_unidentified_model_parameter_gives_no_prediction_and_says_why():
+    ensembles = noise_free()
+    prediction = predict(unidentify(fit_record(), "s_max"), ensembles)
+    assert prediction.attrs["missing_parameters"] == "s_max"
+    for protocol in ("isotropic", "shear"):
+        assert np.isnan(prediction[f"{protocol}_tau"].values).all()
+        assert prediction[f"{protocol}_tau"].attrs["units"] == "N/m"
+        assert prediction.attrs[f"{protocol}_not_predicted"] == (
+            "the model needs s_max (unidentified: no plateau of tau/sigma_v)")
+    rows = error_table(prediction, ensembles)
+    assert all(math.isnan(r["rms_deviation"]) and "needs s_max" in r["note"] for r in rows)
+
+
+def test_a_parameter_the_model_does_not_use_may_be_unidentified():
+    ensembles = noise_free()
+    full = predict(fit_record(), ensembles)
+    partial = predict(unidentify(fit_record(), "A_max_over_2B"), ensembles)
+    assert "missing_parameters" not in partial.attrs
+    np.testing.assert_array_equal(partial["shear_tau"].values, full["shear_tau"].values)
+
+
+def test_predict_command_warns_about_a_missing_parameter(tmp_path, capsys, monkeypatch):
+    ensembles = noise_free()
+    for protocol, dataset in ensembles.items():
+        write_netcdf(dataset, tmp_path / f"{protocol}.nc")
+    write_fit(unidentify(fit_record(), "beta_A", "A_max"), tmp_path / "fit.json")
+    out = tmp_path / "predict.nc"
+    code = run_cli(monkeypatch, ["predict", "--fit", str(tmp_path / "fit.json"),
+                                 "--isotropic", str(tmp_path / "isotropic.nc"),
+                                 "--shear", str(tmp_path / "shear.nc"), "--out", str(out)])
+    assert code == 0
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("biaxial predict: warning: not predicted: the "
+                                               "model needs A_max (unidentified: ")
+    assert "; beta_A (unidentified: no plateau" in err[0]
+    with xr.open_dataset(out) as written:
+        assert written.attrs["missing_parameters"] == "A_max, beta_A"
+    assert "needs A_max" in (tmp_path / "predict_errors.md").read_text()

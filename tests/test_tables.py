@@ -14,6 +14,7 @@ from biaxial.tables import (
     relative_difference,
     sweep_markdown,
     sweep_table,
+    TABLE2_COLUMNS,
     table1,
     table2,
     unit_of,
@@ -21,7 +22,7 @@ from biaxial.tables import (
     write_table,
 )
 from cli_runner import run_cli
-from synthetic_ensembles import fit_record
+from synthetic_ensembles import fit_record, unidentify
 
 
 @pytest.mark.parametrize(("key", "unit"), [
@@ -88,6 +89,19 @@ def test_table2_compares_with_the_paper():
     assert rows["s_max"]["paper"] == 0.08
 
 
+def test_table2_shows_an_unidentified_parameter_with_its_reason(tmp_path):
+    record = unidentify(fit_record(), "s_max")
+    rows = {row["parameter"]: row for row in table2(record)}
+    assert rows["s_max"]["reason"] == "s_max: no plateau of tau/sigma_v"
+    assert rows["B"]["reason"] == ""
+    md, csv = write_table(TABLE2_COLUMNS, table2(record), tmp_path / "table2.md")
+    line = next(x for x in md.read_text().splitlines() if x.startswith("| s_max |"))
+    assert line.startswith("| s_max | — | — | — | — | 1 | 0.08 | — |")
+    assert line.endswith("| s_max: no plateau of tau/sigma_v |")
+    row = next(x for x in csv.read_text().splitlines() if x.startswith("s_max,"))
+    assert row.startswith("s_max,,,,,1,0.08,,") and row.endswith(",s_max: no plateau of tau/sigma_v")
+
+
 def sweep_points():
     points = []
     for k, two_b in ((20000.0, 20000.0), (5000.0, 5000.0), (10000.0, 10000.0)):
@@ -107,6 +121,22 @@ def test_sweep_table_lists_the_varied_parameters_sorted():
     text = sweep_markdown(columns, rows)
     assert "| k5000 | 5000 | 8 | 2500 [" in text
     assert "B_ci_low" not in text
+
+
+def test_sweep_table_shows_an_unidentified_value_and_its_reason():
+    points = sweep_points()
+    unidentify(points[0][1], "s_max")  # k20000
+    columns, rows = sweep_table(points)
+    assert "s_max_reason" in columns
+    by_point = {row["point"]: row for row in rows}
+    assert by_point["k20000"]["s_max_reason"] == "s_max: no plateau of tau/sigma_v"
+    assert by_point["k5000"]["s_max_reason"] == ""
+    lines = sweep_markdown(columns, rows).splitlines()
+    header = lines[0].split(" | ")
+    row = next(line for line in lines if line.startswith("| k20000 |")).split(" | ")
+    assert row[header.index("s_max")] == "—"
+    assert "s_max_reason" not in lines[0]
+    assert lines[-1] == "- k20000: s_max unidentified: no plateau of tau/sigma_v"
 
 
 def test_tables_command_writes_the_sweep(tmp_path, capsys, monkeypatch):

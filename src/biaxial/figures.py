@@ -4,10 +4,13 @@ Each figure shows one realization (red), the ensemble mean (thick black) and mea
 black), in DESIGN.md's convention (compression positive: tau > 0 and A > 0 under gamma > 0,
 where the paper plots negative values). Fitted lines are magenta (dashed), fits and model
 predictions green. Figures are drawn with matplotlib's object API (Agg canvas, no display).
+A line that needs an unidentified parameter (or a prediction that was not made) is left out,
+and a grey note on its panel names what is missing.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -58,7 +61,25 @@ def ensemble_band(ax: Axes, strain: np.ndarray, values: Any, limit: slice = slic
 
 
 def _parameter(fit_record: Mapping[str, Any], name: str) -> float:
-    return float(fit_record["parameters"][name]["value"])
+    """The value of a fitted parameter; NaN if it is unidentified."""
+    value = fit_record["parameters"][name]["value"]
+    return math.nan if value is None else float(value)
+
+
+def _identified(ax: Axes, fit_record: Mapping[str, Any], *names: str) -> bool:
+    """True if every parameter of ``names`` has a value; otherwise note on ``ax`` which are
+    unidentified (the line they define is not drawn) and return False."""
+    missing = [name for name in names if not math.isfinite(_parameter(fit_record, name))]
+    if missing:
+        _note(ax, f"not drawn: {', '.join(missing)} unidentified")
+    return not missing
+
+
+def _note(ax: Axes, text: str) -> None:
+    """A grey note in the lower right corner of ``ax`` (stacked if there are several)."""
+    count = sum(1 for t in ax.texts if t.get_gid() == "note")
+    ax.text(0.98, 0.04 + 0.08 * count, text, transform=ax.transAxes, ha="right", va="bottom",
+            fontsize=5, color="0.35", gid="note")
 
 
 def figure3(isotropic: Any, fit_record: Mapping[str, Any]) -> Figure:
@@ -67,13 +88,14 @@ def figure3(isotropic: Any, fit_record: Mapping[str, Any]) -> Figure:
     figure, (top, bottom) = _figure(2, 3.6)
     ensemble_band(top, eps_v, isotropic["sigma_v"])
     ensemble_band(bottom, eps_v, isotropic["tau"])
-    two_b = 2.0 * _parameter(fit_record, "B")
-    low, high = fit_record["settings"]["bulk_window_eps_v"]
-    window = (eps_v >= low) & (eps_v <= high)
-    mean = isotropic["sigma_v"].mean("realization").values
-    intercept = float(np.mean(mean[window] - two_b * eps_v[window]))
-    line = np.array([low, high])
-    top.plot(line, intercept + two_b * line, **FIT_LINE, label=f"2B = {two_b:.0f} N/m")
+    if _identified(top, fit_record, "B"):
+        two_b = 2.0 * _parameter(fit_record, "B")
+        low, high = fit_record["settings"]["bulk_window_eps_v"]
+        window = (eps_v >= low) & (eps_v <= high)
+        mean = isotropic["sigma_v"].mean("realization").values
+        intercept = float(np.mean(mean[window] - two_b * eps_v[window]))
+        line = np.array([low, high])
+        top.plot(line, intercept + two_b * line, **FIT_LINE, label=f"2B = {two_b:.0f} N/m")
     top.set_ylabel(SIGMA_V)
     bottom.set_ylabel(TAU)
     bottom.set_xlabel(EPS_V)
@@ -82,6 +104,8 @@ def figure3(isotropic: Any, fit_record: Mapping[str, Any]) -> Figure:
 
 
 def _two_g_line(ax: Axes, shear: Any, fit_record: Mapping[str, Any], gamma_end: float) -> None:
+    if not _identified(ax, fit_record, "G"):
+        return
     two_g = 2.0 * _parameter(fit_record, "G") * fit_record["S0"]
     tau0 = float(shear["tau"].isel(sample=0).mean("realization"))
     gamma = np.array([0.0, gamma_end]) * np.sign(shear["gamma"].values[-1])
@@ -104,16 +128,18 @@ def figure4(shear: Any, fit_record: Mapping[str, Any]) -> Figure:
     """Fig. 4: sigma_v and tau vs gamma under pure shear, with the 2G S0 line and s_max."""
     figure, _, bottom = _shear_panels(shear, fit_record)
     tau_mean = shear["tau"].mean("realization").values
+    gamma_max = np.abs(shear["gamma"].values).max()
     two_g = 2.0 * _parameter(fit_record, "G")
-    _two_g_line(bottom, shear, fit_record, min(np.abs(shear["gamma"].values).max(),
-                                                1.2 * np.abs(tau_mean).max() / two_g))
-    low, high = fit_record["settings"]["plateau_range_gamma"]
-    sigma_mean = shear["sigma_v"].mean("realization").values
-    in_range = (np.abs(shear["gamma"].values) >= low)
-    level = _parameter(fit_record, "s_max") * np.sign(shear["gamma"].values[-1])
-    bottom.plot(shear["gamma"].values[in_range], level * sigma_mean[in_range], color="m",
-                linestyle=":", linewidth=1.0, label=rf"$s_{{max}}\sigma_v$, $s_{{max}}$ = "
-                f"{abs(level):.3f}")
+    _two_g_line(bottom, shear, fit_record, min(gamma_max, 1.2 * np.abs(tau_mean).max() / two_g)
+                if np.isfinite(two_g) and two_g > 0 else gamma_max)
+    if _identified(bottom, fit_record, "s_max"):
+        low, high = fit_record["settings"]["plateau_range_gamma"]
+        sigma_mean = shear["sigma_v"].mean("realization").values
+        in_range = (np.abs(shear["gamma"].values) >= low)
+        level = _parameter(fit_record, "s_max") * np.sign(shear["gamma"].values[-1])
+        bottom.plot(shear["gamma"].values[in_range], level * sigma_mean[in_range], color="m",
+                    linestyle=":", linewidth=1.0, label=rf"$s_{{max}}\sigma_v$, $s_{{max}}$ = "
+                    f"{abs(level):.3f}")
     bottom.legend(**LEGEND)
     return figure
 
@@ -125,10 +151,11 @@ def figure5(shear: Any, fit_record: Mapping[str, Any], zoom: float | None = None
     gamma = shear["gamma"].values
     count = int(np.searchsorted(np.abs(gamma), zoom, side="right"))
     figure, top, bottom = _shear_panels(shear, fit_record, slice(0, max(count, 2)))
-    sigma_v0 = float(shear["sigma_v"].isel(sample=0).mean("realization"))
-    a0 = _parameter(fit_record, "A0") * fit_record["S0"]
-    ends = np.array([0.0, zoom]) * np.sign(gamma[-1])
-    top.plot(ends, sigma_v0 + a0 * ends, **FIT_LINE, label=rf"$A_0S_0$ = {a0:.1f} N/m")
+    if _identified(top, fit_record, "A0"):
+        sigma_v0 = float(shear["sigma_v"].isel(sample=0).mean("realization"))
+        a0 = _parameter(fit_record, "A0") * fit_record["S0"]
+        ends = np.array([0.0, zoom]) * np.sign(gamma[-1])
+        top.plot(ends, sigma_v0 + a0 * ends, **FIT_LINE, label=rf"$A_0S_0$ = {a0:.1f} N/m")
     _two_g_line(bottom, shear, fit_record, zoom)
     for ax in (top, bottom):
         ax.axvline(window * np.sign(gamma[-1]), color="0.6", linewidth=0.5, linestyle=":")
@@ -146,6 +173,11 @@ def figure6(shear: Any, fit_record: Mapping[str, Any]) -> Figure:
     direction = float(np.sign(gamma[-1]))
     figure, (ax,) = _figure(1, 2.3)
     ensemble_band(ax, gamma, shear["anisotropy"])
+    ax.set_xlabel(GAMMA)
+    ax.set_ylabel(r"anisotropy $A/2B$")
+    if not _identified(ax, fit_record, "B", "A0", "A_max_over_2B", "beta_A"):
+        ax.legend(**LEGEND)
+        return figure
     bulk2 = 2.0 * _parameter(fit_record, "B")
     a0 = _parameter(fit_record, "A0") / bulk2
     a_max = _parameter(fit_record, "A_max_over_2B")
@@ -160,16 +192,19 @@ def figure6(shear: Any, fit_record: Mapping[str, Any]) -> Figure:
     magnitude = np.array([0.0, corner, np.abs(gamma).max()])
     ax.plot(direction * magnitude, [a0, direction * a_max, direction * a_max], **FIT_LINE,
             label=rf"initial slope {direction * slope:.2f}, saturation {direction * a_max:.4f}")
-    ax.set_xlabel(GAMMA)
-    ax.set_ylabel(r"anisotropy $A/2B$")
     ax.legend(**LEGEND)
     return figure
 
 
 def figure7(shear: Any, fit_record: Mapping[str, Any], prediction: Any) -> Figure:
-    """Fig. 7: Fig. 4 with the model predictions (green; Phi = 1 solid, Phi = S dashed)."""
+    """Fig. 7: Fig. 4 with the model predictions (green; Phi = 1 solid, Phi = S dashed); a
+    prediction that could not be made (``shear_not_predicted``) is noted instead."""
     figure, top, bottom = _shear_panels(shear, fit_record)
     gamma = prediction["shear_gamma"].values
+    if prediction.attrs.get("shear_not_predicted"):
+        _note(bottom, f"model not drawn: {prediction.attrs['shear_not_predicted']}")
+        bottom.legend(**LEGEND)
+        return figure
     for phi, style in (("1", "-"), ("S", "--")):
         label = rf"model, $\Phi$ = {phi}"
         top.plot(gamma, prediction["shear_sigma_v"].sel(phi=phi).values, **MODEL_LINE,

@@ -25,13 +25,18 @@ Uncertainty: the 95 % interval is the 2.5-97.5 percentile range over ``n_bootstr
 of the realizations (with replacement; the mean curves are refitted), with a fixed seed;
 ``spread`` is the standard deviation of fits to single realizations. Realizations of the two
 protocols are resampled jointly when both files hold the same seeds (same packings).
+
+Unidentified parameters: an estimator that fails on the ensemble means (too few samples in a
+window, no plateau, a degenerate eq. 21 fit) leaves its parameters unidentified, with the
+estimator's message as their ``reason``; the record keeps them with NaN value, interval and
+spread, and every other parameter is still fitted. Only a fit that identifies nothing fails.
 """
 
 from __future__ import annotations
 
 import math
 import warnings
-from collections.abc import Callable
+from collections.abc import Callable, Collection
 from dataclasses import asdict, dataclass
 from typing import Any
 
@@ -44,7 +49,8 @@ from biaxial.fit_settings import FitSettings
 from biaxial.model import anisotropy_monotonic
 
 S0 = 1.0
-__all__ = ["PARAMETERS", "Curves", "FitSettings", "Realizations", "estimate", "fit_ensembles"]
+__all__ = ["PARAMETERS", "Curves", "FitSettings", "Realizations", "estimate", "fit_ensembles",
+           "identify"]
 PARAMETERS = ("B", "G", "s_max", "A0", "A_max", "beta_A", "A_max_over_2B")
 UNITS = {"B": "N/m", "G": "N/m", "s_max": "1", "A0": "N/m", "A_max": "N/m", "beta_A": "1",
          "A_max_over_2B": "1"}
@@ -183,45 +189,65 @@ def anisotropy_mask(gamma: np.ndarray, end: float) -> np.ndarray:
     return magnitude <= end * magnitude.max() * (1.0 + 1e-12)
 
 
+def identify(curves: Curves, settings: FitSettings, checks: bool = True
+             ) -> tuple[dict[str, float], dict[str, str], list[str]]:
+    """Every model parameter that one set of curves identifies, and why the others are not.
+
+    Returns ``(values, reasons, causes)``: ``values`` has every key of ``PARAMETERS`` (NaN
+    where unidentified), ``reasons`` maps each unidentified parameter to its cause, and
+    ``causes`` lists the failed estimators' messages once each, in the order B, G, s_max,
+    eq. 21. A failed eq. 21 fit leaves A0, A_max, beta_A and A_max_over_2B unidentified; a
+    failed B leaves A0 = 2B a0 and A_max = 2B a_max unidentified too. ``checks``: see
+    :func:`estimate`.
+    """
+    reasons: dict[str, str] = {}
+    causes: list[str] = []
+
+    def attempt(names: tuple[str, ...], function: Callable[[], Any], size: int = 1) -> Any:
+        try:
+            return function()
+        except FitError as exc:
+            causes.append(str(exc))
+            reasons.update(dict.fromkeys(names, str(exc)))
+            return math.nan if size == 1 else (math.nan,) * size
+
+    bulk = attempt(("B",), lambda: bulk_modulus(curves.eps_v, curves.sigma_v_iso,
+                                                settings.bulk_window, settings.min_points))
+    slope = attempt(("G",), lambda: initial_shear_slope(
+        curves.gamma, curves.tau_shear, settings.shear_window, settings.shear_slope_degree,
+        settings.min_points))
+    s_max = attempt(("s_max",), lambda: stress_ratio_plateau(
+        curves.gamma, curves.tau_shear, curves.sigma_v_shear, settings.plateau_fraction,
+        settings.plateau_end, settings.plateau_tolerance, settings.min_points, checks))
+    in_range = anisotropy_mask(curves.gamma, settings.anisotropy_end)
+    a0, a_max, beta = attempt(("A0", "A_max", "beta_A", "A_max_over_2B"), lambda: anisotropy_evolution(
+        curves.gamma[in_range], curves.anisotropy[in_range], settings.min_beta_gamma,
+        settings.min_points), size=3)
+    if "B" in reasons:
+        for name in ("A0", "A_max"):
+            reasons.setdefault(name, f"{name} is 2B times the eq. 21 fit, and B is unidentified "
+                                     f"({reasons['B']})")
+    values = {"B": bulk, "G": slope / (2.0 * S0), "s_max": s_max, "A0": a0 * 2.0 * bulk,
+              "A_max": a_max * 2.0 * bulk, "beta_A": beta, "A_max_over_2B": a_max}
+    return values, reasons, causes
+
+
 def estimate(curves: Curves, settings: FitSettings, strict: bool = True,
              checks: bool = True) -> dict[str, float]:
     """All model parameters (keys of ``PARAMETERS``) from one set of curves.
 
     With ``strict`` any parameter that cannot be identified raises one :class:`FitError`
     naming each of them and why; otherwise it (and what derives from it) is NaN and the others
-    are still estimated. Without ``checks`` the plateau-flatness test of s_max is skipped: it
-    judges the shape of the ensemble-mean curve, while single realizations fluctuate too much
-    in the critical state to pass it, and cutting them out would bias the bootstrap and the
-    spread. Degenerate eq. 21 fits (a_max <= 0, beta_A |gamma_max| too small) are refused in
-    every case.
+    are still estimated (:func:`identify` also gives the reasons). Without ``checks`` the
+    plateau-flatness test of s_max is skipped: it judges the shape of the ensemble-mean curve,
+    while single realizations fluctuate too much in the critical state to pass it, and cutting
+    them out would bias the bootstrap and the spread. Degenerate eq. 21 fits (a_max <= 0,
+    beta_A |gamma_max| too small) are refused in every case.
     """
-
-    errors: list[str] = []
-
-    def attempt(function: Callable[[], Any], size: int = 1) -> Any:
-        try:
-            return function()
-        except FitError as exc:
-            errors.append(str(exc))
-            return math.nan if size == 1 else (math.nan,) * size
-
-    bulk = attempt(lambda: bulk_modulus(curves.eps_v, curves.sigma_v_iso, settings.bulk_window,
-                                        settings.min_points))
-    slope = attempt(lambda: initial_shear_slope(curves.gamma, curves.tau_shear,
-                                                settings.shear_window,
-                                                settings.shear_slope_degree, settings.min_points))
-    s_max = attempt(lambda: stress_ratio_plateau(curves.gamma, curves.tau_shear,
-                                                 curves.sigma_v_shear, settings.plateau_fraction,
-                                                 settings.plateau_end, settings.plateau_tolerance,
-                                                 settings.min_points, checks))
-    in_range = anisotropy_mask(curves.gamma, settings.anisotropy_end)
-    a0, a_max, beta = attempt(lambda: anisotropy_evolution(
-        curves.gamma[in_range], curves.anisotropy[in_range], settings.min_beta_gamma,
-        settings.min_points), size=3)
-    if strict and errors:
-        raise FitError("; ".join(errors))
-    return {"B": bulk, "G": slope / (2.0 * S0), "s_max": s_max, "A0": a0 * 2.0 * bulk,
-            "A_max": a_max * 2.0 * bulk, "beta_A": beta, "A_max_over_2B": a_max}
+    values, _, causes = identify(curves, settings, checks)
+    if strict and causes:
+        raise FitError("; ".join(causes))
+    return values
 
 
 class Realizations:
@@ -371,11 +397,13 @@ def run_parameters(isotropic: Any, shear: Any) -> dict[str, Any]:
     return found
 
 
-def _failures(values: np.ndarray, notes: list[str], what: str, used_for: str) -> dict[str, int]:
-    """Count NaN estimates per parameter; add a note for each parameter that had some."""
+def _failures(values: np.ndarray, notes: list[str], what: str, used_for: str,
+              skip: Collection[str] = ()) -> dict[str, int]:
+    """Count NaN estimates per parameter; add a note for each parameter that had some
+    (except those in ``skip``: unidentified from the ensemble means, they get no interval)."""
     counts = {name: int(np.sum(~np.isfinite(values[:, i]))) for i, name in enumerate(PARAMETERS)}
     for name, count in counts.items():
-        if count:
+        if count and name not in skip:
             notes.append(f"{name}: {count} of {len(values)} {what} could not be fitted; "
                          f"the {used_for} uses the others")
     return counts
@@ -401,12 +429,16 @@ def fit_ensembles(isotropic: Any, shear: Any, settings: FitSettings | None = Non
                   ) -> dict[str, Any]:
     """The fit record (the layout of fit.json) for an isotropic and a shear ensemble Dataset.
 
-    Raises :class:`FitError` if a parameter cannot be identified from the ensemble means.
+    A parameter that the ensemble means do not identify is recorded as unidentified: value,
+    interval and spread NaN, and its ``reason`` (None for identified parameters); the others
+    are fitted as usual. Raises :class:`FitError` only if no parameter can be identified.
     """
     settings = settings or FitSettings()
     data = Realizations(isotropic, shear)
     curves = data.everything()
-    best = estimate(curves, settings)
+    best, reasons, causes = identify(curves, settings)
+    if len(reasons) == len(PARAMETERS):
+        raise FitError("no model parameter can be identified: " + "; ".join(causes))
     notes = []
     n_realizations = min(data.n_isotropic, data.n_shear)
     nan = np.full(len(PARAMETERS), np.nan)
@@ -414,13 +446,14 @@ def fit_ensembles(isotropic: Any, shear: Any, settings: FitSettings | None = Non
     bootstrap_failures: dict[str, int] = {}
     if max(data.n_isotropic, data.n_shear) > 1:
         resampled = bootstrap(data, settings)
-        bootstrap_failures = _failures(resampled, notes, "bootstrap resamples", "interval")
+        bootstrap_failures = _failures(resampled, notes, "bootstrap resamples", "interval",
+                                       reasons)
         low, high = _nan_percentiles(resampled)
     else:
         notes.append("single realization: no bootstrap interval and no spread (NaN)")
     if n_realizations > 1:
         singles = per_realization(data, settings)
-        _failures(singles, notes, "single realizations", "spread")
+        _failures(singles, notes, "single realizations", "spread", reasons)
         spread = _nan_std(singles)
     eps_end = float(curves.eps_v[-1])
     gamma_max = float(np.abs(curves.gamma).max())
@@ -439,10 +472,14 @@ def fit_ensembles(isotropic: Any, shear: Any, settings: FitSettings | None = Non
         "notes": notes,
         "run_parameters": run_parameters(isotropic, shear),
     }
-    parameters = {
-        name: {"value": best[name], "ci_low": float(low[i]), "ci_high": float(high[i]),
-               "spread": float(spread[i]), "unit": UNITS[name], "method": METHODS[name]}
-        for i, name in enumerate(PARAMETERS)
-    }
+    parameters = {}
+    for i, name in enumerate(PARAMETERS):
+        known = name not in reasons
+        parameters[name] = {
+            "value": best[name], "ci_low": float(low[i]) if known else math.nan,
+            "ci_high": float(high[i]) if known else math.nan,
+            "spread": float(spread[i]) if known else math.nan, "unit": UNITS[name],
+            "method": METHODS[name], "reason": reasons.get(name),
+        }
     return {"n_realizations": n_realizations, "S0": S0, "settings": record_settings,
             "parameters": parameters, "window_dependence": window_dependence(curves, settings)}

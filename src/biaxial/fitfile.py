@@ -1,5 +1,11 @@
 """The fit record on disk: ``fit.json`` (read by predict, figures, tables and the database)
-and ``fit.csv`` beside it (one row per parameter). NaN is written as JSON null."""
+and ``fit.csv`` beside it (one row per parameter). NaN is written as JSON null.
+
+Each parameter entry holds ``value``, ``ci_low``, ``ci_high``, ``spread``, ``unit``, ``method``
+and ``reason``. An unidentified parameter has ``"value": null`` (and a null interval and
+spread) and its cause in ``reason``; an identified one has ``"reason": null``. In fit.csv an
+unidentified parameter has an empty value and its reason.
+"""
 
 from __future__ import annotations
 
@@ -13,8 +19,8 @@ from typing import Any
 from biaxial.errors import InputFileError
 from biaxial.files import write_text
 
-CSV_COLUMNS = ("parameter", "value", "ci_low", "ci_high", "spread", "unit", "method")
-PARAMETER_KEYS = ("value", "ci_low", "ci_high", "spread", "unit", "method")
+CSV_COLUMNS = ("parameter", "value", "ci_low", "ci_high", "spread", "unit", "method", "reason")
+PARAMETER_KEYS = ("value", "ci_low", "ci_high", "spread", "unit", "method")  # required on read
 
 
 def _to_json(value: Any) -> Any:
@@ -41,8 +47,9 @@ def csv_text(record: dict[str, Any]) -> str:
     writer = csv.writer(buffer, lineterminator="\n")
     writer.writerow(CSV_COLUMNS)
     for name, entry in record["parameters"].items():
-        row = [name] + [entry[key] for key in PARAMETER_KEYS]
-        writer.writerow(["" if isinstance(x, float) and math.isnan(x) else x for x in row])
+        row = [name] + [entry.get(key) for key in CSV_COLUMNS[1:]]
+        writer.writerow(["" if x is None or isinstance(x, float) and math.isnan(x) else x
+                         for x in row])
     return buffer.getvalue()
 
 
@@ -75,6 +82,20 @@ def read_fit(path: str | Path) -> dict[str, Any]:
             raise InputFileError(f"fit file {str(path)!r}: parameter {name!r} is missing or incomplete")
         for key in ("value", "ci_low", "ci_high", "spread"):
             entry[key] = _from_json(entry[key])
-        if not math.isfinite(entry["value"]):
-            raise InputFileError(f"fit file {str(path)!r}: parameter {name!r} has no value")
+        reason = entry.setdefault("reason", None)
+        if not math.isfinite(entry["value"]) and not (isinstance(reason, str) and reason):
+            raise InputFileError(f"fit file {str(path)!r}: parameter {name!r} has neither a "
+                                 "value nor a reason why it is unidentified")
     return record
+
+
+def unidentified_text(name: str, reason: str) -> str:
+    """'s_max unidentified: no plateau ...' (the reason's own leading 's_max: ' dropped)."""
+    return f"{name} unidentified: {reason.removeprefix(f'{name}: ')}"
+
+
+def unidentified(record: dict[str, Any]) -> dict[str, str]:
+    """Parameter -> reason for each parameter of a fit record that is unidentified."""
+    return {name: entry.get("reason") or "no value"
+            for name, entry in record["parameters"].items()
+            if entry["value"] is None or not math.isfinite(entry["value"])}

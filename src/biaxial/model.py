@@ -26,6 +26,11 @@ import xarray as xr
 
 Phi = Literal["1", "S"]
 PHI_CHOICES: tuple[Phi, ...] = ("1", "S")
+# Attributes of the variables that ``integrate`` returns.
+VARIABLE_ATTRS = {"sigma_v": {"units": "N/m", "long_name": "volumetric stress (model)"},
+                  "tau": {"units": "N/m", "long_name": "deviatoric stress (model)"},
+                  "A": {"units": "N/m", "long_name": "anisotropy modulus (model)"},
+                  "S": {"units": "1", "long_name": "S of eq. 19"}}
 
 
 @dataclass(frozen=True)
@@ -131,15 +136,9 @@ def integrate(
             state = _rk4_step(state, h, deps_v, dgamma, direction, params)
         states[i] = state
         stress_ratio_factor[i] = 1.0 - state[1] / state[0] * direction / params.s_max
-    def stress(column: int, long_name: str) -> tuple:
-        return ("sample", states[:, column], {"units": "N/m", "long_name": f"{long_name} (model)"})
-
+    columns = {"sigma_v": states[:, 0], "tau": states[:, 1], "A": states[:, 2],
+               "S": stress_ratio_factor}
     return xr.Dataset(
-        {
-            "sigma_v": stress(0, "volumetric stress"),
-            "tau": stress(1, "deviatoric stress"),
-            "A": stress(2, "anisotropy modulus"),
-            "S": ("sample", stress_ratio_factor, {"units": "1", "long_name": "S of eq. 19"}),
-        },
+        {name: ("sample", values, dict(VARIABLE_ATTRS[name])) for name, values in columns.items()},
         coords={"eps_v": ("sample", eps_v), "gamma": ("sample", gamma)},
     )

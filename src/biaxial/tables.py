@@ -13,6 +13,7 @@ from typing import Any
 
 from biaxial import params as run_params
 from biaxial.files import write_text
+from biaxial.fitfile import unidentified_text
 
 # Table 2 and sec. 4 of the paper, by magnitude (B = 10421/2, G = 1193/2 with S0 = 1).
 PAPER_FIT = {"B": 5210.0, "G": 597.0, "s_max": 0.08, "A0": 0.0, "A_max": 271.0, "beta_A": 72.4,
@@ -99,7 +100,7 @@ def write_table(columns: Sequence[str], rows: Sequence[Row], path_md: str | Path
 
 TABLE1_COLUMNS = ("parameter", "value", "unit", "paper", "description")
 TABLE2_COLUMNS = ("parameter", "value", "ci_low", "ci_high", "spread", "unit", "paper",
-                  "relative_difference", "description")
+                  "relative_difference", "description", "reason")
 
 
 def table1(run_parameters: Mapping[str, Any]) -> list[dict[str, Any]]:
@@ -117,7 +118,8 @@ def relative_difference(value: float, paper: float) -> float:
 
 
 def table2(fit_record: Mapping[str, Any]) -> list[dict[str, Any]]:
-    """Table 2: fitted values with 95 % intervals and spread beside the paper's values."""
+    """Table 2: fitted values with 95 % intervals and spread beside the paper's values; an
+    unidentified parameter has no value ("—" in Markdown, empty in CSV) and its reason."""
     rows = []
     for name, entry in fit_record["parameters"].items():
         paper = PAPER_FIT.get(name, math.nan)
@@ -125,7 +127,7 @@ def table2(fit_record: Mapping[str, Any]) -> list[dict[str, Any]]:
             "parameter": name, "value": entry["value"], "ci_low": entry["ci_low"],
             "ci_high": entry["ci_high"], "spread": entry["spread"], "unit": entry["unit"],
             "paper": paper, "relative_difference": relative_difference(entry["value"], paper),
-            "description": PAPER_FIT_DESCRIPTION.get(name, ""),
+            "description": PAPER_FIT_DESCRIPTION.get(name, ""), "reason": entry.get("reason") or "",
         })
     return rows
 
@@ -144,14 +146,15 @@ def window_table(fit_record: Mapping[str, Any]) -> str:
 def sweep_table(points: Sequence[tuple[str, Mapping[str, Any]]]
                 ) -> tuple[list[str], list[dict[str, Any]]]:
     """Columns and rows over study points ``(label, fit record)``: the run parameters that
-    differ between points, then each fitted parameter with its 95 % interval."""
+    differ between points, then each fitted parameter with its 95 % interval and the reason
+    it is unidentified (``<name>_reason``, empty where it is identified)."""
     run = [record["settings"].get("run_parameters", {}) for _, record in points]
     keys = sorted({key for parameters in run for key in parameters})
     varied = [key for key in keys if len({repr(p.get(key)) for p in run}) > 1]
     names = list(points[0][1]["parameters"]) if points else []
     columns = ["point", *varied, "n_realizations"]
     for name in names:
-        columns += [name, f"{name}_ci_low", f"{name}_ci_high"]
+        columns += [name, f"{name}_ci_low", f"{name}_ci_high", f"{name}_reason"]
     rows = []
     for (label, record), parameters in zip(points, run, strict=True):
         row: dict[str, Any] = {"point": label, "n_realizations": record["n_realizations"]}
@@ -159,7 +162,8 @@ def sweep_table(points: Sequence[tuple[str, Mapping[str, Any]]]
         for name in names:
             entry = record["parameters"].get(name, {})
             row.update({name: entry.get("value"), f"{name}_ci_low": entry.get("ci_low"),
-                        f"{name}_ci_high": entry.get("ci_high")})
+                        f"{name}_ci_high": entry.get("ci_high"),
+                        f"{name}_reason": entry.get("reason") or ""})
         rows.append(row)
     rows.sort(key=lambda row: tuple(_sort_key(row[key]) for key in varied))
     return columns, rows
@@ -169,16 +173,26 @@ def _sort_key(value: Any) -> tuple[int, Any]:
     return (0, value) if isinstance(value, int | float) else (1, repr(value))
 
 
+SWEEP_SUFFIXES = ("_ci_low", "_ci_high", "_reason")
+
+
 def sweep_markdown(columns: Sequence[str], rows: Sequence[Row]) -> str:
-    """The sweep table in Markdown, each fitted value as 'value [ci_low, ci_high]'."""
-    merged = [c for c in columns if not c.endswith(("_ci_low", "_ci_high"))]
-    fitted = {c for c in merged if f"{c}_ci_low" in columns}
-    text_rows = []
+    """The sweep table in Markdown, each fitted value as 'value [ci_low, ci_high]', an
+    unidentified one as "—"; below the table, the reason of each unidentified value."""
+    merged = [c for c in columns if not c.endswith(SWEEP_SUFFIXES)]
+    fitted = [c for c in merged if f"{c}_ci_low" in columns]
+    text_rows, reasons = [], []
     for row in rows:
         text = {c: format_value(row.get(c)) for c in merged}
         for name in fitted:
             low, high = row.get(f"{name}_ci_low"), row.get(f"{name}_ci_high")
-            if format_value(low) != "—":
+            if text[name] != "—" and format_value(low) != "—":
                 text[name] += f" [{format_value(low)}, {format_value(high)}]"
+            if text[name] == "—" and row.get(f"{name}_reason"):
+                reasons.append(f"- {row['point']}: "
+                               f"{unidentified_text(name, row[f'{name}_reason'])}")
         text_rows.append(text)
-    return markdown(merged, text_rows)
+    table = markdown(merged, text_rows)
+    if reasons:
+        table += "\nUnidentified (—):\n\n" + "\n".join(reasons) + "\n"
+    return table

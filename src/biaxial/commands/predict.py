@@ -7,7 +7,8 @@ from pathlib import Path
 
 HELP = ("run the model with the fitted parameters along the ensemble-mean strain paths of both "
         "protocols (Phi = 1 and Phi = S); writes the predictions (netCDF) and an error table "
-        "<stem>_errors.csv/.md beside them")
+        "<stem>_errors.csv/.md beside them. If the fit left a model parameter unidentified, "
+        "the files say so (NaN predictions) and a warning names it (exit 0)")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -45,6 +46,13 @@ def main(args: argparse.Namespace) -> None:
     write_table(ERROR_COLUMNS, rows, errors_md,
                 title="RMS deviation of the model from the DEM ensemble mean (N/m), relative "
                 "to the RMS ensemble std and to p0")
+    if "missing_parameters" in prediction.attrs:
+        import sys
+
+        print(f"biaxial predict: {args.out}, {errors_md.stem}.csv/.md: no prediction")
+        print(f"biaxial predict: warning: not predicted: "
+              f"{prediction.attrs['shear_not_predicted']}", file=sys.stderr)
+        return
     worst = max((row for row in rows if row["phi"] == "1"), key=lambda row: row["rms_over_p0"])
     print(f"biaxial predict: {args.out}, {errors_md.stem}.csv/.md; largest RMS deviation "
           f"(Phi = 1): {worst['quantity']} {worst['protocol']} "
