@@ -95,7 +95,24 @@ def validate(params: Mapping[str, Any]) -> dict[str, Any]:
         raise ParameterError(
             f"parameters 'r_min' and 'r_max': r_min = {full['r_min']} must be below r_max = {full['r_max']}"
         )
+    if full["loading"] == "quasistatic":
+        spacing = max(largest_sample_spacing(full[f"{protocol}.strain"], full["n_samples"])
+                      for protocol in ("isotropic", "shear"))
+        if full["quasistatic.strain_step"] > spacing:
+            raise ParameterError(
+                f"parameter 'quasistatic.strain_step': {full['quasistatic.strain_step']:g} is larger "
+                f"than the largest spacing {spacing:.3g} of the {full['n_samples']} sample strains "
+                "of every protocol, so it would bound no increment"
+            )
     return full
+
+
+def largest_sample_spacing(amplitude: float, n_samples: int) -> float:
+    """Largest strain between two successive samples of a half-cosine ramp of ``amplitude``
+    sampled at ``n_samples`` equally spaced times (the middle of the ramp)."""
+    intervals = n_samples - 1
+    return max(0.5 * amplitude * (math.cos(math.pi * i / intervals) - math.cos(math.pi * (i + 1) / intervals))
+               for i in range(intervals))
 
 
 # What `biaxial prepare` reads, whatever the method; the method adds its own settings.

@@ -54,50 +54,14 @@ VARIABLES = {
 
 
 @njit(cache=True, error_model="numpy")
-def raw_sums(x, y, vx, vy, r, inv_mass, pair_start, pair_j, pair_sx, pair_sy, Lx, Ly, k):  # pragma: no cover
-    """Contact sums of a state (see ``RAW`` for their order); not divided by the area.
-
-    Rattlers: particles with fewer than 3 contacts, removed iteratively together with their
-    contacts until every remaining particle has at least 3.
-    """
-    n = x.shape[0]
-    out = np.zeros(len(RAW))
-    n_pairs = pair_start[n]
-    contact_i = np.empty(n_pairs, dtype=np.int64)
-    contact_j = np.empty(n_pairs, dtype=np.int64)
+def _rattlers(contact_i, contact_j, n_c, n):  # pragma: no cover - compiled
+    """Rattler mask: discs with fewer than 3 contacts, removed iteratively together with their
+    contacts until every remaining disc has at least 3."""
     degree = np.zeros(n, dtype=np.int64)
-    n_c = 0
-    for i in range(n):
-        for p in range(pair_start[i], pair_start[i + 1]):
-            j = pair_j[p]
-            lx = x[j] + pair_sx[p] * Lx - x[i]
-            ly = y[j] + pair_sy[p] * Ly - y[i]
-            d = np.sqrt(lx * lx + ly * ly)
-            touch = r[i] + r[j]
-            if d < touch:
-                overlap = touch - d
-                nx = lx / d
-                ny = ly / d
-                f = k * overlap
-                out[0] += f * nx * lx
-                out[1] += f * ny * ly
-                out[2] += f * nx * ly
-                w = k * touch * d
-                out[3] += w * nx * nx * nx * nx
-                out[4] += w * ny * ny * ny * ny
-                out[5] += w * nx * nx * ny * ny
-                out[6] += w * nx * nx * nx * ny
-                out[7] += w * ny * ny * ny * nx
-                out[9] += 0.5 * k * overlap * overlap
-                contact_i[n_c] = i
-                contact_j[n_c] = j
-                degree[i] += 1
-                degree[j] += 1
-                n_c += 1
-    out[8] = n_c
-    for i in range(n):
-        out[10] += 0.5 * (vx[i] * vx[i] + vy[i] * vy[i]) / inv_mass[i]
-    # contact adjacency (CSR), then peel particles with fewer than 3 contacts
+    for c in range(n_c):
+        degree[contact_i[c]] += 1
+        degree[contact_j[c]] += 1
+    # contact adjacency (CSR), then peel
     adj_start = np.zeros(n + 1, dtype=np.int64)
     for c in range(n_c):
         adj_start[contact_i[c] + 1] += 1
@@ -131,15 +95,74 @@ def raw_sums(x, y, vx, vy, r, inv_mass, pair_start, pair_j, pair_sx, pair_sy, Lx
                 if degree[j] < 3:
                     stack[top] = j
                     top += 1
-    n_ratt = 0
-    n_c_nr = 0
+    return rattler
+
+
+@njit(cache=True, error_model="numpy")
+def _contact_list(x, y, r, pair_start, pair_j, pair_sx, pair_sy, Lx, Ly):  # pragma: no cover
+    """The pairs of the list that touch: (contact_i, contact_j, branch_x, branch_y, number of
+    contacts); the branch vector l = x_j - x_i (m) of each contact, with its periodic image."""
+    n = x.shape[0]
+    n_pairs = pair_start[n]
+    contact_i = np.empty(n_pairs, dtype=np.int64)
+    contact_j = np.empty(n_pairs, dtype=np.int64)
+    branch_x = np.empty(n_pairs)
+    branch_y = np.empty(n_pairs)
+    n_c = 0
     for i in range(n):
-        if rattler[i]:
-            n_ratt += 1
+        for p in range(pair_start[i], pair_start[i + 1]):
+            j = pair_j[p]
+            lx = x[j] + pair_sx[p] * Lx - x[i]
+            ly = y[j] + pair_sy[p] * Ly - y[i]
+            touch = r[i] + r[j]
+            if lx * lx + ly * ly < touch * touch:
+                contact_i[n_c] = i
+                contact_j[n_c] = j
+                branch_x[n_c] = lx
+                branch_y[n_c] = ly
+                n_c += 1
+    return contact_i, contact_j, branch_x, branch_y, n_c
+
+
+@njit(cache=True, error_model="numpy")
+def raw_sums(x, y, vx, vy, r, inv_mass, pair_start, pair_j, pair_sx, pair_sy, Lx, Ly, k):  # pragma: no cover
+    """Contact sums of a state (see ``RAW`` for their order); not divided by the area.
+
+    Rattlers: discs with fewer than 3 contacts, removed iteratively (see ``_rattlers``).
+    """
+    n = x.shape[0]
+    out = np.zeros(len(RAW))
+    contact_i, contact_j, branch_x, branch_y, n_c = _contact_list(
+        x, y, r, pair_start, pair_j, pair_sx, pair_sy, Lx, Ly)
+    for c in range(n_c):
+        i = contact_i[c]
+        j = contact_j[c]
+        lx = branch_x[c]
+        ly = branch_y[c]
+        d = np.sqrt(lx * lx + ly * ly)
+        overlap = r[i] + r[j] - d
+        nx = lx / d
+        ny = ly / d
+        f = k * overlap
+        out[0] += f * nx * lx
+        out[1] += f * ny * ly
+        out[2] += f * nx * ly
+        w = k * (r[i] + r[j]) * d
+        out[3] += w * nx * nx * nx * nx
+        out[4] += w * ny * ny * ny * ny
+        out[5] += w * nx * nx * ny * ny
+        out[6] += w * nx * nx * nx * ny
+        out[7] += w * ny * ny * ny * nx
+        out[9] += 0.5 * k * overlap * overlap
+    out[8] = n_c
+    for i in range(n):
+        out[10] += 0.5 * (vx[i] * vx[i] + vy[i] * vy[i]) / inv_mass[i]
+    rattler = _rattlers(contact_i, contact_j, n_c, n)
+    n_c_nr = 0
     for c in range(n_c):
         if not rattler[contact_i[c]] and not rattler[contact_j[c]]:
             n_c_nr += 1
-    out[11] = n_ratt
+    out[11] = rattler.sum()
     out[12] = n_c_nr
     return out
 
@@ -178,3 +201,27 @@ def derived(raw: np.ndarray, Lx: float, Ly: float, n_particles: int) -> dict[str
     out["Lx"] = Lx
     out["Ly"] = Ly
     return out
+
+
+@njit(cache=True, error_model="numpy")
+def force_balance(x, y, r, fx, fy, pair_start, pair_j, pair_sx, pair_sy, Lx, Ly, k):  # pragma: no cover
+    """(largest net force on a non-rattler disc, mean contact force k Delta), N.
+
+    ``fx, fy`` must hold the conservative forces of the current positions. With no contact
+    both are 0.
+    """
+    n = x.shape[0]
+    contact_i, contact_j, branch_x, branch_y, n_c = _contact_list(
+        x, y, r, pair_start, pair_j, pair_sx, pair_sy, Lx, Ly)
+    if n_c == 0:
+        return 0.0, 0.0
+    total = 0.0
+    for c in range(n_c):
+        total += k * (r[contact_i[c]] + r[contact_j[c]]
+                      - np.sqrt(branch_x[c] ** 2 + branch_y[c] ** 2))
+    rattler = _rattlers(contact_i, contact_j, n_c, n)
+    largest_sq = 0.0
+    for i in range(n):
+        if not rattler[i]:
+            largest_sq = max(largest_sq, fx[i] * fx[i] + fy[i] * fy[i])
+    return np.sqrt(largest_sq), total / n_c

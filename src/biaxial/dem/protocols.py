@@ -12,7 +12,7 @@ from typing import Any
 import numpy as np
 
 from biaxial import params as parameters
-from biaxial.dem.box import DRIVING_STRAIN, PROTOCOLS, protocol_path
+from biaxial.dem.box import DRIVING_STRAIN, PROTOCOLS, StrainPath, protocol_path
 from biaxial.dem.measure import VARIABLES
 from biaxial.dem.simulation import Simulation
 from biaxial.dem.state import State, random_state
@@ -107,10 +107,13 @@ class RampSchedule:
 
 
 def run_protocol(state: State, p: dict[str, Any], protocol: str) -> tuple[Any, Simulation]:
-    """Isotropic compression or pure shear of ``state`` along a half-cosine ramp.
+    """Isotropic compression or pure shear of ``state``, by the method ``p["loading"]``.
 
-    Returns the per-run xarray Dataset (DESIGN.md: dim ``sample``, coords ``time`` and the
-    driving strain) without the file attributes, and the finished simulation.
+    ``dynamic``: the half-cosine ramp in time (eq. 2 with the box on the prescribed path).
+    ``quasistatic``: the same sample strains, reached by affine increments each followed by
+    an energy minimisation (:func:`quasistatic_samples`). Returns the per-run xarray Dataset
+    (DESIGN.md: dim ``sample``, coords ``time`` and the driving strain) without the file
+    attributes, and the finished simulation.
     """
     import xarray as xr
 
@@ -120,15 +123,22 @@ def run_protocol(state: State, p: dict[str, Any], protocol: str) -> tuple[Any, S
     schedule = RampSchedule.for_ramp(duration, parameters.time_step(p), p["n_samples"])
     path = protocol_path(protocol, strain, duration)
     Lx0, Ly0 = state.Lx, state.Ly
-    times = np.arange(schedule.n_steps + 1) * schedule.dt
-    Lx_path, Ly_path = path.box_lengths(Lx0, Ly0, times)
-
     started = time.perf_counter()
-    sim = Simulation(state, p, dt=schedule.dt)
-    records = [sim.measure()]
-    for first, last in zip(schedule.sample_steps[:-1], schedule.sample_steps[1:], strict=True):
-        sim.follow_path(Lx_path[first:last + 1], Ly_path[first:last + 1])
-        records.append(sim.measure())
+    if p["loading"] == "quasistatic":
+        sim, records, extra, attrs = quasistatic_samples(state, p, protocol, schedule, path)
+    else:
+        sim, records = dynamic_samples(state, p, schedule, path)
+        extra = {}
+        peak_inertial = parameters.inertial_number(path.eps_xx.peak_rate, p)
+        kinetic_ratio = (np.array([rec["kinetic_energy"] for rec in records])
+                         / np.maximum([rec["elastic_energy"] for rec in records], 1e-300))
+        attrs = {
+            "dt": schedule.dt,
+            "peak_inertial_number": peak_inertial,
+            "max_kinetic_to_elastic": float(kinetic_ratio.max()),
+            "median_kinetic_to_elastic": float(np.median(kinetic_ratio)),
+            "quasi_static_warning": quasi_static_warning(peak_inertial, float(np.median(kinetic_ratio))),
+        }
     wall_seconds = time.perf_counter() - started
 
     columns = {name: np.array([rec[name] for rec in records]) for name in records[0]}
@@ -137,31 +147,116 @@ def run_protocol(state: State, p: dict[str, Any], protocol: str) -> tuple[Any, S
     columns["eps_v"] = 0.5 * (columns["eps_xx"] + columns["eps_yy"])
     columns["gamma"] = 0.5 * (columns["eps_xx"] - columns["eps_yy"])
     driving = DRIVING_STRAIN[protocol]
+    time_meaning = ("time since the start of the ramp" if p["loading"] == "dynamic" else
+                    "time at which the dynamic ramp passes this strain (the quasistatic method has no time)")
     coords = {
-        "time": ("sample", schedule.sample_steps * schedule.dt, {"units": "s", "long_name": "time since the start of the ramp"}),
+        "time": ("sample", schedule.sample_steps * schedule.dt, {"units": "s", "long_name": time_meaning}),
         driving: ("sample", columns[driving], {"units": VARIABLES[driving][0], "long_name": VARIABLES[driving][1]}),
     }
     data_vars = {
         name: ("sample", columns[name], {"units": unit, "long_name": long})
         for name, (unit, long) in VARIABLES.items() if name != driving
     }
+    data_vars.update({name: ("sample", values, {"units": MINIMISER_VARIABLES[name][0],
+                                                "long_name": MINIMISER_VARIABLES[name][1]})
+                      for name, values in extra.items()})
     ds = xr.Dataset(data_vars, coords=coords)
-    n_particle_steps = schedule.n_steps * state.n
-    peak_inertial = parameters.inertial_number(path.eps_xx.peak_rate, p)
-    kinetic_ratio = columns["kinetic_energy"] / np.maximum(columns["elastic_energy"], 1e-300)
     ds.attrs.update({
         "protocol": protocol,
-        "dt": schedule.dt,
-        "n_steps": schedule.n_steps,
+        "loading": p["loading"],
+        **attrs,
+        "n_steps": sim.n_steps,
         "n_neighbour_builds": sim.neighbours.n_builds,
         "wall_seconds": wall_seconds,
-        "ns_per_particle_step": wall_seconds * 1e9 / n_particle_steps,
-        "peak_inertial_number": peak_inertial,
-        "max_kinetic_to_elastic": float(kinetic_ratio.max()),
-        "median_kinetic_to_elastic": float(np.median(kinetic_ratio)),
-        "quasi_static_warning": quasi_static_warning(peak_inertial, float(np.median(kinetic_ratio))),
+        "ns_per_particle_step": wall_seconds * 1e9 / (sim.n_steps * state.n),
     })
     return ds, sim
+
+
+def dynamic_samples(state: State, p: dict[str, Any], schedule: RampSchedule,
+                    path: StrainPath) -> tuple[Simulation, list[dict[str, float]]]:
+    """Velocity-Verlet steps with the box on ``path``; a measurement at every sample step."""
+    times = np.arange(schedule.n_steps + 1) * schedule.dt
+    Lx_path, Ly_path = path.box_lengths(state.Lx, state.Ly, times)
+    sim = Simulation(state, p, dt=schedule.dt)
+    records = [sim.measure()]
+    for first, last in zip(schedule.sample_steps[:-1], schedule.sample_steps[1:], strict=True):
+        sim.follow_path(Lx_path[first:last + 1], Ly_path[first:last + 1])
+        records.append(sim.measure())
+    return sim, records
+
+
+# name: (units, long_name) of the per-sample variables that only quasistatic runs hold
+MINIMISER_VARIABLES = {
+    "minimiser_iterations": ("1", "FIRE iterations since the previous sample (all increments; at the first sample: the relaxation of the packing)"),
+    "residual_force": ("1", "largest net force on a non-rattler disc over the mean contact force, at the sample"),
+}
+
+
+def sample_increments(driving_samples: np.ndarray, strain_step: float) -> np.ndarray:
+    """Number of affine increments between successive samples: ceil(|d strain| / strain_step),
+    at least 1 (equal increments of the driving strain, each at most ``strain_step``)."""
+    spacing = np.abs(np.diff(driving_samples))
+    return np.maximum(1, np.ceil(spacing / strain_step - 1e-9)).astype(np.int64)
+
+
+def quasistatic_samples(state: State, p: dict[str, Any], protocol: str, schedule: RampSchedule,
+                        path: StrainPath) -> tuple[Simulation, list[dict[str, float]], dict[str, np.ndarray], dict[str, Any]]:
+    """Athermal quasi-static loading through the sample strains of the dynamic ramp.
+
+    The packing is first relaxed to its nearest energy minimum (the first sample). Between
+    two samples the strains eps_xx, eps_yy go in equal affine increments of at most
+    ``quasistatic.strain_step`` in the driving strain, each followed by a FIRE minimisation
+    at fixed box (``Simulation.minimise``). Returns the simulation, the measurements, the
+    per-sample minimiser variables and the run attributes.
+    """
+    sample_times = schedule.sample_steps * schedule.dt
+    eps_xx, eps_yy = path.eps_xx.value(sample_times), path.eps_yy.value(sample_times)
+    driving = 0.5 * (eps_xx + eps_yy) if protocol == "isotropic" else 0.5 * (eps_xx - eps_yy)
+    strain_step = p["quasistatic.strain_step"]
+    force_tol, max_iterations = p["quasistatic.force_tol"], p["quasistatic.max_iterations"]
+    dt_max = parameters.time_step(p, "quasistatic.dt_max")
+    Lx0, Ly0 = state.Lx, state.Ly
+    sim = Simulation(state, p)
+    iterations, _, residual = sim.minimise(force_tol, max_iterations, dt_max,
+                                           f"the relaxation of the packing ({protocol} start)")
+    records = [sim.measure()]
+    sample_iterations = [iterations]
+    residuals = [residual]
+    per_increment = []
+    counts = sample_increments(driving, strain_step)
+    increment = 0
+    for k in range(1, len(driving)):
+        done = 0
+        for fraction in np.arange(1, counts[k - 1] + 1) / counts[k - 1]:
+            increment += 1
+            exx = eps_xx[k - 1] + fraction * (eps_xx[k] - eps_xx[k - 1])
+            eyy = eps_yy[k - 1] + fraction * (eps_yy[k] - eps_yy[k - 1])
+            sim.deform_affinely(Lx0 * np.exp(-exx), Ly0 * np.exp(-eyy))
+            driven = 0.5 * (exx + eyy) if protocol == "isotropic" else 0.5 * (exx - eyy)
+            its, _, residual = sim.minimise(
+                force_tol, max_iterations, dt_max,
+                f"increment {increment} ({DRIVING_STRAIN[protocol]} = {driven:.6g})")
+            per_increment.append(its)
+            done += its
+        records.append(sim.measure())
+        sample_iterations.append(done)
+        residuals.append(residual)
+    extra = {"minimiser_iterations": np.array(sample_iterations, dtype=np.int32),
+             "residual_force": np.array(residuals)}
+    attrs = {
+        "strain_step": strain_step,
+        "force_tol": force_tol,
+        "n_increments": increment,
+        "n_force_evaluations": sim.n_steps,
+        "median_iterations_per_increment": float(np.median(per_increment)),
+        "max_iterations_per_increment": int(np.max(per_increment)),
+        "peak_inertial_number": 0.0,
+        "max_kinetic_to_elastic": 0.0,
+        "median_kinetic_to_elastic": 0.0,
+        "quasi_static_warning": "",
+    }
+    return sim, records, extra, attrs
 
 
 def quasi_static_warning(peak_inertial: float, median_kinetic_ratio: float) -> str:

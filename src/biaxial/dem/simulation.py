@@ -6,15 +6,15 @@ happens in the numba kernels of ``forces``, ``integrator``, ``neighbours`` and `
 
 from __future__ import annotations
 
-import time
 from typing import Any
 
 import numpy as np
 
 from biaxial import params as parameters
 from biaxial.dem import integrator as kernel
-from biaxial.dem.measure import derived, raw_sums
-from biaxial.dem.neighbours import NeighbourList
+from biaxial.dem import minimise as fire
+from biaxial.dem.measure import derived, force_balance, raw_sums
+from biaxial.dem.neighbours import NeighbourList, needs_rebuild
 from biaxial.dem.state import State
 from biaxial.errors import SimulationError
 
@@ -23,8 +23,8 @@ class Simulation:
     """Discs of ``state`` with the contact law and time step of the parameters ``p``.
 
     Attributes: ``state`` (current, re-sorted at neighbour rebuilds), ``dt`` (s), ``time``
-    (s simulated), ``n_steps`` (steps taken), ``kernel_seconds`` (wall time in the stepping
-    kernels), ``neighbours`` (the :class:`NeighbourList`).
+    (s simulated), ``n_steps`` (time steps, or force evaluations of the minimiser, taken),
+    ``neighbours`` (the :class:`NeighbourList`).
     """
 
     def __init__(self, state: State, p: dict[str, Any], dt: float | None = None):
@@ -45,7 +45,6 @@ class Simulation:
         self.neighbours = NeighbourList(self.skin, self.r_max)
         self.time = 0.0
         self.n_steps = 0
-        self.kernel_seconds = 0.0
         self._rebuild()
         self.evaluate_forces()
 
@@ -70,7 +69,6 @@ class Simulation:
                  wall: tuple[float, float, float]) -> None:
         done_total = 0
         resume = False
-        started = time.perf_counter()
         while done_total < n_steps:
             s, nl = self.state, self.neighbours
             done, status = kernel.advance(
@@ -97,7 +95,6 @@ class Simulation:
                 )
             else:
                 resume = False
-        self.kernel_seconds += time.perf_counter() - started
         self.n_steps += n_steps
         self.time += n_steps * self.dt
         self._sync_box()
@@ -137,6 +134,95 @@ class Simulation:
         """Kinetic energy of the peculiar velocities, J."""
         s = self.state
         return float(0.5 * np.sum((s.vx**2 + s.vy**2) / s.inv_mass))
+
+    def deform_affinely(self, Lx: float, Ly: float) -> None:
+        """Map the box to ``Lx, Ly`` (m) and the positions with it, x -> x Lx/Lx_old, at rest.
+
+        Velocities are set to zero and the conservative forces of the new positions are
+        evaluated (the state of an athermal quasi-static increment before its minimisation).
+        """
+        s, nl = self.state, self.neighbours
+        scale_x, scale_y = Lx / self.box[kernel.LX], Ly / self.box[kernel.LY]
+        disp_sq, _ = kernel._drift(s.x, s.y, s.vx, s.vy, 0.0, scale_x, scale_y, nl.x_ref, nl.y_ref,
+                                   Lx / nl.Lx_ref, Ly / nl.Ly_ref)
+        self.box[kernel.LX], self.box[kernel.LY] = Lx, Ly
+        self._come_to_rest()
+        if needs_rebuild(disp_sq, Lx, Ly, nl.Lx_ref, nl.Ly_ref, self.r_max, self.skin):
+            self._rebuild()
+        self._evaluate_elastic_forces()
+
+    def _come_to_rest(self) -> None:
+        self.state.vx[:] = 0.0
+        self.state.vy[:] = 0.0
+        self.box[kernel.VLX] = 0.0
+        self.box[kernel.VLY] = 0.0
+
+    def _evaluate_elastic_forces(self) -> None:
+        s, nl = self.state, self.neighbours
+        kernel.evaluate_forces(s.x, s.y, s.vx, s.vy, s.r, self.fx, self.fy, self.box,
+                               nl.pair_start, nl.pair_j, nl.pair_sx, nl.pair_sy, self.k, 0.0)
+
+    def force_balance(self) -> tuple[float, float]:
+        """(largest net force on a non-rattler disc, mean contact force), N, of the forces of
+        the last evaluation."""
+        s, nl = self.state, self.neighbours
+        return force_balance(s.x, s.y, s.r, self.fx, self.fy, nl.pair_start, nl.pair_j,
+                             nl.pair_sx, nl.pair_sy, float(self.box[kernel.LX]),
+                             float(self.box[kernel.LY]), self.k)
+
+    def minimise(self, force_tol: float, max_iterations: int, dt_max: float, where: str) -> tuple[int, int, float]:
+        """Move the discs to the nearest minimum of the elastic energy at the current box (FIRE).
+
+        Converged when the largest net force on any disc (a fortiori on any non-rattler) is
+        below ``force_tol`` times the mean contact force. ``dt_max`` is FIRE's largest step
+        (s); it starts at dt_max/10. The discs end at rest. Returns (iterations, force
+        evaluations, residual = largest net force on a non-rattler / mean contact force).
+        Raises SimulationError naming ``where`` (the increment) when it does not converge
+        within ``max_iterations`` or becomes unstable.
+        """
+        self._come_to_rest()
+        self._evaluate_elastic_forces()
+        progress = fire.fire_state(0.1 * dt_max)
+        progress[fire.EVALUATIONS] = 1
+        inv_mass = 1.0 / parameters.mass(self.p["r_min"], self.p["density"])
+        max_move = 0.1 * self.p["r_min"]
+        while True:
+            _, mean_force = self.force_balance()
+            if mean_force == 0.0:  # no contact: nothing to balance
+                residual = 0.0
+                break
+            s, nl = self.state, self.neighbours
+            status = fire.fire_iterate(
+                s.x, s.y, s.vx, s.vy, s.r, self.fx, self.fy, self.box,
+                nl.pair_start, nl.pair_j, nl.pair_sx, nl.pair_sy, nl.x_ref, nl.y_ref,
+                nl.Lx_ref, nl.Ly_ref, self.r_max, self.skin, self.k, inv_mass, 0.1 * dt_max,
+                dt_max, force_tol * mean_force, max_iterations, max_move, progress)
+            if status == fire.REBUILD:
+                self._rebuild()
+                self._evaluate_elastic_forces()
+                progress[fire.EVALUATIONS] += 1
+                continue
+            if status == fire.CONVERGED:
+                largest, mean_force = self.force_balance()
+                residual = largest / mean_force if mean_force > 0 else 0.0
+                if residual < force_tol:
+                    break
+                continue  # the mean contact force fell during the minimisation: go on
+            largest, mean_force = self.force_balance()
+            cause = {
+                fire.NOT_CONVERGED: f"no convergence within quasistatic.max_iterations = {max_iterations}",
+                fire.STUCK: f"{fire.MAX_NONPOSITIVE} successive uphill FIRE steps",
+            }.get(status, kernel.STATUS_CAUSE.get(status, f"status {status}"))
+            raise SimulationError(
+                f"energy minimisation failed at {where}: {cause}; residual force "
+                f"{largest / max(mean_force, 1e-300):.3g} of the mean contact force "
+                f"(quasistatic.force_tol = {force_tol:g}); try a smaller quasistatic.strain_step "
+                "or quasistatic.dt_max"
+            )
+        self._come_to_rest()
+        iterations, evaluations = int(progress[fire.ITERATIONS]), int(progress[fire.EVALUATIONS])
+        self.n_steps += evaluations
+        return iterations, evaluations, residual
 
     def measure(self) -> dict[str, float]:
         """All measured quantities of the current state (see ``measure.VARIABLES``)."""

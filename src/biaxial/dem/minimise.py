@@ -1,0 +1,166 @@
+"""Energy minimisation at fixed box: FIRE 2.0 over the elastic energy U = sum_c k Delta^2 / 2.
+
+The quasi-static method (athermal quasi-static loading) and the minimising preparation move
+the discs to the nearest minimum of U (eq. 5 without its damping term) at a fixed box. The
+minimiser is FIRE 2.0 (Guenole et al., Comput. Mater. Sci. 175, 109584, 2020) with the
+semi-implicit Euler integrator, the half step back when the power P = F.v turns
+non-positive, and the published defaults (delay 20 steps, dt growth 1.1, shrink 0.5,
+alpha0 0.25, alpha shrink 0.99, at most 2000 successive non-positive P). Each iteration is
+
+1. P = F.v at the current positions;
+2. P > 0: after ``N_DELAY`` positive steps in a row, dt <- min(1.1 dt, dt_max) and
+   alpha <- 0.99 alpha; the velocity is then mixed toward the force after the kick;
+   P <= 0 (after the first ``N_DELAY`` iterations): alpha <- alpha0, dt <- dt/2 (not below
+   dt_min); in any case x <- x - dt v/2 and v <- 0, forces are recomputed;
+3. v <- v + dt F/m, then (P > 0) v <- (1 - alpha) v + alpha |v| F/|F|;
+4. x <- x + dt v, with dt cut so that no disc moves more than ``max_move``;
+5. forces at the new positions.
+
+All discs carry one mass m (the smallest disc's): U has one stiffness k for every contact,
+so equal masses condition the iteration best, and the stability bound of the time step is
+that of the dynamic method's smallest pair (dt in units of t_c).
+
+The kernel works on the engine's arrays like ``integrator.advance``: it returns early with
+``REBUILD`` when the neighbour list might miss a contact, and the caller rebuilds, evaluates
+the forces again and calls it once more; the FIRE state (dt, alpha, counters) lives in a small
+array so the minimisation continues where it stopped.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from biaxial.dem.integrator import (
+    LX,
+    LY,
+    MAX_REL_OVERLAP,
+    UNSTABLE_NONFINITE,
+    UNSTABLE_OVERLAP,
+    evaluate_forces,
+)
+from biaxial.dem.neighbours import needs_rebuild
+
+CONVERGED = 0
+REBUILD = 1
+NOT_CONVERGED = 6  # beside the integrator's UNSTABLE_* codes
+STUCK = 7
+
+N_DELAY = 20
+DT_GROW = 1.1
+DT_SHRINK = 0.5
+ALPHA0 = 0.25
+ALPHA_SHRINK = 0.99
+MAX_NONPOSITIVE = 2000
+DT_MIN_FRACTION = 0.02  # dt_min = 0.02 dt_start
+
+# slots of the FIRE state array
+DT, ALPHA, POSITIVE_RUN, NONPOSITIVE_RUN, ITERATIONS, EVALUATIONS = range(6)
+FIRE_SLOTS = 6
+
+
+def fire_state(dt_start: float) -> np.ndarray:
+    """A fresh FIRE state: dt = dt_start (s), alpha = alpha0, counters at 0."""
+    state = np.zeros(FIRE_SLOTS)
+    state[DT] = dt_start
+    state[ALPHA] = ALPHA0
+    return state
+
+
+@njit(cache=True, error_model="numpy")
+def fire_iterate(x, y, vx, vy, r, fx, fy, box, pair_start, pair_j, pair_sx, pair_sy,
+                 x_ref, y_ref, Lx_ref, Ly_ref, r_max, skin, k, inv_mass, dt_start, dt_max,
+                 force_limit, max_iterations, max_move, fire):  # pragma: no cover - compiled
+    """FIRE iterations at the fixed box ``box[LX], box[LY]``; returns a status.
+
+    On entry ``fx, fy`` hold the conservative forces of the current positions. Stops with
+    ``CONVERGED`` when every disc's net force is below ``force_limit`` (N), ``REBUILD``
+    (positions moved, forces not yet evaluated), ``NOT_CONVERGED`` after ``max_iterations``
+    (counted in ``fire[ITERATIONS]``), ``STUCK`` after ``MAX_NONPOSITIVE`` successive
+    non-positive powers, or an ``UNSTABLE_*`` code of the integrator.
+    """
+    n = x.shape[0]
+    Lx = box[LX]
+    Ly = box[LY]
+    limit_sq = force_limit * force_limit
+    max_move_sq = max_move * max_move
+    dt_min = DT_MIN_FRACTION * dt_start
+    while True:
+        power = 0.0
+        vv = 0.0
+        ff = 0.0
+        largest_sq = 0.0
+        for i in range(n):
+            f2 = fx[i] * fx[i] + fy[i] * fy[i]
+            power += fx[i] * vx[i] + fy[i] * vy[i]
+            vv += vx[i] * vx[i] + vy[i] * vy[i]
+            ff += f2
+            if f2 > largest_sq:
+                largest_sq = f2
+        if not np.isfinite(ff):
+            return UNSTABLE_NONFINITE
+        if largest_sq < limit_sq:
+            return CONVERGED
+        if fire[ITERATIONS] >= max_iterations:
+            return NOT_CONVERGED
+        dt = fire[DT]
+        mix = power > 0.0
+        if mix:
+            fire[POSITIVE_RUN] += 1
+            fire[NONPOSITIVE_RUN] = 0
+            if fire[POSITIVE_RUN] > N_DELAY:
+                dt = min(dt * DT_GROW, dt_max)
+                fire[ALPHA] *= ALPHA_SHRINK
+            keep = 1.0 - fire[ALPHA]
+            toward = fire[ALPHA] * np.sqrt(vv / ff) if ff > 0.0 else 0.0
+        else:
+            fire[POSITIVE_RUN] = 0
+            fire[NONPOSITIVE_RUN] += 1
+            if fire[NONPOSITIVE_RUN] > MAX_NONPOSITIVE:
+                return STUCK
+            if fire[ITERATIONS] >= N_DELAY:
+                fire[ALPHA] = ALPHA0
+                if dt * DT_SHRINK >= dt_min:
+                    dt *= DT_SHRINK
+            if vv > 0.0:
+                # half step back (the positions lie between two checked ones: no rebuild needed)
+                for i in range(n):
+                    x[i] -= 0.5 * dt * vx[i]
+                    y[i] -= 0.5 * dt * vy[i]
+                    vx[i] = 0.0
+                    vy[i] = 0.0
+                evaluate_forces(x, y, vx, vy, r, fx, fy, box, pair_start, pair_j, pair_sx,
+                                pair_sy, k, 0.0)
+                fire[EVALUATIONS] += 1
+            keep = 1.0
+            toward = 0.0
+        fire[DT] = dt
+        # kick, mix, then cut the step so that no disc moves more than max_move
+        fastest_sq = 0.0
+        kick = dt * inv_mass
+        for i in range(n):
+            vxi = keep * (vx[i] + kick * fx[i]) + toward * fx[i]
+            vyi = keep * (vy[i] + kick * fy[i]) + toward * fy[i]
+            vx[i] = vxi
+            vy[i] = vyi
+            fastest_sq = max(fastest_sq, vxi * vxi + vyi * vyi)
+        step = dt
+        if fastest_sq * dt * dt > max_move_sq:
+            step = max_move / np.sqrt(fastest_sq)
+        max_disp_sq = 0.0
+        scale_x = Lx / Lx_ref
+        scale_y = Ly / Ly_ref
+        for i in range(n):
+            x[i] += step * vx[i]
+            y[i] += step * vy[i]
+            dx = x[i] - x_ref[i] * scale_x
+            dy = y[i] - y_ref[i] * scale_y
+            max_disp_sq = max(max_disp_sq, dx * dx + dy * dy)
+        fire[ITERATIONS] += 1
+        if needs_rebuild(max_disp_sq, Lx, Ly, Lx_ref, Ly_ref, r_max, skin):
+            return REBUILD
+        max_rel = evaluate_forces(x, y, vx, vy, r, fx, fy, box, pair_start, pair_j, pair_sx,
+                                  pair_sy, k, 0.0)
+        fire[EVALUATIONS] += 1
+        if max_rel > MAX_REL_OVERLAP:
+            return UNSTABLE_OVERLAP
