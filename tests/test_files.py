@@ -1,12 +1,20 @@
-"""Atomic writes: all or nothing, with the usual file mode."""
+"""Atomic writes: all or nothing, with the usual file mode; output failures named in one line."""
 
+import contextlib
+import errno
 import os
+import shutil
 import stat
+import subprocess
+from pathlib import Path
 
+import numpy as np
 import pytest
+import xarray as xr
 
-from biaxial import files
-from biaxial.errors import InputFileError
+from biaxial import cli, files
+from biaxial.errors import InputFileError, OutputFileError
+from runfiles import write_run
 
 
 def test_atomic_write_leaves_nothing_on_failure(tmp_path):
@@ -42,3 +50,127 @@ def test_yaml_mapping_reader_names_the_file_and_the_missing_key(tmp_path):
     listed.write_text("- 1\n")
     with pytest.raises(InputFileError, match="does not hold a mapping"):
         files.read_yaml_mapping(listed, "thing")
+
+
+# --- output failures: a full disk, an unwritable folder, a read-only file system -------------
+
+
+@contextlib.contextmanager
+def mounted_tmpfs(directory: Path, options: str):
+    """A small tmpfs at ``directory`` (needs root and a working ``mount``; skips otherwise)."""
+    directory.mkdir()
+    if os.geteuid() != 0 or shutil.which("mount") is None:
+        pytest.skip("mounting a tmpfs needs root and mount(8)")
+    result = subprocess.run(["mount", "-t", "tmpfs", "-o", options, "tmpfs", str(directory)],
+                            capture_output=True, text=True)
+    if result.returncode != 0:
+        pytest.skip(f"cannot mount a tmpfs here: {result.stderr.strip()}")
+    try:
+        yield directory
+    finally:  # lazily: after a failed write the HDF5 library may keep its (deleted) file open
+        subprocess.run(["umount", "-l", str(directory)], capture_output=True)
+
+
+@pytest.fixture
+def full_disk(tmp_path):
+    with mounted_tmpfs(tmp_path / "full", "size=16k") as directory:
+        yield directory
+
+
+@pytest.fixture
+def read_only(tmp_path):
+    with mounted_tmpfs(tmp_path / "ro", "ro,size=16k") as directory:
+        yield directory
+
+
+def big_dataset():
+    return xr.Dataset({"x": ("n", np.arange(200_000, dtype=float))})
+
+
+def test_full_disk_gives_an_output_error_naming_the_file_and_leaves_nothing(full_disk):
+    target = full_disk / "big.nc"
+    with pytest.raises(OutputFileError, match=r"cannot write '.*big.nc': NetCDF: .*no space left"):
+        files.write_netcdf(big_dataset(), target)
+    with pytest.raises(OutputFileError, match=r"cannot write '.*big.txt': No space left on device"):
+        files.write_text("x" * 100_000, full_disk / "big.txt")
+    assert list(full_disk.iterdir()) == []
+
+
+def test_read_only_file_system_gives_an_output_error(read_only):
+    for write in (lambda: files.write_text("x", read_only / "a.txt"),
+                  lambda: files.write_netcdf(big_dataset(), read_only / "a.nc"),
+                  lambda: files.write_text("x", read_only / "sub" / "a.txt")):
+        with pytest.raises(OutputFileError, match=r"cannot write '.*a\.(txt|nc)': Read-only file system"):
+            write()
+    with pytest.raises(OutputFileError, match="Read-only file system"):
+        files.check_writable(read_only / "later.nc")
+
+
+def test_netcdf_error_and_enospc_are_output_errors_without_leftovers(tmp_path, monkeypatch):
+    def hdf_error(self, path, *args, **kwargs):
+        Path(path).write_bytes(b"partial")
+        raise RuntimeError("NetCDF: HDF error")
+
+    monkeypatch.setattr(xr.Dataset, "to_netcdf", hdf_error)
+    with pytest.raises(OutputFileError, match=r"cannot write '.*out.nc': NetCDF: HDF error"):
+        files.write_netcdf(big_dataset(), tmp_path / "out.nc")
+
+    def no_space(self, text, *args, **kwargs):
+        raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+
+    monkeypatch.setattr(Path, "write_text", no_space)
+    with pytest.raises(OutputFileError, match=r"cannot write '.*out.txt': No space left on device"):
+        files.write_text("text", tmp_path / "out.txt")
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_other_runtime_errors_of_a_writer_are_not_taken_for_output_errors(tmp_path, monkeypatch):
+    def bug(self, path, *args, **kwargs):
+        raise RuntimeError("something else")
+
+    monkeypatch.setattr(xr.Dataset, "to_netcdf", bug)
+    with pytest.raises(RuntimeError, match="something else"):
+        files.write_netcdf(big_dataset(), tmp_path / "out.nc")
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_files_that_belong_together_are_written_all_or_none(tmp_path, monkeypatch):
+    real = Path.write_text
+
+    def fail_on_csv(self, text, *args, **kwargs):
+        if ".csv." in self.name:
+            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+        return real(self, text, *args, **kwargs)
+
+    monkeypatch.setattr(Path, "write_text", fail_on_csv)
+    with pytest.raises(OutputFileError, match="t.csv"):
+        files.write_texts({tmp_path / "t.md": "md", tmp_path / "t.csv": "csv"})
+    assert list(tmp_path.iterdir()) == []
+    files.write_texts({tmp_path / "u.md": "md", tmp_path / "u.txt": "txt"})
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["u.md", "u.txt"]
+
+
+def test_command_line_reports_a_full_disk_in_one_line_with_exit_code_5(tmp_path, full_disk,
+                                                                       capsys):
+    runs = [write_run(tmp_path / f"seed{s}.nc", s, "shear", n_samples=400) for s in (1, 2, 3)]
+    out = full_disk / "ensemble_shear.nc"
+    assert cli.main(["gather", "--out", str(out), *map(str, runs)]) == OutputFileError.exit_code == 5
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1
+    assert err[0].startswith(f"biaxial gather: error: cannot write {str(out)!r}: ")
+    assert "no space left" in err[0].lower()
+    assert list(full_disk.iterdir()) == []
+
+
+def test_prepare_into_a_read_only_folder_stops_before_the_simulation(read_only, capsys,
+                                                                      monkeypatch):
+    from biaxial.dem import protocols
+
+    def not_reached(*args, **kwargs):
+        raise AssertionError("the preparation ran although its output cannot be written")
+
+    monkeypatch.setattr(protocols, "prepare", not_reached)
+    out = read_only / "packings" / "seed1.nc"
+    assert cli.main(["prepare", "--seed", "1", "--out", str(out)]) == 5
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == [f"biaxial prepare: error: cannot write {str(out)!r}: Read-only file system"]

@@ -1,4 +1,8 @@
-"""Exceptions that the command line reports as one line naming the cause (no traceback)."""
+"""Exceptions that the command line reports as one line naming the cause (no traceback).
+
+Exit codes of ``biaxial``: 1 other expected failure, 2 bad parameter or input file, 3 failed
+simulation, 4 nothing identified by a fit, 5 output file not written, 130 interrupted.
+"""
 
 
 class BiaxialError(Exception):
@@ -29,3 +33,11 @@ class FitError(BiaxialError):
     """A model parameter cannot be identified from the data (says which and why)."""
 
     exit_code = 4
+
+
+class OutputFileError(BiaxialError):
+    """An output file cannot be written (no space left, a folder that cannot be written or
+    created, a read-only file system); names the file and the cause. Nothing was written:
+    neither the file nor a temporary one is left behind."""
+
+    exit_code = 5

@@ -6,33 +6,79 @@ import contextlib
 import os
 import subprocess
 import tempfile
-from collections.abc import Iterator
+from collections.abc import Iterator, Mapping
 from functools import cache
 from pathlib import Path
 from typing import Any
 
 from biaxial import __version__
-from biaxial.errors import InputFileError
+from biaxial.errors import InputFileError, OutputFileError
 
 
 @contextlib.contextmanager
 def atomic_path(path: str | Path) -> Iterator[Path]:
     """Yield a temporary path beside ``path``; rename it onto ``path`` only on success.
 
-    A failed or killed writer leaves no file at ``path`` (at most a hidden ``.tmp`` file that
-    the next successful write of the same target does not depend on).
+    A failed writer leaves no file at ``path`` and no temporary file (a killed one may leave a
+    hidden ``.tmp`` file that the next successful write of the same target does not depend
+    on). An OSError while creating the folder or the temporary file, inside the ``with``
+    block (the writer's own), or while renaming becomes :class:`OutputFileError` naming
+    ``path`` and the cause (no space left, permission denied, read-only file system).
     """
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    os.close(fd)
-    tmp_path = Path(tmp)
+    tmp_path = _temporary(path)
     try:
         yield tmp_path
         os.chmod(tmp_path, 0o666 & ~_umask())  # mkstemp makes 0600; give the usual mode
         os.replace(tmp_path, path)
+    except OSError as exc:
+        raise OutputFileError(output_failure(path, exc)) from None
     finally:
-        tmp_path.unlink(missing_ok=True)
+        with contextlib.suppress(OSError):
+            tmp_path.unlink(missing_ok=True)
+
+
+def _temporary(path: Path) -> Path:
+    """A new empty hidden temporary file beside ``path`` (its folder created if need be)."""
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+        os.close(fd)
+    except OSError as exc:
+        raise OutputFileError(output_failure(path, exc)) from None
+    return Path(tmp)
+
+
+def output_failure(path: Path, cause: BaseException | str) -> str:
+    """'cannot write <path>: <cause>', with what the file system says about the folder when
+    that explains it (no space left, read-only)."""
+    if isinstance(cause, OSError):
+        text = cause.strerror or str(cause)
+    else:
+        text = str(cause)
+    state = _folder_state(path.parent)
+    if state and state not in text.lower():
+        text += f" ({state})"
+    return f"cannot write {str(path)!r}: {text}"
+
+
+def _folder_state(folder: Path) -> str:
+    """'no space left on device', 'read-only file system' or '' for the nearest existing
+    folder of ``folder``."""
+    while not folder.exists() and folder != folder.parent:
+        folder = folder.parent
+    try:
+        status = os.statvfs(folder)
+    except OSError:
+        return ""
+    if status.f_flag & os.ST_RDONLY:
+        return "read-only file system"
+    if status.f_bavail * status.f_frsize < NEARLY_FULL_BYTES:
+        return "no space left on device"
+    return ""
+
+
+NEARLY_FULL_BYTES = 64 * 1024  # less free space than this counts as a full file system
 
 
 def _umask() -> int:
@@ -41,16 +87,42 @@ def _umask() -> int:
     return mask
 
 
+def check_writable(path: str | Path) -> None:
+    """Make sure ``path`` can be written before expensive work starts: its folder exists (is
+    created) and a temporary file can be made in it; OutputFileError otherwise."""
+    with contextlib.suppress(OSError):
+        _temporary(Path(path)).unlink()
+
+
 def write_netcdf(dataset: Any, path: str | Path) -> None:
-    """Write an xarray Dataset to netCDF atomically (temporary file, then rename)."""
+    """Write an xarray Dataset to netCDF atomically (temporary file, then rename).
+
+    The netCDF library reports a full disk or a failed write as ``RuntimeError: NetCDF: ...``;
+    that too becomes :class:`OutputFileError` naming the file.
+    """
+    path = Path(path)
     with atomic_path(path) as tmp:
-        dataset.to_netcdf(tmp)
+        try:
+            dataset.to_netcdf(tmp)
+        except RuntimeError as exc:
+            if not str(exc).startswith("NetCDF:"):
+                raise
+            raise OutputFileError(output_failure(path, exc)) from None
 
 
 def write_text(text: str, path: str | Path) -> None:
     """Write a text file atomically."""
     with atomic_path(path) as tmp:
         tmp.write_text(text)
+
+
+def write_texts(texts: Mapping[str | Path, str]) -> None:
+    """Write several text files that belong together (a table's .md and .csv): all temporary
+    files first, then the renames, so a failure before the renames leaves none of them."""
+    with contextlib.ExitStack() as stack:
+        temporaries = {Path(path): stack.enter_context(atomic_path(path)) for path in texts}
+        for path, text in texts.items():
+            temporaries[Path(path)].write_text(text)
 
 
 def open_netcdf(path: str | Path, what: str, required: tuple[str, ...] = ()) -> Any:

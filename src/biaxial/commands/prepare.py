@@ -23,11 +23,12 @@ def main(args: argparse.Namespace) -> None:
     if args.seed < 0:
         raise ParameterError(f"--seed must be >= 0, got {args.seed}")
 
-    from biaxial.dem.protocols import prepare
+    from biaxial.dem import protocols
     from biaxial.dem.state import packing_dataset
-    from biaxial.files import provenance, write_netcdf
+    from biaxial.files import check_writable, provenance, write_netcdf
 
-    prep = prepare(p, args.seed)
+    check_writable(args.out)  # before the simulation, not after it
+    prep = protocols.prepare(p, args.seed)
     m = prep.measurement
     attrs = {**p, "seed": args.seed, **provenance(), "n_steps": prep.n_steps,
              "time": prep.time, "wall_seconds": prep.wall_seconds,
