@@ -53,6 +53,17 @@ def test_run_writes_the_per_run_file_of_the_design(packing, tmp_path, protocol, 
     assert ds.attrs["ns_per_particle_step"] > 0
 
 
+def test_run_takes_the_preparation_parameters_from_the_packing(packing, tmp_path):
+    out = tmp_path / "shear.nc"
+    protocol_only = ["--set", "shear.duration=0.02", "--set", "n_samples=5"]
+    result = biaxial("run", "--protocol", "shear", "--packing", packing, *protocol_only,
+                     "--out", out)
+    assert result.returncode == 0, result.stderr
+    ds = xr.open_dataset(out)
+    assert ds.attrs["n_particles"] == 64 and ds.sizes["sample"] == 5
+    assert ds.attrs["shear.duration"] == 0.02
+
+
 def test_help_explains_every_option():
     for command in ("prepare", "run", "bench"):
         result = biaxial(command, "--help")
@@ -84,6 +95,8 @@ def bad_inputs(tmp_path, packing):
         (["run", "--protocol", "shear", "--packing", packing, "--set", "n_particles=65"], "n_particles"),
         (["run", "--protocol", "shear", "--packing", packing, "--set", "n_particles=64",
           "--set", "density=30"], "density"),
+        (["run", "--protocol", "shear", "--packing", packing, "--set", "k=5000"],
+         "parameter 'k' = 5000.0 contradicts the packing"),
     ]
 
 

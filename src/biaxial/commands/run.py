@@ -3,12 +3,17 @@
 from __future__ import annotations
 
 import argparse
+import math
 from pathlib import Path
+from typing import Any
 
-from biaxial.commands import add_out_option, add_param_options, load_params
+from biaxial.commands import add_out_option, add_param_options
 
 HELP = ("strain-controlled isotropic compression (eps_xx = eps_yy) or pure shear "
-        "(eps_xx = -eps_yy, x compressed) of a packing along a half-cosine ramp; writes a run netCDF")
+        "(eps_xx = -eps_yy, x compressed) of a packing along a half-cosine ramp; writes a run "
+        "netCDF. The parameters the packing was prepared with (n_particles, k, p0, ...) are "
+        "taken from it; --config and --set give the protocol settings, and may repeat the "
+        "packing's values but not contradict them")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -20,15 +25,53 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_out_option(parser, "run netCDF to write (atomically)")
 
 
+def _same(a: Any, b: Any) -> bool:
+    if isinstance(a, float) and isinstance(b, float):
+        return math.isclose(a, b, rel_tol=1e-12, abs_tol=0.0)
+    return a == b
+
+
+def run_parameters(packing: Path, config: str | None, overrides: list[str]) -> dict[str, Any]:
+    """The run's validated parameters: the packing's preparation parameters (those of
+    ``params.preparation_parameters`` that its attributes record), then ``config`` and
+    ``overrides`` on top, the defaults for everything else. Repeating a preparation parameter
+    with the packing's value is fine; a different value is a ParameterError naming the key
+    and both values."""
+    from biaxial import params
+    from biaxial.errors import InputFileError, ParameterError
+    from biaxial.files import open_netcdf
+
+    attrs = open_netcdf(packing, "packing").attrs
+    recorded = {key: attrs[key].item() if hasattr(attrs[key], "item") else attrs[key]
+                for key in params.defaults() if key in attrs}
+    try:
+        as_prepared = params.validate(recorded)
+    except ParameterError as exc:
+        raise InputFileError(f"packing file {str(packing)!r} records invalid parameters "
+                             f"({exc})") from None
+    prepared = {key: as_prepared[key] for key in params.preparation_parameters(as_prepared)
+                if key in recorded}
+    explicit = params.read_config(config) if config is not None else {}
+    explicit.update(params.parse_overrides(overrides))
+    full = params.validate({**prepared, **explicit})
+    for key, value in prepared.items():
+        if key in explicit and not _same(full[key], value):
+            raise ParameterError(
+                f"parameter {key!r} = {full[key]!r} contradicts the packing {str(packing)!r}, "
+                f"prepared with {key} = {value!r} (leave it out to take the packing's value)")
+    return full
+
+
 def main(args: argparse.Namespace) -> None:
-    p = load_params(args)
+    p = run_parameters(args.packing, args.config, args.overrides)
 
     from biaxial.dem.box import DRIVING_STRAIN
     from biaxial.dem.protocols import run_protocol
     from biaxial.dem.state import load_packing
-    from biaxial.files import provenance, write_netcdf
+    from biaxial.files import check_writable, provenance, write_netcdf
 
     state, packing_attrs = load_packing(args.packing, p)
+    check_writable(args.out)  # before the simulation, not after it
     ds, _ = run_protocol(state, p, args.protocol)
     ds.attrs.update({**p, "seed": int(packing_attrs.get("seed", -1)), **provenance(),
                      "packing": args.packing.name})
