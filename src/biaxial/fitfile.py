@@ -9,15 +9,14 @@ unidentified parameter has an empty value and its reason.
 
 from __future__ import annotations
 
-import csv
-import io
 import json
 import math
 from pathlib import Path
 from typing import Any
 
 from biaxial.errors import InputFileError
-from biaxial.files import write_text
+from biaxial.files import write_texts
+from biaxial.tables import csv_text
 
 CSV_COLUMNS = ("parameter", "value", "ci_low", "ci_high", "spread", "unit", "method", "reason")
 PARAMETER_KEYS = ("value", "ci_low", "ci_high", "spread", "unit", "method")  # required on read
@@ -41,24 +40,19 @@ def _from_json(value: Any) -> Any:
     return math.nan if value is None else value
 
 
-def csv_text(record: dict[str, Any]) -> str:
-    """One row per fitted parameter (columns ``CSV_COLUMNS``; NaN as empty)."""
-    buffer = io.StringIO()
-    writer = csv.writer(buffer, lineterminator="\n")
-    writer.writerow(CSV_COLUMNS)
-    for name, entry in record["parameters"].items():
-        row = [name] + [entry.get(key) for key in CSV_COLUMNS[1:]]
-        writer.writerow(["" if x is None or isinstance(x, float) and math.isnan(x) else x
-                         for x in row])
-    return buffer.getvalue()
+def csv_rows(record: dict[str, Any]) -> list[dict[str, Any]]:
+    """One row per fitted parameter (columns ``CSV_COLUMNS``)."""
+    return [{"parameter": name, **{key: entry.get(key) for key in CSV_COLUMNS[1:]}}
+            for name, entry in record["parameters"].items()]
 
 
 def write_fit(record: dict[str, Any], path: str | Path) -> Path:
-    """Write ``path`` (JSON) and the CSV beside it (same stem); returns the CSV path."""
+    """Write ``path`` (JSON) and the CSV beside it (same stem), both or neither; returns the
+    CSV path."""
     path = Path(path)
-    write_text(json.dumps(_to_json(record), indent=2, allow_nan=False) + "\n", path)
     csv_path = path.with_suffix(".csv")
-    write_text(csv_text(record), csv_path)
+    write_texts({path: json.dumps(_to_json(record), indent=2, allow_nan=False) + "\n",
+                 csv_path: csv_text(CSV_COLUMNS, csv_rows(record))})
     return csv_path
 
 

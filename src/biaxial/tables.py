@@ -1,5 +1,11 @@
-"""The paper's tables as Markdown and CSV: Table 1 (parameters used), Table 2 (fitted values
-beside the paper's) and a combined table over the points of a sweep."""
+"""Tables as Markdown and CSV, and the paper's: Table 1 (parameters used), Table 2 (fitted
+values beside the paper's) and a combined table over the points of a sweep.
+
+The one writer of tables is here: :func:`write_table` (Markdown with the CSV beside it) and
+:func:`write_csv` (CSV alone), both atomic, on rows given as mappings of column -> value.
+Markdown shows numbers to 5 significant digits and NaN/None as "—"; CSV keeps full precision
+and writes NaN/None as empty fields.
+"""
 
 from __future__ import annotations
 
@@ -12,8 +18,7 @@ from pathlib import Path
 from typing import Any
 
 from biaxial import params as run_params
-from biaxial.files import write_text
-from biaxial.fitfile import unidentified_text
+from biaxial.files import write_text, write_texts
 
 # Table 2 and sec. 4 of the paper, by magnitude (B = 10421/2, G = 1193/2 with S0 = 1).
 PAPER_FIT = {"B": 5210.0, "G": 597.0, "s_max": 0.08, "A0": 0.0, "A_max": 271.0, "beta_A": 72.4,
@@ -85,17 +90,33 @@ def csv_text(columns: Sequence[str], rows: Sequence[Row]) -> str:
     return buffer.getvalue()
 
 
-def write_table(columns: Sequence[str], rows: Sequence[Row], path_md: str | Path,
-                title: str = "", appendix: str = "") -> tuple[Path, Path]:
+def _columns(columns: Sequence[str] | None, rows: Sequence[Row]) -> Sequence[str]:
+    return list(rows[0]) if columns is None and rows else list(columns or ())
+
+
+def write_table(columns: Sequence[str] | None, rows: Sequence[Row], path_md: str | Path,
+                title: str = "", appendix: str = "", body: str | None = None
+                ) -> tuple[Path, Path]:
     """Write ``path_md`` (Markdown: optional title line, the table, optional appendix text)
-    and the .csv beside it (the table only)."""
+    and the .csv beside it (the table only), both or neither.
+
+    ``columns`` None: the keys of the first row. ``body`` replaces the Markdown table made
+    from the rows (when the Markdown shows them differently, e.g. merged cells).
+    """
     path_md = Path(path_md)
+    columns = _columns(columns, rows)
     heading = f"{title}\n\n" if title else ""
     tail = f"\n{appendix}" if appendix else ""
-    write_text(heading + markdown(columns, rows) + tail, path_md)
+    table = markdown(columns, rows) if body is None else body
     path_csv = path_md.with_suffix(".csv")
-    write_text(csv_text(columns, rows), path_csv)
+    write_texts({path_md: heading + table + tail, path_csv: csv_text(columns, rows)})
     return path_md, path_csv
+
+
+def write_csv(columns: Sequence[str] | None, rows: Sequence[Row], path: str | Path) -> Path:
+    """Write the rows as CSV (``columns`` None: the keys of the first row); returns the path."""
+    write_text(csv_text(_columns(columns, rows), rows), path)
+    return Path(path)
 
 
 TABLE1_COLUMNS = ("parameter", "value", "unit", "paper", "description")
@@ -179,6 +200,8 @@ SWEEP_SUFFIXES = ("_ci_low", "_ci_high", "_reason")
 def sweep_markdown(columns: Sequence[str], rows: Sequence[Row]) -> str:
     """The sweep table in Markdown, each fitted value as 'value [ci_low, ci_high]', an
     unidentified one as "—"; below the table, the reason of each unidentified value."""
+    from biaxial.fitfile import unidentified_text
+
     merged = [c for c in columns if not c.endswith(SWEEP_SUFFIXES)]
     fitted = [c for c in merged if f"{c}_ci_low" in columns]
     text_rows, reasons = [], []

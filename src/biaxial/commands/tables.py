@@ -19,14 +19,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def main(args: argparse.Namespace) -> None:
-    from biaxial.files import write_text
     from biaxial.fitfile import read_fit
-    from biaxial.tables import csv_text, sweep_markdown, sweep_table
+    from biaxial.tables import sweep_markdown, sweep_table, write_table
 
     points = [(path.resolve().parent.name, read_fit(path)) for path in args.fits]
     columns, rows = sweep_table(points)
-    write_text(sweep_markdown(columns, rows), args.out)
-    write_text(csv_text(columns, rows), args.out.with_suffix(".csv"))
+    write_table(columns, rows, args.out, body=sweep_markdown(columns, rows))
     varied = columns[1:columns.index("n_realizations")]  # between 'point' and the fits
     print(f"biaxial tables: {args.out} and {args.out.with_suffix('.csv').name}: "
           f"{len(rows)} points, varied: {', '.join(varied) or 'nothing'}")
