@@ -78,3 +78,33 @@ def test_duplicate_seed_and_bad_files_are_refused(tmp_path, capsys):
     assert cli_main(["gather", "--out", str(out), str(a), str(broken)]) == 2
     assert "broken.nc" in capsys.readouterr().err
     assert not out.exists()
+
+
+def test_quasi_static_diagnostics_become_coordinates_per_realization(tmp_path):
+    paths = []
+    for seed in (7, 3):
+        run = make_run(seed, "shear")
+        run.attrs.update(median_kinetic_to_elastic=1e-4 * seed, n_force_evaluations=500 * seed)
+        paths.append(tmp_path / f"seed{seed}.nc")
+        run.to_netcdf(paths[-1])
+    out = tmp_path / "ensemble.nc"
+    ensemble.gather(paths, out)
+    with xr.open_dataset(out) as ens:
+        assert ens["seed"].values.tolist() == [3, 7]
+        for name, expected in (("peak_inertial_number", [6e-4, 1.4e-3]),
+                               ("max_kinetic_to_elastic", [3e-3, 7e-3]),
+                               ("median_kinetic_to_elastic", [3e-4, 7e-4]),
+                               ("n_force_evaluations", [1500, 3500])):
+            assert ens[name].dims == ("realization",) and name in ens.coords
+            np.testing.assert_allclose(ens[name].values, expected)
+        assert ens["quasi_static_warning"].values.tolist() == ["", "not quasi-static: test"]
+
+
+def test_an_attribute_that_not_every_run_has_is_left_out(tmp_path):
+    with_count = make_run(1, "shear")
+    with_count.attrs["n_force_evaluations"] = 10
+    with_count.to_netcdf(tmp_path / "a.nc")
+    write_run(tmp_path / "b.nc", 2, "shear")
+    ens = ensemble.stack([tmp_path / "a.nc", tmp_path / "b.nc"])
+    assert "n_force_evaluations" not in ens.variables
+    assert "peak_inertial_number" in ens.coords

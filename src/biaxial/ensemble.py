@@ -10,8 +10,12 @@ standard deviation (``ddof=1``), the unbiased estimator of the variance between 
 With a single realization it is NaN (undefined), not 0. NaN values are not skipped: a NaN in
 any realization makes that sample's mean and std NaN, so missing data cannot pass unseen.
 
-Per-run numbers that differ between seeds (``n_steps``, ``wall_seconds``,
-``ns_per_particle_step``) become coordinates on ``realization``, not data variables.
+Per-run attributes that differ between seeds become coordinates on ``realization``, not data
+variables: the cost (``n_steps``, ``wall_seconds``, ``ns_per_particle_step``, and
+``n_force_evaluations`` of the quasi-static loading) and the quasi-static diagnostics
+(``peak_inertial_number``, ``max_kinetic_to_elastic``, ``median_kinetic_to_elastic``, and
+``quasi_static_warning``, a string, empty for a quasi-static run). Each one is carried when
+every run has it.
 """
 
 from __future__ import annotations
@@ -27,7 +31,9 @@ from biaxial import params
 from biaxial.dem.box import DRIVING_STRAIN
 from biaxial.errors import InputFileError
 
-PER_RUN_ATTRS = ("n_steps", "wall_seconds", "ns_per_particle_step")
+PER_RUN_ATTRS = ("n_steps", "wall_seconds", "ns_per_particle_step", "n_force_evaluations",
+                 "peak_inertial_number", "max_kinetic_to_elastic", "median_kinetic_to_elastic",
+                 "quasi_static_warning")
 # Sample coordinates of two runs agree if they differ by float rounding only (they are the
 # same prescribed ramp, recomputed from each run's own box lengths).
 COORD_RTOL = 1e-9
