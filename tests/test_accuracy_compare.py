@@ -1,5 +1,5 @@
-"""Deviations from a reference with bootstrap intervals, curve errors, statistical spread,
-Pareto fronts and the recommendation search, on synthetic ensembles of known parameters."""
+"""Paired deviations from a reference, curve errors, statistical spread, Pareto fronts and the
+cheapest-setting search, on synthetic ensembles of known parameters and correlation."""
 
 from __future__ import annotations
 
@@ -10,19 +10,41 @@ import numpy as np
 import pytest
 
 from biaxial.accuracy import compare
+from biaxial.accuracy.analysis import compose, seeds_needed
 from biaxial.accuracy.pareto import pareto_front
-from biaxial.accuracy.recommend import recommend
+from biaxial.accuracy.recommend import cheapest, realizations_needed
 from biaxial.accuracy.settings import QUANTITIES
 from biaxial.accuracy.statistics import fit_constant, slope
 from biaxial.errors import ParameterError
 from synthetic_ensembles import TRUE_PARAMETERS, model_ensemble
 
-SETTINGS = compare.fit_settings({"n_bootstrap": 10})
+SETTINGS = compare.fit_settings({})
 
 
-def ensembles(parameters=TRUE_PARAMETERS, seed=0, **kwargs) -> compare.Ensembles:
+def ensembles(parameters=TRUE_PARAMETERS, seed=0, name="", **kwargs) -> compare.Ensembles:
     return compare.Ensembles(model_ensemble("isotropic", parameters, seed=seed, **kwargs),
-                             model_ensemble("shear", parameters, seed=seed + 1, **kwargs))
+                             model_ensemble("shear", parameters, seed=seed + 1, **kwargs), name)
+
+
+def correlated_pair(rho: float, n: int = 16, stiffer: float = 1.02, noise: float = 1.0,
+                    seed: int = 0) -> tuple[compare.Ensembles, compare.Ensembles]:
+    """Two ensembles on 'shared packings': the reference's noise is common to both, scaled by
+    sqrt(rho); the point adds its own noise of the rest of the variance and a 2B larger by
+    ``stiffer``. The seed-by-seed correlation of their curves is rho."""
+    rng = np.random.default_rng(seed + 100)
+    reference, point = {}, {}
+    for k, protocol in enumerate(("isotropic", "shear")):
+        ds = model_ensemble(protocol, n_realizations=n, stress_noise=noise * math.sqrt(rho),
+                            anisotropy_noise=2e-3 * math.sqrt(rho), seed=seed + k)
+        other = ds.copy(deep=True)
+        for variable, scale in (("sigma_v", noise), ("tau", noise), ("anisotropy", 2e-3)):
+            own = scale * math.sqrt(1 - rho) * rng.standard_normal(other[variable].shape)
+            factor = stiffer if (variable == "sigma_v" and protocol == "isotropic") else 1.0
+            other[variable] = (other[variable] - other[variable].values.mean(0)) + factor * \
+                other[variable].values.mean(0) + own
+        reference[protocol], point[protocol] = ds, other
+    return (compare.Ensembles(point["isotropic"], point["shear"], "point"),
+            compare.Ensembles(reference["isotropic"], reference["shear"], "reference"))
 
 
 def test_fit_settings_take_the_config_fit_block():
@@ -32,24 +54,49 @@ def test_fit_settings_take_the_config_fit_block():
         compare.fit_settings({"plateau_width": 0.2})
 
 
+def test_pairing_on_shared_packings_narrows_the_interval():
+    point, reference = correlated_pair(rho=0.95)
+    paired = compare.deviation(point, reference, SETTINGS, 120, 1, paired=True)
+    unpaired = compare.deviation(point, reference, SETTINGS, 120, 1, paired=False)
+    assert paired.paired and not unpaired.paired and paired.n_seeds == 16
+    for q in ("2B", "s_max", "A_max_over_2B", "beta_A"):
+        # width ratio sqrt(1 - rho) = 0.22 expected
+        assert paired.width(q) < 0.45 * unpaired.width(q), q
+    delta, low, high = paired.deviation["2B"]
+    assert delta == pytest.approx(0.02, abs=2e-3) and low > 0 and low <= delta <= high
+    # uncorrelated ensembles gain nothing from pairing
+    point, reference = correlated_pair(rho=0.0, seed=5)
+    paired = compare.deviation(point, reference, SETTINGS, 120, 1, paired=True)
+    unpaired = compare.deviation(point, reference, SETTINGS, 120, 1, paired=False)
+    assert paired.width("s_max") == pytest.approx(unpaired.width("s_max"), rel=0.35)
+
+
+def test_a_point_against_itself_has_zero_deviation_and_width():
+    reference = ensembles(name="ref")
+    result = compare.deviation(reference, reference, SETTINGS, n_bootstrap=20, seed=1)
+    for q in QUANTITIES:
+        assert result.deviation[q] == (0.0, 0.0, 0.0)  # the same seeds drawn for both
+
+
+def test_pairing_uses_the_shared_seeds_only():
+    reference = ensembles(n_realizations=8, seeds=list(range(1, 9)), name="ref")
+    point = ensembles(n_realizations=5, seeds=[1, 2, 3, 4, 5], seed=3, name="p")
+    result = compare.deviation(point, reference, SETTINGS, 20, 1)
+    assert result.paired and result.n_seeds == 5
+    same = compare.deviation(reference.subset([1, 2, 3, 4, 5]), reference, SETTINGS, 20, 1)
+    assert same.deviation["2B"] == (0.0, 0.0, 0.0)
+
+
 def test_a_stiffer_point_deviates_in_2B_only():
     reference = ensembles()
     stiffer = ensembles(dataclasses.replace(TRUE_PARAMETERS, B=1.05 * TRUE_PARAMETERS.B), seed=10)
     result = compare.deviation(stiffer, reference, SETTINGS, n_bootstrap=40, seed=1)
-    assert set(result["status"].values()) == {"ok"} and result["cause"] == ""
-    delta, low, high = result["deviation"]["2B"]
+    assert result.cause == ""
+    delta, low, high = result.deviation["2B"]
     assert delta == pytest.approx(0.05, abs=0.005)
     assert low > 0.0 and low <= delta <= high
     for q in ("2G_S0", "s_max"):
-        delta, low, high = result["deviation"][q]
-        assert abs(delta) < 0.02
-
-
-def test_a_point_against_itself_has_zero_deviation():
-    reference = ensembles()
-    result = compare.deviation(reference, reference, SETTINGS, n_bootstrap=20, seed=1)
-    for q in QUANTITIES:
-        assert result["deviation"][q] == (0.0, 0.0, 0.0)  # paired resamples: identical fits
+        assert abs(result.deviation[q][0]) < 0.02
 
 
 def test_short_shear_ramp_is_reported_as_a_failed_fit_with_its_cause():
@@ -57,20 +104,19 @@ def test_short_shear_ramp_is_reported_as_a_failed_fit_with_its_cause():
     short = ensembles(strain=0.02, seed=20)  # beta_A * gamma_max = 1.4 < 3
     short = compare.Ensembles(reference.isotropic, short.shear)
     result = compare.deviation(short, reference, SETTINGS, n_bootstrap=5, seed=1)
-    assert "beta_A" in result["cause"] and "too short" in result["cause"]
-    for q in ("beta_A", "A_max_over_2B"):  # no number for what cannot be identified
-        assert result["status"][q] == "failed"
-        assert all(math.isnan(x) for x in result["deviation"][q])
-    assert result["status"]["2B"] == "ok"  # the isotropic ramp is the reference's own
-    assert result["deviation"]["2B"] == (0.0, 0.0, 0.0)
+    assert "beta_A" in result.cause and "too short" in result.cause
+    for q in ("beta_A", "A_max_over_2B"):
+        assert all(math.isnan(x) for x in result.deviation[q])
+    assert result.deviation["2B"] == (0.0, 0.0, 0.0)  # the isotropic ramp is the reference's
 
 
-def test_statistical_spread_shrinks_as_one_over_sqrt_realizations():
-    data = ensembles(n_realizations=16, stress_noise=2.0, anisotropy_noise=2e-3, seed=3)
-    small, _ = compare.resampled_spread(data, 2, SETTINGS, n_bootstrap=150, seed=4)
-    large, _ = compare.resampled_spread(data, 16, SETTINGS, n_bootstrap=150, seed=4)
+def test_relative_spread_shrinks_as_one_over_sqrt_realizations():
+    small = ensembles(n_realizations=4, stress_noise=2.0, anisotropy_noise=2e-3, seed=3)
+    large = ensembles(n_realizations=36, stress_noise=2.0, anisotropy_noise=2e-3, seed=3)
+    a = compare.relative_spread(small, SETTINGS, 200, 4)
+    b = compare.relative_spread(large, SETTINGS, 200, 4)
     for q in ("2B", "2G_S0"):
-        assert small[q] / large[q] == pytest.approx(math.sqrt(8), rel=0.3)
+        assert a[q] / b[q] == pytest.approx(3.0, rel=0.35)
 
 
 def test_curve_errors_see_an_offset_of_the_shear_stress():
@@ -80,9 +126,7 @@ def test_curve_errors_see_an_offset_of_the_shear_stress():
     rows = compare.curve_errors(compare.Ensembles(reference.isotropic, shear), reference)
     found = {(r["protocol"], r["quantity"]): r for r in rows}
     assert found[("shear", "tau")]["rms_over_p0"] == pytest.approx(0.01, rel=1e-9)
-    assert found[("shear", "tau")]["max_over_p0"] == pytest.approx(0.01, rel=1e-9)
     assert found[("shear", "sigma_v")]["rms_over_p0"] == pytest.approx(0.0, abs=1e-12)
-    assert found[("isotropic", "sigma_v")]["statistical_over_p0"] == pytest.approx(0.0, abs=1e-12)
 
 
 def test_pareto_front():
@@ -98,29 +142,36 @@ def test_statistical_constant_and_exponent():
     assert math.isnan(fit_constant(sizes, [np.nan] * 3))
 
 
-def _option(value, error, changed, point="p"):
-    return {"point": point, "value": value, "changed": changed, "prepare_ratio": 1.0,
-            "error": None if error is None else dict.fromkeys(QUANTITIES, error)}
+def test_composed_errors_add_with_half_widths_in_quadrature():
+    delta, low, high = compose((0.03, 0.0, 0.06), (0.01, -0.03, 0.05))
+    assert delta == pytest.approx(0.04)
+    assert delta - low == pytest.approx(0.05) and high - delta == pytest.approx(0.05)
 
 
-def test_recommendation_is_the_cheapest_combination_meeting_the_targets():
-    from biaxial import params
+def test_seeds_needed_scale_with_the_squared_width():
+    assert seeds_needed(10, 0.04, 0.02) == 40
+    assert seeds_needed(10, 0.01, 0.02) == 3
+    assert math.isnan(seeds_needed(10, math.nan, 0.02))
 
-    baseline = params.validate({"n_particles": 100})
-    knobs = {
-        "dt_fraction": [_option(0.1, 0.5, {"dt_fraction": 0.1}),      # too wrong
-                        _option(0.04, 0.002, {"dt_fraction": 0.04}),  # cheap enough, accurate
-                        _option(0.01, 0.0, {"dt_fraction": 0.01})],   # reference, 4x dearer
-        "n_particles": [_option(50, None, {"n_particles": 50}),       # fit failed
-                        _option(100, 0.0, {})],
-    }
-    targets = dict.fromkeys(QUANTITIES, 0.01)
-    constants = dict.fromkeys(QUANTITIES, 0.05)  # needs n N >= (0.05 / 0.008)^2 = 39
-    best = recommend(knobs, baseline, [1, 2, 5], constants, targets, 100.0, 0.5)
-    assert best["met"] and best["choice"] == {"dt_fraction": 0.04, "n_particles": 100}
-    assert best["n_realizations"] == 1  # 0.002 + 0.05/sqrt(100) = 0.007 <= 0.01
-    assert best["errors"]["2B"] == pytest.approx(0.007)
-    strict = recommend(knobs, baseline, [1, 2, 5], constants, dict.fromkeys(QUANTITIES, 1e-4),
-                       100.0, 0.5)
-    assert not strict["met"] and strict["choice"]["dt_fraction"] == 0.01
-    assert strict["n_realizations"] == 5
+
+def _total(point, q, upper, cost, method="dynamic", n_particles=1000):
+    return {"point": point, "quantity": q, "upper": upper, "cost_s": cost, "method": method,
+            "n_particles": n_particles, "I_shear": 1e-3, "I_isotropic": 1e-3,
+            "strain_step": math.nan, "force_tol": math.nan, "dt_fraction": 0.02}
+
+
+def test_cheapest_setting_per_target_counts_the_realizations_it_needs():
+    targets = dict.fromkeys(QUANTITIES, 0.05)
+    constants = dict.fromkeys(QUANTITIES, 1.0)  # 1.96/sqrt(1000 n) <= 0.05 - u
+    totals = [_total("paper", q, 0.001, 10.0) for q in QUANTITIES]
+    totals += [_total("fast", q, 0.04, 1.0) for q in QUANTITIES]      # little room: many seeds
+    totals += [_total("wrong", q, 0.2, 0.1) for q in QUANTITIES]      # never meets it
+    assert realizations_needed(0.04, 0.05, 1.0, 1000) == 39
+    assert realizations_needed(0.001, 0.05, 1.0, 1000) == 2
+    rows = cheapest(totals, constants, targets, "paper", 100)
+    assert len(rows) == len(QUANTITIES) + 1
+    best = rows[-1]
+    assert best["point"] == "paper" and best["seeds"] == 2  # 20 CPU s against fast's 39
+    assert best["speed_up"] == pytest.approx(1000.0 / 20.0)
+    strict = cheapest(totals, constants, dict.fromkeys(QUANTITIES, 1e-4), "paper", 100)
+    assert strict[-1]["point"] == "none of the tested"

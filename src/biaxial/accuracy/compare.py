@@ -1,17 +1,23 @@
-"""Errors of one study point against its reference: fitted quantities and stress curves.
+"""Errors of one study point against a reference: fitted quantities and stress curves.
 
-Fitted quantities (relative to the reference): 2B, 2G S0, s_max, A_max/2B, beta_A, each from
-``biaxial.fit.estimate`` on the ensemble means with the workflow's fit settings. The 95 %
-interval of a deviation comes from a bootstrap over realizations; when both points hold the
-same seeds the resamples are paired (the same seeds drawn for both), which keeps the
-correlation of points that share packings (e.g. two ramp speeds) out of the interval.
+Fitted quantities: 2B, 2G S0, s_max, A_max/2B, beta_A, each from ``biaxial.fit.estimate`` on
+the ensemble means with the workflow's fit settings. A deviation is (point - reference) /
+reference. Its 95 % interval is a *paired* bootstrap: both ensembles are restricted to the
+seeds they share, and ``biaxial.fit.bootstrap`` (the fit's own resampling of realizations)
+is run on each with the same bootstrap seed, so every resample draws the same seeds for the
+point and for the reference. Points that share packings (a protocol-only knob: ramp rate,
+time step, loading method) are strongly correlated seed by seed, and the pairing keeps that
+common realization-to-realization scatter out of the interval. Unpaired (``paired=False``),
+the reference is resampled independently (another bootstrap seed), as two unrelated
+ensembles would have to be.
+
 A quantity that cannot be identified at a point (e.g. beta_A from too short a shear ramp)
-gets no numbers and the point keeps the FitError's cause; the other quantities of the point
-are still compared.
+gets no numbers and keeps the fit's cause; the other quantities are still compared.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, fields
@@ -19,12 +25,14 @@ from typing import Any
 
 import numpy as np
 
+from biaxial import fit as fitting
 from biaxial.accuracy.settings import QUANTITIES
 from biaxial.dem.box import DRIVING_STRAIN
 from biaxial.errors import FitError, ParameterError
 from biaxial.fit import FitSettings, Realizations, estimate
 
 CURVE_QUANTITIES = ("sigma_v", "tau")
+_COLUMN = {name: i for i, name in enumerate(fitting.PARAMETERS)}
 
 
 def fit_settings(options: Mapping[str, Any]) -> FitSettings:
@@ -39,11 +47,17 @@ def fit_settings(options: Mapping[str, Any]) -> FitSettings:
     return FitSettings(**values)
 
 
-def quantities(estimates: Mapping[str, float], S0: float = 1.0) -> dict[str, float]:
+def quantities(estimates: Mapping[str, float], S0: float = fitting.S0) -> dict[str, float]:
     """The compared quantities (QUANTITIES) from a fit's parameters: 2B and 2G S0 in N/m."""
     return {"2B": 2.0 * estimates["B"], "2G_S0": 2.0 * estimates["G"] * S0,
             "s_max": estimates["s_max"], "A_max_over_2B": estimates["A_max_over_2B"],
             "beta_A": estimates["beta_A"]}
+
+
+def quantity_table(table: np.ndarray) -> np.ndarray:
+    """Rows of ``biaxial.fit.PARAMETERS`` estimates as rows of QUANTITIES."""
+    columns = {name: table[:, i] for name, i in _COLUMN.items()}
+    return np.column_stack([quantities(columns)[q] for q in QUANTITIES])
 
 
 @dataclass
@@ -52,93 +66,131 @@ class Ensembles:
 
     isotropic: Any
     shear: Any
+    name: str = ""  # the point id: what the resamples are cached under
 
     def __post_init__(self) -> None:
+        iso = [int(s) for s in self.isotropic["seed"].values]
+        shear = [int(s) for s in self.shear["seed"].values]
+        common = sorted(set(iso) & set(shear))
+        if common != sorted(iso) or common != sorted(shear):
+            self.isotropic = self.isotropic.isel(realization=[iso.index(s) for s in common])
+            self.shear = self.shear.isel(realization=[shear.index(s) for s in common])
+        elif iso != shear:
+            self.shear = self.shear.isel(realization=[shear.index(s) for s in iso])
         self.data = Realizations(self.isotropic, self.shear)
         self.seeds = [int(s) for s in self.isotropic["seed"].values]
 
     @property
     def n_realizations(self) -> int:
-        return min(self.data.n_isotropic, self.data.n_shear)
+        return len(self.seeds)
+
+    def subset(self, seeds: list[int]) -> Ensembles:
+        """The realizations of these seeds, in this order."""
+        rows = [self.seeds.index(s) for s in seeds]
+        return Ensembles(self.isotropic.isel(realization=rows), self.shear.isel(realization=rows),
+                         self.name)
 
     def parameters(self, settings: FitSettings) -> dict[str, float]:
         """The model parameters (``biaxial.fit.PARAMETERS``) of all realizations; FitError."""
         return estimate(self.data.everything(), settings)
 
-    def fit(self, rows: np.ndarray | None, settings: FitSettings,
-            strict: bool = True) -> dict[str, float]:
-        """Quantities from the mean over ``rows`` (all realizations if None). With ``strict``
-        an unidentifiable parameter raises FitError, otherwise its quantities are NaN."""
-        if rows is None:
-            curves = self.data.everything()
-        else:
-            shear_rows = rows if self.data.paired else rows % self.data.n_shear
-            curves = self.data.mean(rows % self.data.n_isotropic, shear_rows)
-        return quantities(estimate(curves, settings, strict=strict))
+    def fit(self, settings: FitSettings) -> dict[str, float]:
+        """Quantities of the mean over all realizations (NaN where a fit fails)."""
+        return quantities(estimate(self.data.everything(), settings, strict=False))
 
-
-def _relative(value: float, reference: float) -> float:
-    return (value - reference) / reference if reference != 0.0 else math.nan
-
-
-def deviation(point: Ensembles, reference: Ensembles, settings: FitSettings,
-              n_bootstrap: int, seed: int) -> dict[str, Any]:
-    """Relative deviation of each quantity from the reference, with a 95 % bootstrap interval.
-
-    Returns ``{"status": {q: "ok"|"failed"}, "cause": str, "values": {q: value},
-    "deviation": {q: (delta, low, high)}, "bootstrap_failures": int}``; deviations are
-    (point - ref)/ref, NaN for a failed quantity; ``cause`` names the first FitError of the
-    point (or of the reference), "" when both fit completely.
-    """
-    cause = ""
-    for label, ensembles in (("", point), ("reference: ", reference)):
+    def cause(self, settings: FitSettings) -> str:
+        """Why a parameter cannot be fitted ('' when every one can)."""
         try:
-            ensembles.fit(None, settings)
+            estimate(self.data.everything(), settings)
         except FitError as exc:
-            cause = cause or f"{label}{exc}"
-    values = point.fit(None, settings, strict=False)
-    ref_values = reference.fit(None, settings, strict=False)
-    paired = point.seeds == reference.seeds
-    rng = np.random.default_rng(seed)
-    table = np.full((n_bootstrap, len(QUANTITIES)), np.nan)
-    for row in range(n_bootstrap):
-        rows = rng.integers(0, point.n_realizations, point.n_realizations)
-        ref_rows = rows if paired else rng.integers(0, reference.n_realizations,
-                                                    reference.n_realizations)
-        a = point.fit(rows, settings, strict=False)
-        b = reference.fit(ref_rows, settings, strict=False)
-        table[row] = [_relative(a[q], b[q]) for q in QUANTITIES]
-    failures = int(np.sum(~np.all(np.isfinite(table), axis=1)))
-    result: dict[str, Any] = {"status": {}, "cause": cause, "values": values,
-                              "bootstrap_failures": failures, "deviation": {}}
+            return str(exc)
+        return ""
+
+    def bootstrap(self, settings: FitSettings, n_bootstrap: int, seed: int) -> np.ndarray:
+        """Quantities (columns QUANTITIES) of ``n_bootstrap`` resamples of the realizations,
+        drawn by ``biaxial.fit.bootstrap`` with bootstrap seed ``seed``."""
+        resampling = dataclasses.replace(settings, n_bootstrap=n_bootstrap, bootstrap_seed=seed)
+        return quantity_table(fitting.bootstrap(self.data, resampling))
+
+
+def _relative(value: Any, reference: Any) -> Any:
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return (np.asarray(value) - reference) / reference
+
+
+@dataclass
+class Deviation:
+    """Deviation of a point from a reference per quantity, and how it was measured."""
+
+    values: dict[str, float]  # the point's quantities (over the compared seeds)
+    reference: dict[str, float]
+    deviation: dict[str, tuple[float, float, float]]  # (delta, ci_low, ci_high); NaN: failed
+    sd: dict[str, float]  # standard deviation of the resampled deviation
+    n_seeds: int
+    paired: bool
+    cause: str
+    bootstrap_failures: int
+
+    def width(self, q: str) -> float:
+        _, low, high = self.deviation[q]
+        return high - low
+
+
+def deviation(point: Ensembles, reference: Ensembles, settings: FitSettings, n_bootstrap: int,
+              seed: int, paired: bool = True, cache: dict | None = None) -> Deviation:
+    """Relative deviation of each quantity from the reference with its 95 % bootstrap interval,
+    paired over the shared seeds (see the module docstring); ``cache`` (a dict) keeps the
+    resamples of ensembles compared more than once."""
+    common = sorted(set(point.seeds) & set(reference.seeds))
+    if paired and len(common) >= 2:
+        a, b = point.subset(common), reference.subset(common)
+        seeds = (seed, seed)
+    else:
+        a, b, paired = point, reference, False
+        seeds = (seed, seed + 1)
+    values, ref_values = a.fit(settings), b.fit(settings)
+    tables = []
+    for ensembles, boot_seed in ((a, seeds[0]), (b, seeds[1])):
+        key = (ensembles.name, tuple(ensembles.seeds), boot_seed, n_bootstrap)
+        if cache is not None and ensembles.name and key in cache:
+            tables.append(cache[key])
+            continue
+        table = ensembles.bootstrap(settings, n_bootstrap, boot_seed)
+        if cache is not None and ensembles.name:
+            cache[key] = table
+        tables.append(table)
+    resampled = _relative(tables[0], tables[1])
+    failures = int(np.sum(~np.all(np.isfinite(resampled), axis=1)))
+    cause = a.cause(settings) or (f"reference: {c}" if (c := b.cause(settings)) else "")
+    result = Deviation(values, ref_values, {}, {}, len(common) if paired else min(
+        a.n_realizations, b.n_realizations), paired, cause, failures)
     for i, q in enumerate(QUANTITIES):
-        delta = _relative(values[q], ref_values[q])
-        column = table[:, i][np.isfinite(table[:, i])]
-        low, high = np.percentile(column, [2.5, 97.5]) if column.size else (math.nan, math.nan)
-        ok = math.isfinite(delta)
-        result["status"][q] = "ok" if ok else "failed"
-        result["deviation"][q] = (delta, float(low), float(high)) if ok else (math.nan,) * 3
+        delta = float(_relative(values[q], ref_values[q]))
+        column = resampled[:, i][np.isfinite(resampled[:, i])]
+        if math.isfinite(delta) and column.size >= 2:
+            low, high = np.percentile(column, [2.5, 97.5])
+            result.deviation[q] = (delta, float(low), float(high))
+            result.sd[q] = float(np.std(column, ddof=1))
+        else:
+            result.deviation[q] = (math.nan,) * 3 if not math.isfinite(delta) else (
+                delta, math.nan, math.nan)
+            result.sd[q] = math.nan
     return result
 
 
-def resampled_spread(ensembles: Ensembles, size: int, settings: FitSettings, n_bootstrap: int,
-                     seed: int) -> tuple[dict[str, float], int]:
-    """Relative standard deviation of each quantity over means of ``size`` realizations
-    drawn with replacement (the statistical error of a ``size``-realization ensemble), and
-    the number of resamples in which some quantity could not be fitted (each quantity's
-    spread uses the resamples that fitted it; NaN when fewer than two did)."""
-    full = ensembles.fit(None, settings, strict=False)
-    rng = np.random.default_rng(seed)
-    table = np.array([[values[q] for q in QUANTITIES] for values in (
-        ensembles.fit(rng.integers(0, ensembles.n_realizations, size), settings, strict=False)
-        for _ in range(n_bootstrap))])
-    failures = int(np.sum(~np.all(np.isfinite(table), axis=1)))
+def relative_spread(ensembles: Ensembles, settings: FitSettings, n_bootstrap: int,
+                    seed: int) -> dict[str, float]:
+    """Relative standard error of each quantity of the ensemble (bootstrap standard deviation
+    over the value): c / sqrt(nN) for n realizations of N discs."""
+    values = ensembles.fit(settings)
+    table = ensembles.bootstrap(settings, n_bootstrap, seed)
     spread = {}
     for i, q in enumerate(QUANTITIES):
         column = table[:, i][np.isfinite(table[:, i])]
-        spread[q] = (float(np.std(column, ddof=1) / abs(full[q]))
-                     if column.size >= 2 and math.isfinite(full[q]) else math.nan)
-    return spread, failures
+        spread[q] = (float(np.std(column, ddof=1) / abs(values[q]))
+                     if column.size >= 2 and math.isfinite(values[q]) and values[q] != 0
+                     else math.nan)
+    return spread
 
 
 def curve_errors(point: Ensembles, reference: Ensembles) -> list[dict[str, Any]]:
