@@ -166,3 +166,20 @@ def test_figures_command_refuses_a_bad_prediction_file(tmp_path, capsys, monkeyp
     assert code == 2
     assert "shear_sigma_v" in capsys.readouterr().err
     assert not (tmp_path / "out").exists()
+
+
+def test_figures_command_draws_what_is_identified(tmp_path, capsys, monkeypatch, ensembles):
+    record = unidentify(fit_record(), "s_max")
+    for protocol, dataset in ensembles.items():
+        write_netcdf(dataset, tmp_path / f"{protocol}.nc")
+    write_fit(record, tmp_path / "fit.json")
+    write_netcdf(predict(record, ensembles), tmp_path / "predict.nc")
+    outdir = tmp_path / "point"
+    code = run_cli(monkeypatch, [
+        "figures", "--isotropic", str(tmp_path / "isotropic.nc"),
+        "--shear", str(tmp_path / "shear.nc"), "--fit", str(tmp_path / "fit.json"),
+        "--predict", str(tmp_path / "predict.nc"), "--outdir", str(outdir), "--dpi", "30"])
+    assert code == 0, capsys.readouterr().err
+    assert all((outdir / "figures" / f"{name}.png").is_file() for name in FIGURE_NAMES)
+    table2 = (outdir / "table2.md").read_text()
+    assert "| s_max | — |" in table2 and "no plateau of tau/sigma_v" in table2

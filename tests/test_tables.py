@@ -19,6 +19,7 @@ from biaxial.tables import (
     table2,
     unit_of,
     window_table,
+    write_csv,
     write_table,
 )
 from cli_runner import run_cli
@@ -53,6 +54,13 @@ def test_write_table_writes_markdown_and_csv(tmp_path):
     md, csv = write_table(["a"], [{"a": 2}], tmp_path / "t.md", title="Title", appendix="More")
     assert md.read_text() == "Title\n\n| a |\n|---|\n| 2 |\n\nMore"
     assert csv.read_text() == "a\n2\n"
+
+
+def test_write_csv_takes_the_columns_of_the_first_row(tmp_path):
+    path = write_csv(None, [{"a": 1, "b": math.nan}, {"a": 2.5, "b": "x", "c": 3}], tmp_path / "t.csv")
+    assert path.read_text() == "a,b\n1,\n2.5,x\n"
+    md, csv = write_table(None, [{"a": 1}], tmp_path / "u.md", body="custom\n")
+    assert md.read_text() == "custom\n" and csv.read_text() == "a\n1\n"
 
 
 def test_window_table_lists_each_window():
