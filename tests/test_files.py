@@ -174,3 +174,12 @@ def test_prepare_into_a_read_only_folder_stops_before_the_simulation(read_only, 
     assert cli.main(["prepare", "--seed", "1", "--out", str(out)]) == 5
     err = capsys.readouterr().err.strip().splitlines()
     assert err == [f"biaxial prepare: error: cannot write {str(out)!r}: Read-only file system"]
+
+
+def test_a_file_in_the_way_of_the_output_folder_is_named(tmp_path):
+    (tmp_path / "results").write_text("not a folder")
+    target = tmp_path / "results" / "points" / "fit.json"
+    with pytest.raises(OutputFileError, match=r"'.*results' is a file, not a folder"):
+        files.write_text("{}", target)
+    with pytest.raises(OutputFileError, match="is a file, not a folder"):
+        files.check_writable(target)

@@ -8,13 +8,13 @@ import pytest
 from biaxial.fitfile import write_fit
 from biaxial.tables import (
     PAPER_FIT,
+    TABLE2_COLUMNS,
     csv_text,
     format_value,
     markdown,
     relative_difference,
     sweep_markdown,
     sweep_table,
-    TABLE2_COLUMNS,
     table1,
     table2,
     unit_of,

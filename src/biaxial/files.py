@@ -1,4 +1,10 @@
-"""File handling shared by all stages: atomic writes, checked reads, provenance attributes."""
+"""File handling shared by all stages: atomic writes, checked reads, provenance attributes.
+
+Every writer goes through :func:`atomic_path` (``write_netcdf``, ``write_text``,
+``write_texts``, the figures, the database), so every output failure is reported the same
+way: :class:`~biaxial.errors.OutputFileError` (exit code 5), one line naming the file and the
+cause, and neither the file nor a temporary one left behind.
+"""
 
 from __future__ import annotations
 
@@ -13,6 +19,8 @@ from typing import Any
 
 from biaxial import __version__
 from biaxial.errors import InputFileError, OutputFileError
+
+NEARLY_FULL_BYTES = 64 * 1024  # less free space than this counts as a full file system
 
 
 @contextlib.contextmanager
@@ -45,6 +53,10 @@ def _temporary(path: Path) -> Path:
         fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
         os.close(fd)
     except OSError as exc:
+        blocker = next((folder for folder in path.parents if folder.exists()), None)
+        if blocker is not None and not blocker.is_dir():
+            raise OutputFileError(f"cannot write {str(path)!r}: {str(blocker)!r} is a file, "
+                                  "not a folder") from None
         raise OutputFileError(output_failure(path, exc)) from None
     return Path(tmp)
 
@@ -76,9 +88,6 @@ def _folder_state(folder: Path) -> str:
     if status.f_bavail * status.f_frsize < NEARLY_FULL_BYTES:
         return "no space left on device"
     return ""
-
-
-NEARLY_FULL_BYTES = 64 * 1024  # less free space than this counts as a full file system
 
 
 def _umask() -> int:
