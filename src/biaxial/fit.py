@@ -204,12 +204,11 @@ def identify(curves: Curves, settings: FitSettings, checks: bool = True
     causes: list[str] = []
 
     def attempt(names: tuple[str, ...], function: Callable[[], Any], size: int = 1) -> Any:
-        try:
-            return function()
-        except FitError as exc:
-            causes.append(str(exc))
-            reasons.update(dict.fromkeys(names, str(exc)))
-            return math.nan if size == 1 else (math.nan,) * size
+        value, cause = _try(function, size)
+        if cause is not None:
+            causes.append(cause)
+            reasons.update(dict.fromkeys(names, cause))
+        return value
 
     bulk = attempt(("B",), lambda: bulk_modulus(curves.eps_v, curves.sigma_v_iso,
                                                 settings.bulk_window, settings.min_points))
@@ -307,18 +306,12 @@ def per_realization(data: Realizations, settings: FitSettings) -> np.ndarray:
     return _collect([data.mean(np.array([i]), np.array([i])) for i in range(count)], settings)
 
 
-def _try(function: Callable[[], float]) -> tuple[float, str | None]:
+def _try(function: Callable[[], Any], size: int = 1) -> tuple[Any, str | None]:
+    """``(function(), None)``, or NaN (``size`` of them) and the FitError's message."""
     try:
         return function(), None
     except FitError as exc:
-        return math.nan, str(exc)
-
-
-def _try_tuple(function: Callable[[], tuple[float, ...]]) -> tuple[tuple[float, ...], str | None]:
-    try:
-        return function(), None
-    except FitError as exc:
-        return (math.nan,) * 3, str(exc)
+        return (math.nan if size == 1 else (math.nan,) * size), str(exc)
 
 
 def window_dependence(curves: Curves, settings: FitSettings) -> list[dict[str, Any]]:
@@ -357,8 +350,9 @@ def window_dependence(curves: Curves, settings: FitSettings) -> list[dict[str, A
     gamma_max = float(np.abs(curves.gamma).max())
     for end in ANISOTROPY_ENDS:
         mask = anisotropy_mask(curves.gamma, end)
-        fitted, note = _try_tuple(lambda m=mask: anisotropy_evolution(
-            curves.gamma[m], curves.anisotropy[m], settings.min_beta_gamma, settings.min_points))
+        fitted, note = _try(lambda m=mask: anisotropy_evolution(
+            curves.gamma[m], curves.anisotropy[m], settings.min_beta_gamma, settings.min_points),
+            size=3)
         for name, value in (("A_max_over_2B", fitted[1]), ("beta_A", fitted[2])):
             row = {"parameter": name, "method": "eq. 21 fit to A/2B",
                    "window": [0.0, end * gamma_max], "n_points": int(mask.sum()), "value": value}
