@@ -1,15 +1,16 @@
 # biaxial: the paper's DEM study as a workflow.
 #
-#   snakemake --cores 2                               # the paper (config/config.yaml)
+#   snakemake --cores 2                                  # the paper (config/config.yaml)
 #   snakemake --cores 2 --configfile config/smoke.yaml   # the same DAG in about a minute
 #   snakemake --workflow-profile workflow/profiles/slurm # on a SLURM cluster
+#   snakemake --report results/report.html               # figures and tables, with captions
 #
-# DAG per study point: prepare(seed) -> run(seed, protocol) -> gather(protocol) -> fit ->
-# predict -> figures; then one database over all points. Every job calls the `biaxial`
-# command; the config is validated (and every study point expanded and checked) before any
-# job starts.
+# DAG: prepare(packing, seed) -> run(point, protocol, seed) -> gather(point, seed set,
+# protocol) -> fit -> predict -> figures; per study its tables, index and named points; one
+# database over all. Every job calls the `biaxial` command; the config is validated (and every
+# study point expanded and checked) before any job starts. Layout: docs/workflow.md.
 
-from snakemake.utils import min_version, validate
+from snakemake.utils import min_version
 
 min_version("8.0")
 
@@ -21,25 +22,46 @@ if not workflow.overwrite_configfiles:
     configfile: "config/config.yaml"
 
 
-
-validate(config, "workflow/schemas/config.schema.yaml")
+report: "workflow/report/workflow.rst"
 
 
 include: "workflow/rules/common.smk"
+
+
+wildcard_constraints:
+    point="[0-9a-f]{12}",
+    prep="[0-9a-f]{12}",
+    seed=r"\d+",
+    protocol="|".join(PROTOCOLS),
+    seedset=r"seeds-(\d+-\d+|[0-9a-f]{8})",
+    study="[A-Za-z][A-Za-z0-9_-]*",
+    name=rf"{biaxial_points.BASE_NAME}|[^/]+=[^/]+",
+
+
+localrules:
+    all,
+    point_params,
+    packing_params,
+    manifest,
+    study_point,
+
+
+include: "workflow/rules/params.smk"
 include: "workflow/rules/prepare.smk"
 include: "workflow/rules/simulate.smk"
 include: "workflow/rules/gather.smk"
 include: "workflow/rules/fit.smk"
 include: "workflow/rules/predict.smk"
 include: "workflow/rules/figures.smk"
+include: "workflow/rules/studies.smk"
 include: "workflow/rules/database.smk"
 
 
 rule all:
     input:
         DATABASE,
-        [figure_outputs(point) for point in POINTS],
-        expand(SWEEP_TABLE, study=STUDIES),
+        [figure_outputs(p, s) for p, s in ENSEMBLE_SETS],
+        [study_targets(study) for study in STUDIES],
 
 
 include: "workflow/rules/accuracy.smk"

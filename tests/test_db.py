@@ -5,6 +5,7 @@ import sqlite3
 
 import pandas as pd
 import pytest
+import xarray as xr
 import yaml
 
 from biaxial import db, ensemble, points
@@ -15,26 +16,55 @@ from runfiles import write_run
 FITTED = ("B", "G", "s_max", "A0", "A_max", "beta_A", "A_max_over_2B")
 
 
-def make_results(root, seeds=(1, 2), missing=()):
-    """results/ with studies 'base' (k=10000) and 'stiff' (k=10000 and k=5000)."""
-    found, members = points.expand_studies({"n_particles": 50}, {"base": {}, "stiff": {"k": [10000.0, 5000.0]}})
+STUDIES = {"base": {}, "stiff": {"k": [10000.0, 5000.0]}}
+
+
+def write_fit(path, n_realizations, value):
+    """A fit.json whose A0 the fit could not identify (value null, with a reason)."""
+    fit = {"n_realizations": n_realizations, "S0": 1.0, "settings": {},
+           "parameters": {name: {"value": value, "ci_low": 1.0, "ci_high": 2.0, "spread": 0.1,
+                                 "unit": "N/m", "method": "test", "reason": None}
+                          for name in FITTED}}
+    fit["parameters"]["A0"].update(value=None, ci_low=None, ci_high=None, spread=None,
+                                   reason="A0: eq. 21 fit did not converge")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(fit))
+
+
+def make_results(root, seeds=(1, 2), missing=(), studies=STUDIES):
+    """results/ in the workflow's layout: by default studies 'base' (k=10000) and 'stiff'
+    (k=10000 and k=5000); a study's own ``seeds`` gives it its own ensembles and fits."""
+    found, members = points.expand_studies({"n_particles": 50}, studies)
+    seed_sets = {name: points.study_seeds(study, list(seeds)) for name, study in studies.items()}
+    labels = {name: points.seed_set_id(values) for name, values in seed_sets.items()}
     for pid, values in found.items():
         point_dir = root / "points" / pid
         point_dir.mkdir(parents=True)
         (point_dir / "params.yaml").write_text(yaml.safe_dump(values))
         for protocol in ("isotropic", "shear"):
-            runs = [write_run(point_dir / "runs" / protocol / f"seed{s}.nc", s, protocol,
+            for s in sorted({s for name in studies for s in seed_sets[name] if pid in members[name]}):
+                if (pid, protocol, s) not in missing:
+                    write_run(point_dir / "runs" / protocol / f"seed{s}.nc", s, protocol,
                               overrides=values, n_samples=values["n_samples"])
-                    for s in seeds if (pid, protocol, s) not in missing]
-            ensemble.gather(runs, point_dir / f"ensemble_{protocol}.nc")
-        fit = {"n_realizations": len(seeds), "S0": 1.0, "settings": {},
-               "parameters": {name: {"value": 1.5 if name != "A0" else None, "ci_low": 1.0,
-                                     "ci_high": 2.0, "spread": 0.1, "unit": "N/m", "method": "test"}
-                              for name in FITTED}}
-        (point_dir / "fit.json").write_text(json.dumps(fit))
+        for name in studies:
+            if pid not in members[name]:
+                continue
+            ensemble_dir = point_dir / labels[name]
+            for protocol in ("isotropic", "shear"):
+                runs = [point_dir / "runs" / protocol / f"seed{s}.nc" for s in seed_sets[name]
+                        if (pid, protocol, s) not in missing]
+                ensemble_dir.mkdir(exist_ok=True)
+                ensemble.gather(runs, ensemble_dir / f"ensemble_{protocol}.nc")
+            write_fit(ensemble_dir / "fit.json", len(seed_sets[name]), 1.5)
+    names = {name: points.study_point_names({"n_particles": 50}, study, found, members[name])
+             for name, study in studies.items()}
     manifest = root / "studies.yaml"
-    manifest.write_text(yaml.safe_dump({"seeds": list(seeds), "protocols": ["isotropic", "shear"],
-                                        "studies": members}))
+    manifest.write_text(yaml.safe_dump({
+        "protocols": ["isotropic", "shear"],
+        "seed_sets": {labels[name]: seed_sets[name] for name in studies},
+        "studies": {name: {"seed_set": labels[name],
+                           "points": {names[name][pid]: pid for pid in members[name]}}
+                    for name in studies}}))
     return manifest, members
 
 
@@ -48,7 +78,7 @@ def database(tmp_path):
 
 def test_build_counts_rows_per_study(database):
     out, members, counts = database
-    assert counts == {"studies": 3, "points": 2, "runs": 12, "ensembles": 6, "fits": 21}
+    assert counts == {"studies": 3, "seed_sets": 1, "points": 2, "runs": 12, "ensembles": 6, "fits": 21}
     con = sqlite3.connect(out)
     assert con.execute("SELECT COUNT(*) FROM runs WHERE status = 'ok'").fetchone()[0] == 12
     row = con.execute("SELECT n_particles, n_steps, wall_seconds, ns_per_particle_step, seed FROM runs "
@@ -58,6 +88,8 @@ def test_build_counts_rows_per_study(database):
     assert con.execute('SELECT k, "shear.strain" FROM points WHERE point_id = ?', (stiff,)).fetchone() == (5000.0, 0.1)
     assert con.execute("SELECT n_realizations, n_samples FROM ensembles LIMIT 1").fetchone() == (2, 201)
     assert con.execute("SELECT value FROM fits WHERE parameter = 'A0'").fetchone() == (None,)
+    assert con.execute("SELECT name FROM studies WHERE point_id = ? AND study = 'stiff'",
+                       (stiff,)).fetchone() == ("k=5000",)
     params_json = json.loads(con.execute("SELECT parameters FROM runs WHERE point_id = ?", (stiff,)).fetchone()[0])
     assert params_json["k"] == 5000.0
 
@@ -77,9 +109,9 @@ def test_cli_runs_filters_by_study_column_and_parameter(database, capsys):
     assert cli_main(["db", "runs", "--db", str(out), "--study", "stiff", "--where", "k=5000",
                      "--where", "protocol=shear", "--csv"]) == 0
     lines = capsys.readouterr().out.strip().splitlines()
-    assert lines[0].startswith("study,point_id,protocol,seed,status")
+    assert lines[0].startswith("study,seed_set,point_id,protocol,seed,status,loading")
     assert len(lines) == 3
-    assert all(line.startswith(f"stiff,{members['stiff'][1]},shear,") for line in lines[1:])
+    assert all(line.startswith(f"stiff,seeds-1-2,{members['stiff'][1]},shear,") for line in lines[1:])
     assert cli_main(["db", "runs", "--db", str(out), "--where", "nope=1"]) == 2
     assert "'nope'" in capsys.readouterr().err
 
@@ -88,7 +120,8 @@ def test_cli_fits_and_sql(database, capsys):
     out, _, _ = database
     assert cli_main(["db", "fits", "--db", str(out), "--study", "base"]) == 0
     table = capsys.readouterr().out.strip().splitlines()
-    assert table[0].split()[:3] == ["study", "point_id", "parameter"]
+    assert table[0].split()[:4] == ["study", "seed_set", "point_id", "parameter"]
+    assert table[0].split()[-1] == "reason"
     assert len(table) == 1 + len(FITTED)
     assert cli_main(["db", "sql", "--db", str(out), "SELECT COUNT(*) AS n FROM runs"]) == 0
     assert capsys.readouterr().out.split() == ["n", "12"]
@@ -129,3 +162,67 @@ def test_runs_carry_the_quasi_static_diagnostics(tmp_path):
         inertial = dict(con.execute("SELECT seed, MAX(peak_inertial_number) FROM runs GROUP BY seed"))
     assert flagged == [(5,)]
     assert inertial == {1: pytest.approx(2e-4), 5: pytest.approx(1e-3)}
+
+
+def test_an_unidentified_parameter_is_null_with_its_reason(database):
+    out, _, _ = database
+    with sqlite3.connect(out) as con:
+        rows = con.execute("SELECT DISTINCT value, ci_low, ci_high, spread, reason FROM fits "
+                           "WHERE parameter = 'A0'").fetchall()
+        identified = con.execute("SELECT DISTINCT value, ci_low, reason FROM fits "
+                                 "WHERE parameter != 'A0'").fetchall()
+    assert rows == [(None, None, None, None, "A0: eq. 21 fit did not converge")]
+    assert identified == [(1.5, 1.0, None)]
+
+
+def test_a_study_with_its_own_seeds_has_its_own_ensembles_and_fits(tmp_path):
+    manifest, members = make_results(tmp_path / "results", seeds=(1, 2, 3),
+                                     studies={"paper": {}, "explore": {"seeds": 2}})
+    assert members["paper"] == members["explore"]
+    out = tmp_path / "experiments.sqlite"
+    counts = db.build(manifest, out)
+    assert counts["seed_sets"] == 2 and counts["ensembles"] == 4 and counts["runs"] == 2 * (3 + 2)
+    with sqlite3.connect(out) as con:
+        ensembles = con.execute("SELECT study, seed_set, protocol, n_realizations, path FROM ensembles "
+                                "ORDER BY study, protocol").fetchall()
+        fits = dict(con.execute("SELECT seed_set, MAX(n_realizations) FROM fits GROUP BY seed_set"))
+        seed_sets = dict(con.execute("SELECT seed_set, seeds FROM seed_sets"))
+        runs = dict(con.execute("SELECT study, COUNT(*) FROM runs GROUP BY study"))
+    assert [row[:4] for row in ensembles] == [
+        ("explore", "seeds-1-2", "isotropic", 2), ("explore", "seeds-1-2", "shear", 2),
+        ("paper", "seeds-1-3", "isotropic", 3), ("paper", "seeds-1-3", "shear", 3)]
+    assert all(f"/{row[1]}/ensemble_" in row[4] for row in ensembles)
+    assert fits == {"seeds-1-2": 2, "seeds-1-3": 3}
+    assert {label: json.loads(text) for label, text in seed_sets.items()} == {
+        "seeds-1-2": [1, 2], "seeds-1-3": [1, 2, 3]}
+    assert runs == {"explore": 4, "paper": 6}
+
+
+def test_runs_carry_loading_and_preparation_method(tmp_path):
+    manifest, members = make_results(tmp_path / "results", studies={"base": {}})
+    (pid,) = members["base"]
+    old = tmp_path / "results" / "points" / pid / "runs" / "shear" / "seed1.nc"
+    with xr.open_dataset(old) as ds:
+        run = ds.load()
+    for key in ("loading", "prepare.method"):  # a file made before these attributes existed
+        del run.attrs[key]
+    run.to_netcdf(old)
+    quasistatic = tmp_path / "results" / "points" / pid / "runs" / "shear" / "seed2.nc"
+    write_run(quasistatic, 2, "shear", overrides={"n_particles": 50, "loading": "quasistatic",
+                                                  "prepare.method": "minimise"})
+    out = tmp_path / "experiments.sqlite"
+    db.build(manifest, out)
+    with sqlite3.connect(out) as con:
+        methods = con.execute("SELECT protocol, seed, loading, prepare_method FROM runs "
+                              "ORDER BY protocol, seed").fetchall()
+    assert methods == [("isotropic", 1, "dynamic", "walls"), ("isotropic", 2, "dynamic", "walls"),
+                       ("shear", 1, "dynamic", "walls"), ("shear", 2, "quasistatic", "minimise")]
+
+
+def test_malformed_manifest_names_the_study(tmp_path):
+    manifest, _ = make_results(tmp_path / "results", studies={"base": {}})
+    content = yaml.safe_load(manifest.read_text())
+    content["studies"]["base"]["seed_set"] = "seeds-9-9"
+    manifest.write_text(yaml.safe_dump(content))
+    with pytest.raises(InputFileError, match="study 'base': seed set 'seeds-9-9'"):
+        db.build(manifest, tmp_path / "db.sqlite")

@@ -1,4 +1,5 @@
-"""The Snakemake workflow end to end: config validation, the smoke study, resuming, SLURM.
+"""The Snakemake workflow end to end: config validation, the smoke study, shared packings,
+seeds per study, the study directories, the report, resuming, SLURM.
 
 Every run happens in a temporary working directory (``snakemake -s <repo>/Snakefile -d TMP``),
 never in the repository's results/.
@@ -8,6 +9,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import signal
 import sqlite3
 import subprocess
@@ -60,17 +62,42 @@ def smoke_point() -> tuple[str, dict]:
     return pid, found[pid]
 
 
+def smoke_seeds() -> list[int]:
+    return points.seed_list(yaml.safe_load(SMOKE.read_text())["seeds"])
+
+
+def smoke_dirs(workdir: Path) -> tuple[Path, Path, Path]:
+    """The smoke point's directory, its seed-set directory and its packing directory."""
+    pid, values = smoke_point()
+    point = workdir / "results" / "points" / pid
+    packings = workdir / "results" / "packings" / points.preparation_id(values)
+    return point, point / points.seed_set_id(smoke_seeds()), packings
+
+
+def job_outputs(output: str) -> list[str]:
+    """Every output file of the jobs of a dry run (the 'output:' lines)."""
+    return [path.strip() for line in output.splitlines() if line.strip().startswith("output:")
+            for path in line.split(":", 1)[1].split(",")]
+
+
 @pytest.mark.parametrize(("change", "named"), [
     ({"parameters": {"kk": 1.0}}, "'kk' was unexpected"),
     ({"studies": {"smoke": {"n_particle": [100, 200]}}}, "'n_particle' was unexpected"),
     ({"studies": {"smoke": {"k": [1000.0, -5.0]}}}, "instance['k']"),
     ({"studies": {"smoke": {"k": [1000.0], "points": [{"p0": 5.0}]}}}, "study 'smoke': a study lists explicit 'points'"),
     ({"sweeps": {}}, "'sweeps' was unexpected"),
+    ({"parameters": {"n_particles": 200001}}, "parameter 'n_particles': 200001 is above the workflow's bound of 200000"),
+    ({"studies": {"smoke": {}, "big": {"n_particles": [300, 250000]}}}, "study 'big', point 2: parameter 'n_particles'"),
+    ({"studies": {"smoke": {"seeds": [1, 1]}}}, "instance['studies']['smoke']['seeds']"),
+    ({"studies": {"smoke": {"seeds": 0}}}, "instance['studies']['smoke']['seeds']"),
+    ({"studies": {"smoke": {"shear": {"durations": [0.2]}}}}, "'shear.durations'"),
 ])
 def test_bad_config_stops_before_any_job_naming_the_key(tmp_path, change, named):
     result = snakemake(tmp_path, "-n", configfile=write_config(tmp_path / "bad.yaml", **change))
     assert result.returncode != 0
     assert named in result.stderr + result.stdout
+    message = [line for line in (result.stderr + result.stdout).splitlines() if named in line]
+    assert message[0].startswith("config: ")  # one line naming the key
     assert not (tmp_path / "results").exists()
 
 
@@ -78,9 +105,26 @@ def test_paper_config_dry_run_is_the_full_study(tmp_path):
     result = snakemake(tmp_path, "-n", configfile=REPO / "config" / "config.yaml")
     assert result.returncode == 0, result.stderr
     counts = job_counts(result.stdout)
-    assert counts == {"manifest": 1, "point_params": 1, "warmup": 1, "prepare": 100, "run": 200,
-                      "gather": 2, "fit": 1, "predict": 1, "figures": 1, "sweep_table": 1,
-                      "database": 1, "all": 1}
+    assert counts == {"manifest": 1, "point_params": 1, "packing_params": 1, "warmup": 1,
+                      "prepare": 100, "run": 200, "gather": 2, "fit": 1, "predict": 1,
+                      "figures": 1, "study_tables": 1, "study_point": 1, "database": 1, "all": 1}
+    assert "results/points/" in result.stdout and "/seeds-1-100/fit.json" in result.stdout
+
+
+def test_nested_parameters_and_study_values_are_the_flat_ones(tmp_path):
+    flat = write_config(tmp_path / "flat.yaml", studies={"smoke": {}, "rate": {"shear.duration": [0.2]}})
+    config = yaml.safe_load(SMOKE.read_text())
+    nested_parameters = {key: value for key, value in config["parameters"].items() if "." not in key}
+    for key, value in config["parameters"].items():
+        if "." in key:
+            group, name = key.split(".")
+            nested_parameters.setdefault(group, {})[name] = value
+    nested = write_config(tmp_path / "nested.yaml", parameters=nested_parameters,
+                          studies={"smoke": {}, "rate": {"shear": {"duration": [0.2]}}})
+    runs = [snakemake(tmp_path, "-n", configfile=path) for path in (flat, nested)]
+    assert all(run.returncode == 0 for run in runs), runs[1].stderr
+    assert job_counts(runs[0].stdout) == job_counts(runs[1].stdout)
+    assert sorted(job_outputs(runs[0].stdout)) == sorted(job_outputs(runs[1].stdout))
 
 
 @pytest.fixture(scope="module")
@@ -100,44 +144,81 @@ def test_smoke_makes_every_output(smoke):
     workdir, elapsed = smoke
     assert elapsed < 120
     pid, values = smoke_point()
-    point = workdir / "results" / "points" / pid
+    point, ensemble_dir, packings = smoke_dirs(workdir)
     assert points.point_id(params.read_config(point / "params.yaml")) == pid
     assert params.validate(params.read_config(point / "params.yaml")) == values
-    seeds = points.seed_list(yaml.safe_load(SMOKE.read_text())["seeds"])
+    prep = packings.name
+    assert params.read_config(packings / "params.yaml") == params.preparation_parameters(values)
+    seeds = smoke_seeds()
     for seed in seeds:
-        for path in (point / "packings" / f"seed{seed}.nc", *(point / "runs" / p / f"seed{seed}.nc" for p in points.PROTOCOLS)):
+        for path in (packings / f"seed{seed}.nc", *(point / "runs" / p / f"seed{seed}.nc" for p in points.PROTOCOLS)):
             with xr.open_dataset(path) as ds:
                 assert ds.attrs["seed"] == seed
-        assert (workdir / "results" / "benchmarks" / pid / "prepare" / f"seed{seed}.tsv").stat().st_size > 0
+        assert (workdir / "results" / "benchmarks" / "packings" / prep / f"seed{seed}.tsv").stat().st_size > 0
         assert (workdir / "results" / "logs" / pid / "run" / "shear" / f"seed{seed}.log").is_file()
     for name in FIGURES:
         for ext in ("png", "pdf"):
-            assert (point / "figures" / f"{name}.{ext}").stat().st_size > 1000
+            assert (ensemble_dir / "figures" / f"{name}.{ext}").stat().st_size > 1000
     for name in ("table1", "table2", "predict_errors"):
         for ext in ("md", "csv"):
-            assert (point / f"{name}.{ext}").stat().st_size > 0
-    fit = json.loads((point / "fit.json").read_text())
+            assert (ensemble_dir / f"{name}.{ext}").stat().st_size > 0
+    fit = json.loads((ensemble_dir / "fit.json").read_text())
     assert fit["n_realizations"] == len(seeds) and set(FITTED) <= set(fit["parameters"])
-    with xr.open_dataset(point / "predict.nc") as prediction:
+    with xr.open_dataset(ensemble_dir / "predict.nc") as prediction:
         assert len(prediction.data_vars) > 0
     for rule in ("warmup", "database"):
         assert (workdir / "results" / "benchmarks" / f"{rule}.tsv").stat().st_size > 0
     for rule in ("fit", "predict", "figures"):
-        assert (workdir / "results" / "benchmarks" / pid / f"{rule}.tsv").stat().st_size > 0
+        assert (workdir / "results" / "benchmarks" / pid / ensemble_dir.name / f"{rule}.tsv").stat().st_size > 0
     for study in yaml.safe_load(SMOKE.read_text())["studies"]:
         table = (workdir / "results" / "studies" / study / "sweep.md").read_text()
-        assert pid in table and "beta_A" in table
+        assert "| base |" in table and "beta_A" in table
+
+
+@pytest.mark.slow
+def test_smoke_study_directory_names_its_point_and_lists_table2(smoke):
+    workdir, _ = smoke
+    pid, _ = smoke_point()
+    _, ensemble_dir, _ = smoke_dirs(workdir)
+    study = workdir / "results" / "studies" / "smoke"
+    link = study / "base"
+    assert link.is_symlink() and not os.path.isabs(os.readlink(link))
+    assert link.resolve() == ensemble_dir.resolve()
+    assert (link / "figures" / "fig7_model.png").stat().st_size > 1000
+    index = (study / "index.md").read_text()
+    row = next(line for line in index.splitlines() if line.startswith("| [base](base/)"))
+    fit = json.loads((ensemble_dir / "fit.json").read_text())
+    assert pid in row and ensemble_dir.name in row
+    for name in ("B", "beta_A"):
+        assert f"{fit['parameters'][name]['value']:.5g}" in row
+    manifest = yaml.safe_load((workdir / "results" / "studies.yaml").read_text())
+    assert manifest["studies"]["smoke"] == {"seed_set": ensemble_dir.name, "points": {"base": pid}}
+    assert manifest["seed_sets"][ensemble_dir.name] == smoke_seeds()
+    assert manifest["packings"] == {smoke_dirs(workdir)[2].name: [pid]}
+
+
+@pytest.mark.slow
+def test_packing_from_the_preparation_parameters_is_the_packing_of_the_full_set(smoke, tmp_path):
+    workdir, _ = smoke
+    point, _, packings = smoke_dirs(workdir)
+    again = tmp_path / "seed1.nc"
+    subprocess.run([sys.executable, "-m", "biaxial.cli", "prepare", "--seed", "1", "--config",
+                    str(point / "params.yaml"), "--out", str(again)], check=True, capture_output=True)
+    with xr.open_dataset(packings / "seed1.nc") as shared, xr.open_dataset(again) as full:
+        for name in ("x", "y", "r", "vx", "vy"):
+            np.testing.assert_array_equal(shared[name].values, full[name].values)
+        assert (shared.attrs["Lx"], shared.attrs["Ly"]) == (full.attrs["Lx"], full.attrs["Ly"])
 
 
 @pytest.mark.slow
 def test_smoke_ensembles_agree_with_a_recomputation_from_the_runs(smoke):
     workdir, _ = smoke
     pid, values = smoke_point()
-    point = workdir / "results" / "points" / pid
-    seeds = points.seed_list(yaml.safe_load(SMOKE.read_text())["seeds"])
+    point, ensemble_dir, _ = smoke_dirs(workdir)
+    seeds = smoke_seeds()
     for protocol in points.PROTOCOLS:
         runs = [xr.load_dataset(point / "runs" / protocol / f"seed{s}.nc") for s in seeds]
-        with xr.open_dataset(point / f"ensemble_{protocol}.nc") as ens:
+        with xr.open_dataset(ensemble_dir / f"ensemble_{protocol}.nc") as ens:
             assert ens.sizes == {"realization": len(seeds), "sample": values["n_samples"]}
             assert ens["seed"].values.tolist() == seeds
             assert ens.attrs["n_realizations"] == len(seeds) and ens.attrs["protocol"] == protocol
@@ -165,6 +246,10 @@ def test_smoke_database_rows(smoke):
     assert con.execute("SELECT COUNT(*) FROM ensembles WHERE n_realizations = ?", (n_seeds,)).fetchone()[0] == 2
     fitted = {row[0] for row in con.execute("SELECT parameter FROM fits WHERE point_id = ?", (pid,))}
     assert set(FITTED) <= fitted
+    seed_set = points.seed_set_id(smoke_seeds())
+    assert con.execute("SELECT DISTINCT seed_set FROM fits").fetchall() == [(seed_set,)]
+    assert con.execute("SELECT DISTINCT loading, prepare_method FROM runs").fetchall() == [("dynamic", "walls")]
+    assert con.execute("SELECT name, seed_set FROM studies").fetchall() == [("base", seed_set)]
     result = subprocess.run([sys.executable, "-m", "biaxial.cli", "db", "runs", "--db", str(workdir / "results" / "experiments.sqlite"),
                              "--where", "protocol=shear"], capture_output=True, text=True, check=True)
     assert len(result.stdout.strip().splitlines()) == 1 + n_seeds
@@ -180,11 +265,47 @@ def test_smoke_rerun_has_nothing_to_do_and_a_new_sweep_value_runs_only_its_point
     result = snakemake(workdir, "-n", configfile=sweep)
     assert result.returncode == 0, result.stderr
     n_seeds = len(points.seed_list(config["seeds"]))
-    assert job_counts(result.stdout) == {"manifest": 1, "point_params": 1, "prepare": n_seeds, "run": 2 * n_seeds,
-                                         "gather": 2, "fit": 1, "predict": 1, "figures": 1,
-                                         "sweep_table": 1, "database": 1, "all": 1}
+    assert job_counts(result.stdout) == {"manifest": 1, "point_params": 1, "packing_params": 1,
+                                         "prepare": n_seeds, "run": 2 * n_seeds, "gather": 2,
+                                         "fit": 1, "predict": 1, "figures": 1, "study_tables": 1,
+                                         "study_point": 2, "database": 1, "all": 1}
     old, _ = smoke_point()
-    assert f"point={old}" not in result.stdout
+    assert not [path for path in job_outputs(result.stdout) if old in path]
+
+
+@pytest.mark.slow
+def test_a_protocol_only_change_prepares_nothing(smoke, tmp_path):
+    # a faster shear ramp and ramps at a smaller time step next to the smoke point: both
+    # start from the smoke point's packings, so the dry run lists runs but no preparation
+    workdir, _ = smoke
+    config = yaml.safe_load(SMOKE.read_text())
+    protocol_only = write_config(tmp_path / "rate.yaml", studies={
+        **config["studies"], "rate": {"shear.duration": [0.2, 0.4]}, "dt": {"dt_fraction": [0.01]}})
+    result = snakemake(workdir, "-n", configfile=protocol_only)
+    assert result.returncode == 0, result.stderr
+    counts = job_counts(result.stdout)
+    n_seeds = len(smoke_seeds())
+    assert "prepare" not in counts and "packing_params" not in counts
+    assert counts["point_params"] == 2 and counts["run"] == 2 * 2 * n_seeds
+    _, _, packings = smoke_dirs(workdir)
+    used = set(re.findall(r"results/packings/([0-9a-f]+)/seed\d+\.nc", result.stdout))
+    assert used == {packings.name}  # the new runs start from the smoke point's packings
+
+
+@pytest.mark.slow
+def test_a_study_with_fewer_seeds_leaves_the_full_ensemble_and_fit_alone(smoke, tmp_path):
+    workdir, _ = smoke
+    config = yaml.safe_load(SMOKE.read_text())
+    few = write_config(tmp_path / "few.yaml", studies={**config["studies"], "few": {"seeds": 2}})
+    result = snakemake(workdir, "-n", configfile=few)
+    assert result.returncode == 0, result.stderr
+    assert job_counts(result.stdout) == {"manifest": 1, "gather": 2, "fit": 1, "predict": 1,
+                                         "figures": 1, "study_tables": 1, "study_point": 1,
+                                         "database": 1, "all": 1}
+    _, ensemble_dir, _ = smoke_dirs(workdir)
+    made = [path for path in job_outputs(result.stdout) if "/points/" in path]
+    assert made and all("/seeds-1-2/" in path for path in made)
+    assert not [path for path in job_outputs(result.stdout) if ensemble_dir.name in path]
 
 
 @pytest.mark.slow
@@ -193,22 +314,27 @@ def test_failing_job_names_seed_point_and_log(smoke, tmp_path):
     failing = write_config(tmp_path / "failing.yaml",
                            parameters={**yaml.safe_load(SMOKE.read_text())["parameters"], "prepare.max_time": 0.002})
     config = yaml.safe_load(failing.read_text())
-    (pid,) = points.expand_studies(config["parameters"], config["studies"])[0]
-    result = snakemake(workdir, "--cores", "1", f"results/points/{pid}/packings/seed2.nc", configfile=failing)
+    found = points.expand_studies(config["parameters"], config["studies"])[0]
+    (pid,) = found
+    prep = points.preparation_id(found[pid])
+    result = snakemake(workdir, "--cores", "1", f"results/packings/{prep}/seed2.nc", configfile=failing)
     assert result.returncode != 0
-    log = f"results/logs/{pid}/prepare/seed2.log"
-    assert f"prepare failed for point {pid}, seed 2 (exit 3); log: {log}" in result.stderr
+    log = f"results/logs/packings/{prep}/seed2.log"
+    assert f"prepare failed for packing {prep}, seed 2 (exit 3); log: {log}" in result.stderr
     assert "biaxial prepare: error:" in (workdir / log).read_text()
-    assert not (workdir / "results" / "points" / pid / "packings" / "seed2.nc").exists()
+    assert not (workdir / "results" / "packings" / prep / "seed2.nc").exists()
 
 
 @pytest.mark.slow
 def test_killed_workflow_resumes_without_redoing_finished_jobs(tmp_path):
     small = write_config(tmp_path / "small.yaml", parameters={**yaml.safe_load(SMOKE.read_text())["parameters"], "n_particles": 100})
     config = yaml.safe_load(small.read_text())
-    (pid,) = points.expand_studies(config["parameters"], config["studies"])[0]
+    found = points.expand_studies(config["parameters"], config["studies"])[0]
+    (pid,) = found
     point = tmp_path / "results" / "points" / pid
-    target = f"results/points/{pid}/ensemble_shear.nc"
+    packings = tmp_path / "results" / "packings" / points.preparation_id(found[pid])
+    seed_set = points.seed_set_id(config["seeds"])
+    target = f"results/points/{pid}/{seed_set}/ensemble_shear.nc"
     cmd = [sys.executable, "-m", "snakemake", "--cores", "2", target, "-s", str(REPO / "Snakefile"),
            "-d", str(tmp_path), "--configfile", str(small)]
     proc = subprocess.Popen(cmd, cwd=tmp_path, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
@@ -218,9 +344,9 @@ def test_killed_workflow_resumes_without_redoing_finished_jobs(tmp_path):
         time.sleep(0.2)
     os.killpg(proc.pid, signal.SIGKILL)  # snakemake and every job it started, as in a crash
     proc.wait()
-    present = {path: path.stat().st_mtime_ns for path in point.rglob("*.nc")}
+    present = {path: path.stat().st_mtime_ns for path in [*point.rglob("*.nc"), *packings.rglob("*.nc")]}
     assert any("runs" in path.parts for path in present), "no run had finished before the kill"
-    assert not (point / "ensemble_shear.nc").exists(), "the workflow finished before it was killed"
+    assert not (point / seed_set / "ensemble_shear.nc").exists(), "the workflow finished before it was killed"
     for path in present:
         xr.load_dataset(path)  # every file present is complete (atomic writes)
 
@@ -236,7 +362,7 @@ def test_killed_workflow_resumes_without_redoing_finished_jobs(tmp_path):
     resumed = subprocess.run([*cmd, "--rerun-incomplete"], cwd=tmp_path, capture_output=True, text=True, timeout=300)
     assert resumed.returncode == 0, resumed.stderr[-3000:]
     assert {path: path.stat().st_mtime_ns for path in finished} == finished
-    with xr.open_dataset(point / "ensemble_shear.nc") as ens:
+    with xr.open_dataset(point / seed_set / "ensemble_shear.nc") as ens:
         assert ens.sizes["realization"] == 3
     assert sorted(p.name for p in point.glob("runs/shear/*.nc")) == ["seed1.nc", "seed2.nc", "seed3.nc"]
 
@@ -250,4 +376,5 @@ def test_smoke_through_the_slurm_profile(tmp_path):
     assert result.returncode == 0, (result.stdout + result.stderr)[-3000:]
     pid, _ = smoke_point()
     assert (tmp_path / "results" / "experiments.sqlite").stat().st_size > 0
-    assert (tmp_path / "results" / "points" / pid / "figures" / "fig7_model.png").stat().st_size > 1000
+    _, ensemble_dir, _ = smoke_dirs(tmp_path)
+    assert (ensemble_dir / "figures" / "fig7_model.png").stat().st_size > 1000

@@ -2,23 +2,33 @@
 
 The run, ensemble and fit files stay the source of truth; the database is an index over them,
 rebuilt whole by the workflow's ``database`` rule (one writer; written to a temporary file,
-then renamed, so readers never see a half-built database). Tables:
+then renamed, so readers never see a half-built database). The manifest (``studies.yaml``)
+says which points each study holds, under which names, and with which seed set. Tables:
 
-- ``studies``   (study, point_id): which points each study holds.
-- ``points``    (point_id, parameters JSON, path, one column per parameter by its dotted name,
-  e.g. ``"shear.strain"`` - quote dotted names in SQL).
-- ``runs``      (run_id, study, point_id, protocol, seed, status, parameters, n_particles,
-  n_steps, wall_seconds, ns_per_particle_step, peak_inertial_number, max_kinetic_to_elastic,
-  quasi_static_warning, path, biaxial_version, numba_version, created): one row per expected
-  run and study it belongs to; status ``ok`` (file present), ``missing`` (not yet made) or
-  ``unreadable``; ``quasi_static_warning`` is the run's own (empty when quasi-static).
-- ``ensembles`` (study, point_id, protocol, n_realizations, n_samples, path).
-- ``fits``      (study, point_id, parameter, value, ci_low, ci_high, spread, unit,
-  n_realizations, method, path): one row per fitted model parameter (``B``, ``G``, ``s_max``,
-  ``A0``, ``A_max``, ``beta_A``, ``A_max_over_2B``); NaN is stored as NULL.
+- ``studies``   (study, point_id, name, seed_set): which points each study holds, the point's
+  readable name in the study (``results/studies/<study>/<name>``) and the study's seed set.
+- ``seed_sets`` (seed_set, n_seeds, seeds JSON): every seed set of the manifest
+  (``seeds-1-100`` for seeds 1..100, a hash label for other lists).
+- ``points``    (point_id, packing_id, parameters JSON, path, one column per parameter by its
+  dotted name, e.g. ``"shear.strain"`` - quote dotted names in SQL); ``packing_id`` names the
+  shared packings ``packings/<packing_id>/``.
+- ``runs``      (run_id, study, seed_set, point_id, protocol, seed, status, parameters,
+  loading, prepare_method, n_particles, n_steps, wall_seconds, ns_per_particle_step,
+  peak_inertial_number, max_kinetic_to_elastic, quasi_static_warning, path, biaxial_version,
+  numba_version, created): one row per expected run (the study's seeds) and study it belongs
+  to; status ``ok`` (file present), ``missing`` (not yet made) or ``unreadable``;
+  ``loading`` and ``prepare_method`` from the run's attributes ``loading`` and
+  ``prepare.method`` (``dynamic`` and ``walls`` for files that predate them);
+  ``quasi_static_warning`` is the run's own (empty when quasi-static).
+- ``ensembles`` (study, seed_set, point_id, protocol, n_realizations, n_samples, path).
+- ``fits``      (study, seed_set, point_id, parameter, value, ci_low, ci_high, spread, unit,
+  n_realizations, method, reason, path): one row per fitted model parameter (``B``, ``G``,
+  ``s_max``, ``A0``, ``A_max``, ``beta_A``, ``A_max_over_2B``); NaN is stored as NULL. A
+  parameter the fit could not identify (``"value": null`` in fit.json) has a NULL value and
+  interval and the fit's ``reason``; ``reason`` is NULL for the others.
 
 A point that belongs to two studies appears once per study in ``runs``, ``ensembles`` and
-``fits`` (filter with ``study = ...``); its files exist once.
+``fits`` (filter with ``study = ...``); its files exist once per seed set.
 """
 
 from __future__ import annotations
@@ -37,32 +47,40 @@ from biaxial.files import read_yaml_mapping
 DEFAULT_PATH = Path("results/experiments.sqlite")
 
 RUN_COLUMNS = (
-    "run_id", "study", "point_id", "protocol", "seed", "status", "parameters", "n_particles",
-    "n_steps", "wall_seconds", "ns_per_particle_step", "peak_inertial_number",
-    "max_kinetic_to_elastic", "quasi_static_warning", "path", "biaxial_version",
-    "numba_version", "created",
+    "run_id", "study", "seed_set", "point_id", "protocol", "seed", "status", "parameters",
+    "loading", "prepare_method", "n_particles", "n_steps", "wall_seconds",
+    "ns_per_particle_step", "peak_inertial_number", "max_kinetic_to_elastic",
+    "quasi_static_warning", "path", "biaxial_version", "numba_version", "created",
 )
-ENSEMBLE_COLUMNS = ("study", "point_id", "protocol", "n_realizations", "n_samples", "path")
+ENSEMBLE_COLUMNS = ("study", "seed_set", "point_id", "protocol", "n_realizations", "n_samples",
+                    "path")
 FIT_COLUMNS = (
-    "study", "point_id", "parameter", "value", "ci_low", "ci_high", "spread", "unit",
-    "n_realizations", "method", "path",
+    "study", "seed_set", "point_id", "parameter", "value", "ci_low", "ci_high", "spread",
+    "unit", "n_realizations", "method", "reason", "path",
 )
+# What a run file that predates an attribute was made with.
+RUN_METHOD_DEFAULTS = {"loading": "dynamic", "prepare.method": "walls"}
 
 SCHEMA = """
-CREATE TABLE studies (study TEXT NOT NULL, point_id TEXT NOT NULL, PRIMARY KEY (study, point_id));
+CREATE TABLE studies (study TEXT NOT NULL, point_id TEXT NOT NULL, name TEXT NOT NULL,
+    seed_set TEXT NOT NULL, PRIMARY KEY (study, point_id));
+CREATE TABLE seed_sets (seed_set TEXT PRIMARY KEY, n_seeds INTEGER NOT NULL, seeds TEXT NOT NULL);
 CREATE TABLE runs (
-    run_id TEXT NOT NULL, study TEXT NOT NULL, point_id TEXT NOT NULL, protocol TEXT NOT NULL,
-    seed INTEGER NOT NULL, status TEXT NOT NULL, parameters TEXT, n_particles INTEGER,
-    n_steps INTEGER, wall_seconds REAL, ns_per_particle_step REAL, peak_inertial_number REAL,
+    run_id TEXT NOT NULL, study TEXT NOT NULL, seed_set TEXT NOT NULL, point_id TEXT NOT NULL,
+    protocol TEXT NOT NULL, seed INTEGER NOT NULL, status TEXT NOT NULL, parameters TEXT,
+    loading TEXT, prepare_method TEXT, n_particles INTEGER, n_steps INTEGER,
+    wall_seconds REAL, ns_per_particle_step REAL, peak_inertial_number REAL,
     max_kinetic_to_elastic REAL, quasi_static_warning TEXT, path TEXT NOT NULL,
     biaxial_version TEXT, numba_version TEXT, created TEXT, PRIMARY KEY (study, run_id));
 CREATE TABLE ensembles (
-    study TEXT NOT NULL, point_id TEXT NOT NULL, protocol TEXT NOT NULL, n_realizations INTEGER,
-    n_samples INTEGER, path TEXT NOT NULL, PRIMARY KEY (study, point_id, protocol));
+    study TEXT NOT NULL, seed_set TEXT NOT NULL, point_id TEXT NOT NULL, protocol TEXT NOT NULL,
+    n_realizations INTEGER, n_samples INTEGER, path TEXT NOT NULL,
+    PRIMARY KEY (study, point_id, protocol));
 CREATE TABLE fits (
-    study TEXT NOT NULL, point_id TEXT NOT NULL, parameter TEXT NOT NULL, value REAL,
-    ci_low REAL, ci_high REAL, spread REAL, unit TEXT, n_realizations INTEGER, method TEXT,
-    path TEXT NOT NULL, PRIMARY KEY (study, point_id, parameter));
+    study TEXT NOT NULL, seed_set TEXT NOT NULL, point_id TEXT NOT NULL,
+    parameter TEXT NOT NULL, value REAL, ci_low REAL, ci_high REAL, spread REAL, unit TEXT,
+    n_realizations INTEGER, method TEXT, reason TEXT, path TEXT NOT NULL,
+    PRIMARY KEY (study, point_id, parameter));
 """
 
 
@@ -88,14 +106,24 @@ def _netcdf_attrs(path: Path) -> dict[str, Any]:
 
 
 def read_manifest(path: str | Path) -> dict[str, Any]:
-    """The workflow's ``studies.yaml``: ``seeds``, ``protocols`` and ``studies`` (name -> ids)."""
-    return read_yaml_mapping(path, "study manifest", ("seeds", "protocols", "studies"))
+    """The workflow's ``studies.yaml``: ``protocols``, ``seed_sets`` (label -> seeds) and
+    ``studies`` (name -> ``seed_set`` and ``points``, readable name -> point id)."""
+    manifest = read_yaml_mapping(path, "study manifest", ("protocols", "seed_sets", "studies"))
+    for study, entry in manifest["studies"].items():
+        if not isinstance(entry, dict) or not {"seed_set", "points"} <= set(entry):
+            raise InputFileError(
+                f"study manifest {str(path)!r}: study {study!r} needs 'seed_set' and 'points'")
+        if entry["seed_set"] not in manifest["seed_sets"]:
+            raise InputFileError(f"study manifest {str(path)!r}: study {study!r}: seed set "
+                                 f"{entry['seed_set']!r} is not in 'seed_sets'")
+    return manifest
 
 
-def _run_row(study: str, point: str, protocol: str, seed: int, path: Path) -> tuple:
+def _run_row(study: str, seed_set: str, point: str, protocol: str, seed: int,
+             path: Path) -> tuple:
     row: dict[str, Any] = dict.fromkeys(RUN_COLUMNS)
-    row.update(run_id=f"{point}/{protocol}/seed{seed}", study=study, point_id=point,
-               protocol=protocol, seed=seed, path=str(path), status="missing")
+    row.update(run_id=f"{point}/{protocol}/seed{seed}", study=study, seed_set=seed_set,
+               point_id=point, protocol=protocol, seed=seed, path=str(path), status="missing")
     if path.is_file():
         try:
             attrs = _netcdf_attrs(path)
@@ -105,6 +133,8 @@ def _run_row(study: str, point: str, protocol: str, seed: int, path: Path) -> tu
             run_params = {key: attrs[key] for key in params.defaults() if key in attrs}
             row.update(
                 status="ok", parameters=json.dumps(run_params, sort_keys=True),
+                loading=attrs.get("loading", RUN_METHOD_DEFAULTS["loading"]),
+                prepare_method=attrs.get("prepare.method", RUN_METHOD_DEFAULTS["prepare.method"]),
                 n_particles=attrs.get("n_particles"), n_steps=attrs.get("n_steps"),
                 wall_seconds=attrs.get("wall_seconds"),
                 ns_per_particle_step=attrs.get("ns_per_particle_step"),
@@ -117,7 +147,7 @@ def _run_row(study: str, point: str, protocol: str, seed: int, path: Path) -> tu
     return tuple(row[c] for c in RUN_COLUMNS)
 
 
-def _fit_rows(study: str, point: str, path: Path) -> list[tuple]:
+def _fit_rows(study: str, seed_set: str, point: str, path: Path) -> list[tuple]:
     try:
         fit = json.loads(path.read_text())
         fitted = fit["parameters"]
@@ -125,10 +155,11 @@ def _fit_rows(study: str, point: str, path: Path) -> list[tuple]:
         raise InputFileError(f"fit file {str(path)!r} is unreadable or malformed ({exc})") from None
     rows = []
     for name, entry in fitted.items():
+        value = entry.get("value")
         rows.append((
-            study, point, name, entry.get("value"), entry.get("ci_low"), entry.get("ci_high"),
+            study, seed_set, point, name, value, entry.get("ci_low"), entry.get("ci_high"),
             entry.get("spread"), entry.get("unit"), fit.get("n_realizations"),
-            entry.get("method"), str(path),
+            entry.get("method"), entry.get("reason") if value is None else None, str(path),
         ))
     return rows
 
@@ -143,51 +174,65 @@ def _point_parameters(point_dir: Path) -> dict[str, Any] | None:
 def build(manifest_path: str | Path, out: str | Path) -> dict[str, int]:
     """Rebuild the database at ``out`` from the files under the manifest's directory.
 
-    Returns the number of rows of each table.
+    Layout under that directory: ``points/<id>/params.yaml``,
+    ``points/<id>/runs/<protocol>/seed<k>.nc`` (shared by every seed set) and, per seed set,
+    ``points/<id>/<seed_set>/ensemble_<protocol>.nc`` and ``fit.json``. Returns the number
+    of rows of each table.
     """
     from biaxial.files import atomic_path
+    from biaxial.points import preparation_id
 
     manifest_path = Path(manifest_path)
     manifest = read_manifest(manifest_path)
     root = manifest_path.parent
     keys = list(params.defaults())
+    studies = manifest["studies"]
+
+    def insert(con: sqlite3.Connection, table: str, rows: Iterable[Sequence[Any]]) -> None:
+        rows = list(rows)
+        if rows:
+            marks = ", ".join("?" * len(rows[0]))
+            con.executemany(f"INSERT INTO {table} VALUES ({marks})", rows)
+
     with atomic_path(out) as tmp:
         con = sqlite3.connect(tmp)
         try:
             con.executescript(SCHEMA)
             columns = ", ".join(f'"{key}"' for key in keys)
-            con.execute(
-                f"CREATE TABLE points (point_id TEXT PRIMARY KEY, parameters TEXT, path TEXT, {columns})"
-            )
-            for point in sorted({p for ids in manifest["studies"].values() for p in ids}):
+            con.execute(f"CREATE TABLE points (point_id TEXT PRIMARY KEY, packing_id TEXT, "
+                        f"parameters TEXT, path TEXT, {columns})")
+            insert(con, "seed_sets", [(label, len(seeds), json.dumps([int(s) for s in seeds]))
+                                      for label, seeds in manifest["seed_sets"].items()])
+            for point in sorted({p for entry in studies.values() for p in entry["points"].values()}):
                 point_dir = root / "points" / point
                 values = _point_parameters(point_dir)
-                row = [point, json.dumps(values, sort_keys=True) if values else None, str(point_dir)]
+                row = [point, preparation_id(values) if values else None,
+                       json.dumps(values, sort_keys=True) if values else None, str(point_dir)]
                 row += [values[key] if values else None for key in keys]
-                con.execute(f"INSERT INTO points VALUES ({', '.join('?' * len(row))})", row)
-            for study, ids in manifest["studies"].items():
-                for point in ids:
+                insert(con, "points", [row])
+            for study, entry in studies.items():
+                seed_set = entry["seed_set"]
+                seeds = manifest["seed_sets"][seed_set]
+                for name, point in entry["points"].items():
                     point_dir = root / "points" / point
-                    con.execute("INSERT INTO studies VALUES (?, ?)", (study, point))
+                    insert(con, "studies", [(study, point, name, seed_set)])
+                    insert(con, "runs", [
+                        _run_row(study, seed_set, point, protocol, seed,
+                                 point_dir / "runs" / protocol / f"seed{seed}.nc")
+                        for protocol in manifest["protocols"] for seed in seeds])
                     for protocol in manifest["protocols"]:
-                        for seed in manifest["seeds"]:
-                            path = point_dir / "runs" / protocol / f"seed{seed}.nc"
-                            con.execute(f"INSERT INTO runs VALUES ({', '.join('?' * len(RUN_COLUMNS))})",
-                                        _run_row(study, point, protocol, seed, path))
-                        ensemble = point_dir / f"ensemble_{protocol}.nc"
+                        ensemble = point_dir / seed_set / f"ensemble_{protocol}.nc"
                         if ensemble.is_file():
                             attrs = _netcdf_attrs(ensemble)
-                            con.execute("INSERT INTO ensembles VALUES (?, ?, ?, ?, ?, ?)", (
-                                study, point, protocol, attrs.get("n_realizations"),
-                                attrs["_n_samples"], str(ensemble)))
-                    fit = point_dir / "fit.json"
+                            insert(con, "ensembles", [(
+                                study, seed_set, point, protocol, attrs.get("n_realizations"),
+                                attrs["_n_samples"], str(ensemble))])
+                    fit = point_dir / seed_set / "fit.json"
                     if fit.is_file():
-                        con.executemany(
-                            f"INSERT INTO fits VALUES ({', '.join('?' * len(FIT_COLUMNS))})",
-                            _fit_rows(study, point, fit))
+                        insert(con, "fits", _fit_rows(study, seed_set, point, fit))
             con.commit()
             counts = {table: con.execute(f"SELECT COUNT(*) FROM {table}").fetchone()[0]
-                      for table in ("studies", "points", "runs", "ensembles", "fits")}
+                      for table in ("studies", "seed_sets", "points", "runs", "ensembles", "fits")}
         finally:
             con.close()
     return counts

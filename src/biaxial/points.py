@@ -10,9 +10,21 @@ parameters. A *study* is a named sweep over parameters, written in the workflow 
       stiffness: {k: [5000, 10000, 20000]}       # lists form a Cartesian product
       small_stiff: {n_particles: 250, k: [5000, 20000]}   # scalars are fixed overrides
       picked: {points: [{k: 5000}, {k: 20000, p0: 50}]}   # explicit points
+      explore: {seeds: 8, wall_mass: [0.002, 0.05]}       # its own seeds (count or list)
 
 Each point starts from the config's ``parameters:`` block, then the study's fixed values and
-product values (or one explicit point) are applied on top.
+product values (or one explicit point) are applied on top. Values may be written flat
+(``shear.duration: 0.8``) or nested (``shear: {duration: 0.8}``). ``seeds`` in a study replaces
+the config's ``seeds`` for that study.
+
+Besides the point id, three identities follow from a study:
+
+- :func:`preparation_id`: what a packing depends on (``params.preparation_parameters``), so
+  points differing only in their protocol share their packings;
+- :func:`seed_set_id`: the label of a seed set (``seeds-1-100`` for a range, else a hash), so an
+  ensemble of 8 seeds never takes the place of a 100-seed one of the same point;
+- :func:`study_point_names`: a readable name of each point of a study, the parameters in which
+  it differs from the study's base (``k=5000``, ``base`` for the base itself).
 """
 
 from __future__ import annotations
@@ -28,6 +40,12 @@ from biaxial.dem.box import PROTOCOLS  # noqa: F401 (points.PROTOCOLS is the wor
 from biaxial.errors import ParameterError
 
 ID_LENGTH = 12
+SEED_HASH_LENGTH = 8
+BASE_NAME = "base"
+# Bounds of the workflow (not of the engine): a study point beyond them is refused before any
+# job starts. 200000 discs at the default shear ramp are about 2.5e10 particle-steps, some
+# 20 minutes per run at 50 ns per particle-step and about 100 MB per run file.
+WORKFLOW_LIMITS = {"n_particles": 200_000}
 
 
 def identity(full: Mapping[str, Any]) -> dict[str, Any]:
@@ -65,6 +83,30 @@ def point_id(parameters: Mapping[str, Any]) -> str:
     return hashlib.sha256(canonical.encode()).hexdigest()[:ID_LENGTH]
 
 
+def _short_hash(value: Any, length: int) -> str:
+    canonical = json.dumps(value, sort_keys=True, separators=(",", ":"))
+    return hashlib.sha256(canonical.encode()).hexdigest()[:length]
+
+
+def preparation_id(parameters: Mapping[str, Any]) -> str:
+    """Stable id of a packing: the first 12 hex digits of the SHA-256 of the canonical JSON of
+    :func:`biaxial.params.preparation_parameters` of the (validated) set.
+
+    Two points with the same preparation id share their packing files; a change of a
+    protocol parameter (ramp strain or duration, ``dt_fraction`` of the ramps, ``loading``,
+    ``n_samples``, ``quasistatic.*`` of a wall preparation) leaves it alone.
+    """
+    return _short_hash(params.preparation_parameters(params.validate(parameters)), ID_LENGTH)
+
+
+def check_workflow_limits(full: Mapping[str, Any]) -> None:
+    """Refuse a parameter set beyond :data:`WORKFLOW_LIMITS` (ParameterError naming the key)."""
+    for key, bound in WORKFLOW_LIMITS.items():
+        if full[key] > bound:
+            raise ParameterError(
+                f"parameter {key!r}: {full[key]} is above the workflow's bound of {bound}")
+
+
 def seed_list(seeds: int | Sequence[int]) -> list[int]:
     """The config's ``seeds``: a count n means seeds 1..n, a list is taken as given (sorted)."""
     if isinstance(seeds, bool):
@@ -81,9 +123,25 @@ def seed_list(seeds: int | Sequence[int]) -> list[int]:
     return sorted(values)
 
 
-def study_points(base: Mapping[str, Any], study: Mapping[str, Any] | None) -> list[dict[str, Any]]:
-    """The flat, unvalidated parameter sets of one study (see the module docstring)."""
-    study = dict(study or {})
+def seed_set_id(seeds: int | Sequence[int]) -> str:
+    """Label of a seed set: ``seeds-<first>-<last>`` when it is a range of consecutive seeds
+    (``seeds-1-100`` for a count of 100), else ``seeds-`` and 8 hex digits of the SHA-256 of
+    the sorted list. Everything made from an ensemble lives under this label."""
+    values = seed_list(seeds)
+    if values == list(range(values[0], values[-1] + 1)):
+        return f"seeds-{values[0]}-{values[-1]}"
+    return f"seeds-{_short_hash(values, SEED_HASH_LENGTH)}"
+
+
+def study_seeds(study: Mapping[str, Any] | None, default: int | Sequence[int]) -> list[int]:
+    """The seeds of a study: its own ``seeds`` (a count or a list) or else ``default``."""
+    study = study or {}
+    return seed_list(study["seeds"] if "seeds" in study else default)
+
+
+def _split(study: Mapping[str, Any] | None) -> tuple[list[Any] | None, dict[str, Any], dict[str, list[Any]]]:
+    """A study's explicit points, fixed values and swept lists (flat keys; ``seeds`` aside)."""
+    study = {key: value for key, value in (study or {}).items() if key != "seeds"}
     explicit = study.pop("points", None)
     fixed: dict[str, Any] = {}
     swept: dict[str, list[Any]] = {}
@@ -94,14 +152,56 @@ def study_points(base: Mapping[str, Any], study: Mapping[str, Any] | None) -> li
             swept[key] = value
         else:
             fixed[key] = value
+    if explicit is not None and swept:
+        raise ParameterError(
+            f"a study lists explicit 'points' and also sweeps {sorted(swept)}; use one of them")
+    return explicit, fixed, swept
+
+
+def study_points(base: Mapping[str, Any], study: Mapping[str, Any] | None) -> list[dict[str, Any]]:
+    """The flat, unvalidated parameter sets of one study (see the module docstring)."""
+    explicit, fixed, swept = _split(study)
     combos = [dict(zip(swept, values, strict=True)) for values in itertools.product(*swept.values())]
     if explicit is not None:
-        if swept:
-            raise ParameterError(
-                f"a study lists explicit 'points' and also sweeps {sorted(swept)}; use one of them"
-            )
         combos = [params.flatten(point) for point in explicit]
     return [{**params.flatten(base), **fixed, **combo} for combo in combos]
+
+
+def _name_value(value: Any) -> str:
+    """A parameter value as written in a point name: 5000.0 -> '5000', 2e-05 -> '2e-05'."""
+    if isinstance(value, float):
+        text = repr(value)
+        return text[:-2] if text.endswith(".0") else text
+    return str(value)
+
+
+def point_name(full: Mapping[str, Any], base: Mapping[str, Any]) -> str:
+    """The parameters of ``full`` that differ from ``base`` (both complete sets), as
+    ``key=value`` joined by commas in schema order; ``base`` when none differs.
+
+    Keys that do not enter the point's id (:func:`identity`) are left out.
+    """
+    keys = set(identity(full)) | set(identity({**params.defaults(), **base}))
+    differ = [key for key in params.defaults() if key in keys and full[key] != base.get(key)]
+    return ",".join(f"{key}={_name_value(full[key])}" for key in differ) or BASE_NAME
+
+
+def study_base(base: Mapping[str, Any], study: Mapping[str, Any] | None) -> dict[str, Any]:
+    """The complete parameter set a study's points are named against: the config's base with
+    the study's fixed values (defaults filled in; validated where it is a valid set itself)."""
+    _, fixed, _ = _split(study)
+    merged = {**params.flatten(base), **fixed}
+    try:
+        return params.validate(merged)
+    except ParameterError:
+        return {**params.defaults(), **merged}
+
+
+def study_point_names(base: Mapping[str, Any], study: Mapping[str, Any] | None,
+                      found: Mapping[str, Mapping[str, Any]], ids: Sequence[str]) -> dict[str, str]:
+    """Readable names of a study's points (id -> name, see :func:`point_name`)."""
+    reference = study_base(base, study)
+    return {pid: point_name(found[pid], reference) for pid in ids}
 
 
 def expand_studies(

@@ -1,6 +1,10 @@
-# Study points, seeds and paths shared by all rules.
+# Study points, packings, seed sets, result paths and the helpers of the rule files. This
+# file holds no rules (Snakemake's lint: functions and rules in separate files).
+
+import os
 
 from snakemake.exceptions import WorkflowError
+from snakemake.utils import validate
 
 from biaxial import params as biaxial_params
 from biaxial import points as biaxial_points
@@ -11,68 +15,113 @@ def validation_summary(exc):
     """The lines of a snakemake validation error that name the key and the problem."""
     lines = str(exc).splitlines()
     keep = [l.strip() for l in lines if l.startswith("ValidationError")]
-    keep += [f"{l.strip()} {n.strip()}" for l, n in zip(lines, lines[1:] + [""]) if l.startswith("On instance")]
+    keep += [
+        f"{l.strip()} {n.strip()}"
+        for l, n in zip(lines, lines[1:] + [""])
+        if l.startswith("On instance")
+    ]
     return "; ".join(keep) or str(exc)
 
 
-def expand_config(config):
-    """Validate the base parameters and every point of every study against the package's
-    parameter schema; return the points by id, the studies' point ids, and the seeds."""
-    config["parameters"] = dict(config["parameters"] or {})
+def validate_config(config):
+    """The workflow config against workflow/schemas/config.schema.yaml (one-line error)."""
     try:
-        validate(dict(config["parameters"]), str(biaxial_params.schema_path()))
+        validate(config, "../schemas/config.schema.yaml")
     except WorkflowError as exc:
-        raise WorkflowError(f"config: parameters: {validation_summary(exc)}") from None
+        raise WorkflowError(f"config: {validation_summary(exc)}") from None
+
+
+def check_parameters(values, where):
+    """A flat parameter set against the package's schema, then the workflow's bounds."""
+    try:
+        validate(dict(values), str(biaxial_params.schema_path()))
+        biaxial_points.check_workflow_limits(biaxial_params.validate(values))
+    except WorkflowError as exc:
+        raise WorkflowError(f"config: {where}: {validation_summary(exc)}") from None
+    except ParameterError as exc:
+        raise WorkflowError(f"config: {where}: {exc}") from None
+
+
+def expand_config(config):
+    """Validate the base parameters and every point of every study (nested mappings are
+    flattened to dotted names first); return the points by id, each study's point ids, the
+    default seeds, each study's seeds and each study's point names (id -> name)."""
+    config["parameters"] = biaxial_params.flatten(config["parameters"] or {})
+    check_parameters(config["parameters"], "parameters")
+    study_seeds, names = {}, {}
     for name, study in config["studies"].items():
         try:
             candidates = biaxial_points.study_points(config["parameters"], study)
+            study_seeds[name] = biaxial_points.study_seeds(study, config["seeds"])
         except ParameterError as exc:
             raise WorkflowError(f"config: study {name!r}: {exc}") from None
         for number, candidate in enumerate(candidates, start=1):
-            try:
-                validate(candidate, str(biaxial_params.schema_path()))
-            except WorkflowError as exc:
-                raise WorkflowError(
-                    f"config: study {name!r}, point {number}: {validation_summary(exc)}"
-                ) from None
+            check_parameters(candidate, f"study {name!r}, point {number}")
     try:
-        found, members = biaxial_points.expand_studies(config["parameters"], config["studies"])
+        found, members = biaxial_points.expand_studies(
+            config["parameters"], config["studies"]
+        )
         seeds = biaxial_points.seed_list(config["seeds"])
     except ParameterError as exc:
         raise WorkflowError(f"config: {exc}") from None
-    return found, members, seeds
+    for name, study in config["studies"].items():
+        names[name] = biaxial_points.study_point_names(
+            config["parameters"], study, found, members[name]
+        )
+    return found, members, seeds, study_seeds, names
 
 
-POINTS, STUDIES, SEEDS = expand_config(config)
+validate_config(config)
+POINTS, STUDIES, SEEDS, STUDY_SEEDS, POINT_NAMES = expand_config(config)
 PROTOCOLS = biaxial_points.PROTOCOLS
+FIGURES = ("fig3_isotropic", "fig4_shear", "fig5_shear_zoom", "fig6_anisotropy", "fig7_model")
+TABLES = ("table1", "table2")
+
+# Seed sets: a label per study (seeds-1-100, or a hash for other lists) and the default one
+# (the config's `seeds`). Everything from the ensembles on is made per point and seed set.
+SEED_SET = {study: biaxial_points.seed_set_id(STUDY_SEEDS[study]) for study in STUDIES}
+DEFAULT_SEED_SET = biaxial_points.seed_set_id(SEEDS)
+SEED_SETS = {DEFAULT_SEED_SET: SEEDS}
+SEED_SETS.update({SEED_SET[study]: STUDY_SEEDS[study] for study in STUDIES})
+ENSEMBLE_SETS = sorted({(p, SEED_SET[study]) for study in STUDIES for p in STUDIES[study]})
+# Packings: one per preparation (the parameters a packing depends on) and seed.
+PREPARATION = {p: biaxial_points.preparation_id(values) for p, values in POINTS.items()}
+PREPARATIONS = {
+    PREPARATION[p]: biaxial_params.preparation_parameters(values)
+    for p, values in POINTS.items()
+}
+PREPARATION_POINTS = {
+    prep: [p for p in POINTS if PREPARATION[p] == prep] for prep in PREPARATIONS
+}
+POINT_BY_NAME = {
+    study: {name: p for p, name in POINT_NAMES[study].items()} for study in STUDIES
+}
+
+# Result paths (relative to the working directory; docs/workflow.md describes the layout).
 RESULTS = "results"
-POINT_DIR = RESULTS + "/points/{point}"
-PARAMS_FILE = POINT_DIR + "/params.yaml"
-PACKING = POINT_DIR + "/packings/seed{seed}.nc"
-RUN = POINT_DIR + "/runs/{protocol}/seed{seed}.nc"
-ENSEMBLE = POINT_DIR + "/ensemble_{protocol}.nc"
-FIT = POINT_DIR + "/fit.json"
-PREDICT = POINT_DIR + "/predict.nc"
-MANIFEST = RESULTS + "/studies.yaml"
-DATABASE = RESULTS + "/experiments.sqlite"
-WARM_DIR = RESULTS + "/warmup"
-WARM = WARM_DIR + "/shear.nc"  # the warm-up's last output
-LOGS = RESULTS + "/logs"
-BENCHMARKS = RESULTS + "/benchmarks"
+LOGS = "results/logs"
+BENCHMARKS = "results/benchmarks"
+PACKING_PARAMS = "results/packings/{prep}/params.yaml"
+PACKING = "results/packings/{prep}/seed{seed}.nc"
+PARAMS_FILE = "results/points/{point}/params.yaml"
+RUN = "results/points/{point}/runs/{protocol}/seed{seed}.nc"
+ENSEMBLE = "results/points/{point}/{seedset}/ensemble_{protocol}.nc"
+FIT = "results/points/{point}/{seedset}/fit.json"
+PREDICT = "results/points/{point}/{seedset}/predict.nc"
+MANIFEST = "results/studies.yaml"
+DATABASE = "results/experiments.sqlite"
+WARM = "results/warmup/shear.nc"  # the warm-up's last output
+SWEEP_TABLE = "results/studies/{study}/sweep.md"
+STUDY_INDEX = "results/studies/{study}/index.md"
+STUDY_POINT = "results/studies/{study}/{name}"
 
 
-wildcard_constraints:
-    point="[0-9a-f]{12}",
-    seed=r"\d+",
-    protocol="|".join(PROTOCOLS),
-
-
-def on_failure(stage, seeded=True):
-    """Shell suffix: if the command fails, say which stage, point, seed and log, and show the
-    log's last lines (the `biaxial` one-line error), keeping the exit code."""
-    which = "point {wildcards.point}" + (", seed {wildcards.seed}" if seeded else "")
+def on_failure(stage, which):
+    """Shell suffix: if the command fails, say which stage and which point, packing or seed
+    (``which``, with wildcards), the log, and the log's last lines (the `biaxial` one-line
+    error), keeping the exit code."""
     return (
-        " || {{ rc=$?; echo '" + stage + " failed for " + which + " (exit '$rc'); log: {log}' >&2;"
+        f" || {{{{ rc=$?; echo '{stage} failed for {which} (exit '$rc'); log: {{log}}' >&2;"
         " tail -n 3 {log} >&2; exit $rc; }}"
     )
 
@@ -80,52 +129,127 @@ def on_failure(stage, seeded=True):
 def point_values(point):
     """The parameter set of a point of the config (a clear error for an unknown id)."""
     if point not in POINTS:
-        raise WorkflowError(f"point {point} is in no study of the config (its parameters are unknown)")
+        raise WorkflowError(
+            f"point {point} is in no study of the config (its parameters are unknown)"
+        )
     return POINTS[point]
 
 
-def runs_of(point, protocol):
-    return expand(RUN, point=point, protocol=protocol, seed=SEEDS)
+def preparation_values(prep):
+    """The preparation parameters of a packing id of the config."""
+    if prep not in PREPARATIONS:
+        raise WorkflowError(f"packing {prep} belongs to no point of the config")
+    return PREPARATIONS[prep]
 
 
-def ensembles_of(point):
-    return {p: ENSEMBLE.format(point=point, protocol=p) for p in PROTOCOLS}
+def seed_set_seeds(seedset):
+    """The seeds of a seed set label of the config."""
+    if seedset not in SEED_SETS:
+        raise WorkflowError(f"seed set {seedset} is the seeds of no study of the config")
+    return SEED_SETS[seedset]
 
 
-localrules:
-    all,
-    point_params,
-    manifest,
+def packings_of(point, seeds=None):
+    """The packing files a point's runs start from (the default seeds unless given)."""
+    point_values(point)
+    return expand(PACKING, prep=PREPARATION[point], seed=SEEDS if seeds is None else seeds)
 
 
-rule point_params:
-    """The full parameter set of a study point, flat dotted keys (a `--config` file)."""
-    output:
-        PARAMS_FILE,
-    benchmark:
-        BENCHMARKS + "/{point}/params.tsv"
-    params:
-        values=lambda wc: point_values(wc.point),
-    run:
-        import yaml
-
-        from biaxial.files import write_text
-
-        header = f"# parameters of study point {wildcards.point} (id = hash of this full set)\n"
-        write_text(header + yaml.safe_dump(dict(params.values), sort_keys=True), output[0])
+def runs_of(point, protocol, seeds=None):
+    """The run files of a point and protocol (the default seeds unless given)."""
+    return expand(RUN, point=point, protocol=protocol, seed=SEEDS if seeds is None else seeds)
 
 
-rule manifest:
-    """Which points each study holds, with seeds and protocols: the database's index."""
-    output:
-        MANIFEST,
-    benchmark:
-        BENCHMARKS + "/manifest.tsv"
-    params:
-        content={"seeds": SEEDS, "protocols": list(PROTOCOLS), "studies": STUDIES},
-    run:
-        import yaml
+def ensembles_of(point, seedset=None):
+    """{protocol: ensemble file} of a point for a seed set (the default one unless given)."""
+    seedset = DEFAULT_SEED_SET if seedset is None else seedset
+    return {p: ENSEMBLE.format(point=point, seedset=seedset, protocol=p) for p in PROTOCOLS}
 
-        from biaxial.files import write_text
 
-        write_text(yaml.safe_dump(dict(params.content), sort_keys=False), output[0])
+def figure_outputs(point, seedset):
+    """Figures 3-7 (PNG, PDF) and Tables 1-2 (Markdown, CSV) of a point and seed set."""
+    base = f"results/points/{point}/{seedset}"
+    return [f"{base}/figures/{name}.{ext}" for name in FIGURES for ext in ("png", "pdf")] + [
+        f"{base}/{name}.{ext}" for name in TABLES for ext in ("md", "csv")
+    ]
+
+
+def fit_options(settings):
+    """The config's `fit:` mapping as `biaxial fit` options (changing them reruns the fits)."""
+    options = []
+    for key, value in sorted(settings.items()):
+        values = value if isinstance(value, list) else [value]
+        options.append(f"--{key.replace('_', '-')} " + " ".join(str(v) for v in values))
+    return " ".join(options)
+
+
+def study_fits(study):
+    """The fit files of a study's points, for the study's seeds, in sweep order."""
+    return [FIT.format(point=p, seedset=SEED_SET[study]) for p in STUDIES[study]]
+
+
+def study_entries(study):
+    """Name, point id, seed set and parameters of each point of a study (sweep order)."""
+    return [
+        {
+            "name": POINT_NAMES[study][p],
+            "point": p,
+            "seed_set": SEED_SET[study],
+            "parameters": POINTS[p],
+        }
+        for p in STUDIES[study]
+    ]
+
+
+def study_point_target(study, name):
+    """Where a study's point name leads, relative to the study's directory."""
+    if study not in STUDIES or name not in POINT_BY_NAME[study]:
+        raise WorkflowError(f"study {study!r} has no point named {name!r}")
+    return f"../../points/{POINT_BY_NAME[study][name]}/{SEED_SET[study]}"
+
+
+def study_point_fit(study, name):
+    """The fit of a named point of a study (made before its link, never a reason to redo it)."""
+    study_point_target(study, name)
+    return ancient(FIT.format(point=POINT_BY_NAME[study][name], seedset=SEED_SET[study]))
+
+
+def study_targets(study):
+    """Everything of a study under results/studies/<study>/: tables, index and named points."""
+    links = [STUDY_POINT.format(study=study, name=n) for n in POINT_NAMES[study].values()]
+    return [SWEEP_TABLE.format(study=study), STUDY_INDEX.format(study=study), *links]
+
+
+def manifest_content():
+    """studies.yaml: protocols, seed sets, the points of each packing and, per study, its
+    seed set and named points."""
+    return {
+        "protocols": list(PROTOCOLS),
+        "seed_sets": {label: list(seeds) for label, seeds in sorted(SEED_SETS.items())},
+        "packings": {prep: PREPARATION_POINTS[prep] for prep in sorted(PREPARATIONS)},
+        "studies": {
+            study: {
+                "seed_set": SEED_SET[study],
+                "points": {POINT_NAMES[study][p]: p for p in STUDIES[study]},
+            }
+            for study in STUDIES
+        },
+    }
+
+
+def write_yaml(content, path, header=""):
+    """A YAML file written atomically, with an optional comment header."""
+    import yaml
+
+    from biaxial.files import write_text
+
+    write_text(header + yaml.safe_dump(content, sort_keys=False), path)
+
+
+def relative_link(target, path):
+    """``path`` made (or replaced) as a relative symbolic link to ``target``, atomically."""
+    tmp = f"{path}.tmp-link"
+    if os.path.lexists(tmp):
+        os.remove(tmp)
+    os.symlink(target, tmp)
+    os.replace(tmp, path)

@@ -4,16 +4,23 @@
 rule database:
     input:
         manifest=MANIFEST,
-        runs=[runs_of(point, protocol) for point in POINTS for protocol in PROTOCOLS],
-        ensembles=[ensembles_of(point)[protocol] for point in POINTS for protocol in PROTOCOLS],
-        fits=[FIT.format(point=point) for point in POINTS],
-        params=[PARAMS_FILE.format(point=point) for point in POINTS],
+        runs=[
+            runs_of(p, protocol, STUDY_SEEDS[study])
+            for study in STUDIES
+            for p in STUDIES[study]
+            for protocol in PROTOCOLS
+        ],
+        ensembles=[ensembles_of(p, s)[protocol] for p, s in ENSEMBLE_SETS for protocol in PROTOCOLS],
+        fits=[FIT.format(point=p, seedset=s) for p, s in ENSEMBLE_SETS],
+        params=[PARAMS_FILE.format(point=p) for p in POINTS],
     output:
         DATABASE,
     log:
-        LOGS + "/database.log",
+        "results/logs/database.log",
     benchmark:
-        BENCHMARKS + "/database.tsv"
+        "results/benchmarks/database.tsv"
+    conda:
+        "../envs/biaxial.yaml"
     shell:
         "biaxial db build --manifest {input.manifest} --out {output} > {log} 2>&1"
         " || {{ rc=$?; echo 'database failed (exit '$rc'); log: {log}' >&2; tail -n 3 {log} >&2; exit $rc; }}"

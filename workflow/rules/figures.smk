@@ -1,53 +1,77 @@
-# The paper's figures 3-7 and tables 1-2 for one point.
-
-FIGURES = ("fig3_isotropic", "fig4_shear", "fig5_shear_zoom", "fig6_anisotropy", "fig7_model")
-TABLES = ("table1", "table2")
-
-
-def figure_outputs(point):
-    base = POINT_DIR.format(point=point)
-    return [f"{base}/figures/{name}.{ext}" for name in FIGURES for ext in ("png", "pdf")] + [
-        f"{base}/{name}.{ext}" for name in TABLES for ext in ("md", "csv")
-    ]
+# The paper's figures 3-7 and tables 1-2 for one point and seed set (in the report too).
 
 
 rule figures:
     input:
-        unpack(lambda wc: ensembles_of(wc.point)),
+        unpack(lambda wc: ensembles_of(wc.point, wc.seedset)),
         fit=FIT,
         predict=PREDICT,
     output:
-        [POINT_DIR + f"/figures/{name}.{ext}" for name in FIGURES for ext in ("png", "pdf")],
-        [POINT_DIR + f"/{name}.{ext}" for name in TABLES for ext in ("md", "csv")],
+        fig3_png=report(
+            "results/points/{point}/{seedset}/figures/fig3_isotropic.png",
+            caption="../report/fig3_isotropic.rst",
+            category="Figures",
+            subcategory="{point} {seedset}",
+            labels={"point": "{point}", "seeds": "{seedset}", "figure": "Fig. 3"},
+        ),
+        fig3_pdf="results/points/{point}/{seedset}/figures/fig3_isotropic.pdf",
+        fig4_png=report(
+            "results/points/{point}/{seedset}/figures/fig4_shear.png",
+            caption="../report/fig4_shear.rst",
+            category="Figures",
+            subcategory="{point} {seedset}",
+            labels={"point": "{point}", "seeds": "{seedset}", "figure": "Fig. 4"},
+        ),
+        fig4_pdf="results/points/{point}/{seedset}/figures/fig4_shear.pdf",
+        fig5_png=report(
+            "results/points/{point}/{seedset}/figures/fig5_shear_zoom.png",
+            caption="../report/fig5_shear_zoom.rst",
+            category="Figures",
+            subcategory="{point} {seedset}",
+            labels={"point": "{point}", "seeds": "{seedset}", "figure": "Fig. 5"},
+        ),
+        fig5_pdf="results/points/{point}/{seedset}/figures/fig5_shear_zoom.pdf",
+        fig6_png=report(
+            "results/points/{point}/{seedset}/figures/fig6_anisotropy.png",
+            caption="../report/fig6_anisotropy.rst",
+            category="Figures",
+            subcategory="{point} {seedset}",
+            labels={"point": "{point}", "seeds": "{seedset}", "figure": "Fig. 6"},
+        ),
+        fig6_pdf="results/points/{point}/{seedset}/figures/fig6_anisotropy.pdf",
+        fig7_png=report(
+            "results/points/{point}/{seedset}/figures/fig7_model.png",
+            caption="../report/fig7_model.rst",
+            category="Figures",
+            subcategory="{point} {seedset}",
+            labels={"point": "{point}", "seeds": "{seedset}", "figure": "Fig. 7"},
+        ),
+        fig7_pdf="results/points/{point}/{seedset}/figures/fig7_model.pdf",
+        table1_md="results/points/{point}/{seedset}/table1.md",
+        table1_csv=report(
+            "results/points/{point}/{seedset}/table1.csv",
+            caption="../report/table1.rst",
+            category="Tables",
+            subcategory="{point} {seedset}",
+            labels={"point": "{point}", "seeds": "{seedset}", "table": "Table 1"},
+        ),
+        table2_md="results/points/{point}/{seedset}/table2.md",
+        table2_csv=report(
+            "results/points/{point}/{seedset}/table2.csv",
+            caption="../report/table2.rst",
+            category="Tables",
+            subcategory="{point} {seedset}",
+            labels={"point": "{point}", "seeds": "{seedset}", "table": "Table 2"},
+        ),
     log:
-        LOGS + "/{point}/figures.log",
+        "results/logs/{point}/{seedset}/figures.log",
     benchmark:
-        BENCHMARKS + "/{point}/figures.tsv"
+        "results/benchmarks/{point}/{seedset}/figures.tsv"
     params:
-        outdir=POINT_DIR,
+        outdir=lambda wc, output: os.path.dirname(output.table1_md),
+    conda:
+        "../envs/biaxial.yaml"
     shell:
         "biaxial figures --isotropic {input.isotropic} --shear {input.shear} --fit {input.fit}"
-        " --predict {input.predict} --outdir {params.outdir} > {log} 2>&1" + on_failure("figures", seeded=False)
-
-
-SWEEP_TABLE = RESULTS + "/studies/{study}/sweep.md"
-
-
-rule sweep_table:
-    """One row per point of a study: the parameters that vary, then every fitted value with
-    its interval (e.g. 2B against k for a stiffness sweep)."""
-    input:
-        lambda wc: [FIT.format(point=point) for point in STUDIES[wc.study]],
-    output:
-        md=SWEEP_TABLE,
-        csv=RESULTS + "/studies/{study}/sweep.csv",
-    log:
-        LOGS + "/studies/{study}/sweep_table.log",
-    benchmark:
-        BENCHMARKS + "/studies/{study}/sweep_table.tsv"
-    wildcard_constraints:
-        study="[A-Za-z][A-Za-z0-9_-]*",
-    shell:
-        "biaxial tables --fits {input} --out {output.md} > {log} 2>&1"
-        " || {{ rc=$?; echo 'sweep table failed for study {wildcards.study} (exit '$rc'); log: {log}' >&2;"
-        " tail -n 3 {log} >&2; exit $rc; }}"
+        " --predict {input.predict} --outdir {params.outdir} > {log} 2>&1"
+        + on_failure("figures", "point {wildcards.point}, {wildcards.seedset}")

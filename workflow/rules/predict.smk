@@ -3,16 +3,19 @@
 
 rule predict:
     input:
-        unpack(lambda wc: ensembles_of(wc.point)),
+        unpack(lambda wc: ensembles_of(wc.point, wc.seedset)),
         fit=FIT,
     output:
         nc=PREDICT,
-        errors_csv=POINT_DIR + "/predict_errors.csv",
-        errors_md=POINT_DIR + "/predict_errors.md",
+        errors_csv="results/points/{point}/{seedset}/predict_errors.csv",
+        errors_md="results/points/{point}/{seedset}/predict_errors.md",
     log:
-        LOGS + "/{point}/predict.log",
+        "results/logs/{point}/{seedset}/predict.log",
     benchmark:
-        BENCHMARKS + "/{point}/predict.tsv"
+        "results/benchmarks/{point}/{seedset}/predict.tsv"
+    conda:
+        "../envs/biaxial.yaml"
     shell:
         "biaxial predict --fit {input.fit} --isotropic {input.isotropic} --shear {input.shear}"
-        " --out {output.nc} > {log} 2>&1" + on_failure("predict", seeded=False)
+        " --out {output.nc} > {log} 2>&1"
+        + on_failure("predict", "point {wildcards.point}, {wildcards.seedset}")

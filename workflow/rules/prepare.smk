@@ -1,19 +1,22 @@
-# Stress-controlled preparation of one packing per point and seed (paper section 2.5).
+# Stress-controlled preparation of one packing per preparation and seed (paper section 2.5),
+# shared by every point with the same preparation parameters.
 
 
 rule warmup:
     """Compile and cache the numba kernels once, so that the many small jobs after it load
     them instead of each compiling them: a tiny preparation and both protocols."""
     output:
-        packing=WARM_DIR + "/packing.nc",
-        isotropic=WARM_DIR + "/isotropic.nc",
+        packing="results/warmup/packing.nc",
+        isotropic="results/warmup/isotropic.nc",
         shear=WARM,
     log:
-        LOGS + "/warmup.log",
+        "results/logs/warmup.log",
     benchmark:
-        BENCHMARKS + "/warmup.tsv"
+        "results/benchmarks/warmup.tsv"
     params:
         small="--set n_particles=32 --set n_samples=3",
+    conda:
+        "../envs/biaxial.yaml"
     shell:
         "(biaxial prepare --seed 1 {params.small} --out {output.packing}"
         " && biaxial run --protocol isotropic --packing {output.packing} {params.small}"
@@ -24,16 +27,20 @@ rule warmup:
 
 
 rule prepare:
-    """One random packing relaxed to the isotropic pressure p0."""
+    """One random packing relaxed to the isotropic pressure p0 (studies.yaml lists the
+    points of each packing under `packings`)."""
     input:
-        params=PARAMS_FILE,
+        params=PACKING_PARAMS,
         warm=ancient(WARM),
     output:
         PACKING,
     log:
-        LOGS + "/{point}/prepare/seed{seed}.log",
+        "results/logs/packings/{prep}/seed{seed}.log",
     benchmark:
-        BENCHMARKS + "/{point}/prepare/seed{seed}.tsv"
+        "results/benchmarks/packings/{prep}/seed{seed}.tsv"
+    conda:
+        "../envs/biaxial.yaml"
     shell:
         "biaxial prepare --seed {wildcards.seed} --config {input.params} --out {output}"
-        " > {log} 2>&1" + on_failure("prepare")
+        " > {log} 2>&1"
+        + on_failure("prepare", "packing {wildcards.prep}, seed {wildcards.seed}")

@@ -11,17 +11,11 @@ additionalProperties: false
 required: [parameters, seeds, studies]
 properties:
   parameters:
-    description: "base run parameters (flat dotted names); anything omitted takes its default"
+    description: "base run parameters (flat dotted names or nested mappings); anything omitted takes its default"
     type: [object, "null"]
   seeds:
-    description: "a count n (seeds 1..n) or an explicit list of seeds; each seed is one realization"
-    oneOf:
-      - type: integer
-        minimum: 1
-      - type: array
-        minItems: 1
-        uniqueItems: true
-        items: {type: integer, minimum: 0}
+    description: "the default seeds of every study: a count n (seeds 1..n) or an explicit list; each seed is one realization"
+    $ref: "#/$defs/seeds"
   studies:
     description: "named sweeps; each point of a study = parameters + the study's values"
     type: object
@@ -50,19 +44,32 @@ properties:
     description: "the accuracy study (workflow/rules/accuracy.smk); its keys are checked by biaxial.accuracy.settings"
     type: object
 $defs:
+  seeds:
+    oneOf:
+      - type: integer
+        minimum: 1
+      - type: array
+        minItems: 1
+        uniqueItems: true
+        items: {type: integer, minimum: 0}
   value:
     type: [number, integer, string]
+  study_value:
+    description: "a fixed value, a list of values (swept), or a nested mapping of them (shear: {duration: ...})"
+    oneOf:
+      - {$ref: "#/$defs/value"}
+      - {type: array, minItems: 1, items: {$ref: "#/$defs/value"}}
+      - {type: object, minProperties: 1, additionalProperties: {$ref: "#/$defs/study_value"}}
   study:
     description: >-
       a mapping of parameter -> value (fixed) or list of values (swept; several lists form a
-      Cartesian product), or `points:` with a list of explicit parameter mappings
+      Cartesian product), or `points:` with a list of explicit parameter mappings; `seeds`
+      (a count or a list) replaces the default seeds for this study
     type: [object, "null"]
     properties:
       points:
         type: array
         minItems: 1
         items: {type: object}
-    additionalProperties:
-      oneOf:
-        - {$ref: "#/$defs/value"}
-        - {type: array, minItems: 1, items: {$ref: "#/$defs/value"}}
+      seeds: {$ref: "#/$defs/seeds"}
+    additionalProperties: {$ref: "#/$defs/study_value"}

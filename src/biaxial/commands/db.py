@@ -7,10 +7,10 @@ from pathlib import Path
 
 HELP = "build the experiment database from result files, or query it (runs, fits, sql)"
 
-RUNS_SHOWN = ("study", "point_id", "protocol", "seed", "status", "n_particles", "n_steps",
-              "wall_seconds", "ns_per_particle_step")
-FITS_SHOWN = ("study", "point_id", "parameter", "value", "ci_low", "ci_high", "unit",
-              "n_realizations", "method")
+RUNS_SHOWN = ("study", "seed_set", "point_id", "protocol", "seed", "status", "loading",
+              "n_particles", "n_steps", "wall_seconds", "ns_per_particle_step")
+FITS_SHOWN = ("study", "seed_set", "point_id", "parameter", "value", "ci_low", "ci_high", "unit",
+              "n_realizations", "method", "reason")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -24,7 +24,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
     build = actions.add_parser("build", help="rebuild the database from the files (the workflow's database rule)")
     build.add_argument("--manifest", metavar="FILE", type=Path, required=True,
-                       help="studies.yaml written by the workflow (seeds, protocols, studies); "
+                       help="studies.yaml written by the workflow (protocols, seed sets, studies); "
                        "point directories are looked up under its directory's points/")
     build.add_argument("--out", metavar="PATH", type=Path, required=True, help="database to write")
 

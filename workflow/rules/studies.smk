@@ -1,0 +1,43 @@
+# Per study, under results/studies/<study>/: the sweep table, index.md (points, parameters,
+# Table 2 values) and each point under its readable name (a relative link).
+
+
+rule study_tables:
+    """One row per point of a study: the parameters that vary, then every fitted value with
+    its interval (e.g. 2B against k for a stiffness sweep); and the study's index."""
+    input:
+        fits=lambda wc: study_fits(wc.study),
+    output:
+        md=SWEEP_TABLE,
+        csv=report(
+            "results/studies/{study}/sweep.csv",
+            caption="../report/sweep.rst",
+            category="Sweeps",
+            labels={"study": "{study}"},
+        ),
+        index=STUDY_INDEX,
+    params:
+        entries=lambda wc: study_entries(wc.study),
+    log:
+        "results/logs/studies/{study}/study_tables.log",
+    benchmark:
+        "results/benchmarks/studies/{study}/study_tables.tsv"
+    conda:
+        "../envs/biaxial.yaml"
+    script:
+        "../scripts/study_tables.py"
+
+
+rule study_point:
+    """A point of a study under its readable name: a relative link to the point's results
+    for the study's seeds."""
+    input:
+        fit=lambda wc: study_point_fit(wc.study, wc.name),
+    output:
+        directory(STUDY_POINT),
+    params:
+        target=lambda wc: study_point_target(wc.study, wc.name),
+    log:
+        "results/logs/studies/{study}/{name}.log",
+    run:
+        relative_link(params.target, output[0])
