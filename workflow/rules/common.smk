@@ -74,7 +74,13 @@ def expand_config(config):
 validate_config(config)
 POINTS, STUDIES, SEEDS, STUDY_SEEDS, POINT_NAMES = expand_config(config)
 PROTOCOLS = biaxial_points.PROTOCOLS
-FIGURES = ("fig3_isotropic", "fig4_shear", "fig5_shear_zoom", "fig6_anisotropy", "fig7_model")
+FIGURES = (
+    "fig3_isotropic",
+    "fig4_shear",
+    "fig5_shear_zoom",
+    "fig6_anisotropy",
+    "fig7_model",
+)
 TABLES = ("table1", "table2")
 
 # Seed sets: a label per study (seeds-1-100, or a hash for other lists) and the default one
@@ -83,7 +89,9 @@ SEED_SET = {study: biaxial_points.seed_set_id(STUDY_SEEDS[study]) for study in S
 DEFAULT_SEED_SET = biaxial_points.seed_set_id(SEEDS)
 SEED_SETS = {DEFAULT_SEED_SET: SEEDS}
 SEED_SETS.update({SEED_SET[study]: STUDY_SEEDS[study] for study in STUDIES})
-ENSEMBLE_SETS = sorted({(p, SEED_SET[study]) for study in STUDIES for p in STUDIES[study]})
+ENSEMBLE_SETS = sorted(
+    {(p, SEED_SET[study]) for study in STUDIES for p in STUDIES[study]}
+)
 # Packings: one per preparation (the parameters a packing depends on) and seed.
 PREPARATION = {p: biaxial_points.preparation_id(values) for p, values in POINTS.items()}
 PREPARATIONS = {
@@ -145,33 +153,41 @@ def preparation_values(prep):
 def seed_set_seeds(seedset):
     """The seeds of a seed set label of the config."""
     if seedset not in SEED_SETS:
-        raise WorkflowError(f"seed set {seedset} is the seeds of no study of the config")
+        raise WorkflowError(
+            f"seed set {seedset} is the seeds of no study of the config"
+        )
     return SEED_SETS[seedset]
 
 
 def packings_of(point, seeds=None):
     """The packing files a point's runs start from (the default seeds unless given)."""
     point_values(point)
-    return expand(PACKING, prep=PREPARATION[point], seed=SEEDS if seeds is None else seeds)
+    return expand(
+        PACKING, prep=PREPARATION[point], seed=SEEDS if seeds is None else seeds
+    )
 
 
 def runs_of(point, protocol, seeds=None):
     """The run files of a point and protocol (the default seeds unless given)."""
-    return expand(RUN, point=point, protocol=protocol, seed=SEEDS if seeds is None else seeds)
+    return expand(
+        RUN, point=point, protocol=protocol, seed=SEEDS if seeds is None else seeds
+    )
 
 
 def ensembles_of(point, seedset=None):
     """{protocol: ensemble file} of a point for a seed set (the default one unless given)."""
     seedset = DEFAULT_SEED_SET if seedset is None else seedset
-    return {p: ENSEMBLE.format(point=point, seedset=seedset, protocol=p) for p in PROTOCOLS}
+    return {
+        p: ENSEMBLE.format(point=point, seedset=seedset, protocol=p) for p in PROTOCOLS
+    }
 
 
 def figure_outputs(point, seedset):
     """Figures 3-7 (PNG, PDF) and Tables 1-2 (Markdown, CSV) of a point and seed set."""
     base = f"results/points/{point}/{seedset}"
-    return [f"{base}/figures/{name}.{ext}" for name in FIGURES for ext in ("png", "pdf")] + [
-        f"{base}/{name}.{ext}" for name in TABLES for ext in ("md", "csv")
-    ]
+    return [
+        f"{base}/figures/{name}.{ext}" for name in FIGURES for ext in ("png", "pdf")
+    ] + [f"{base}/{name}.{ext}" for name in TABLES for ext in ("md", "csv")]
 
 
 def fit_options(settings):
@@ -211,12 +227,16 @@ def study_point_target(study, name):
 def study_point_fit(study, name):
     """The fit of a named point of a study (made before its link, never a reason to redo it)."""
     study_point_target(study, name)
-    return ancient(FIT.format(point=POINT_BY_NAME[study][name], seedset=SEED_SET[study]))
+    return ancient(
+        FIT.format(point=POINT_BY_NAME[study][name], seedset=SEED_SET[study])
+    )
 
 
 def study_targets(study):
     """Everything of a study under results/studies/<study>/: tables, index and named points."""
-    links = [STUDY_POINT.format(study=study, name=n) for n in POINT_NAMES[study].values()]
+    links = [
+        STUDY_POINT.format(study=study, name=n) for n in POINT_NAMES[study].values()
+    ]
     return [SWEEP_TABLE.format(study=study), STUDY_INDEX.format(study=study), *links]
 
 

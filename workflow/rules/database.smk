@@ -10,7 +10,11 @@ rule database:
             for p in STUDIES[study]
             for protocol in PROTOCOLS
         ],
-        ensembles=[ensembles_of(p, s)[protocol] for p, s in ENSEMBLE_SETS for protocol in PROTOCOLS],
+        ensembles=[
+            ensembles_of(p, s)[protocol]
+            for p, s in ENSEMBLE_SETS
+            for protocol in PROTOCOLS
+        ],
         fits=[FIT.format(point=p, seedset=s) for p, s in ENSEMBLE_SETS],
         params=[PARAMS_FILE.format(point=p) for p in POINTS],
     output:

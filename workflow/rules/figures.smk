@@ -67,10 +67,10 @@ rule figures:
         "results/logs/{point}/{seedset}/figures.log",
     benchmark:
         "results/benchmarks/{point}/{seedset}/figures.tsv"
-    params:
-        outdir=lambda wc, output: os.path.dirname(output.table1_md),
     conda:
         "../envs/biaxial.yaml"
+    params:
+        outdir=lambda wc, output: os.path.dirname(output.table1_md),
     shell:
         "biaxial figures --isotropic {input.isotropic} --shear {input.shear} --fit {input.fit}"
         " --predict {input.predict} --outdir {params.outdir} > {log} 2>&1"

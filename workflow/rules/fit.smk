@@ -7,14 +7,14 @@ rule fit:
     output:
         json=FIT,
         csv="results/points/{point}/{seedset}/fit.csv",
-    params:
-        options=fit_options(config.get("fit", {})),
     log:
         "results/logs/{point}/{seedset}/fit.log",
     benchmark:
         "results/benchmarks/{point}/{seedset}/fit.tsv"
     conda:
         "../envs/biaxial.yaml"
+    params:
+        options=fit_options(config.get("fit", {})),
     shell:
         "biaxial fit --isotropic {input.isotropic} --shear {input.shear} --out {output.json}"
         " {params.options} > {log} 2>&1"

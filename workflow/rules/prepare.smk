@@ -13,10 +13,10 @@ rule warmup:
         "results/logs/warmup.log",
     benchmark:
         "results/benchmarks/warmup.tsv"
-    params:
-        small="--set n_particles=32 --set n_samples=3",
     conda:
         "../envs/biaxial.yaml"
+    params:
+        small="--set n_particles=32 --set n_samples=3",
     shell:
         "(biaxial prepare --seed 1 {params.small} --out {output.packing}"
         " && biaxial run --protocol isotropic --packing {output.packing} {params.small}"

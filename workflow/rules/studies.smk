@@ -16,14 +16,14 @@ rule study_tables:
             labels={"study": "{study}"},
         ),
         index=STUDY_INDEX,
-    params:
-        entries=lambda wc: study_entries(wc.study),
     log:
         "results/logs/studies/{study}/study_tables.log",
     benchmark:
         "results/benchmarks/studies/{study}/study_tables.tsv"
     conda:
         "../envs/biaxial.yaml"
+    params:
+        entries=lambda wc: study_entries(wc.study),
     script:
         "../scripts/study_tables.py"
 
@@ -35,9 +35,9 @@ rule study_point:
         fit=lambda wc: study_point_fit(wc.study, wc.name),
     output:
         directory(STUDY_POINT),
-    params:
-        target=lambda wc: study_point_target(wc.study, wc.name),
     log:
         "results/logs/studies/{study}/{name}.log",
+    params:
+        target=lambda wc: study_point_target(wc.study, wc.name),
     run:
         relative_link(params.target, output[0])
