@@ -29,16 +29,24 @@ class Preparation:
     """A packing made by :func:`prepare`, with how it was reached."""
 
     state: State
-    time: float  # simulated s
-    n_steps: int
+    time: float  # simulated s (0 for the minimising preparation)
+    n_steps: int  # time steps, or force evaluations of the minimiser
     wall_seconds: float
     pressure: float  # N/m
     tau: float  # N/m
-    kinetic_per_particle: float  # J, over p0 r_mean^2 in the criterion
     measurement: dict[str, float]
 
 
 def prepare(p: dict[str, Any], seed: int) -> Preparation:
+    """A static isotropic packing at p0 from the random dilute state of ``seed``, by the
+    method ``prepare.method``: the paper's walls (:func:`prepare_with_walls`) or energy
+    minimisations with box updates (:func:`prepare_by_minimisation`)."""
+    if p["prepare.method"] == "minimise":
+        return prepare_by_minimisation(p, seed)
+    return prepare_with_walls(p, seed)
+
+
+def prepare_with_walls(p: dict[str, Any], seed: int) -> Preparation:
     """Random dilute discs compressed by stress-controlled walls (eqs. 7-8) to a static p0.
 
     Stops when, at ``CONSECUTIVE_CHECKS`` successive checks ``prepare.check_interval`` s
@@ -81,8 +89,67 @@ def prepare(p: dict[str, Any], seed: int) -> Preparation:
     return Preparation(
         state=sim.state, time=sim.time, n_steps=sim.n_steps,
         wall_seconds=time.perf_counter() - started, pressure=pressure, tau=tau,
-        kinetic_per_particle=kinetic, measurement=sim.measure(),
+        measurement=sim.measure(),
     )
+
+
+COMPRESSION_STEP = 0.01  # largest change of eps_v or gamma per box update of the minimising preparation
+MAX_BOX_UPDATES = 2000
+
+
+def prepare_by_minimisation(p: dict[str, Any], seed: int) -> Preparation:
+    """The random dilute state of ``seed`` brought to p0 by minimising the enthalpy
+    H = U + p0 Lx Ly over positions and box, in alternation (athermal, no dynamics).
+
+    At fixed box the discs go to the nearest minimum of U (FIRE, ``quasistatic.*``); then
+    the box strains change toward the stress that makes dH = 0, p = p0 and tau = 0: by
+    Newton steps d eps_v = (p0 - p)/K_v and d gamma = -tau/K_g, with K_v ~ 2B and K_g ~ 2G the
+    secant stiffnesses of the last update (the affine eq. 15/17 moduli before there is one,
+    and a cap of ``COMPRESSION_STEP`` per update: unjammed, p = 0, the box shrinks by that).
+    Stops when |p - p0|/p0 < prepare.pressure_tol and |tau|/p < prepare.shear_tol at a
+    converged force balance; raises SimulationError after ``MAX_BOX_UPDATES``.
+    """
+    started = time.perf_counter()
+    sim = Simulation(random_state(p, seed), p)
+    p0 = p["p0"]
+    dt_max = parameters.time_step(p, "quasistatic.dt_max")
+    Lx0, Ly0 = sim.state.Lx, sim.state.Ly
+    eps_v = gamma = 0.0
+    previous = None  # (eps_v, gamma, p, tau) of the last update
+    for update in range(MAX_BOX_UPDATES):
+        sim.minimise(p["quasistatic.force_tol"], p["quasistatic.max_iterations"], dt_max,
+                     f"box update {update} of the minimising preparation (seed {seed})")
+        sigma_xx, sigma_yy, _ = sim.stress
+        pressure, tau = 0.5 * (sigma_xx + sigma_yy), 0.5 * (sigma_xx - sigma_yy)
+        if (abs(pressure - p0) / p0 < p["prepare.pressure_tol"]
+                and abs(tau) < p["prepare.shear_tol"] * pressure):
+            return Preparation(state=sim.state, time=0.0, n_steps=sim.n_steps,
+                               wall_seconds=time.perf_counter() - started, pressure=pressure,
+                               tau=tau, measurement=sim.measure())
+        moduli = sim.measure()
+        stiff_v = _secant(previous, 0, 2, eps_v, pressure, 2.0 * moduli["B"])
+        stiff_g = _secant(previous, 1, 3, gamma, tau, 2.0 * moduli["G"])
+        d_eps_v = COMPRESSION_STEP if stiff_v <= 0.0 else (p0 - pressure) / stiff_v
+        d_gamma = 0.0 if stiff_g <= 0.0 else -tau / stiff_g
+        previous = (eps_v, gamma, pressure, tau)
+        eps_v += float(np.clip(d_eps_v, -COMPRESSION_STEP, COMPRESSION_STEP))
+        gamma += float(np.clip(d_gamma, -COMPRESSION_STEP, COMPRESSION_STEP))
+        sim.deform_affinely(Lx0 * np.exp(-(eps_v + gamma)), Ly0 * np.exp(-(eps_v - gamma)))
+    raise SimulationError(
+        f"minimising preparation (seed {seed}) did not reach p0 within {MAX_BOX_UPDATES} box "
+        f"updates: |p - p0|/p0 = {abs(pressure - p0) / p0:.3g}, |tau|/p = "
+        f"{abs(tau) / max(pressure, 1e-300):.3g}; check the tolerances"
+    )
+
+
+def _secant(previous, strain_slot, stress_slot, strain, stress, affine):
+    """Secant stiffness d stress / d strain of the last box update, kept within
+    [0.02, 1] x the affine one (plastic events make single secants unreliable); the affine
+    one when there is no previous update or the strain did not change."""
+    if previous is None or affine <= 0.0 or previous[strain_slot] == strain:
+        return affine
+    secant = (stress - previous[stress_slot]) / (strain - previous[strain_slot])
+    return float(np.clip(secant, 0.02 * affine, affine))
 
 
 @dataclass

@@ -18,6 +18,8 @@ from biaxial.dem.neighbours import NeighbourList, needs_rebuild
 from biaxial.dem.state import State
 from biaxial.errors import SimulationError
 
+UNJAMMED_FORCE = 1e-9  # mean contact force, in units of p0 d_mean, below which a state is unjammed
+
 
 class Simulation:
     """Discs of ``state`` with the contact law and time step of the parameters ``p``.
@@ -146,6 +148,7 @@ class Simulation:
         disp_sq, _ = kernel._drift(s.x, s.y, s.vx, s.vy, 0.0, scale_x, scale_y, nl.x_ref, nl.y_ref,
                                    Lx / nl.Lx_ref, Ly / nl.Ly_ref)
         self.box[kernel.LX], self.box[kernel.LY] = Lx, Ly
+        self._sync_box()
         self._come_to_rest()
         if needs_rebuild(disp_sq, Lx, Ly, nl.Lx_ref, nl.Ly_ref, self.r_max, self.skin):
             self._rebuild()
@@ -174,7 +177,8 @@ class Simulation:
         """Move the discs to the nearest minimum of the elastic energy at the current box (FIRE).
 
         Converged when the largest net force on any disc (a fortiori on any non-rattler) is
-        below ``force_tol`` times the mean contact force. ``dt_max`` is FIRE's largest step
+        below ``force_tol`` times the mean contact force, or, for a state that unjams (mean
+        contact force below ``UNJAMMED_FORCE`` p0 d_mean), times that scale. ``dt_max`` is FIRE's largest step
         (s); it starts at dt_max/10. The discs end at rest. Returns (iterations, force
         evaluations, residual = largest net force on a non-rattler / mean contact force).
         Raises SimulationError naming ``where`` (the increment) when it does not converge
@@ -186,9 +190,10 @@ class Simulation:
         progress[fire.EVALUATIONS] = 1
         inv_mass = 1.0 / parameters.mass(self.p["r_min"], self.p["density"])
         max_move = 0.1 * self.p["r_min"]
+        floor = UNJAMMED_FORCE * self.p["p0"] * parameters.mean_diameter(self.p)
         while True:
             _, mean_force = self.force_balance()
-            if mean_force == 0.0:  # no contact: nothing to balance
+            if mean_force < floor:  # unjammed: no load to balance
                 residual = 0.0
                 break
             s, nl = self.state, self.neighbours
@@ -204,7 +209,7 @@ class Simulation:
                 continue
             if status == fire.CONVERGED:
                 largest, mean_force = self.force_balance()
-                residual = largest / mean_force if mean_force > 0 else 0.0
+                residual = largest / max(mean_force, floor)
                 if residual < force_tol:
                     break
                 continue  # the mean contact force fell during the minimisation: go on

@@ -1,0 +1,218 @@
+"""The FIRE minimiser against an independent one, force balance, and the analytic lattice."""
+
+import numpy as np
+import pytest
+from helpers import all_pairs, engine_params
+from scipy.optimize import minimize
+from test_dem_measure import triangular_lattice
+
+from biaxial import params
+from biaxial.dem.protocols import prepare, run_protocol
+from biaxial.dem.simulation import Simulation
+from biaxial.dem.state import make_state
+
+
+def copy_state(state, density):
+    return make_state(state.x, state.y, np.zeros(state.n), np.zeros(state.n), state.r,
+                      state.Lx, state.Ly, density)
+
+
+def elastic_energy_and_gradient(flat, r, Lx, Ly, k):
+    """U = sum k Delta^2/2 over overlapping pairs (minimum image) and dU/dx, written with numpy."""
+    n = r.size
+    x, y = flat[:n], flat[n:]
+    lx = x[None, :] - x[:, None]
+    ly = y[None, :] - y[:, None]
+    lx -= Lx * np.round(lx / Lx)
+    ly -= Ly * np.round(ly / Ly)
+    d = np.hypot(lx, ly)
+    np.fill_diagonal(d, np.inf)
+    overlap = np.clip(r[:, None] + r[None, :] - d, 0.0, None)
+    energy = 0.25 * k * np.sum(overlap**2)  # each pair twice
+    # dU/dx_i = sum_j k Delta_ij n_ij, n_ij = l_ij/|l_ij| from i to j
+    gx = np.sum(k * overlap * lx / d, axis=1)
+    gy = np.sum(k * overlap * ly / d, axis=1)
+    return energy, np.concatenate([gx, gy])
+
+
+def elastic_hessian(flat, r, Lx, Ly, k):
+    """d^2U/dx^2 (ordering x_1..x_n, y_1..y_n): per contact K = k n n^T - (k Delta/d)(1 - n n^T)."""
+    n = r.size
+    x, y = flat[:n], flat[n:]
+    hessian = np.zeros((2 * n, 2 * n))
+    for i in range(n):
+        for j in range(i + 1, n):
+            lx = x[j] - x[i] - Lx * np.round((x[j] - x[i]) / Lx)
+            ly = y[j] - y[i] - Ly * np.round((y[j] - y[i]) / Ly)
+            d = np.hypot(lx, ly)
+            overlap = r[i] + r[j] - d
+            if overlap <= 0:
+                continue
+            normal = np.array([lx, ly]) / d
+            block = k * np.outer(normal, normal) - k * overlap / d * (np.eye(2) - np.outer(normal, normal))
+            for a in range(2):
+                for b in range(2):
+                    hessian[a * n + i, b * n + i] += block[a, b]
+                    hessian[a * n + j, b * n + j] += block[a, b]
+                    hessian[a * n + i, b * n + j] -= block[a, b]
+                    hessian[a * n + j, b * n + i] -= block[a, b]
+    return hessian
+
+
+def lbfgs_minimum(start, r, Lx, Ly, k):
+    """L-BFGS on U (scipy), then Newton steps with the pseudo-inverse of the Hessian: L-BFGS
+    stops where the energy's rounding hides its progress (gradient ~1e-7 N)."""
+    result = minimize(elastic_energy_and_gradient, start, args=(r, Lx, Ly, k), jac=True,
+                      method="L-BFGS-B", options={"gtol": 1e-13, "ftol": 1e-30, "maxiter": 100000,
+                                                  "maxcor": 50, "maxls": 100})
+    assert np.abs(result.jac).max() < 1e-6
+    flat = result.x
+    for _ in range(3):
+        gradient = elastic_energy_and_gradient(flat, r, Lx, Ly, k)[1]
+        flat = flat - np.linalg.lstsq(elastic_hessian(flat, r, Lx, Ly, k), gradient, rcond=1e-10)[0]
+    assert np.abs(elastic_energy_and_gradient(flat, r, Lx, Ly, k)[1]).max() < 1e-11
+    return flat
+
+
+def nonrattlers(state):
+    """Discs left after peeling those with fewer than 3 contacts, repeatedly (dense matrix)."""
+    touching = all_pairs(state)[3] > 0
+    keep = np.ones(state.n, dtype=bool)
+    while True:
+        degree = (touching & keep[None, :] & keep[:, None]).sum(axis=1)
+        drop = keep & (degree < 3)
+        if not drop.any():
+            return keep
+        keep &= ~drop
+
+
+def wrapped_difference(a, b, L):
+    d = a - b
+    return d - L * np.round(d / L)
+
+
+@pytest.fixture(scope="module")
+def packing_50():
+    p = engine_params(n_particles=50)
+    return p, prepare(p, seed=5).state
+
+
+def test_fire_reaches_the_minimum_that_lbfgs_finds_after_an_affine_increment(packing_50):
+    p, packing = packing_50
+    gamma = 2e-4
+    sim = Simulation(copy_state(packing, p["density"]), p)
+    Lx, Ly = packing.Lx * np.exp(-gamma), packing.Ly * np.exp(gamma)
+    sim.deform_affinely(Lx, Ly)
+    start = sim.state.in_label_order()
+    tol = 1e-11
+    _, _, residual = sim.minimise(tol, 200000, params.time_step(p, "quasistatic.dt_max"), "the test increment")
+    assert residual < tol
+    fire = sim.state.in_label_order()
+    fire_stress = sim.stress
+
+    r = start["r"]
+    reference = lbfgs_minimum(np.concatenate([start["x"], start["y"]]), r, Lx, Ly, p["k"])
+    n = r.size
+    lbfgs_x, lbfgs_y = reference[:n], reference[n:]
+    lbfgs_state = make_state(lbfgs_x, lbfgs_y, np.zeros(n), np.zeros(n), r, Lx, Ly, p["density"])
+    keep = nonrattlers(lbfgs_state)
+    assert keep.sum() > 0.8 * n
+    dx = wrapped_difference(fire["x"], lbfgs_x, Lx)[keep]
+    dy = wrapped_difference(fire["y"], lbfgs_y, Ly)[keep]
+    moved = np.hypot(wrapped_difference(lbfgs_x, start["x"], Lx), wrapped_difference(lbfgs_y, start["y"], Ly))[keep]
+    assert moved.max() > 1e-7  # the increment did move the discs off the affine map
+    assert np.hypot(dx, dy).max() < 1e-8 * Lx
+    assert np.hypot(dx, dy).max() < 1e-5 * moved.max()
+    lbfgs_stress = Simulation(lbfgs_state, p).stress
+    for fire_value, lbfgs_value in zip(fire_stress[:2], lbfgs_stress[:2], strict=True):
+        assert fire_value == pytest.approx(lbfgs_value, rel=1e-8)
+    assert fire_stress[2] == pytest.approx(lbfgs_stress[2], abs=1e-8 * lbfgs_stress[0])
+
+
+def brute_force_residual(state, k):
+    """Largest net elastic force on a non-rattler over the mean contact force (numpy, O(N^2))."""
+    lx, ly, d, overlap = all_pairs(state)
+    touching = overlap > 0
+    f = np.where(touching, k * overlap, 0.0)
+    fx = -np.sum(np.where(touching, f * lx / d, 0.0), axis=1)
+    fy = -np.sum(np.where(touching, f * ly / d, 0.0), axis=1)
+    mean_force = f[touching].mean()
+    return np.hypot(fx, fy)[nonrattlers(state)].max() / mean_force
+
+
+def test_every_sample_of_a_quasistatic_run_is_in_force_balance(small_packing, small_params):
+    q = params.validate({**small_params, "loading": "quasistatic", "shear.strain": 0.02,
+                         "n_samples": 11, "quasistatic.strain_step": 5e-4, "quasistatic.force_tol": 1e-6})
+    ds, sim = run_protocol(copy_state(small_packing.state, q["density"]), q, "shear")
+    assert ds.sizes["sample"] == 11
+    assert (ds.residual_force < q["quasistatic.force_tol"]).all()
+    assert (ds.minimiser_iterations[1:] > 0).all()
+    assert brute_force_residual(sim.state, q["k"]) < q["quasistatic.force_tol"]
+    assert float(ds.kinetic_energy.max()) == 0.0
+    assert ds.attrs["loading"] == "quasistatic"
+    assert ds.attrs["n_force_evaluations"] == ds.attrs["n_steps"] >= int(ds.minimiser_iterations.sum())
+    assert ds.attrs["n_increments"] >= 0.02 / 5e-4
+
+
+def test_quasistatic_run_passes_the_sample_strains_of_the_dynamic_ramp(small_packing, small_params):
+    base = {**small_params, "shear.strain": 0.004, "shear.duration": 0.064, "n_samples": 9}
+    dynamic, _ = run_protocol(copy_state(small_packing.state, base["density"]), params.validate(base), "shear")
+    quasi, _ = run_protocol(copy_state(small_packing.state, base["density"]),
+                            params.validate({**base, "loading": "quasistatic"}), "shear")
+    np.testing.assert_allclose(quasi.gamma, dynamic.gamma, rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(quasi.time, dynamic.time, rtol=1e-12)
+    np.testing.assert_allclose(quasi.eps_v, 0.0, atol=1e-14)
+
+
+def test_triangular_lattice_under_quasistatic_shear_has_the_analytic_stress_and_stiffness():
+    """A perfect lattice deforms affinely (every site is a centre of symmetry): the stress and
+    fabric stiffness of the sheared lattice are sums over its three strained bond directions."""
+    p = engine_params()
+    radius, overlap = 5e-3, 1e-4
+    spacing = 2 * radius - overlap
+    x, y, Lx, Ly = triangular_lattice(12, 14, radius, spacing)
+    n = x.size
+    state = make_state(x, y, np.zeros(n), np.zeros(n), np.full(n, radius), Lx, Ly, p["density"])
+    gamma = 2e-3
+    q = params.validate({**p, "n_particles": n, "r_min": 0.9 * radius, "r_max": 1.1 * radius,
+                         "loading": "quasistatic", "shear.strain": gamma, "n_samples": 5,
+                         "quasistatic.strain_step": 2e-4})
+    ds, _ = run_protocol(state, q, "shear")
+    bonds = np.array([[np.cos(a), np.sin(a)] for a in (0.0, np.pi / 3, 2 * np.pi / 3)]) * spacing
+    bonds = bonds * np.array([np.exp(-gamma), np.exp(gamma)])  # x compressed, y extended
+    length = np.hypot(bonds[:, 0], bonds[:, 1])
+    normal = bonds / length[:, None]
+    area_per_disc = Lx * Ly * np.exp(-gamma) * np.exp(gamma) / n
+    force = p["k"] * (2 * radius - length)
+    sigma_xx = np.sum(force * normal[:, 0] * bonds[:, 0]) / area_per_disc
+    sigma_yy = np.sum(force * normal[:, 1] * bonds[:, 1]) / area_per_disc
+    stiffness = p["k"] * 2 * radius * length / area_per_disc
+    c1111 = np.sum(stiffness * normal[:, 0] ** 4)
+    c2222 = np.sum(stiffness * normal[:, 1] ** 4)
+    c1122 = np.sum(stiffness * normal[:, 0] ** 2 * normal[:, 1] ** 2)
+    last = ds.isel(sample=-1)
+    assert float(last.gamma) == pytest.approx(gamma, rel=1e-12)
+    assert float(last.sigma_xx) == pytest.approx(sigma_xx, rel=1e-9)
+    assert float(last.sigma_yy) == pytest.approx(sigma_yy, rel=1e-9)
+    assert sigma_xx > sigma_yy  # x is compressed
+    assert float(last.C1111) == pytest.approx(c1111, rel=1e-9)
+    assert float(last.C2222) == pytest.approx(c2222, rel=1e-9)
+    assert float(last.C1122) == pytest.approx(c1122, rel=1e-9)
+    assert float(last.n_contacts) == 3 * n
+    assert int(ds.minimiser_iterations.sum()) == 0  # balanced by symmetry after every increment
+
+
+def test_minimising_preparation_reaches_p0_isotropic_and_balanced_from_the_same_random_start(small_params):
+    p = params.validate({**small_params, "prepare.method": "minimise"})
+    prep = prepare(p, seed=11)
+    sigma_xx, sigma_yy, _ = Simulation(copy_state(prep.state, p["density"]), p).stress
+    pressure, tau = 0.5 * (sigma_xx + sigma_yy), 0.5 * (sigma_xx - sigma_yy)
+    assert abs(pressure - p["p0"]) < p["prepare.pressure_tol"] * p["p0"]
+    assert abs(tau) < p["prepare.shear_tol"] * pressure
+    assert brute_force_residual(prep.state, p["k"]) < p["quasistatic.force_tol"]
+    assert prep.time == 0.0 and prep.n_steps > 0
+    assert np.all(prep.state.vx == 0.0) and np.all(prep.state.vy == 0.0)
+    walls = prepare(small_params, seed=11)  # the same radii: one random state per seed
+    np.testing.assert_array_equal(np.sort(prep.state.r), np.sort(walls.state.r))
+    area_fraction = np.sum(np.pi * prep.state.r**2) / (prep.state.Lx * prep.state.Ly)
+    assert 0.83 < area_fraction < 0.9
