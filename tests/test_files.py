@@ -1,11 +1,8 @@
 """Atomic writes: all or nothing, with the usual file mode; output failures named in one line."""
 
-import contextlib
 import errno
 import os
-import shutil
 import stat
-import subprocess
 from pathlib import Path
 
 import numpy as np
@@ -14,6 +11,7 @@ import xarray as xr
 
 from biaxial import cli, files
 from biaxial.errors import InputFileError, OutputFileError
+from filesystems import FULL, READ_ONLY, mounted_tmpfs
 from runfiles import write_run
 
 
@@ -55,31 +53,15 @@ def test_yaml_mapping_reader_names_the_file_and_the_missing_key(tmp_path):
 # --- output failures: a full disk, an unwritable folder, a read-only file system -------------
 
 
-@contextlib.contextmanager
-def mounted_tmpfs(directory: Path, options: str):
-    """A small tmpfs at ``directory`` (needs root and a working ``mount``; skips otherwise)."""
-    directory.mkdir()
-    if os.geteuid() != 0 or shutil.which("mount") is None:
-        pytest.skip("mounting a tmpfs needs root and mount(8)")
-    result = subprocess.run(["mount", "-t", "tmpfs", "-o", options, "tmpfs", str(directory)],
-                            capture_output=True, text=True)
-    if result.returncode != 0:
-        pytest.skip(f"cannot mount a tmpfs here: {result.stderr.strip()}")
-    try:
-        yield directory
-    finally:  # lazily: after a failed write the HDF5 library may keep its (deleted) file open
-        subprocess.run(["umount", "-l", str(directory)], capture_output=True)
-
-
 @pytest.fixture
 def full_disk(tmp_path):
-    with mounted_tmpfs(tmp_path / "full", "size=16k") as directory:
+    with mounted_tmpfs(tmp_path / "full", FULL) as directory:
         yield directory
 
 
 @pytest.fixture
 def read_only(tmp_path):
-    with mounted_tmpfs(tmp_path / "ro", "ro,size=16k") as directory:
+    with mounted_tmpfs(tmp_path / "ro", READ_ONLY) as directory:
         yield directory
 
 

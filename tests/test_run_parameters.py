@@ -8,6 +8,7 @@ from biaxial.commands.run import run_parameters
 from biaxial.errors import ParameterError
 from biaxial.files import write_netcdf
 from cli_runner import run_cli
+from filesystems import READ_ONLY, mounted_tmpfs
 
 
 @pytest.fixture
@@ -64,3 +65,21 @@ def test_run_command_refuses_a_contradiction_in_one_line_and_writes_nothing(
     assert "parameter 'p0' = 50.0 contradicts the packing" in err[0]
     assert "prepared with p0 = 100.0" in err[0]
     assert not out.exists() and list(tmp_path.glob(".run.nc.*")) == []
+
+
+def test_run_into_a_read_only_folder_stops_before_the_ramp(packing, tmp_path, capsys,
+                                                           monkeypatch):
+    from biaxial.dem import protocols
+
+    def not_reached(*args, **kwargs):
+        raise AssertionError("the ramp ran although its output cannot be written")
+
+    monkeypatch.setattr(protocols, "run_protocol", not_reached)
+    with mounted_tmpfs(tmp_path / "ro", READ_ONLY) as read_only:
+        out = read_only / "runs" / "shear" / "seed4.nc"
+        code = run_cli(monkeypatch, ["run", "--protocol", "shear", "--packing", str(packing),
+                                     "--out", str(out)])
+        assert code == 5
+        err = capsys.readouterr().err.strip().splitlines()
+        assert err == [f"biaxial run: error: cannot write {str(out)!r}: Read-only file system"]
+        assert list(read_only.iterdir()) == []
