@@ -153,3 +153,15 @@ def test_a_minimisation_that_does_not_converge_exits_3_naming_the_increment(pack
     assert "energy minimisation failed at" in message and "quasistatic.max_iterations = 5" in message
     assert "residual force" in message
     assert not out.exists()
+
+
+def test_minimiser_benchmark_reports_iterations_per_increment_in_both_regimes():
+    from biaxial.bench import run_minimiser_benchmark
+
+    p = engine_params(n_particles=64, **{"shear.strain": 0.01, "shear.duration": 0.05})
+    results = run_minimiser_benchmark(p, seed=2, increments=3)
+    assert [r.regime for r in results] == ["small strain", "critical state"]
+    for res in results:
+        assert len(res.iterations) == 3 and min(res.iterations) > 0
+        assert res.evaluations >= sum(res.iterations)
+        assert res.ns_per_particle_iteration > 0

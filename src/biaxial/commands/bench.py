@@ -7,7 +7,8 @@ import argparse
 from biaxial.commands import add_param_options, load_params
 
 HELP = ("benchmark the engine: pure shear of a jammed, pre-sheared packing (and its 2x2 and 4x4 "
-        "periodic tilings); prints ns per particle-step and particle-steps per second (medians)")
+        "periodic tilings), ns per particle-step and particle-steps per second (medians); then the "
+        "minimiser: iterations per quasi-static strain increment and ns per particle-iteration")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -16,6 +17,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="tiling factors t: benchmark N = n_particles * t^2")
     parser.add_argument("--steps", type=int, default=5000, help="time steps per repeat")
     parser.add_argument("--repeats", type=int, default=5, help="repeats per size (median reported)")
+    parser.add_argument("--increments", type=int, default=50,
+                        help="quasi-static strain increments per regime of the minimiser benchmark (0: skip it)")
     add_param_options(parser)
 
 
@@ -26,9 +29,9 @@ def main(args: argparse.Namespace) -> None:
     p = load_params(args)
     from biaxial.errors import ParameterError
 
-    if args.steps < 1 or args.repeats < 1 or min(args.tilings) < 1:
-        raise ParameterError("--steps, --repeats and --tilings must be positive")
-    from biaxial.bench import run_benchmark
+    if args.steps < 1 or args.repeats < 1 or min(args.tilings) < 1 or args.increments < 0:
+        raise ParameterError("--steps, --repeats and --tilings must be positive, --increments not negative")
+    from biaxial.bench import run_benchmark, run_minimiser_benchmark
 
     results = run_benchmark(p, args.seed, tuple(args.tilings), args.steps, args.repeats)
     print(f"{'N':>7} {'ns/particle-step (min median max)':>36} {'particle-steps/s':>17}")
@@ -37,5 +40,14 @@ def main(args: argparse.Namespace) -> None:
         print(f"{res.n_particles:>7} {low:>11.1f} {median:>11.1f} {high:>11.1f} {res.particle_steps_per_second:>17.3e}")
     base = results[0].ns_per_particle_step[1]
     growth = ", ".join(f"{r.n_particles}: {r.ns_per_particle_step[1] / base:.2f}" for r in results[1:])
-    print(f"cost per particle-step relative to N = {results[0].n_particles}: {growth or '-'}; "
-          f"whole benchmark {time.perf_counter() - started:.1f} s")
+    print(f"cost per particle-step relative to N = {results[0].n_particles}: {growth or '-'}")
+    if args.increments:
+        import statistics
+
+        print(f"minimiser, {args.increments} increments of gamma {p['quasistatic.strain_step']:g} "
+              f"to force_tol {p['quasistatic.force_tol']:g}, N = {p['n_particles']}:")
+        print(f"{'regime':>15} {'iterations/increment (median max)':>34} {'ns/particle-iteration':>22}")
+        for res in run_minimiser_benchmark(p, args.seed, args.increments):
+            print(f"{res.regime:>15} {statistics.median(res.iterations):>16.0f} {max(res.iterations):>17d} "
+                  f"{res.ns_per_particle_iteration:>22.1f}")
+    print(f"whole benchmark {time.perf_counter() - started:.1f} s")
