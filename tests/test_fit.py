@@ -348,6 +348,10 @@ def test_read_fit_refuses_a_parameter_without_value_or_reason(tmp_path):
     path.write_text(json.dumps(broken))
     with pytest.raises(Exception, match="parameter 's_max' has neither a value nor a reason"):
         read_fit(path)
+    broken["parameters"]["s_max"]["value"] = "0.08"
+    path.write_text(json.dumps(broken))
+    with pytest.raises(Exception, match=r"s_max.value is not a number"):
+        read_fit(path)
 
 
 def test_read_fit_names_a_missing_parameter(tmp_path):

@@ -76,6 +76,8 @@ def read_fit(path: str | Path) -> dict[str, Any]:
             raise InputFileError(f"fit file {str(path)!r}: parameter {name!r} is missing or incomplete")
         for key in ("value", "ci_low", "ci_high", "spread"):
             entry[key] = _from_json(entry[key])
+            if isinstance(entry[key], bool) or not isinstance(entry[key], int | float):
+                raise InputFileError(f"fit file {str(path)!r}: {name}.{key} is not a number")
         reason = entry.setdefault("reason", None)
         if not math.isfinite(entry["value"]) and not (isinstance(reason, str) and reason):
             raise InputFileError(f"fit file {str(path)!r}: parameter {name!r} has neither a "
