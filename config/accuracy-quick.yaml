@@ -1,57 +1,55 @@
-# The accuracy study reduced to about 15 minutes on one core (config/accuracy.yaml is the full
-# one): 200 discs, 5 seeds, ramps at I = 1e-3 (both protocols) as the baseline, fewer knob
-# values. Its numbers show the method and the trends, not the paper's accuracy.
-#   nice -n 10 snakemake accuracy --cores 1 --configfile config/accuracy-quick.yaml
+# The accuracy study reduced to a few minutes on two cores (config/accuracy.yaml is the one at
+# the paper's scale): 200 discs, 4 seeds, one or two values per knob, the quasi-static
+# reference at a coarser strain step. Its numbers show the method and the trends, not the
+# paper's accuracy; tests/test_accuracy_study.py runs it end to end.
+#   snakemake accuracy --cores 2 --configfile config/accuracy-quick.yaml
 
 parameters:
   n_particles: 200
-  dt_fraction: 0.02
   n_samples: 101
   isotropic.strain: 0.01
-  isotropic.duration: 0.07798   # s, peak I = 1e-3
-  shear.strain: 0.1             # gamma = 0.1 reaches the critical state (s_max, beta_A)
-  shear.duration: 0.7798        # s, peak I = 1e-3
+  isotropic.duration: 0.32    # s, peak I = 2.5e-4 (the paper's ramps)
+  shear.strain: 0.1
+  shear.duration: 1.6         # s, peak I = 4.9e-4
 
-seeds: 5
+seeds: 4
 
-# 5 realizations of 200 discs fluctuate by tens of percent in the critical state: the plateau
+# 4 realizations of 200 discs fluctuate by tens of percent in the critical state: the plateau
 # test of s_max is loosened as in config/smoke.yaml.
 fit:
   plateau_tolerance: 0.5
-  n_bootstrap: 50
 
 studies:
-  acc_baseline: {}
-  acc_dt:
-    dt_fraction: [0.1, 0.05, 0.02, 0.01, 0.005]
-  acc_ramp:
-    points:
-      - {isotropic.duration: 0.007798, shear.duration: 0.07798}   # I = 1e-2
-      - {isotropic.duration: 0.02599, shear.duration: 0.2599}     # I = 3e-3
-      - {isotropic.duration: 0.07798, shear.duration: 0.7798}     # I = 1e-3
-      - {isotropic.duration: 0.2599, shear.duration: 2.599}       # I = 3e-4
-  acc_size:
-    n_particles: [100, 200, 400]
-  acc_prepare:
-    points:
-      - {prepare.pressure_tol: 1.0e-2, prepare.shear_tol: 1.0e-2, prepare.kinetic_tol: 1.0e-6}
-      - {prepare.pressure_tol: 1.0e-3, prepare.shear_tol: 1.0e-3, prepare.kinetic_tol: 1.0e-8}
-      - {prepare.pressure_tol: 1.0e-4, prepare.shear_tol: 1.0e-4, prepare.kinetic_tol: 1.0e-10}
+  paper: {}                   # the baseline itself (so the config has a study of its own)
 
 accuracy:
-  label: reduced study (200 discs, 5 seeds, I = 1e-3 baseline; config/accuracy-quick.yaml)
-  baseline_study: acc_baseline
+  label: reduced study (200 discs, 4 seeds; config/accuracy-quick.yaml)
+  quasistatic:
+    parameters: {quasistatic.strain_step: 2.0e-4, quasistatic.force_tol: 1.0e-6}
   knobs:
-    dt_fraction: {study: acc_dt, parameter: dt_fraction, careful: smallest}
-    ramp: {study: acc_ramp, parameter: shear.duration, careful: largest}
-    n_particles: {study: acc_size, parameter: n_particles, careful: largest}
-    prepare_tolerance: {study: acc_prepare, parameter: prepare.pressure_tol, careful: smallest}
-  realizations: [2, 3, 5]          # resampled from the baseline's 5 realizations
-  candidate_realizations: [2, 3, 5, 10, 20, 50, 100]   # beyond 5: c/sqrt(nN) extrapolated
-  targets: {2B: 0.01, 2G_S0: 0.05, s_max: 0.05, A_max_over_2B: 0.10, beta_A: 0.10}
-  paper_seeds: 100
-  n_bootstrap: 100
+    rate: {inertial_numbers: [1.0e-2, 1.0e-3]}
+    dt_fraction: {parameter: dt_fraction, values: [0.05, 0.01], reference: smallest}
+    strain_step:
+      parameter: quasistatic.strain_step
+      values: [8.0e-4]
+      fixed: {loading: quasistatic, quasistatic.strain_step: 2.0e-4, quasistatic.force_tol: 1.0e-6}
+      reference: smallest
+    force_tol:
+      parameter: quasistatic.force_tol
+      values: [1.0e-4]
+      fixed: {loading: quasistatic, quasistatic.strain_step: 2.0e-4, quasistatic.force_tol: 1.0e-6}
+      reference: smallest
+    n_particles: {parameter: n_particles, values: [100], reference: largest}
+    prepare:
+      points:
+        - {prepare.pressure_tol: 1.0e-2, prepare.shear_tol: 1.0e-2, prepare.kinetic_tol: 1.0e-6}
+        - {prepare.pressure_tol: 1.0e-4, prepare.shear_tol: 1.0e-4, prepare.kinetic_tol: 1.0e-10}
+  realizations: [2, 4, 10, 100]
+  n_bootstrap: 50
   stability:
-    n_particles: 100
-    dt_fractions: [0.005, 0.01, 0.02, 0.05, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 1.0]
-    tolerance: 0.01
+    n_particles: 60
+    dt_fractions: [0.01, 0.05, 0.2, 0.5, 0.8]
+    refine_steps: 2
+    contact_times: 30.0
+    dt_max: [0.1, 0.4, 1.6]
+    strain_steps: [1.0e-4, 4.0e-4, 1.6e-3]

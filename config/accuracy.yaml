@@ -1,52 +1,63 @@
-# The accuracy study (issue 5), full scale: each numerical knob swept one at a time around the
-# paper's settings, each knob's most careful value as its reference. Many CPU hours (see
-# docs/accuracy.md for the estimate): run it on a cluster,
-#   snakemake accuracy --cores 2 --configfile config/accuracy.yaml
-#   snakemake accuracy --workflow-profile workflow/profiles/slurm --configfile config/accuracy.yaml
-# config/accuracy-quick.yaml is the same study reduced to ~15 minutes on one core.
+# The accuracy study at the paper's scale (N = 1000 discs): each numerical knob swept one at a
+# time around the paper's settings (Table 1; shear ramp at peak I = 4.9e-4, isotropic 2.5e-4,
+# dt = t_c/50), every deviation paired seed by seed against its reference on the same
+# packings; the rate knob and every total error against the converged quasi-static method.
+#   snakemake --cores 2 accuracy --configfile config/accuracy.yaml      # about 55 min, 2 cores
+# Seeds per knob: chosen from the reduced study's paired variance within a 7000 CPU s budget
+# (`biaxial accuracy plan --config config/accuracy.yaml` prints both); the report says where
+# they do not reach the wanted interval and how many seeds would.
 
 parameters:            # the baseline: the paper (config/config.yaml)
   n_particles: 1000
   dt_fraction: 0.02
   n_samples: 201
   isotropic.strain: 0.01
-  isotropic.duration: 0.32   # s, peak I = 2.4e-4
+  isotropic.duration: 0.32   # s, peak I = 2.5e-4
   shear.strain: 0.1
   shear.duration: 1.6        # s, peak I = 4.9e-4
 
-seeds: 100
+seeds: 10
 
 studies:
-  acc_baseline: {}
-  acc_dt:                    # dt = dt_fraction t_c, 1/10 .. 1/200
-    dt_fraction: [0.1, 0.05, 0.02, 0.01, 0.005]
-  acc_ramp:                  # both ramps at the same peak inertial number I (study.ramp_duration)
-    points:
-      - {isotropic.duration: 0.007798, shear.duration: 0.07798}   # I = 1e-2
-      - {isotropic.duration: 0.02599, shear.duration: 0.2599}     # I = 3e-3
-      - {isotropic.duration: 0.07798, shear.duration: 0.7798}     # I = 1e-3
-      - {isotropic.duration: 0.2599, shear.duration: 2.599}       # I = 3e-4
-      - {isotropic.duration: 0.7798, shear.duration: 7.798}       # I = 1e-4
-      - {isotropic.duration: 2.599, shear.duration: 25.99}        # I = 3e-5
-      - {isotropic.duration: 7.798, shear.duration: 77.98}        # I = 1e-5
-  acc_size:
-    n_particles: [250, 500, 1000, 2000, 4000]
-  acc_prepare:               # stop tolerances of the preparation, loose to tight
-    points:
-      - {prepare.pressure_tol: 1.0e-2, prepare.shear_tol: 1.0e-2, prepare.kinetic_tol: 1.0e-6}
-      - {prepare.pressure_tol: 1.0e-3, prepare.shear_tol: 1.0e-3, prepare.kinetic_tol: 1.0e-8}
-      - {prepare.pressure_tol: 1.0e-4, prepare.shear_tol: 1.0e-4, prepare.kinetic_tol: 1.0e-10}
+  paper: {}                  # the baseline itself; the accuracy block makes its own studies (acc_<knob>)
 
 accuracy:
-  label: full study
-  baseline_study: acc_baseline
+  label: paper scale (N = 1000)
+  seeds: 8
+  quasistatic:               # converged quasi-static method: the rate-free reference
+    parameters: {quasistatic.strain_step: 1.0e-4, quasistatic.force_tol: 1.0e-6}
+    seeds: 20
   knobs:
-    dt_fraction: {study: acc_dt, parameter: dt_fraction, careful: smallest}
-    ramp: {study: acc_ramp, parameter: shear.duration, careful: largest}
-    n_particles: {study: acc_size, parameter: n_particles, careful: largest}
-    prepare_tolerance: {study: acc_prepare, parameter: prepare.pressure_tol, careful: smallest}
-  realizations: [5, 10, 20, 50, 100]     # resampled from the baseline's realizations
-  candidate_realizations: [5, 10, 20, 50, 100, 200, 500]  # beyond 100: c/sqrt(nN) extrapolated
+    rate:                    # both ramps at each peak inertial number I
+      inertial_numbers: [1.0e-2, 3.0e-3, 1.0e-3, 3.0e-4, 1.0e-4]
+      seeds: 20
+    dt_fraction:             # ramps' step on shared packings, 1/10 .. 1/200
+      parameter: dt_fraction
+      values: [0.1, 0.05, 0.01, 0.005]
+      reference: smallest
+      seeds: 12
+    strain_step:
+      parameter: quasistatic.strain_step
+      values: [4.0e-4, 2.0e-4]
+      fixed: {loading: quasistatic, quasistatic.strain_step: 1.0e-4, quasistatic.force_tol: 1.0e-6}
+      reference: smallest
+    force_tol:
+      parameter: quasistatic.force_tol
+      values: [1.0e-4, 1.0e-5]
+      fixed: {loading: quasistatic, quasistatic.strain_step: 1.0e-4, quasistatic.force_tol: 1.0e-6}
+      reference: smallest
+    n_particles:
+      parameter: n_particles
+      values: [250, 500, 2000, 4000]
+      reference: largest
+      seeds: 4
+    prepare:                 # preparation: loose and tight stop tolerances, the minimiser
+      seeds: 12
+      points:
+        - {prepare.pressure_tol: 1.0e-2, prepare.shear_tol: 1.0e-2, prepare.kinetic_tol: 1.0e-6}
+        - {prepare.method: minimise}
+        - {prepare.pressure_tol: 1.0e-4, prepare.shear_tol: 1.0e-4, prepare.kinetic_tol: 1.0e-10}
+  realizations: [5, 10, 20, 50, 100]
   targets: {2B: 0.01, 2G_S0: 0.05, s_max: 0.05, A_max_over_2B: 0.10, beta_A: 0.10}
   paper_seeds: 100
   n_bootstrap: 200

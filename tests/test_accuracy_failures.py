@@ -7,7 +7,7 @@ import copy
 import pytest
 
 from biaxial import params
-from biaxial.accuracy.analysis import quasi_static_warnings
+from biaxial.accuracy.analysis import quasi_static_verdicts
 from biaxial.accuracy.compare import Ensembles
 from biaxial.dem.protocols import prepare, run_protocol
 from biaxial.ensemble import stack
@@ -58,7 +58,7 @@ def _ensembles(tmp_path, p, state, duration):
 def test_too_fast_ramps_are_flagged_as_the_engine_flags_them(tiny, tmp_path):
     p, state = tiny
     q, runs, ensembles = _ensembles(tmp_path, p, state, duration=0.002)  # I ~ 4e-2
-    verdicts = quasi_static_warnings(ensembles, q)
+    verdicts = quasi_static_verdicts(ensembles, q)
     for protocol in ("isotropic", "shear"):
         assert verdicts[protocol] == runs[protocol].attrs["quasi_static_warning"]
         assert "not quasi-static: peak inertial number" in verdicts[protocol]
@@ -67,7 +67,7 @@ def test_too_fast_ramps_are_flagged_as_the_engine_flags_them(tiny, tmp_path):
 def test_slow_ramps_get_the_engines_verdict_too(tiny, tmp_path):
     p, state = tiny
     q, runs, ensembles = _ensembles(tmp_path, p, state, duration=0.2)  # I ~ 4e-4
-    verdicts = quasi_static_warnings(ensembles, q)
+    verdicts = quasi_static_verdicts(ensembles, q)
     for protocol in ("isotropic", "shear"):
         assert verdicts[protocol] == runs[protocol].attrs["quasi_static_warning"]
         assert "peak inertial number" not in verdicts[protocol]

@@ -1,2 +1,3 @@
-"""Speed against accuracy (issue 5): convergence sweeps of the numerical knobs, their errors
-against the most careful setting, cost, Pareto fronts, stability limits and the report."""
+"""Speed against accuracy: the numerical knobs swept one at a time, every deviation paired seed
+by seed against its reference, total errors against the quasi-static limit, cost, Pareto
+fronts, stability maps, the cheapest settings per target and the report."""

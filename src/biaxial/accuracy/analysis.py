@@ -1,67 +1,80 @@
 """The accuracy study from its files: every table the charts and the report are made of.
 
-Reads the manifest (``study.yaml``), the ensembles and packings of every point under
-``points_dir/<id>/``, and returns plain rows (lists of dicts, CSV-ready):
+Reads the manifest (``study.yaml``: points, seeds, files, knobs and references), stacks the
+run files of every point (``biaxial.ensemble.stack``) and returns plain rows (CSV-ready):
 
-- ``deviations``: per knob point and quantity, the relative deviation from the knob's
-  reference with its 95 % bootstrap interval (or the fit's failure cause);
-- ``curves``: RMS and largest deviation of the mean stress curves from the reference mean;
-- ``cost``: measured CPU s per realization and in total, inertial numbers, quasi-static flags;
-- ``statistics``: statistical error against realizations x N (baseline resampled, size knob);
-- ``phi``: model error with Phi = 1 and Phi = S against each point's own ensembles;
+- ``deviations``: per knob point and quantity, the deviation from the knob's reference (paired
+  bootstrap over the shared seeds), the width of its 95 % interval beside the width wanted
+  (``interval_fraction`` x target), the seeds that width would take, and the unpaired width;
+- ``totals``: per point and quantity, the total error against the quasi-static limit (the
+  converged quasi-static point): measured directly (paired) for points on its packings,
+  composed otherwise (deviation from the knob's reference + the reference's own total, the
+  95 % half-widths added in quadrature);
+- ``cost``: CPU s per realization of every point, measured (benchmark files) and modelled;
+- ``statistics``: relative standard error of each point's quantities and c = spread sqrt(nN);
+- ``realizations``: the c/sqrt(nN) model at each realization count (the realizations knob);
+- ``curves``: RMS deviation of the mean stress curves from the knob reference's;
 - ``failures``: every fit that failed and every run flagged as not quasi-static.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from biaxial.accuracy import compare, statistics, study
-from biaxial.accuracy.settings import QUANTITIES
-from biaxial.errors import FitError
-from biaxial.fit import FitSettings
+from biaxial.accuracy import compare, costs, statistics
+from biaxial.accuracy.settings import QUANTITIES, peak_inertial_numbers
+
+Z95 = 1.959964
+PAPER_N = 1000
 
 
 @dataclass
 class StudyResults:
-    """All tables of the study (see the module docstring) and the numbers derived from them."""
+    """All tables of the study (see the module docstring) and numbers derived from them."""
 
     manifest: dict[str, Any]
     deviations: list[dict[str, Any]] = field(default_factory=list)
-    curves: list[dict[str, Any]] = field(default_factory=list)
+    totals: list[dict[str, Any]] = field(default_factory=list)
     cost: list[dict[str, Any]] = field(default_factory=list)
     statistics: list[dict[str, Any]] = field(default_factory=list)
-    phi: list[dict[str, Any]] = field(default_factory=list)
+    realizations: list[dict[str, Any]] = field(default_factory=list)
+    curves: list[dict[str, Any]] = field(default_factory=list)
     failures: list[dict[str, Any]] = field(default_factory=list)
     constants: dict[str, float] = field(default_factory=dict)
-    slopes: dict[str, dict[str, float]] = field(default_factory=dict)
+    calibration: dict[str, float] = field(default_factory=dict)
 
 
-def load_point(points_dir: Path, point: str, seeds: list[int]) -> tuple[compare.Ensembles, list[Path]]:
-    """The ensembles of a point and its packing files."""
-    from biaxial.inputs import load_ensemble
+def load_point(entry: Mapping[str, Any], name: str) -> compare.Ensembles:
+    """The ensembles of a point from its run files (manifest ``files``)."""
+    from biaxial.ensemble import stack
 
-    base = points_dir / point
-    ensembles = compare.Ensembles(load_ensemble(base / "ensemble_isotropic.nc", "isotropic"),
-                                  load_ensemble(base / "ensemble_shear.nc", "shear"))
-    return ensembles, [base / "packings" / f"seed{seed}.nc" for seed in seeds]
+    return compare.Ensembles(stack(entry["files"]["isotropic"]), stack(entry["files"]["shear"]),
+                             name)
 
 
-def quasi_static_warnings(ensembles: compare.Ensembles, p: Mapping[str, Any]) -> dict[str, str]:
-    """The engine's quasi-static verdict per protocol ('' when quasi-static), from the peak
-    inertial number and the largest over realizations of the median kinetic/elastic energy."""
+def method(p: Mapping[str, Any]) -> str:
+    return "quasistatic" if p.get("loading") == "quasistatic" else "dynamic"
+
+
+def quasi_static_verdicts(ensembles: compare.Ensembles, p: Mapping[str, Any]) -> dict[str, str]:
+    """The engine's quasi-static verdict per protocol of a dynamic point ('' when
+    quasi-static): peak inertial number and the largest median kinetic/elastic energy."""
     from biaxial.dem.protocols import quasi_static_warning
 
-    inertial = study.peak_inertial_numbers(p)
+    if method(p) == "quasistatic":
+        return {"isotropic": "", "shear": ""}
+    inertial = peak_inertial_numbers(p)
     verdicts = {}
     for protocol in ("isotropic", "shear"):
         ensemble = getattr(ensembles, protocol)
+        if "kinetic_energy" not in ensemble or "elastic_energy" not in ensemble:
+            verdicts[protocol] = ""
+            continue
         ratio = ensemble["kinetic_energy"].values / np.maximum(
             ensemble["elastic_energy"].values, 1e-300)
         verdicts[protocol] = quasi_static_warning(inertial[protocol],
@@ -69,111 +82,166 @@ def quasi_static_warnings(ensembles: compare.Ensembles, p: Mapping[str, Any]) ->
     return verdicts
 
 
-def phi_errors(ensembles: compare.Ensembles, parameters: Mapping[str, float]) -> list[dict[str, Any]]:
-    """``biaxial.predict.error_table`` of the model with these parameters, Phi = 1 and S."""
-    from biaxial.predict import error_table, predict
+def seeds_needed(n_seeds: int, width: float, wanted: float) -> float:
+    """Seeds for a 95 % interval of width ``wanted``, from ``width`` at ``n_seeds`` (the
+    width shrinks as 1/sqrt(n))."""
+    if not (math.isfinite(width) and width > 0 and wanted > 0):
+        return math.nan
+    return float(max(2, math.ceil(n_seeds * (width / wanted) ** 2)))
 
-    record = {"S0": 1.0, "parameters": {name: {"value": value} for name, value in parameters.items()}}
-    data = {"isotropic": ensembles.isotropic, "shear": ensembles.shear}
-    return error_table(predict(record, data), data)
+
+def _upper(low: float, high: float) -> float:
+    """Upper end of the 95 % interval of |deviation|."""
+    return max(abs(low), abs(high))
 
 
-def analyse(manifest: Mapping[str, Any], points_dir: str | Path) -> StudyResults:
+def compose(first: tuple[float, float, float], second: tuple[float, float, float]
+            ) -> tuple[float, float, float]:
+    """Sum of two independent deviations with their 95 % intervals (half-widths in quadrature)."""
+    delta = first[0] + second[0]
+    low = math.hypot(first[0] - first[1], second[0] - second[1])
+    high = math.hypot(first[2] - first[0], second[2] - second[0])
+    return delta, delta - low, delta + high
+
+
+def analyse(manifest: Mapping[str, Any], n_bootstrap: int | None = None) -> StudyResults:
     """Every table of the study (see the module docstring)."""
-    from biaxial.accuracy.costs import calibrate, job_samples, point_cost
-
-    points_dir = Path(points_dir)
     results = StudyResults(manifest=dict(manifest))
     settings = compare.fit_settings(manifest.get("fit") or {})
-    seeds = [int(s) for s in manifest["seeds"]]
-    n_boot, boot_seed = int(manifest["n_bootstrap"]), int(manifest["bootstrap_seed"])
-    loaded = {pid: load_point(points_dir, pid, seeds) for pid in manifest["points"]}
-    work, seconds = [], []
-    for ensembles, packings in loaded.values():
-        more_work, more_seconds, _ = job_samples(ensembles.isotropic, ensembles.shear, packings)
-        work += more_work
-        seconds += more_seconds
-    rate, per_job = calibrate(work, seconds)
-    fitted: dict[str, dict[str, float] | None] = {}
-    for pid, (ensembles, packings) in loaded.items():
-        p = manifest["points"][pid]
-        cost = point_cost(ensembles.isotropic, ensembles.shear, packings, rate, per_job)
-        inertial = study.peak_inertial_numbers(p)
-        verdicts = quasi_static_warnings(ensembles, p)
-        results.cost.append({"point": pid, "n_particles": p["n_particles"],
-                             "dt_fraction": p["dt_fraction"], "I_isotropic": inertial["isotropic"],
-                             "I_shear": inertial["shear"], "n_realizations": ensembles.n_realizations,
-                             **cost, "quasi_static_isotropic": verdicts["isotropic"],
-                             "quasi_static_shear": verdicts["shear"]})
-        for protocol, verdict in verdicts.items():
+    n_boot = int(n_bootstrap or manifest["n_bootstrap"])
+    boot_seed = int(manifest["bootstrap_seed"])
+    targets, fraction = manifest["targets"], manifest["interval_fraction"]
+    entries = manifest["points"]
+    loaded = {pid: load_point(entry, pid) for pid, entry in entries.items()}
+    cache: dict = {}
+
+    results.cost, results.calibration = costs.study_costs(entries, loaded)
+    cost = {row["point"]: row for row in results.cost}
+    for pid, ensembles in loaded.items():
+        p = entries[pid]["parameters"]
+        for protocol, verdict in quasi_static_verdicts(ensembles, p).items():
             if verdict:
                 results.failures.append({"kind": "not quasi-static", "point": pid,
                                          "where": protocol, "cause": verdict})
-        try:
-            fitted[pid] = ensembles.parameters(settings)
-        except FitError as exc:
-            fitted[pid] = None
+        cause = ensembles.cause(settings)
+        if cause:
             results.failures.append({"kind": "fit failed", "point": pid, "where": "fit",
-                                     "cause": str(exc)})
-    for pid, parameters in fitted.items():
-        if parameters is None:
-            continue
-        for row in phi_errors(loaded[pid][0], parameters):
-            results.phi.append({"point": pid, **row})
-    for knob in manifest["knobs"]:
-        reference = loaded[knob["reference"]][0]
-        for entry in knob["points"]:
-            pid = entry["point"]
-            ensembles = loaded[pid][0]
-            x = study.knob_x(knob["parameter"], manifest["points"][pid])
-            common = {"knob": knob["name"], "point": pid, "value": entry["value"], "x": x,
-                      "reference": pid == knob["reference"]}
-            result = compare.deviation(ensembles, reference, settings, n_boot, boot_seed)
-            for q in QUANTITIES:
-                delta, low, high = result["deviation"][q]
-                results.deviations.append({
-                    **common, "quantity": q, "status": result["status"][q],
-                    "cause": result["cause"],
-                    "fitted": result["values"].get(q, math.nan), "deviation": delta,
-                    "ci_low": low, "ci_high": high,
-                    "significant": bool(low > 0 or high < 0) if math.isfinite(low) else False,
-                    "bootstrap_failures": result["bootstrap_failures"]})
-            for row in compare.curve_errors(ensembles, reference):
-                results.curves.append({**common, **row})
-    _statistics(results, loaded, settings, n_boot, boot_seed)
-    return results
-
-
-def _statistics(results: StudyResults, loaded: Mapping[str, Any], settings: FitSettings, n_boot: int,
-                seed: int) -> None:
-    """Statistical error rows: the baseline resampled to each size, and every other size-knob
-    point at its full size; then c_q (all rows) and the measured exponents in n (baseline
-    resampled) and in N (size knob and the baseline at its full size) per quantity."""
-    manifest = results.manifest
-    baseline = manifest["baseline"]
-    sources = [("baseline resampled", baseline, n) for n in manifest["realizations"]]
-    for knob in manifest["knobs"]:
-        if knob["parameter"] == "n_particles":
-            sources += [("size knob", entry["point"], loaded[entry["point"]][0].n_realizations)
-                        for entry in knob["points"] if entry["point"] != baseline]
-    for source, pid, n in sources:
-        spread, failures = compare.resampled_spread(loaded[pid][0], n, settings, n_boot, seed)
-        n_particles = manifest["points"][pid]["n_particles"]
+                                     "cause": cause})
+        spread = compare.relative_spread(ensembles, settings, n_boot, boot_seed)
+        size = ensembles.n_realizations * p["n_particles"]
         for q in QUANTITIES:
-            results.statistics.append({"source": source, "point": pid, "n_realizations": n,
-                                       "n_particles": n_particles,
-                                       "size": n * n_particles, "quantity": q,
-                                       "relative_spread": spread[q], "failures": failures})
-    full = len(manifest["seeds"])
+            results.statistics.append({
+                "point": pid, "n_realizations": ensembles.n_realizations,
+                "n_particles": p["n_particles"], "size": size, "quantity": q,
+                "relative_spread": spread[q], "c": spread[q] * math.sqrt(size)})
     for q in QUANTITIES:
         rows = [r for r in results.statistics if r["quantity"] == q]
         results.constants[q] = statistics.fit_constant([r["size"] for r in rows],
                                                        [r["relative_spread"] for r in rows])
-        in_n = [r for r in rows if r["source"] == "baseline resampled"]
-        in_N = [r for r in rows if r["source"] == "size knob"
-                or (r["source"] == "baseline resampled" and r["n_realizations"] == full)]
-        results.slopes[q] = {
-            "realizations": statistics.slope([r["size"] for r in in_n],
-                                             [r["relative_spread"] for r in in_n]),
-            "particles": statistics.slope([r["size"] for r in in_N],
-                                          [r["relative_spread"] for r in in_N])}
+    for n in manifest["realizations"]:
+        for q in QUANTITIES:
+            error = Z95 * results.constants[q] / math.sqrt(n * PAPER_N)
+            results.realizations.append({
+                "n_realizations": n, "n_particles": PAPER_N, "quantity": q,
+                "statistical_95": error, "target": targets[q],
+                "meets_target": bool(error < targets[q])})
+
+    def measure(pid: str, ref: str) -> compare.Deviation:
+        return compare.deviation(loaded[pid], loaded[ref], settings, n_boot, boot_seed,
+                                 cache=cache)
+
+    quasistatic = manifest["quasistatic"]
+    qs_group = entries[quasistatic]["packing_group"]
+    direct: dict[str, compare.Deviation] = {}
+    for pid in entries:
+        if entries[pid]["packing_group"] == qs_group:
+            direct[pid] = measure(pid, quasistatic)
+
+    def total(pid: str, knob: Mapping[str, Any] | None) -> tuple[dict[str, tuple], str]:
+        if pid in direct:
+            return direct[pid].deviation, "paired against the quasi-static reference"
+        ref = knob["reference"] if knob else manifest["baseline"]
+        via = ref if ref in direct else manifest["baseline"]
+        own = measure(pid, ref).deviation
+        return ({q: compose(own[q], direct[via].deviation[q]) for q in QUANTITIES},
+                f"composed: against {ref} + {via} against the quasi-static reference")
+
+    done_totals: set[str] = set()
+    for knob in manifest["knobs"]:
+        ref = knob["reference"]
+        for entry in knob["points"]:
+            pid = entry["point"]
+            p = entries[pid]["parameters"]
+            found = measure(pid, ref)
+            unpaired = compare.deviation(loaded[pid], loaded[ref], settings, n_boot, boot_seed,
+                                         paired=False, cache=cache)
+            x = (peak_inertial_numbers(p)["shear"] if knob["kind"] == "rate"
+                 and method(p) == "dynamic" else entry["value"])
+            common = {"knob": knob["name"], "point": pid, "label": entry["label"],
+                      "value": entry["value"], "x": x, "method": method(p),
+                      "reference": ref, "is_reference": pid == ref,
+                      "baseline": entry["baseline"], "n_seeds": found.n_seeds,
+                      "paired": found.paired, "cause": found.cause,
+                      "cost_s": cost[pid]["per_realization_s"]}
+            for q in QUANTITIES:
+                delta, low, high = found.deviation[q]
+                wanted = fraction[q] * targets[q]
+                width = found.width(q)
+                results.deviations.append({
+                    **common, "quantity": q,
+                    "status": "ok" if math.isfinite(delta) else "failed",
+                    "fitted": found.values[q], "reference_value": found.reference[q],
+                    "deviation": delta, "ci_low": low, "ci_high": high, "sd": found.sd[q],
+                    "width": width, "width_wanted": wanted,
+                    "interval_ok": bool(width < wanted) if math.isfinite(width) else False,
+                    "seeds_needed": seeds_needed(found.n_seeds, width, wanted),
+                    "width_unpaired": unpaired.width(q),
+                    "resolved": bool(low > 0 or high < 0) if math.isfinite(low) else False})
+            for row in compare.curve_errors(loaded[pid], loaded[ref]):
+                results.curves.append({**{k: common[k] for k in ("knob", "point", "label", "x",
+                                                                  "is_reference")}, **row})
+    for knob in [*manifest["knobs"], None]:
+        for pid in ([e["point"] for e in knob["points"]] if knob else list(entries)):
+            if pid in done_totals:
+                continue
+            done_totals.add(pid)
+            p = entries[pid]["parameters"]
+            errors, how = total(pid, knob)
+            for q in QUANTITIES:
+                delta, low, high = errors[q]
+                upper = _upper(low, high) if math.isfinite(low) else math.nan
+                results.totals.append({
+                    "point": pid, "method": method(p), "n_particles": p["n_particles"],
+                    "dt_fraction": p["dt_fraction"],
+                    "I_shear": peak_inertial_numbers(p)["shear"] if method(p) == "dynamic"
+                    else math.nan,
+                    "I_isotropic": peak_inertial_numbers(p)["isotropic"]
+                    if method(p) == "dynamic" else math.nan,
+                    "strain_step": p["quasistatic.strain_step"] if method(p) == "quasistatic"
+                    else math.nan,
+                    "force_tol": p["quasistatic.force_tol"] if method(p) == "quasistatic"
+                    else math.nan,
+                    "is_paper": pid == manifest["baseline"], "is_quasistatic": pid == quasistatic,
+                    "quantity": q, "total": delta, "total_low": low, "total_high": high,
+                    "upper": upper, "target": targets[q],
+                    "meets_target": bool(upper < targets[q]) if math.isfinite(upper) else False,
+                    "how": how, "cost_s": cost[pid]["per_realization_s"]})
+    return results
+
+
+def rate_thresholds(totals: Sequence[Mapping[str, Any]], point_ids: Sequence[str]
+                    ) -> dict[str, float]:
+    """Per quantity, the largest peak shear I among the dynamic points ``point_ids`` such that
+    it and every slower one are within target (upper end of the 95 % interval of the total
+    error against the quasi-static limit); NaN if none is."""
+    found = {}
+    for q in QUANTITIES:
+        rows = sorted((r for r in totals if r["point"] in point_ids and r["quantity"] == q
+                       and r["method"] == "dynamic"), key=lambda r: r["I_shear"])
+        best = math.nan
+        for row in rows:
+            if not row["meets_target"]:
+                break
+            best = row["I_shear"]
+        found[q] = best
+    return found

@@ -1,20 +1,22 @@
-"""Charts of the accuracy study (PNG and PDF under results/accuracy/).
+"""Charts of the accuracy study (PNG and PDF under results/accuracy/), object-oriented
+matplotlib throughout.
 
-- ``error_vs_cost``: |deviation| against CPU s per realization, log-log, one panel per fitted
-  quantity, one marker per knob (open: not significant at 95 %), the Pareto front and target;
-- ``curves_rms``: RMS deviation of the mean stress curves from the reference mean (over p0)
-  against each knob's value, with the statistical scale of the comparison dashed;
-- ``statistical_vs_systematic``: statistical error against realizations x N with c/sqrt(nN),
-  beside the systematic deviations of the dt and ramp knobs with the 95 % half-width of
-  their comparison (dotted);
-- ``stability_map``: error against dt_fraction for both systems with and without damping,
-  unstable probes marked, limits drawn.
+- ``error_vs_cost``: |total error| against the quasi-static limit over CPU s per realization,
+  one panel per quantity, both methods, 95 % error bars on every point, the Pareto front
+  through the settings that meet the target (upper end of the interval below it), the target,
+  the paper's settings marked and the statistical floor c/sqrt(nN) as a band;
+- ``rate_dependence``: each quantity against the peak inertial number I of the dynamic ramps,
+  the quasi-static value and its interval as a band (with the target around it), and the I
+  below which the quantity is within target;
+- ``stability_map``: error against dt_fraction of the dynamic method for both systems with and
+  without damping; ``minimiser_stability``: the minimiser's error against its largest step
+  dt_max and its strain increment.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -23,40 +25,29 @@ import numpy as np
 from biaxial.accuracy.pareto import pareto_front
 from biaxial.accuracy.settings import QUANTITIES, QUANTITY_LABELS
 
-MARKERS = "osD^v<>"
+METHOD_STYLE = {"dynamic": ("o", "C0"), "quasistatic": ("s", "C3")}
+FLOOR = 1e-5  # smallest |error| drawn on the log axes
 
 
-def _figure(n_panels: int, width: float = 3.2, height: float = 2.8) -> tuple[Any, Any]:
-    import matplotlib
+def _figure(n_panels: int, width: float = 3.3, height: float = 3.0) -> tuple[Any, Any]:
+    from matplotlib.figure import Figure
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, axes = plt.subplots(1, n_panels, figsize=(width * n_panels, height), squeeze=False)
-    return fig, axes[0]
+    fig = Figure(figsize=(width * n_panels, height))
+    axes = fig.subplots(1, n_panels, squeeze=False)[0]
+    return fig, axes
 
 
-def _log_axes(ax: Any) -> None:
-    """Log-log axes if the panel holds positive data, else a note that it has none."""
-    xs, ys = [], []
-    for line in ax.get_lines():
-        if line.get_transform() is not ax.transData:  # axhline/axvline: axes coordinates
-            continue
-        xs.append(np.asarray(line.get_xdata(), float))
-        ys.append(np.asarray(line.get_ydata(), float))
-    x = np.concatenate(xs) if xs else np.array([])
-    y = np.concatenate(ys) if ys else np.array([])
-    ok = np.isfinite(x) & np.isfinite(y) & (x > 0) & (y > 0)
-    if ok.any():
-        ax.set_xscale("log")
-        ax.set_yscale("log")
-    else:
-        ax.text(0.5, 0.5, "no data", transform=ax.transAxes, ha="center", va="center")
+def _log_ticks(axis: Any, numticks: int = 4) -> None:
+    """Decade ticks only, at most ``numticks`` labelled, no minor labels (no overlap)."""
+    from matplotlib.ticker import LogFormatterSciNotation, LogLocator, NullFormatter
+
+    axis.set_major_locator(LogLocator(base=10.0, numticks=numticks))
+    axis.set_major_formatter(LogFormatterSciNotation(base=10.0))
+    axis.set_minor_locator(LogLocator(base=10.0, subs=np.arange(2, 10) * 0.1, numticks=12))
+    axis.set_minor_formatter(NullFormatter())
 
 
 def _save(fig: Any, outdir: Path, name: str) -> list[Path]:
-    import matplotlib.pyplot as plt
-
     from biaxial.files import atomic_path
 
     fig.tight_layout()
@@ -66,128 +57,156 @@ def _save(fig: Any, outdir: Path, name: str) -> list[Path]:
         with atomic_path(path) as tmp:
             fig.savefig(tmp, format=ext, dpi=150)
         paths.append(path)
-    plt.close(fig)
     return paths
 
 
-def error_vs_cost(deviations: Sequence[dict], cost: Sequence[dict], targets: dict[str, float],
-                  outdir: Path) -> list[Path]:
-    """One panel per quantity: |deviation| vs measured CPU s per realization."""
-    seconds = {row["point"]: row["per_realization_s"] for row in cost}
-    knobs = list(dict.fromkeys(row["knob"] for row in deviations))
+def _abs_interval(delta: float, low: float, high: float) -> tuple[float, float, float]:
+    """|delta| and the interval of |deviation| (lower end 0 when the interval holds 0)."""
+    upper = max(abs(low), abs(high))
+    lower = 0.0 if low <= 0.0 <= high else min(abs(low), abs(high))
+    return abs(delta), lower, upper
+
+
+def error_vs_cost(totals: Sequence[Mapping[str, Any]], constants: Mapping[str, float],
+                  targets: Mapping[str, float], seeds: tuple[int, int], outdir: Path
+                  ) -> list[Path]:
+    """One panel per quantity: |total error| vs CPU s per realization (see the module doc)."""
     fig, axes = _figure(len(QUANTITIES))
     for ax, q in zip(axes, QUANTITIES, strict=True):
-        rows = [r for r in deviations if r["quantity"] == q and not r["reference"]
-                and r["status"] == "ok" and abs(r["deviation"]) > 0]
-        for k, knob in enumerate(knobs):
-            mine = [r for r in rows if r["knob"] == knob]
-            labelled = False
-            for significant in (True, False):
-                sel = [r for r in mine if r["significant"] == significant]
-                if not sel:
-                    continue
-                ax.plot([seconds[r["point"]] for r in sel], [abs(r["deviation"]) for r in sel],
-                        MARKERS[k % len(MARKERS)], color=f"C{k}",
-                        mfc=f"C{k}" if significant else "none",
-                        label=None if labelled else knob)
-                labelled = True
-        c = np.array([seconds[r["point"]] for r in rows])
-        e = np.array([abs(r["deviation"]) for r in rows])
-        if rows:
+        rows = [r for r in totals if r["quantity"] == q and not r["is_quasistatic"]
+                and math.isfinite(r["total"]) and math.isfinite(r["total_low"])]
+        for name, (marker, colour) in METHOD_STYLE.items():
+            mine = [r for r in rows if r["method"] == name]
+            if not mine:
+                continue
+            cost = np.array([r["cost_s"] for r in mine])
+            values = np.array([_abs_interval(r["total"], r["total_low"], r["total_high"])
+                               for r in mine])
+            y = np.maximum(values[:, 0], FLOOR)
+            below = y - np.maximum(values[:, 1], FLOOR)
+            above = np.maximum(values[:, 2], FLOOR) - y
+            ax.errorbar(cost, y, yerr=[np.maximum(below, 0), np.maximum(above, 0)], fmt=marker,
+                        color=colour, ms=4, lw=0.8, capsize=2, label=name)
+        meets = [r for r in rows if r["meets_target"]]
+        if meets:
+            c = np.array([r["cost_s"] for r in meets])
+            e = np.array([r["upper"] for r in meets])
             front = pareto_front(c, e)
             order = np.argsort(c[front])
-            ax.step(c[front][order], e[front][order], where="post", color="k", lw=0.8,
-                    label="Pareto front")
-        ax.axhline(targets[q], color="grey", ls=":", lw=0.8, label="target")
-        _log_axes(ax)
+            ax.step(c[front][order], np.maximum(e[front][order], FLOOR), where="post",
+                    color="k", lw=1.0, label="Pareto front (meets target)")
+        paper = [r for r in rows if r["is_paper"]]
+        for r in paper:
+            ax.plot(r["cost_s"], max(abs(r["total"]), FLOOR), "*", color="gold", ms=12,
+                    mec="k", mew=0.6, zorder=5, label="paper's settings")
+        ax.axhline(targets[q], color="C2", ls="--", lw=1.0, label="target")
+        c_q = constants.get(q, math.nan)
+        if math.isfinite(c_q):
+            high, low = (c_q / math.sqrt(n * 1000) for n in seeds)
+            ax.axhspan(low, high, color="grey", alpha=0.2,
+                       label=f"c/sqrt(nN), N = 1000, n = {seeds[0]}…{seeds[1]}")
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        _log_ticks(ax.xaxis, 4)
+        _log_ticks(ax.yaxis, 5)
         ax.set_title(QUANTITY_LABELS[q])
         ax.set_xlabel("CPU s per realization")
-    axes[0].set_ylabel("|relative deviation| from reference")
-    axes[0].legend(fontsize=6, framealpha=0.6)
+    axes[0].set_ylabel("|error| against the quasi-static limit")
+    handles, labels = axes[0].get_legend_handles_labels()
+    for ax in axes[1:]:
+        more_h, more_l = ax.get_legend_handles_labels()
+        for h, label in zip(more_h, more_l, strict=True):
+            if label not in labels:
+                handles.append(h)
+                labels.append(label)
+    axes[0].legend(handles, labels, fontsize=6, framealpha=0.7, loc="lower left")
     return _save(fig, outdir, "error_vs_cost")
 
 
-def curves_rms(curves: Sequence[dict], axis_labels: dict[str, str], outdir: Path) -> list[Path]:
-    """One panel per knob: RMS curve deviation (over p0) vs the knob's value."""
-    knobs = list(dict.fromkeys(row["knob"] for row in curves))
-    fig, axes = _figure(len(knobs))
-    for ax, knob in zip(axes, knobs, strict=True):
-        rows = [r for r in curves if r["knob"] == knob and not r["reference"]]
-        for i, (protocol, quantity) in enumerate(
-                (p, q) for p in ("isotropic", "shear") for q in ("sigma_v", "tau")):
-            sel = sorted((r for r in rows if r["protocol"] == protocol and r["quantity"] == quantity),
-                         key=lambda r: r["x"])
-            x = [r["x"] for r in sel]
-            ax.plot(x, [r["rms_over_p0"] for r in sel], "o-", color=f"C{i}", ms=3,
-                    label=f"{quantity} {protocol}")
-            ax.plot(x, [r["statistical_over_p0"] for r in sel], ":", color=f"C{i}", lw=0.8)
-        _log_axes(ax)
-        ax.set_xlabel(axis_labels[knob])
-        ax.set_title(knob)
-    axes[0].set_ylabel("RMS deviation of the mean / p0")
-    axes[0].legend(fontsize=6, framealpha=0.6, title="dotted: statistical", title_fontsize=6)
-    return _save(fig, outdir, "curves_rms")
+def rate_dependence(deviations: Sequence[Mapping[str, Any]], totals: Sequence[Mapping[str, Any]],
+                    rate_points: Sequence[str], quasistatic: str, qs_half: Mapping[str, float],
+                    thresholds: Mapping[str, float], targets: Mapping[str, float],
+                    outdir: Path) -> list[Path]:
+    """One panel per quantity: fitted value against peak shear I (dynamic ramps, 95 %
+    intervals from the paired deviation), the quasi-static value with its interval (band) and
+    the target around it, and the I below which the quantity is within target; ``qs_half``:
+    the relative 95 % half-width of each quasi-static value."""
+    fig, axes = _figure(len(QUANTITIES))
+    for ax, q in zip(axes, QUANTITIES, strict=True):
+        qs = [r for r in deviations if r["reference"] == quasistatic and r["quantity"] == q]
+        ref_value = qs[0]["reference_value"] if qs else math.nan
+        rows = {r["point"]: r for r in totals if r["quantity"] == q and r["point"] in rate_points
+                and r["method"] == "dynamic"}
+        dev = {r["point"]: r for r in deviations if r["quantity"] == q
+               and r["point"] in rows and r["reference"] == quasistatic}
+        sel = sorted((p for p in rows if p in dev), key=lambda p: rows[p]["I_shear"])
+        if sel and math.isfinite(ref_value):
+            x = np.array([rows[p]["I_shear"] for p in sel])
+            y = np.array([dev[p]["fitted"] for p in sel])
+            low = np.array([ref_value * (1 + dev[p]["ci_low"]) for p in sel])
+            high = np.array([ref_value * (1 + dev[p]["ci_high"]) for p in sel])
+            ok = np.isfinite(y)
+            ax.errorbar(x[ok], y[ok], yerr=[np.maximum(y - low, 0)[ok],
+                                            np.maximum(high - y, 0)[ok]],
+                        fmt="o-", color="C0", ms=4, lw=0.8, capsize=2, label="dynamic")
+            paper = [i for i, p in enumerate(sel) if rows[p]["is_paper"]]
+            for i in paper:
+                ax.plot(x[i], y[i], "*", color="gold", ms=12, mec="k", mew=0.6, zorder=5,
+                        label="paper's settings")
+            half = qs_half.get(q, math.nan)
+            ax.axhline(ref_value, color="C3", lw=1.0, label="quasi-static")
+            if math.isfinite(half):
+                ax.axhspan(ref_value * (1 - half), ref_value * (1 + half), color="C3", alpha=0.2,
+                           label="its 95 % interval (paired)")
+            ax.axhspan(ref_value * (1 - targets[q]), ref_value * (1 + targets[q]), fill=False,
+                       ls=":", ec="C2", lw=1.0, label="within target")
+        threshold = thresholds.get(q, math.nan)
+        if math.isfinite(threshold):
+            ax.axvline(threshold, color="C2", ls="--", lw=1.0)
+            ax.annotate(f"I ≤ {threshold:.2g}", (threshold, 0.02), xycoords=("data", "axes fraction"),
+                        fontsize=7, color="C2", ha="right", rotation=90)
+        ax.set_xscale("log")
+        _log_ticks(ax.xaxis, 4)
+        ax.set_xlabel("peak inertial number I (shear)")
+        ax.set_title(QUANTITY_LABELS[q])
+    axes[0].set_ylabel("fitted value")
+    if axes[0].get_legend_handles_labels()[0]:
+        axes[0].legend(fontsize=6, framealpha=0.7)
+    return _save(fig, outdir, "rate_dependence")
 
 
-def statistical_vs_systematic(statistics: Sequence[dict], constants: dict[str, float],
-                              deviations: Sequence[dict], systematic_knobs: Sequence[str],
-                              axis_labels: dict[str, str], outdir: Path) -> list[Path]:
-    """Statistical error vs realizations x N (panel 1); systematic knobs' |deviation| with the
-    95 % half-width of the comparison (shaded) against their values (other panels)."""
-    fig, axes = _figure(1 + len(systematic_knobs))
-    ax = axes[0]
-    for i, q in enumerate(QUANTITIES):
-        rows = [r for r in statistics if r["quantity"] == q]
-        for source, marker in (("baseline resampled", "o"), ("size knob", "s")):
-            sel = [r for r in rows if r["source"] == source]
-            ax.plot([r["size"] for r in sel], [r["relative_spread"] for r in sel], marker,
-                    color=f"C{i}", ms=3, mfc="none" if source == "size knob" else f"C{i}")
-        sizes = np.array(sorted({r["size"] for r in rows})) if rows else np.array([])
-        if sizes.size and math.isfinite(constants.get(q, math.nan)):
-            ax.plot(sizes, constants[q] / np.sqrt(sizes), "-", color=f"C{i}", lw=0.8,
-                    label=f"{QUANTITY_LABELS[q]}: {constants[q]:.3g}/sqrt(nN)")
-    _log_axes(ax)
-    ax.set_xlabel("realizations x N")
-    ax.set_ylabel("relative error")
-    ax.set_title("statistical (o resampled, □ size knob)", fontsize=8)
-    ax.legend(fontsize=5, framealpha=0.6)
-    for ax, knob in zip(axes[1:], systematic_knobs, strict=True):
-        for i, q in enumerate(QUANTITIES):
-            sel = sorted((r for r in deviations if r["knob"] == knob and r["quantity"] == q
-                          and not r["reference"] and r["status"] == "ok"), key=lambda r: r["x"])
-            x = [r["x"] for r in sel]
-            ax.plot(x, [abs(r["deviation"]) for r in sel], "o-", color=f"C{i}", ms=3,
-                    label=QUANTITY_LABELS[q])
-            ax.plot(x, [(r["ci_high"] - r["ci_low"]) / 2 for r in sel], ":", color=f"C{i}",
-                    lw=0.8)
-        _log_axes(ax)
-        ax.set_xlabel(axis_labels[knob])
-        ax.set_title(f"systematic: {knob} (dotted: 95 % half-width)", fontsize=8)
-    if len(axes) > 1:
-        axes[1].legend(fontsize=6, framealpha=0.6)
-    return _save(fig, outdir, "statistical_vs_systematic")
-
-
-def stability_map(probes: Sequence[dict], limits: Sequence[dict], outdir: Path) -> list[Path]:
-    """One panel per system: relative error vs dt_fraction, damped and undamped."""
-    systems = list(dict.fromkeys(row["system"] for row in limits))
+def stability_map(probes: Sequence[Mapping[str, Any]], limits: Sequence[Mapping[str, Any]],
+                  outdir: Path, name: str = "stability_map", parameter: str = "dt_fraction",
+                  xlabel: str = "dt_fraction (dt / t_c)") -> list[Path]:
+    """One panel per system: relative error vs ``parameter``, per damping (or variant),
+    unstable probes marked (x), the largest stable value dashed."""
+    systems = list(dict.fromkeys(row["system"] for row in limits)) or ["none"]
     fig, axes = _figure(len(systems), width=3.8)
     for ax, system in zip(axes, systems, strict=True):
         mine = [r for r in limits if r["system"] == system]
+        tolerance = mine[0]["tolerance"] if mine else math.nan
         for i, limit in enumerate(mine):
             damping = limit["damping"]
             sel = [r for r in probes if r["system"] == system and r["damping"] == damping]
             stable = [r for r in sel if r["stable"] and r["error"] > 0]
-            ax.plot([r["dt_fraction"] for r in stable], [r["error"] for r in stable], "o-",
+            ax.plot([r[parameter] for r in stable], [r["error"] for r in stable], "o-",
                     color=f"C{i}", ms=3, label=damping)
-            bad = [r["dt_fraction"] for r in sel if not r["stable"]]
+            bad = [r[parameter] for r in sel if not r["stable"]]
             ax.plot(bad, [1.0] * len(bad), "x", color=f"C{i}")
-            ax.axvline(limit["largest_stable"], color=f"C{i}", ls="--", lw=0.8)
-            tolerance = limit["tolerance"]
-        ax.axhline(tolerance, color="grey", ls=":", lw=0.8, label="accuracy tolerance")
-        _log_axes(ax)
-        ax.set_xlabel("dt_fraction (dt / t_c)")
+            if math.isfinite(limit["largest_stable"]):
+                ax.axvline(limit["largest_stable"], color=f"C{i}", ls="--", lw=0.8)
+        if math.isfinite(tolerance):
+            ax.axhline(tolerance, color="grey", ls=":", lw=0.8, label="accuracy tolerance")
+        if any(line.get_xdata().size for line in ax.get_lines()):
+            ax.set_xscale("log")
+            ax.set_yscale("log")
+            _log_ticks(ax.xaxis, 5)
+            _log_ticks(ax.yaxis, 5)
+        else:
+            ax.text(0.5, 0.5, "no data", transform=ax.transAxes, ha="center", va="center")
+        ax.set_xlabel(xlabel)
         ax.set_title(f"{system} (x: unstable, dashed: limit)", fontsize=8)
     axes[0].set_ylabel("relative error")
-    axes[0].legend(fontsize=6, framealpha=0.6)
-    return _save(fig, outdir, "stability_map")
+    if axes[0].get_legend_handles_labels()[0]:
+        axes[0].legend(fontsize=6, framealpha=0.7)
+    return _save(fig, outdir, name)

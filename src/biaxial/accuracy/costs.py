@@ -1,21 +1,31 @@
-"""Cost of a study point (CPU seconds per realization from its files) and cost estimates.
+"""CPU cost of the study's points, measured and modelled, and cost estimates of a config.
 
-Every run and preparation file holds its ``n_steps`` and ``wall_seconds`` (runs: coordinates
-on ``realization`` of the ensembles; packings: attributes). Each file is one process, and its
-wall seconds include a fixed part (loading the cached numba kernels, the first measurement)
-beside the stepping itself, so the study calibrates
+Every job of a point (the preparation of a seed, its isotropic and its shear run) leaves a
+Snakemake benchmark file (``cpu_time``: CPU seconds of the whole command, start-up
+included) and its output records ``n_steps`` (time steps; for the quasi-static method its
+force evaluations). The study calibrates
 
-    seconds of one job = a x particle-steps + b
+    CPU seconds of one job = a x particle-steps + b
 
-by least squares over all its files (a: s per particle-step, b: s per job, b >= 0), and a
-realization (preparation + isotropic + shear run) costs a N (steps) + 3 b. On a machine shared
-with other jobs wall seconds exceed CPU seconds; the calibration then over-estimates the cost
-of every point by about the same factor, which cancels in the cost ratios. Process start-up
-(Python imports) and file I/O are not included.
+by least squares over all its jobs of a kind (a: s per particle-step, b: the fixed cost of a
+job: Python start-up, imports, loading the cached kernels), the kinds being preparations,
+dynamic runs and quasi-static runs (a force evaluation of the minimiser costs less than a
+time step); a kind with too few jobs takes the calibration of all jobs. Without benchmark files the engine's
+own ``wall_seconds`` are used instead (then b holds only the first measurement). A
+realization (preparation + isotropic + shear) costs its three jobs: a point's cost per
+realization is the mean measured CPU time of its jobs when all were benchmarked, the
+calibrated model otherwise. Points that share packings share the preparations in the
+workflow, but each point's cost per realization counts one (what a user of that setting pays).
+
+Estimates before a run (:func:`estimated_seconds`) count ``ceil(T/dt)`` steps per dynamic
+ramp and, for the quasi-static method, its affine increments (each sample interval of the
+half-cosine ramp cut into pieces of at most ``strain_step``) of ``QUASISTATIC_EVALUATIONS``
+force evaluations each, at ``QUASISTATIC_NS_PER_EVALUATION``.
 """
 
 from __future__ import annotations
 
+import csv
 import math
 from collections.abc import Mapping, Sequence
 from pathlib import Path
@@ -26,29 +36,42 @@ import numpy as np
 from biaxial import params
 
 JOBS_PER_REALIZATION = 3  # preparation, isotropic run, shear run
+STAGES = ("prepare", "isotropic", "shear")
+# Planning numbers measured on the 2-core development machine (README: one 1000-disc seed).
+NS_PER_PARTICLE_STEP = 58.0
+SECONDS_PER_JOB = 1.5
+PREPARE_STEPS = 60_000  # a wall preparation of 1000 discs to p0 at prepare.dt_fraction 0.02
+# The minimiser at strain_step 1e-4, force_tol 1e-6 on a 1000-disc packing (measured): shear
+# 704865 force evaluations over 1096 increments in 18.8 CPU s, isotropic 82718 over 200;
+# a force evaluation costs about half a dynamic step (no integration, fewer list rebuilds).
+QUASISTATIC_EVALUATIONS = {"isotropic": 414.0, "shear": 645.0}
+QUASISTATIC_NS_PER_EVALUATION = 27.0
 
 
-def job_samples(isotropic: Any, shear: Any, packings: Sequence[str | Path]
-                ) -> tuple[list[float], list[float], list[float]]:
-    """(particle-steps, wall seconds, simulated preparation times) of a point's files."""
-    from biaxial.files import open_netcdf
+def read_benchmark(path: str | Path) -> dict[str, float] | None:
+    """``s`` (wall) and ``cpu_time`` of a Snakemake benchmark file; None if it is absent."""
+    path = Path(path)
+    if not path.is_file():
+        return None
+    with path.open() as handle:
+        rows = list(csv.DictReader(handle, delimiter="\t"))
+    if not rows:
+        return None
 
-    n_particles = int(isotropic.attrs["n_particles"])
-    work, seconds, prep_times = [], [], []
-    for path in packings:
-        attrs = open_netcdf(path, "packing").attrs
-        work.append(float(attrs["n_steps"]) * n_particles)
-        seconds.append(float(attrs["wall_seconds"]))
-        prep_times.append(float(attrs["time"]))
-    for ensemble in (isotropic, shear):
-        work += [float(n) * n_particles for n in ensemble["n_steps"].values]
-        seconds += [float(t) for t in ensemble["wall_seconds"].values]
-    return work, seconds, prep_times
+    def number(key: str) -> float:
+        try:
+            return float(rows[-1].get(key, "nan"))
+        except ValueError:
+            return math.nan
+
+    return {"s": number("s"), "cpu_time": number("cpu_time")}
 
 
 def calibrate(work: Sequence[float], seconds: Sequence[float]) -> tuple[float, float]:
     """(ns per particle-step, s per job) of seconds = a work + b, least squares with b >= 0."""
     x, y = np.asarray(work, dtype=float), np.asarray(seconds, dtype=float)
+    ok = np.isfinite(x) & np.isfinite(y)
+    x, y = x[ok], y[ok]
     if np.unique(x).size >= 2:
         a, b = np.polyfit(x, y, 1)
         if a > 0 and b >= 0:
@@ -56,40 +79,114 @@ def calibrate(work: Sequence[float], seconds: Sequence[float]) -> tuple[float, f
     return float(np.sum(x * y) / np.sum(x * x) * 1e9), 0.0
 
 
-def point_cost(isotropic: Any, shear: Any, packings: Sequence[str | Path],
-               ns_per_particle_step: float, seconds_per_job: float) -> dict[str, float]:
-    """CPU seconds per realization (preparation, isotropic, shear, their sum and the total
-    over realizations) with the study's calibration, the measured wall seconds per
-    realization, and the preparations' median simulated time (s)."""
-    work, seconds, prep_times = job_samples(isotropic, shear, packings)
-    n_prep, n_iso = len(packings), int(isotropic.sizes["realization"])
-    parts = {"prepare": work[:n_prep], "isotropic": work[n_prep:n_prep + n_iso],
-             "shear": work[n_prep + n_iso:]}
-    cost = {f"{stage}_s": ns_per_particle_step * 1e-9 * float(np.mean(values)) + seconds_per_job
-            for stage, values in parts.items()}
-    cost["per_realization_s"] = sum(cost.values())
-    cost["total_s"] = cost["per_realization_s"] * n_iso
-    cost["wall_per_realization_s"] = float(
-        np.mean(seconds[:n_prep]) + np.mean(seconds[n_prep:n_prep + n_iso])
-        + np.mean(seconds[n_prep + n_iso:]))
-    cost["ns_per_particle_step"] = ns_per_particle_step
-    cost["seconds_per_job"] = seconds_per_job
-    cost["prepare_time_s"] = float(np.median(prep_times))
-    return cost
+def jobs(entries: Mapping[str, Mapping[str, Any]], loaded: Mapping[str, Any]
+         ) -> list[dict[str, Any]]:
+    """One row per job of every point: point, seed, stage, particle-steps, the engine's
+    wall seconds and the benchmark's CPU seconds (NaN without a benchmark file)."""
+    from biaxial.files import open_netcdf
+
+    rows = []
+    for pid, entry in entries.items():
+        n = int(entry["parameters"]["n_particles"])
+        files = entry["files"]
+        ensembles = loaded[pid]
+        for i, seed in enumerate(entry["seeds"]):
+            attrs = open_netcdf(files["packing"][i], "packing").attrs
+            steps = {"prepare": float(attrs["n_steps"])}
+            wall = {"prepare": float(attrs.get("wall_seconds", math.nan))}
+            for protocol in ("isotropic", "shear"):
+                ensemble = getattr(ensembles, protocol)
+                row = list(ensemble["seed"].values).index(seed)
+                steps[protocol] = float(ensemble["n_steps"].values[row])
+                wall[protocol] = (float(ensemble["wall_seconds"].values[row])
+                                  if "wall_seconds" in ensemble.coords else math.nan)
+            for stage in STAGES:
+                bench = read_benchmark(files[f"bench_{stage}"][i])
+                rows.append({"point": pid, "seed": seed, "stage": stage,
+                             "particle_steps": steps[stage] * n, "wall_s": wall[stage],
+                             "cpu_s": bench["cpu_time"] if bench else math.nan})
+    return rows
 
 
-def estimated_steps(p: Mapping[str, Any], prepare_time: float) -> float:
-    """Time steps of one realization: both ramps and a preparation of ``prepare_time`` s."""
-    dt = params.time_step(p)
-    ramps = sum(math.ceil(p[f"{protocol}.duration"] / dt - 1e-9)
-                for protocol in ("isotropic", "shear"))
-    return ramps + prepare_time / dt
+def study_costs(entries: Mapping[str, Mapping[str, Any]], loaded: Mapping[str, Any]
+                ) -> tuple[list[dict[str, Any]], dict[str, float]]:
+    """Cost rows per point (CPU s per stage and per realization, measured and modelled) and
+    the calibration (``ns_per_particle_step``, ``seconds_per_job``, ``source``)."""
+    rows = jobs(entries, loaded)
+    for row in rows:
+        quasistatic = entries[row["point"]]["parameters"]["loading"] == "quasistatic"
+        row["kind"] = ("prepare" if row["stage"] == "prepare"
+                       else "quasistatic" if quasistatic else "dynamic")
+    measured = [r for r in rows if math.isfinite(r["cpu_s"]) and r["cpu_s"] > 0]
+    key, used = ("cpu_s", measured) if len(measured) >= 2 else ("wall_s", rows)
+    source = "benchmark cpu_time" if key == "cpu_s" else "engine wall_seconds"
+    rate, per_job = calibrate([r["particle_steps"] for r in used], [r[key] for r in used])
+    by_kind = {}
+    for kind in ("prepare", "dynamic", "quasistatic"):
+        mine = [r for r in used if r["kind"] == kind]
+        by_kind[kind] = (calibrate([r["particle_steps"] for r in mine], [r[key] for r in mine])
+                         if len({r["particle_steps"] for r in mine}) >= 2 else (rate, per_job))
+    table = []
+    for pid, entry in entries.items():
+        mine = [r for r in rows if r["point"] == pid]
+        row: dict[str, Any] = {"point": pid, "n_realizations": len(entry["seeds"])}
+        complete = True
+        for stage in STAGES:
+            stage_rows = [r for r in mine if r["stage"] == stage]
+            steps = float(np.mean([r["particle_steps"] for r in stage_rows]))
+            a, b = by_kind[stage_rows[0]["kind"]]
+            row[f"{stage}_model_s"] = a * 1e-9 * steps + b
+            cpu = [r["cpu_s"] for r in stage_rows]
+            row[f"{stage}_s"] = float(np.mean(cpu)) if all(math.isfinite(c) for c in cpu) \
+                else math.nan
+            complete &= math.isfinite(row[f"{stage}_s"])
+            row[f"{stage}_particle_steps"] = steps
+        row["model_per_realization_s"] = sum(row[f"{s}_model_s"] for s in STAGES)
+        row["measured_per_realization_s"] = (sum(row[f"{s}_s"] for s in STAGES) if complete
+                                             else math.nan)
+        row["per_realization_s"] = (row["measured_per_realization_s"] if complete
+                                    else row["model_per_realization_s"])
+        row["ns_per_particle_step"], row["seconds_per_job"] = rate, per_job
+        table.append(row)
+    calibration = {"ns_per_particle_step": rate, "seconds_per_job": per_job, "source": source}
+    for kind, (a, b) in by_kind.items():
+        calibration[f"{kind}_ns_per_particle_step"], calibration[f"{kind}_seconds_per_job"] = a, b
+    return table, calibration
 
 
-def estimated_seconds(p: Mapping[str, Any], realizations: int, ns_per_particle_step: float,
-                      prepare_time: float, seconds_per_job: float = 0.0) -> float:
-    """Estimated CPU seconds of ``realizations`` realizations of the parameter set ``p``."""
-    steps = estimated_steps(p, prepare_time)
-    per_realization = (ns_per_particle_step * 1e-9 * p["n_particles"] * steps
-                       + JOBS_PER_REALIZATION * seconds_per_job)
-    return per_realization * realizations
+def estimated_steps(p: Mapping[str, Any], prepare_steps: float = PREPARE_STEPS
+                    ) -> dict[str, float]:
+    """Steps (force evaluations) of one realization's jobs: a preparation of
+    ``prepare_steps`` steps at N = 1000 (scaled by prepare.dt_fraction) and both ramps."""
+    found = {"prepare": prepare_steps * 0.02 / p["prepare.dt_fraction"]}
+    for protocol in ("isotropic", "shear"):
+        if p["loading"] == "quasistatic":
+            found[protocol] = (quasistatic_increments(p, protocol)
+                               * QUASISTATIC_EVALUATIONS[protocol]
+                               * max(1.0 + 0.1 * math.log10(1e-6 / p["quasistatic.force_tol"]),
+                                     0.5))
+        else:
+            found[protocol] = float(math.ceil(p[f"{protocol}.duration"] / params.time_step(p)
+                                              - 1e-9))
+    return found
+
+
+def quasistatic_increments(p: Mapping[str, Any], protocol: str) -> int:
+    """Affine increments of a quasi-static ramp: every interval between two sample strains
+    of the half-cosine ramp cut into pieces of at most ``quasistatic.strain_step``."""
+    samples = p[f"{protocol}.strain"] * 0.5 * (1 - np.cos(np.pi * np.linspace(0, 1, p["n_samples"])))
+    return int(np.sum(np.ceil(np.diff(samples) / p["quasistatic.strain_step"] - 1e-9)))
+
+
+def estimated_seconds(p: Mapping[str, Any], stages: Sequence[str] = STAGES,
+                      ns_per_particle_step: float = NS_PER_PARTICLE_STEP,
+                      seconds_per_job: float = SECONDS_PER_JOB,
+                      prepare_steps: float = PREPARE_STEPS) -> float:
+    """Estimated CPU seconds of the jobs ``stages`` of one realization of ``p``."""
+    steps = estimated_steps(p, prepare_steps)
+    total = 0.0
+    for stage in stages:
+        rate = (QUASISTATIC_NS_PER_EVALUATION if stage != "prepare"
+                and p["loading"] == "quasistatic" else ns_per_particle_step)
+        total += rate * 1e-9 * p["n_particles"] * steps[stage] + seconds_per_job
+    return total

@@ -1,105 +1,93 @@
-"""The cheapest setting that meets the accuracy targets.
+"""The cheapest setting that meets each accuracy target, and the paper's settings' error.
 
-Model of the error of a combined setting (one tested value per knob, n realizations):
+A setting is a measured point (method, ramp rate or strain step, dt, N, preparation) with a
+number of realizations n. Its error in quantity q is bounded by
 
-    error_q = sum over knobs of |deviation_q| of the chosen value (0 at the knob's reference)
-              + c_q / sqrt(n N)
+    u_q + 1.96 c_q / sqrt(n N)
 
-with c_q the statistical constant measured by resampling (``statistics.fit_constant``). The
-knob deviations are measured one knob at a time, so the sum is an upper estimate that ignores
-cancellation between knobs; a measured deviation also contains the noise of its comparison,
-which makes the estimate conservative. A knob value whose fit failed is not eligible.
-
-Cost of a setting: ``costs.estimated_seconds`` with the combined parameters and the study's
-cost calibration (s per particle-step, s per job); the preparation's simulated time scales with each chosen value's measured
-preparation time relative to the baseline's.
+with u_q the upper end of the 95 % interval of its total error against the quasi-static
+limit (the systematic part, conservatively including the study's own noise) and c_q the
+statistical constant of the c/sqrt(nN) model. The setting meets target t_q when u_q < t_q and
+n is at least n_q = (1.96 c_q / (t_q - u_q))^2 / N; its cost is n x its CPU s per realization.
+For each target (and for all of them together) the cheapest setting wins; the speed-up is
+against the paper's settings with the paper's realizations.
 """
 
 from __future__ import annotations
 
-import itertools
 import math
 from collections.abc import Mapping, Sequence
 from typing import Any
 
-from biaxial import params
-from biaxial.accuracy.costs import estimated_seconds
-from biaxial.accuracy.settings import QUANTITIES
+from biaxial.accuracy.settings import QUANTITIES, QUANTITY_LABELS
+
+Z95 = 1.959964
+CHEAPEST_COLUMNS = ("target", "goal", "point", "method", "I_shear", "I_isotropic", "strain_step",
+                    "force_tol", "dt_fraction", "n_particles", "seeds", "systematic_upper",
+                    "cpu_s_per_realization", "cpu_s", "paper_cpu_s", "speed_up")
+PAPER_COLUMNS = ("quantity", "paper_settings", "quasistatic", "deviation", "ci_low", "ci_high",
+                 "target", "within_target", "resolved", "seeds_needed_for_interval")
 
 
-def predicted_errors(options: Sequence[Mapping[str, Any]], n_realizations: int,
-                     n_particles: int, constants: Mapping[str, float]) -> dict[str, float]:
-    """error_q of a combination (one option per knob; each option has ``error``: {q: |dev|})."""
-    return {q: sum(option["error"][q] for option in options)
-            + constants[q] / math.sqrt(n_realizations * n_particles) for q in QUANTITIES}
+def realizations_needed(upper: float, target: float, c: float, n_particles: int) -> float:
+    """Smallest n with upper + 1.96 c/sqrt(nN) <= target (NaN if upper >= target)."""
+    if not (math.isfinite(upper) and math.isfinite(c)) or upper >= target:
+        return math.nan
+    return float(max(1, math.ceil((Z95 * c / (target - upper)) ** 2 / n_particles)))
 
 
-def combined_parameters(baseline: Mapping[str, Any],
-                        options: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
-    """The baseline with the changed parameters of every chosen option (validated)."""
-    merged = dict(baseline)
-    for option in options:
-        merged.update(option["changed"])
-    return params.validate(merged)
+def cheapest(totals: Sequence[Mapping[str, Any]], constants: Mapping[str, float],
+             targets: Mapping[str, float], paper_point: str, paper_seeds: int
+             ) -> list[dict[str, Any]]:
+    """Rows of CHEAPEST_COLUMNS: for each quantity's target and for all targets together, the
+    cheapest measured setting meeting it (or a row saying none does)."""
+    by_point: dict[str, dict[str, Mapping[str, Any]]] = {}
+    for row in totals:
+        by_point.setdefault(row["point"], {})[row["quantity"]] = row
+    paper_cost = by_point[paper_point][QUANTITIES[0]]["cost_s"] * paper_seeds
+    goals = [(QUANTITY_LABELS[q], f"{100 * targets[q]:g} %", (q,)) for q in QUANTITIES]
+    goals.append(("all", "every target", QUANTITIES))
+    found = []
+    for label, goal, qs in goals:
+        best: dict[str, Any] | None = None
+        for pid, rows in by_point.items():
+            first = rows[QUANTITIES[0]]
+            n_particles = int(first["n_particles"])
+            needed = [realizations_needed(rows[q]["upper"], targets[q], constants[q], n_particles)
+                      for q in qs]
+            if any(not math.isfinite(n) for n in needed):
+                continue
+            seeds = int(max(needed))
+            cost = seeds * first["cost_s"]
+            if best is None or cost < best["cpu_s"]:
+                best = {"target": label, "goal": goal, "point": pid, "method": first["method"],
+                        "I_shear": first["I_shear"], "I_isotropic": first["I_isotropic"],
+                        "strain_step": first["strain_step"], "force_tol": first["force_tol"],
+                        "dt_fraction": first["dt_fraction"], "n_particles": n_particles,
+                        "seeds": seeds,
+                        "systematic_upper": max(rows[q]["upper"] for q in qs),
+                        "cpu_s_per_realization": first["cost_s"], "cpu_s": cost,
+                        "paper_cpu_s": paper_cost, "speed_up": paper_cost / cost}
+        found.append(best or {"target": label, "goal": goal, "point": "none of the tested",
+                              "method": "", "paper_cpu_s": paper_cost})
+    return found
 
 
-def recommend(knobs: Mapping[str, Sequence[Mapping[str, Any]]], baseline: Mapping[str, Any],
-              realizations: Sequence[int], constants: Mapping[str, float],
-              targets: Mapping[str, float], ns_per_particle_step: float,
-              prepare_time: float, seconds_per_job: float = 0.0) -> dict[str, Any]:
-    """Search every combination of tested knob values and realization counts.
-
-    ``knobs`` maps knob name to its options: dicts with ``value``, ``changed`` (parameters),
-    ``error`` ({q: |deviation|}, or None when the fit failed) and ``prepare_ratio``
-    (preparation time over the baseline's). Returns the cheapest combination meeting every
-    target (``met`` True), or, when none does, the one with the smallest worst error/target
-    (``met`` False); with its errors, parameters and estimated CPU seconds.
-    """
-    names = list(knobs)
-    eligible = [[o for o in knobs[name] if o["error"] is not None] for name in names]
-    best: dict[str, Any] | None = None
-    for choice in itertools.product(*eligible, sorted(realizations)):
-        *options, n = choice
-        p = combined_parameters(baseline, options)
-        errors = predicted_errors(options, n, p["n_particles"], constants)
-        if any(not math.isfinite(errors[q]) for q in QUANTITIES):
+def paper_error(deviations: Sequence[Mapping[str, Any]], paper_point: str, quasistatic: str,
+                targets: Mapping[str, float]) -> list[dict[str, Any]]:
+    """Rows of PAPER_COLUMNS: the paper's settings against the quasi-static limit, per
+    Table 2 quantity (the rate knob's paired comparison)."""
+    rows = []
+    for q in QUANTITIES:
+        found = [r for r in deviations if r["point"] == paper_point and r["quantity"] == q
+                 and r["reference"] == quasistatic]
+        if not found:
             continue
-        worst = max(errors[q] / targets[q] for q in QUANTITIES)
-        prep = prepare_time * math.prod(o["prepare_ratio"] for o in options)
-        seconds = estimated_seconds(p, n, ns_per_particle_step, prep, seconds_per_job)
-        candidate = {"choice": dict(zip(names, (o["value"] for o in options), strict=True)),
-                     "points": [o["point"] for o in options], "n_realizations": n,
-                     "parameters": p, "errors": errors, "worst_over_target": worst,
-                     "met": worst <= 1.0, "cpu_seconds": seconds,
-                     "cpu_seconds_per_realization": seconds / n}
-        if best is None or _better(candidate, best):
-            best = candidate
-    if best is None:
-        raise ValueError("no knob value has a successful fit: nothing to recommend")
-    return best
-
-
-def _better(a: Mapping[str, Any], b: Mapping[str, Any]) -> bool:
-    if a["met"] != b["met"]:
-        return a["met"]
-    if a["met"]:
-        return a["cpu_seconds"] < b["cpu_seconds"]
-    return (a["worst_over_target"], a["cpu_seconds"]) < (b["worst_over_target"], b["cpu_seconds"])
-
-
-def knob_options(deviations: Sequence[Mapping[str, Any]], cost: Sequence[Mapping[str, Any]],
-                 manifest: Mapping[str, Any]) -> dict[str, list[dict[str, Any]]]:
-    """The options of :func:`recommend` from the study's deviation and cost tables."""
-    prepare_time = {row["point"]: row["prepare_time_s"] for row in cost}
-    baseline_time = prepare_time[manifest["baseline"]]
-    options: dict[str, list[dict[str, Any]]] = {}
-    for knob in manifest["knobs"]:
-        options[knob["name"]] = []
-        for entry in knob["points"]:
-            rows = [r for r in deviations if r["knob"] == knob["name"] and r["point"] == entry["point"]]
-            failed = any(r["status"] != "ok" for r in rows)
-            options[knob["name"]].append({
-                "point": entry["point"], "value": entry["value"], "changed": entry["changed"],
-                "prepare_ratio": prepare_time[entry["point"]] / baseline_time,
-                "error": None if failed else {r["quantity"]: abs(r["deviation"]) for r in rows}})
-    return options
+        r = found[0]
+        upper = max(abs(r["ci_low"]), abs(r["ci_high"])) if math.isfinite(r["ci_low"]) else math.nan
+        rows.append({"quantity": QUANTITY_LABELS[q], "paper_settings": r["fitted"],
+                     "quasistatic": r["reference_value"], "deviation": r["deviation"],
+                     "ci_low": r["ci_low"], "ci_high": r["ci_high"], "target": targets[q],
+                     "within_target": bool(upper < targets[q]) if math.isfinite(upper) else False,
+                     "resolved": r["resolved"], "seeds_needed_for_interval": r["seeds_needed"]})
+    return rows

@@ -1,257 +1,246 @@
-"""``results/accuracy/REPORT.md``: the study's settings, charts, tables and recommendation."""
+"""``results/accuracy/REPORT.md`` and the study's tables (Markdown + CSV through
+``biaxial.tables.write_table``)."""
 
 from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
+from pathlib import Path
 from typing import Any
 
-from biaxial import params
+from biaxial.accuracy.recommend import CHEAPEST_COLUMNS, PAPER_COLUMNS
 from biaxial.accuracy.settings import QUANTITIES, QUANTITY_LABELS
 
-PAPER_N = 1000  # discs in the paper
+ACCURACY_COLUMNS = ("knob", "point", "label", "value", "method", "quantity", "reference",
+                    "is_reference", "n_seeds", "paired", "deviation", "ci_low", "ci_high",
+                    "width", "width_wanted", "interval_ok", "seeds_needed", "width_unpaired",
+                    "total", "total_low", "total_high", "target", "meets_target", "cost",
+                    "status", "cause")
+TABLES = ("accuracy", "deviations", "totals", "cost", "statistics", "realizations", "curves",
+          "failures", "cheapest", "paper_error")
 
 
 def _pct(value: float) -> str:
-    return "n/a" if not math.isfinite(value) else f"{100 * value:+.3g} %"
+    return "n/a" if value is None or not math.isfinite(value) else f"{100 * value:+.3g} %"
 
 
-def _num(value: float, digits: int = 3) -> str:
-    return "n/a" if value is None or not math.isfinite(value) else f"{value:.{digits}g}"
+def _num(value: Any, digits: int = 3) -> str:
+    if value is None or (isinstance(value, float) and not math.isfinite(value)):
+        return "n/a"
+    return f"{value:.{digits}g}" if isinstance(value, float) else str(value)
 
 
 def _table(header: Sequence[str], rows: Sequence[Sequence[Any]]) -> str:
     lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
-    lines += ["| " + " | ".join(str(cell) for cell in row) + " |" for row in rows]
+    lines += ["| " + " | ".join(str(cell).replace("|", "\\|") for cell in row) + " |"
+              for row in rows]
     return "\n".join(lines) + "\n"
 
 
-def settings_section(manifest: Mapping[str, Any]) -> str:
-    baseline = manifest["points"][manifest["baseline"]]
-    changed = {k: v for k, v in baseline.items() if params.defaults()[k] != v}
-    knob_rows = [[k["name"], f"`{k['parameter']}`", k["careful"],
-                  ", ".join(f"{e['value']:g}" for e in k["points"]), f"{k['points'][-1]['value']:g}"]
-                 for k in manifest["knobs"]]
-    text = (f"Baseline point `{manifest['baseline']}`: the paper's parameters (Table 1) except "
-            + (", ".join(f"`{k}` = {v:g}" for k, v in changed.items()) or "nothing")
-            + f"; {len(manifest['seeds'])} realizations (seeds {manifest['seeds'][0]}.."
-            f"{manifest['seeds'][-1]}) per point. Fit settings: "
-            + (", ".join(f"`{k}` = {v}" for k, v in manifest["fit"].items()) or "defaults")
-            + ".\n\nKnobs, swept one at a time around the baseline; each knob's reference is its "
-            "most careful value (the last one listed):\n\n")
-    text += _table(["knob", "parameter", "careful end", "values", "reference"], knob_rows)
-    text += ("\nRealizations knob: the baseline's realizations resampled (with replacement) to "
-             + ", ".join(str(n) for n in manifest["realizations"]) + " realizations.\n")
-    return text
+def accuracy_rows(deviations: Sequence[Mapping[str, Any]], totals: Sequence[Mapping[str, Any]]
+                  ) -> list[dict[str, Any]]:
+    """The rows of the database's ``accuracy`` table (ACCURACY_COLUMNS): every knob point and
+    quantity, its deviation from the knob's reference and its total error against the
+    quasi-static limit, cost per realization and whether it meets the target."""
+    total = {(r["point"], r["quantity"]): r for r in totals}
+    rows = []
+    for r in deviations:
+        t = total.get((r["point"], r["quantity"]), {})
+        rows.append({**{k: r.get(k) for k in ACCURACY_COLUMNS}, "value": r["value"],
+                     "total": t.get("total", math.nan), "total_low": t.get("total_low", math.nan),
+                     "total_high": t.get("total_high", math.nan),
+                     "target": t.get("target", math.nan), "meets_target": t.get("meets_target"),
+                     "cost": r["cost_s"]})
+    return rows
 
 
-def stability_section(limits: Sequence[Mapping[str, Any]]) -> str:
-    rows = [[r["system"], r["damping"], _num(r["largest_stable"]), _num(r["smallest_unstable"]),
-             _num(r["largest_accurate"]), _num(r["tolerance"]), r["cause"] or "-"]
-            for r in limits]
-    return ("Largest dt_fraction (dt / t_c, t_c = pi/sqrt(2k/m_min)) that stays stable, and that "
-            "stays accurate (collision: contact time and restitution against the analytic "
-            "spring-dashpot; packing: final stress of a short isotropic ramp against the smallest "
-            "dt_fraction, relative to its stress increment). The paper uses 0.02.\n\n"
-            + _table(["system", "damping", "largest stable", "smallest unstable",
-                      "largest accurate", "tolerance", "first cause of failure"], rows)
-            + "\n![stability map](stability_map.png)\n")
+def _deviation_cell(r: Mapping[str, Any]) -> str:
+    if r["status"] != "ok":
+        return "fit failed"
+    if r["is_reference"]:
+        return f"ref. {_num(r['fitted'], 4)}"
+    cell = f"{_pct(r['deviation'])} [{_pct(r['ci_low'])}, {_pct(r['ci_high'])}]"
+    return f"**{cell}**" if r["resolved"] else cell
 
 
-def deviation_section(deviations: Sequence[Mapping[str, Any]], cost: Sequence[Mapping[str, Any]],
-                      manifest: Mapping[str, Any]) -> str:
-    seconds = {r["point"]: r["per_realization_s"] for r in cost}
-    inertial = {r["point"]: r["I_shear"] for r in cost}
-    text = ("Relative deviation from the knob's reference, with the 95 % bootstrap interval "
-            "(paired over seeds); **bold** where the interval excludes zero (a resolved "
-            "systematic error). Cost: CPU s per realization (preparation + both runs; see "
-            "the cost table).\n\n![error vs cost](error_vs_cost.png)\n")
+def knobs_section(results: Any) -> str:
+    manifest = results.manifest
+    text = ""
     for knob in manifest["knobs"]:
-        rows = []
+        rows, short = [], []
         for entry in knob["points"]:
-            mine = {r["quantity"]: r for r in deviations
+            mine = {r["quantity"]: r for r in results.deviations
                     if r["knob"] == knob["name"] and r["point"] == entry["point"]}
-            cells = []
+            first = mine[QUANTITIES[0]]
+            rows.append([entry["label"] + (" (paper)" if entry["point"] == manifest["baseline"]
+                                           else ""), first["method"], first["n_seeds"],
+                         _num(first["cost_s"]), *(_deviation_cell(mine[q]) for q in QUANTITIES)])
             for q in QUANTITIES:
                 r = mine[q]
-                if r["status"] != "ok":
-                    cells.append("fit failed")
-                elif r["reference"]:
-                    cells.append(f"ref. {_num(r['fitted'], 4)}")
-                else:
-                    cell = f"{_pct(r['deviation'])} [{_pct(r['ci_low'])}, {_pct(r['ci_high'])}]"
-                    cells.append(f"**{cell}**" if r["significant"] else cell)
-            rows.append([f"{entry['value']:g}", _num(inertial[entry["point"]], 2),
-                         _num(seconds[entry["point"]], 3), *cells])
-        text += (f"\n### {knob['name']} (`{knob['parameter']}`)\n\n"
-                 + _table([knob["parameter"], "I (shear)", "CPU s/real.",
+                if not r["is_reference"] and r["status"] == "ok" and not r["interval_ok"]:
+                    short.append((q, r["seeds_needed"], r["width"], r["width_wanted"],
+                                  r["width_unpaired"]))
+        ref = next(e["label"] for e in knob["points"] if e["point"] == knob["reference"]) \
+            if knob["reference"] in [e["point"] for e in knob["points"]] else "quasi-static reference"
+        text += (f"\n### {knob['name']} (reference: {ref})\n\n"
+                 + _table(["setting", "method", "seeds", "CPU s/real.",
                            *(QUANTITY_LABELS[q] for q in QUANTITIES)], rows))
-        causes = {r["cause"] for r in deviations if r["knob"] == knob["name"] and r["cause"]}
-        text += "".join(f"\nFit failure: {cause}\n" for cause in sorted(causes))
+        if short:
+            worst = {}
+            for q, need, width, wanted, unpaired in short:
+                if q not in worst or (math.isfinite(need) and need > worst[q][0]):
+                    worst[q] = (need, width, wanted, unpaired)
+            text += ("\nIntervals wider than wanted (interval_fraction x target); the seeds "
+                     "that width would take (paired, width ~ 1/sqrt(n)); unpaired width beside "
+                     "it:\n\n" + _table(
+                         ["quantity", "widest interval", "wanted", "seeds needed",
+                          "unpaired width"],
+                         [[QUANTITY_LABELS[q], _pct(w[1]), _pct(w[2]), _num(w[0]), _pct(w[3])]
+                          for q, w in worst.items()]))
+        causes = sorted({r["cause"] for r in results.deviations
+                         if r["knob"] == knob["name"] and r["cause"]})
+        text += "".join(f"\nFit failure: {cause}\n" for cause in causes)
     return text
 
 
-def curves_section(curves: Sequence[Mapping[str, Any]], manifest: Mapping[str, Any]) -> str:
-    header = ["knob", "value", "iso sigma_v", "iso tau", "shear sigma_v", "shear tau",
-              "max shear tau", "statistical (shear tau)"]
+def pairing_section(results: Any) -> str:
     rows = []
-    for knob in manifest["knobs"]:
-        for entry in knob["points"][:-1]:
-            mine = {(r["protocol"], r["quantity"]): r for r in curves
-                    if r["knob"] == knob["name"] and r["point"] == entry["point"]}
-            rows.append([knob["name"], f"{entry['value']:g}",
-                         *(_num(mine[(p, q)]["rms_over_p0"], 2) for p in ("isotropic", "shear")
-                           for q in ("sigma_v", "tau")),
-                         _num(mine[("shear", "tau")]["max_over_p0"], 2),
-                         _num(mine[("shear", "tau")]["statistical_over_p0"], 2)])
-    return ("RMS over the ramp of (mean curve - reference mean curve) / p0, the largest "
-            "deviation of the shear stress (overshoot of fast ramps), and the statistical scale "
-            "of the comparison (RMS standard error of the difference of the two means).\n\n"
-            "![curve errors](curves_rms.png)\n\n" + _table(header, rows))
-
-
-def statistics_section(results: Any, paper_size: int, baseline_size: int) -> str:
-    targets = results.manifest["targets"]
-    rows, unresolved = [], []
     for q in QUANTITIES:
-        c = results.constants[q]
-        # 95 % half-width of the difference of two independent ensembles at the baseline's nN
-        resolution = 1.96 * math.sqrt(2.0) * c / math.sqrt(baseline_size)
-        if not resolution <= targets[q]:
-            unresolved.append(f"{QUANTITY_LABELS[q]} (±{100 * resolution:.2g} % against a "
-                              f"{100 * targets[q]:g} % target)")
-        needed = math.ceil((c / targets[q]) ** 2 / PAPER_N) if math.isfinite(c) else math.nan
-        rows.append([QUANTITY_LABELS[q], _num(c), _num(results.slopes[q]["realizations"], 2),
-                     _num(results.slopes[q]["particles"], 2),
-                     f"{100 * c / math.sqrt(baseline_size):.3g} %",
-                     f"{100 * resolution:.3g} %", f"{100 * c / math.sqrt(paper_size):.3g} %",
-                     needed])
-    text = ("Statistical error: relative standard deviation of each fitted quantity over "
-            "ensembles of n realizations of N discs (the baseline resampled to n; the size "
-            "knob's points at their n), fitted as c/sqrt(nN); the measured exponents in n and "
-            "in N are -0.5 for pure statistics. Systematic error: the deviations of the dt and "
-            "ramp knobs above, resolved where bold.\n\n"
-            "![statistical vs systematic](statistical_vs_systematic.png)\n\n"
-            + _table(["quantity", "c", "exponent in n", "exponent in N", "at the baseline's nN",
-                      "95 % resolution of a deviation", "at the paper's nN (100 x 1000)",
-                      f"realizations of {PAPER_N} discs for the target (statistics only)"], rows))
-    if unresolved:
-        text += ("\n**Resolution.** At this study's size a deviation is resolved only beyond "
-                 "the 95 % resolution above, which exceeds the target for "
-                 + ", ".join(unresolved) + ": for these the study cannot tell a setting that "
-                 "meets the target from one that misses it, and its deviations (and the "
-                 "recommendation built on them) are dominated by noise. Percentile-bootstrap "
-                 "intervals from a handful of realizations are also too narrow, so a few "
-                 "'resolved' deviations are expected by chance.\n")
-    return text
+        pairs = [(r["width"], r["width_unpaired"]) for r in results.deviations
+                 if r["quantity"] == q and not r["is_reference"] and r["paired"]
+                 and math.isfinite(r["width"]) and math.isfinite(r["width_unpaired"])
+                 and r["width_unpaired"] > 0]
+        if pairs:
+            ratios = sorted(w / u for w, u in pairs)
+            rows.append([QUANTITY_LABELS[q], len(pairs), _num(ratios[len(ratios) // 2], 2),
+                         _num(ratios[0], 2), _num(ratios[-1], 2)])
+    return ("Width of the paired 95 % interval over the unpaired one (the reference resampled "
+            "independently), over the knob deviations; below 1 pairing pays.\n\n"
+            + _table(["quantity", "deviations", "median ratio", "smallest", "largest"], rows))
 
 
-def recommendation_section(best: Mapping[str, Any], targets: Mapping[str, float],
-                           paper_seconds: float, measured_realizations: int,
-                           references: Mapping[str, Any]) -> str:
-    verdict = ("meets every target" if best["met"] else
-               "**no tested combination meets every target**; this is the closest one "
-               f"(worst error/target = {best['worst_over_target']:.2f})")
-    rows = [[QUANTITY_LABELS[q], f"{100 * targets[q]:g} %", f"{100 * best['errors'][q]:.2f} %"]
+def statistics_section(results: Any) -> str:
+    rows = [[QUANTITY_LABELS[q], _num(results.constants[q]),
+             f"{100 * results.constants[q] / math.sqrt(100 * 1000):.3g} %",
+             math.ceil((1.959964 * results.constants[q] / results.manifest["targets"][q]) ** 2
+                       / 1000) if math.isfinite(results.constants[q]) else "n/a"]
             for q in QUANTITIES]
-    choice = ", ".join(f"{k} = {v:g}" for k, v in best["choice"].items())
-    careful = [k for k, v in best["choice"].items() if v == references[k]]
-    return (f"Cheapest tested combination (one value per knob, n realizations) whose estimated "
-            f"error (sum of the knobs' deviations + c/sqrt(nN)) {verdict}:\n\n"
-            f"- {choice}, **{best['n_realizations']} realizations**"
-            + (f" (more than the {measured_realizations} simulated: their statistical error is "
-               "extrapolated with c/sqrt(nN))" if best["n_realizations"] > measured_realizations
-               else "") + "\n"
-            f"- estimated CPU time {best['cpu_seconds_per_realization']:.3g} s per realization, "
-            f"{best['cpu_seconds']:.3g} s in total; the paper's settings (1000 discs, "
-            f"dt = t_c/50, its ramps, 100 realizations) need an estimated {paper_seconds:.3g} s: "
-            f"**{best['cpu_seconds'] / paper_seconds:.2g} x the paper's cost**\n\n"
-            + _table(["quantity", "target", "estimated error"], rows)
-            + (f"\nAt their reference (most careful tested value): {', '.join(careful)}. The "
-               "reference has no measured error of its own, so for these knobs no cheaper "
-               "tested value was shown to be good enough; with deviations dominated by noise "
-               "(see Resolution above) this says more about the study's size than about the "
-               "knob.\n" if careful else ""))
+    return ("Statistical error: the relative bootstrap standard error of every point's "
+            "quantities, pooled as c/sqrt(nN) (the realizations knob is this model).\n\n"
+            + _table(["quantity", "c", "at the paper's 100 x 1000",
+                      "realizations of 1000 discs for the target (statistics only)"], rows))
 
 
-def phi_section(phi: Sequence[Mapping[str, Any]]) -> str:
-    cases = {}
-    for r in phi:
-        cases.setdefault((r["point"], r["protocol"], r["quantity"]), {})[r["phi"]] = r["rms_over_p0"]
-    pairs = [v for v in cases.values() if "1" in v and "S" in v]
-    if not pairs:
-        return "No point could be fitted: no comparison.\n"
-    better = sum(v["S"] < v["1"] for v in pairs)
-    rows = []
-    for protocol in ("isotropic", "shear"):
-        for quantity in ("sigma_v", "tau"):
-            sel = [v for (_, p, q), v in cases.items() if p == protocol and q == quantity
-                   and "1" in v and "S" in v]
-            one = sum(v["1"] for v in sel) / len(sel)
-            s = sum(v["S"] for v in sel) / len(sel)
-            rows.append([protocol, quantity, _num(one), _num(s), f"{sum(v['S'] < v['1'] for v in sel)}/{len(sel)}"])
-    mean_one = sum(v["1"] for v in pairs) / len(pairs)
-    mean_s = sum(v["S"] for v in pairs) / len(pairs)
-    winner = "Phi = S" if mean_s < mean_one else "Phi = 1"
-    return (f"RMS deviation of the model (fitted at each point) from that point's DEM ensemble "
-            f"mean, over p0, averaged over the {len(cases) // 4} fitted points "
-            f"(`biaxial.predict.error_table`, as in predict_errors.csv). Phi = S is better in "
-            f"{better} of {len(pairs)} cases; on average **{winner} predicts better** "
-            f"({_num(mean_one)} p0 with Phi = 1, {_num(mean_s)} p0 with Phi = S, a "
-            f"{100 * abs(mean_s - mean_one) / mean_one:.2g} % difference).\n\n"
-            + _table(["protocol", "quantity", "Phi = 1", "Phi = S", "S better"], rows))
+def cost_section(results: Any) -> str:
+    cal = results.calibration
+    rows = [[f"`{r['point']}`", r["n_realizations"], _num(r["prepare_s"]), _num(r["isotropic_s"]),
+             _num(r["shear_s"]), _num(r["measured_per_realization_s"]),
+             _num(r["model_per_realization_s"])] for r in results.cost]
+    return (f"CPU seconds of a job = {cal['ns_per_particle_step']:.3g} ns x particle-steps + "
+            f"{cal['seconds_per_job']:.3g} s (least squares over every job, from "
+            f"{cal['source']}); a realization is a preparation and two runs.\n\n"
+            + _table(["point", "seeds", "prepare CPU s", "isotropic CPU s", "shear CPU s",
+                      "measured per realization", "model per realization"], rows))
 
 
-def failures_section(failures: Sequence[Mapping[str, Any]], limits: Sequence[Mapping[str, Any]]) -> str:
-    rows = [[r["kind"], f"`{r['point']}`", r["where"], r["cause"]] for r in failures]
-    rows += [["unstable time step", "-", f"{r['system']}, {r['damping']}",
-              f"above dt_fraction {_num(r['largest_stable'])}: {r['cause']}"] for r in limits if r["cause"]]
-    return ("Every failure the study met, with the cause the code gave (a failed fit gives no "
-            "numbers; a run flagged not quasi-static keeps its numbers and its "
-            "`quasi_static_warning`). A preparation that cannot converge stops the workflow "
-            "with the engine's message naming the unmet criteria (tests/test_accuracy_failures.py).\n\n"
-            + _table(["kind", "point", "where", "cause"], rows))
+def stability_section(limits: Sequence[Mapping[str, Any]], minimiser: Sequence[Mapping[str, Any]]
+                      ) -> str:
+    rows = [[r["system"], r["damping"], _num(r["largest_stable"]), _num(r["smallest_unstable"]),
+             _num(r["largest_accurate"]), _num(r["tolerance"]), r["cause"] or "-"]
+            for r in [*limits, *minimiser]]
+    return ("Largest stable and largest accurate step of each method: the dynamic method's "
+            "dt_fraction (dt / t_c; two discs against the analytic spring-dashpot, a dense "
+            "packing against the smallest step) and, for the minimiser, its largest FIRE step "
+            "dt_max and its strain increment (against the smallest value). The paper uses "
+            "dt_fraction 0.02.\n\n"
+            + _table(["system", "variant", "largest stable", "smallest unstable",
+                      "largest accurate", "tolerance", "first cause of failure"], rows)
+            + "\n![stability map](stability_map.png)\n"
+            + ("\n![minimiser stability](minimiser_stability.png)\n" if minimiser else ""))
 
 
-def cost_section(cost: Sequence[Mapping[str, Any]]) -> str:
-    rows = [[f"`{r['point']}`", r["n_particles"], f"{r['dt_fraction']:g}", _num(r["I_isotropic"], 2),
-             _num(r["I_shear"], 2), _num(r["prepare_s"]), _num(r["isotropic_s"]), _num(r["shear_s"]),
-             _num(r["per_realization_s"]), _num(r["total_s"]), _num(r["wall_per_realization_s"])]
-            for r in cost]
-    first = cost[0]
-    return (f"CPU seconds of a job = {first['ns_per_particle_step']:.3g} ns x particle-steps + "
-            f"{first['seconds_per_job']:.3g} s (least squares over all run and packing files of "
-            "the study; the fixed part is loading the compiled kernels and the first "
-            "measurement, per process); three jobs per realization. The measured wall seconds "
-            "per realization are beside them (on a shared machine they include waiting for a "
-            "core).\n\n"
-            + _table(["point", "N", "dt_fraction", "I iso", "I shear", "prepare CPU s",
-                      "isotropic CPU s", "shear CPU s", "per realization CPU s", "total CPU s",
-                      "wall s per realization"], rows))
-
-
-def render(results: Any, limits: Sequence[Mapping[str, Any]], best: Mapping[str, Any],
-           paper_seconds: float) -> str:
+def render(results: Any, cheapest: Sequence[Mapping[str, Any]],
+           paper: Sequence[Mapping[str, Any]], thresholds: Mapping[str, float],
+           limits: Sequence[Mapping[str, Any]], minimiser: Sequence[Mapping[str, Any]]) -> str:
     """The whole REPORT.md."""
     manifest = results.manifest
-    baseline = manifest["points"][manifest["baseline"]]
-    baseline_size = len(manifest["seeds"]) * baseline["n_particles"]
+    paper_rows = [[r["quantity"], _num(r["paper_settings"], 4), _num(r["quasistatic"], 4),
+                   f"{_pct(r['deviation'])} [{_pct(r['ci_low'])}, {_pct(r['ci_high'])}]",
+                   f"{100 * r['target']:g} %", "yes" if r["within_target"] else "**no**",
+                   "yes" if r["resolved"] else "no", _num(r["seeds_needed_for_interval"])]
+                  for r in paper]
+    cheap_rows = []
+    for r in cheapest:
+        if r.get("method"):
+            what = (f"I = {r['I_shear']:.2g}" if r["method"] == "dynamic"
+                    else f"strain step {r['strain_step']:g}, force_tol {r['force_tol']:g}")
+            cheap_rows.append([r["target"], r["goal"], r["method"], what, _num(r["dt_fraction"]),
+                               r["n_particles"], r["seeds"], _num(r["cpu_s"]),
+                               f"{r['speed_up']:.3g} x"])
+        else:
+            cheap_rows.append([r["target"], r["goal"], "none of the tested settings", "", "", "",
+                               "", "", ""])
+    threshold_rows = [[QUANTITY_LABELS[q], _num(thresholds[q], 2)] for q in QUANTITIES]
+    failures = [[r["kind"], f"`{r['point']}`", r["where"], r["cause"]] for r in results.failures]
+    knob_rows = [[k["name"], k["kind"], len(k["points"]), len(k["seeds"]),
+                  k["reference_rule"]] for k in manifest["knobs"]]
     sections = [
         f"# Speed against accuracy: {manifest['label']}\n",
-        "Made by `snakemake accuracy` (workflow/rules/accuracy.smk, `biaxial accuracy report`)."
-        " All numbers below come from this study's own runs.\n",
-        "## Settings\n", settings_section(manifest),
-        "## Stability map\n", stability_section(limits),
-        "## Fitted quantities against the reference\n",
-        deviation_section(results.deviations, results.cost, manifest),
-        "## Stress curves against the reference mean\n", curves_section(results.curves, manifest),
-        "## Statistical and systematic error\n",
-        statistics_section(results, 100 * PAPER_N, baseline_size),
-        "## Recommendation\n",
-        recommendation_section(best, manifest["targets"], paper_seconds, len(manifest["seeds"]),
-                               {k["name"]: k["points"][-1]["value"] for k in manifest["knobs"]}),
-        "## Model choice: Phi = 1 or Phi = S\n", phi_section(results.phi),
-        "## Where the methods fail\n", failures_section(results.failures, limits),
-        "## Cost of every point\n", cost_section(results.cost),
+        "Made by `snakemake accuracy` (workflow/rules/accuracy.smk, `biaxial accuracy report`). "
+        "Every deviation is paired seed by seed against its reference on the same packings; "
+        "every total error is against the converged quasi-static method (point "
+        f"`{manifest['quasistatic']}`). Targets: "
+        + ", ".join(f"{QUANTITY_LABELS[q]} {100 * manifest['targets'][q]:g} %" for q in QUANTITIES)
+        + ".\n",
+        "## Knobs\n",
+        _table(["knob", "kind", "points", "seeds", "reference"], knob_rows),
+        "## The paper's settings against the quasi-static limit\n",
+        "Shear ramp at peak I = 4.9e-4, isotropic at 2.5e-4, dt = t_c/50, N = 1000 (bold: "
+        "outside the target).\n\n"
+        + _table(["quantity", "paper's settings", "quasi-static", "deviation [95 %]", "target",
+                  "within target", "resolved", "seeds for the wanted interval"], paper_rows),
+        "## Cheapest settings meeting each target\n",
+        "Measured settings only; seeds from u + 1.96 c/sqrt(nN) <= target (u: upper end of the "
+        "95 % interval of the total error). Speed-up over the paper's settings with "
+        f"{manifest['paper_seeds']} realizations.\n\n"
+        + _table(["target", "goal", "method", "rate or step", "dt_fraction", "N", "seeds",
+                  "CPU s", "speed-up"], cheap_rows),
+        "\n![error vs cost](error_vs_cost.png)\n",
+        "## Rate dependence\n",
+        "Largest peak shear I at which each quantity (and every slower ramp) is within its "
+        "target of the quasi-static value:\n\n"
+        + _table(["quantity", "I within target"], threshold_rows)
+        + "\n![rate dependence](rate_dependence.png)\n",
+        "## Deviations per knob\n",
+        "95 % paired bootstrap intervals; **bold** where the interval excludes zero.\n",
+        knobs_section(results),
+        "## Pairing\n", pairing_section(results),
+        "## Statistical error\n", statistics_section(results),
+        "## Stability maps\n", stability_section(limits, minimiser),
+        "## Where the methods fail\n",
+        _table(["kind", "point", "where", "cause"], failures) if failures else "None.\n",
+        "## Cost of every point\n", cost_section(results),
     ]
     return "\n".join(sections)
+
+
+def write_tables(results: Any, cheapest: Sequence[Mapping[str, Any]],
+                 paper: Sequence[Mapping[str, Any]], outdir: Path) -> list[Path]:
+    """Every table of the study as Markdown + CSV (``biaxial.tables.write_table``)."""
+    from biaxial.tables import write_table
+
+    tables: dict[str, tuple[Sequence[str], Sequence[Mapping[str, Any]]]] = {
+        "accuracy": (ACCURACY_COLUMNS, accuracy_rows(results.deviations, results.totals)),
+        "cheapest": (CHEAPEST_COLUMNS, cheapest),
+        "paper_error": (PAPER_COLUMNS, paper),
+    }
+    for name in ("deviations", "totals", "cost", "statistics", "realizations", "curves",
+                 "failures"):
+        rows = getattr(results, name)
+        columns = list(rows[0]) if rows else ["kind", "point", "where", "cause"]
+        tables[name] = (columns, rows)
+    written = []
+    for name, (columns, rows) in tables.items():
+        written += list(write_table(list(columns), list(rows), outdir / f"{name}.md",
+                                    title=f"accuracy study: {name}"))
+    return written

@@ -1,29 +1,43 @@
-"""The ``accuracy:`` block of a workflow config: which studies are the knobs, the targets.
+"""The ``accuracy:`` block of a workflow config: knobs, references, seeds, targets.
 
-Example (see ``config/accuracy.yaml``)::
+The block is checked against ``accuracy.schema.yaml`` (jsonschema), then against the config
+(parameters that must exist, seeds). Example (see ``config/accuracy.yaml``)::
 
     accuracy:
       label: full study
-      baseline_study: acc_baseline        # the settings costs and errors are quoted around
+      seeds: 8                              # default seeds of every knob study
+      quasistatic:                          # the converged quasi-static method: the reference
+        parameters: {quasistatic.strain_step: 5.0e-5, quasistatic.force_tol: 1.0e-7}
+        seeds: 12
       knobs:
-        dt_fraction: {study: acc_dt, parameter: dt_fraction, careful: smallest}
-        ramp: {study: acc_ramp, parameter: shear.duration, careful: largest}
-      realizations: [5, 10, 20, 50, 100]  # resampled from the baseline's realizations
-      candidate_realizations: [5, 10, 20, 50, 100, 200]  # for the recommendation (default:
-                                                     # realizations); beyond the seeds it
-                                                     # extrapolates c/sqrt(nN)
-      targets: {2B: 0.01, 2G_S0: 0.05}   # relative; omitted quantities keep the defaults
-      stability: {dt_fractions: [0.01, 0.1, 1.0]}
+        rate: {inertial_numbers: [1.0e-2, 1.0e-3, 1.0e-4], seeds: 12}   # both ramps at I
+        dt_fraction: {parameter: dt_fraction, values: [0.1, 0.01], reference: smallest}
+        strain_step: {parameter: quasistatic.strain_step, values: [4.0e-4, 1.0e-4],
+                      fixed: {loading: quasistatic}, reference: smallest}
+        n_particles: {parameter: n_particles, values: [250, 4000], reference: largest}
+        prepare: {points: [{prepare.pressure_tol: 1.0e-2}, {prepare.pressure_tol: 1.0e-4}]}
+      targets: {2B: 0.01, 2G_S0: 0.05}      # relative; omitted quantities keep the defaults
 
-Every study named here must exist under ``studies:``; the most careful point of a knob (the
-``careful`` end of ``parameter``) is that knob's reference.
+Each knob's points are the baseline (the config's ``parameters:`` plus ``baseline:``) with
+the knob's value and its ``fixed`` parameters; the baseline itself (with ``fixed``) is a
+point of every knob unless ``baseline: false``. A rate knob gives peak inertial numbers
+I = rate d_mean sqrt(rho/p0); both ramps get the half-cosine duration T = strain (pi/2) /
+(I / (d_mean sqrt(rho/p0))) of that I (:func:`ramp_duration`). References: ``quasistatic``
+(the converged quasi-static point on the same packings; the rate knob's default),
+``smallest`` / ``largest`` value of the parameter, or the ``last`` explicit point (the
+default of ``points``).
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+import math
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
+from functools import cache
+from importlib import resources
 from typing import Any
+
+import yaml
 
 from biaxial import params
 from biaxial.errors import ParameterError
@@ -33,27 +47,46 @@ QUANTITY_LABELS = {"2B": "2B", "2G_S0": "2G·S0", "s_max": "s_max", "A_max_over_
                    "beta_A": "beta_A"}
 DEFAULT_TARGETS = {"2B": 0.01, "2G_S0": 0.05, "s_max": 0.05, "A_max_over_2B": 0.10,
                    "beta_A": 0.10}
-CAREFUL = ("smallest", "largest")
+# The 95 % interval of a deviation should be narrower than this fraction of the target.
+DEFAULT_INTERVAL_FRACTION = {"2B": 0.5, "2G_S0": 0.5, "s_max": 0.5, "A_max_over_2B": 1.0,
+                             "beta_A": 1.0}
+REFERENCES = ("smallest", "largest", "last", "quasistatic")
+STUDY_PREFIX = "acc_"
+BASELINE_STUDY = STUDY_PREFIX + "baseline"
+QUASISTATIC_STUDY = STUDY_PREFIX + "quasistatic"
+SCHEMA_RESOURCE = "accuracy.schema.yaml"
+
+
+@cache
+def schema() -> dict[str, Any]:
+    """The JSON schema of the ``accuracy:`` block."""
+    return yaml.safe_load(resources.files("biaxial.accuracy").joinpath(SCHEMA_RESOURCE).read_text())
 
 
 @dataclass(frozen=True)
 class Knob:
-    """One numerical knob: the study sweeping it, the parameter ordering its points."""
+    """One numerical knob: how its points are made and what they are measured against."""
 
     name: str
-    study: str
-    parameter: str
-    careful: str  # "smallest" or "largest": which end of ``parameter`` is the most careful
+    kind: str  # "rate", "parameter" or "points"
+    values: tuple[Any, ...]  # inertial numbers, parameter values, or explicit point mappings
+    reference: str  # one of REFERENCES
+    seeds: tuple[int, ...]
+    parameter: str = ""  # the swept parameter ("parameter" kind)
+    fixed: dict[str, Any] = field(default_factory=dict)
+    include_baseline: bool = True
 
 
 @dataclass(frozen=True)
 class StabilitySettings:
-    """The stability map (``biaxial.accuracy.stability``).
+    """The stability maps (``biaxial.accuracy.stability``).
 
-    ``dt_fractions``: scan grid; ``refine_steps``: bisections between the last stable and the
-    first unstable value; ``tolerance``: relative error that still counts as accurate;
-    ``n_particles``/``seed``: the dense packing; ``contact_times``: length of the dense probe
-    (an isotropic ramp of ``strain``) in contact times t_c.
+    ``dt_fractions``: scan grid of the dynamic method's step; ``refine_steps``: bisections
+    between the last stable and the first unstable value; ``tolerance``: relative error that
+    still counts as accurate; ``n_particles``/``seed``: the dense packing; ``contact_times``:
+    length of the dense probe (an isotropic ramp of ``strain``) in contact times t_c;
+    ``dt_max`` and ``strain_steps``: scan grids of the minimiser's largest FIRE step (in t_c)
+    and of its strain increment.
     """
 
     dt_fractions: tuple[float, ...] = (0.005, 0.01, 0.02, 0.05, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6,
@@ -64,6 +97,8 @@ class StabilitySettings:
     seed: int = 1
     contact_times: float = 60.0
     strain: float = 1e-3
+    dt_max: tuple[float, ...] = (0.05, 0.1, 0.2, 0.4, 0.8, 1.6)
+    strain_steps: tuple[float, ...] = (2.5e-5, 1e-4, 4e-4, 1.6e-3)
 
 
 @dataclass(frozen=True)
@@ -71,11 +106,14 @@ class AccuracySettings:
     """The validated ``accuracy:`` block."""
 
     label: str
-    baseline_study: str
+    baseline: dict[str, Any]  # flat parameters (config parameters + accuracy.baseline)
     knobs: tuple[Knob, ...]
+    quasistatic: dict[str, Any]  # parameters of the converged quasi-static reference
+    quasistatic_seeds: tuple[int, ...]
+    baseline_seeds: tuple[int, ...]
     realizations: tuple[int, ...]
     targets: dict[str, float]
-    candidate_realizations: tuple[int, ...] = ()
+    interval_fraction: dict[str, float]
     paper_seeds: int = 100
     n_bootstrap: int = 200
     bootstrap_seed: int = 5
@@ -86,78 +124,179 @@ def _fail(message: str) -> None:
     raise ParameterError(f"accuracy: {message}")
 
 
-def _stability(block: Mapping[str, Any]) -> StabilitySettings:
-    known = set(StabilitySettings.__dataclass_fields__)
-    unknown = sorted(set(block) - known)
+def ramp_duration(inertial_number: float, strain: float, p: Mapping[str, Any]) -> float:
+    """Half-cosine ramp duration T (s) whose peak inertial number is ``inertial_number``.
+
+    The peak rate of eps_xx is strain pi/(2T) for both protocols (isotropic: eps_xx = eps_v,
+    shear: eps_xx = gamma), and I = rate d_mean sqrt(density/p0), d_mean = r_min + r_max
+    (``params.inertial_number``), so T = strain (pi/2) d_mean sqrt(density/p0) / I.
+    """
+    scale = params.mean_diameter(p) * math.sqrt(p["density"] / p["p0"])
+    return strain * math.pi / 2.0 * scale / inertial_number
+
+
+def peak_inertial_numbers(p: Mapping[str, Any]) -> dict[str, float]:
+    """Peak inertial number of the isotropic and the shear ramp of a parameter set."""
+    return {protocol: params.inertial_number(
+        p[f"{protocol}.strain"] * math.pi / (2.0 * p[f"{protocol}.duration"]), p)
+        for protocol in ("isotropic", "shear")}
+
+
+def _seeds(value: Any, default: Sequence[int]) -> tuple[int, ...]:
+    from biaxial.points import seed_list
+
+    return tuple(default) if value is None else tuple(seed_list(value))
+
+
+def _validate_schema(block: Any) -> None:
+    import jsonschema
+
+    if not isinstance(block, Mapping):
+        _fail("the config has no 'accuracy:' block (run with --configfile config/accuracy.yaml)")
+    validator = jsonschema.Draft202012Validator(schema())
+    errors = sorted(validator.iter_errors(dict(block)), key=lambda e: list(e.absolute_path))
+    if errors:
+        error = max(errors, key=lambda e: len(e.absolute_path))  # the most specific one
+        where = "/".join(str(p) for p in error.absolute_path) or "(block)"
+        _fail(f"{where}: {error.message}")
+
+
+def _check_parameters(what: str, values: Mapping[str, Any]) -> dict[str, Any]:
+    flat = params.flatten(values)
+    unknown = sorted(set(flat) - set(params.defaults()))
     if unknown:
-        _fail(f"stability: unknown key {unknown[0]!r} (known: {', '.join(sorted(known))})")
-    values = dict(block)
-    if "dt_fractions" in values:
-        grid = sorted(float(x) for x in values["dt_fractions"])
-        if len(grid) < 2 or grid[0] <= 0 or grid[-1] > 2:
-            _fail("stability: dt_fractions needs at least two values in (0, 2]")
-        values["dt_fractions"] = tuple(grid)
-    settings = StabilitySettings(**values)
-    if settings.tolerance <= 0 or settings.n_particles < 10 or settings.contact_times <= 0:
-        _fail("stability: tolerance and contact_times must be positive, n_particles >= 10")
-    return settings
+        _fail(f"{what}: {unknown[0]!r} is not a run parameter")
+    return flat
 
 
 def from_config(config: Mapping[str, Any]) -> AccuracySettings:
     """The accuracy settings of a workflow config; ParameterError naming the bad key."""
     block = config.get("accuracy")
-    if not isinstance(block, Mapping):
-        _fail("the config has no 'accuracy:' block (run with --configfile config/accuracy.yaml)")
-    known = {"label", "baseline_study", "knobs", "realizations", "candidate_realizations",
-             "targets", "paper_seeds",
-             "n_bootstrap", "bootstrap_seed", "stability"}
-    unknown = sorted(set(block) - known)
-    if unknown:
-        _fail(f"unknown key {unknown[0]!r} (known: {', '.join(sorted(known))})")
-    studies = config.get("studies") or {}
-    baseline = block.get("baseline_study")
-    if baseline not in studies:
-        _fail(f"baseline_study {baseline!r} is not a study of the config")
+    _validate_schema(block)
+    base = {**params.flatten(config.get("parameters") or {}),
+            **_check_parameters("baseline", block.get("baseline") or {})}
+    try:
+        params.validate(base)
+    except ParameterError as exc:
+        _fail(f"baseline: {exc}")
+    config_seeds = config.get("seeds", 1)
+    try:
+        default_seeds = _seeds(block.get("seeds"), _seeds(config_seeds, ()))
+    except ParameterError as exc:
+        _fail(f"seeds: {exc}")
     knobs = []
-    for name, spec in (block.get("knobs") or {}).items():
-        spec = dict(spec or {})
-        if spec.get("study") not in studies:
-            _fail(f"knob {name!r}: study {spec.get('study')!r} is not a study of the config")
-        if spec.get("parameter") not in params.defaults():
-            _fail(f"knob {name!r}: {spec.get('parameter')!r} is not a run parameter")
-        if spec.get("careful") not in CAREFUL:
-            _fail(f"knob {name!r}: careful must be one of {CAREFUL}, got {spec.get('careful')!r}")
-        knobs.append(Knob(name, spec["study"], spec["parameter"], spec["careful"]))
-    if not knobs:
-        _fail("knobs: at least one knob is needed")
-    targets = dict(DEFAULT_TARGETS)
-    for key, value in (block.get("targets") or {}).items():
-        if key not in DEFAULT_TARGETS:
-            _fail(f"targets: unknown quantity {key!r} (known: {', '.join(QUANTITIES)})")
-        if not isinstance(value, int | float) or value <= 0:
-            _fail(f"targets: {key} must be a positive relative error, got {value!r}")
-        targets[key] = float(value)
-    realizations = tuple(sorted(int(n) for n in block.get("realizations") or ()))
-    if not realizations or realizations[0] < 2:
-        _fail("realizations: a list of ensemble sizes >= 2 is needed")
-    n_seeds = _seed_count(config.get("seeds"))
-    if realizations[-1] > n_seeds:
-        _fail(f"realizations: {realizations[-1]} is more than the {n_seeds} seeds of the config")
-    candidates = tuple(sorted(int(n) for n in block.get("candidate_realizations") or realizations))
-    if candidates[0] < 1:
-        _fail("candidate_realizations: realization counts must be >= 1")
+    for name, spec in block["knobs"].items():
+        fixed = _check_parameters(f"knob {name!r}: fixed", spec.get("fixed") or {})
+        if "inertial_numbers" in spec:
+            kind, values, parameter = "rate", tuple(float(i) for i in spec["inertial_numbers"]), ""
+            reference = spec.get("reference", "quasistatic")
+        elif "parameter" in spec:
+            kind, values, parameter = "parameter", tuple(spec["values"]), spec["parameter"]
+            if parameter not in params.defaults():
+                _fail(f"knob {name!r}: {parameter!r} is not a run parameter")
+            reference = spec.get("reference")
+            if reference is None:
+                _fail(f"knob {name!r}: say which value is the reference (reference: smallest, "
+                      "largest or quasistatic)")
+        else:
+            kind, parameter = "points", ""
+            values = tuple(_check_parameters(f"knob {name!r}: points", p) for p in spec["points"])
+            reference = spec.get("reference", "last")
+        if reference == "last" and kind != "points":
+            _fail(f"knob {name!r}: reference 'last' needs explicit points")
+        if reference in ("smallest", "largest") and kind != "parameter":
+            _fail(f"knob {name!r}: reference {reference!r} needs a parameter with values")
+        try:
+            seeds = _seeds(spec.get("seeds"), default_seeds)
+        except ParameterError as exc:
+            _fail(f"knob {name!r}: seeds: {exc}")
+        knobs.append(Knob(name=name, kind=kind, values=values, reference=reference,
+                          seeds=seeds, parameter=parameter, fixed=fixed,
+                          include_baseline=bool(spec.get("baseline", True))))
+    quasistatic_block = block.get("quasistatic") or {}
+    quasistatic = {**_check_parameters("quasistatic", quasistatic_block.get("parameters") or {}),
+                   "loading": "quasistatic"}
+    every_seed = tuple(sorted({s for k in knobs for s in k.seeds} or set(default_seeds)))
+    quasistatic_seeds = _seeds(quasistatic_block.get("seeds"), every_seed)
+    targets = {**DEFAULT_TARGETS, **{k: float(v) for k, v in (block.get("targets") or {}).items()}}
+    fraction = {**DEFAULT_INTERVAL_FRACTION, **(block.get("interval_fraction") or {})}
+    unknown = sorted(set(fraction) - set(QUANTITIES))
+    if unknown:
+        _fail(f"interval_fraction: unknown quantity {unknown[0]!r} (known: {', '.join(QUANTITIES)})")
+    stability = dict(block.get("stability") or {})
+    for key in ("dt_fractions", "dt_max", "strain_steps"):
+        if key in stability:
+            stability[key] = tuple(sorted(float(x) for x in stability[key]))
     return AccuracySettings(
-        label=str(block.get("label", "accuracy study")), baseline_study=baseline,
-        knobs=tuple(knobs), realizations=realizations, targets=targets,
-        candidate_realizations=candidates,
+        label=str(block.get("label", "accuracy study")), baseline=base, knobs=tuple(knobs),
+        quasistatic=quasistatic, quasistatic_seeds=quasistatic_seeds,
+        baseline_seeds=every_seed,
+        realizations=tuple(sorted(block.get("realizations") or (5, 10, 20, 50, 100))),
+        targets=targets, interval_fraction={q: float(fraction[q]) for q in QUANTITIES},
         paper_seeds=int(block.get("paper_seeds", 100)),
         n_bootstrap=int(block.get("n_bootstrap", 200)),
         bootstrap_seed=int(block.get("bootstrap_seed", 5)),
-        stability=_stability(block.get("stability") or {}),
+        stability=StabilitySettings(**stability),
     )
 
 
-def _seed_count(seeds: Any) -> int:
-    from biaxial.points import seed_list
+# --- the knobs' points ----------------------------------------------------------------------
 
-    return len(seed_list(seeds if seeds is not None else 1))
+
+@dataclass(frozen=True)
+class KnobPoint:
+    """One point of a knob: its flat parameters (unvalidated), its value and label."""
+
+    parameters: dict[str, Any]
+    value: Any  # rate: peak shear I; parameter: its value; points: index in the list
+    label: str
+    is_baseline: bool = False
+
+
+def _label(changes: Mapping[str, Any]) -> str:
+    return ", ".join(f"{k} = {v:g}" if isinstance(v, int | float) else f"{k} = {v}"
+                     for k, v in changes.items()) or "baseline"
+
+
+def knob_points(knob: Knob, baseline: Mapping[str, Any]) -> list[KnobPoint]:
+    """The points of a knob, the baseline (with ``fixed``) first if it is included."""
+    full = params.validate(dict(baseline))
+    fixed_base = {**baseline, **knob.fixed}
+    made: list[KnobPoint] = []
+    if knob.include_baseline:
+        value: Any = (peak_inertial_numbers(full)["shear"] if knob.kind == "rate"
+                      else params.validate(fixed_base).get(knob.parameter, -1)
+                      if knob.kind == "parameter" else -1)
+        made.append(KnobPoint(dict(fixed_base), value, "baseline" + (
+            f" ({_label(knob.fixed)})" if knob.fixed else ""), True))
+    for index, value in enumerate(knob.values):
+        if knob.kind == "rate":
+            change = {"isotropic.duration": ramp_duration(value, full["isotropic.strain"], full),
+                      "shear.duration": ramp_duration(value, full["shear.strain"], full)}
+            label = f"I = {value:g}"
+        elif knob.kind == "parameter":
+            change, label = {knob.parameter: value}, _label({knob.parameter: value})
+        else:
+            change, label, value = dict(value), _label(value), index
+        made.append(KnobPoint({**fixed_base, **change}, value, label))
+    return made
+
+
+def quasistatic_point(settings: AccuracySettings) -> dict[str, Any]:
+    """Flat parameters of the converged quasi-static reference (the baseline's packings)."""
+    return {**settings.baseline, **settings.quasistatic}
+
+
+def studies(settings: AccuracySettings) -> dict[str, dict[str, Any]]:
+    """The workflow studies of the accuracy study (``acc_<knob>``, ``acc_baseline``,
+    ``acc_quasistatic``), each as explicit points (parameters beyond the config's
+    ``parameters:``) with its ``seeds``."""
+    made = {BASELINE_STUDY: {"points": [dict(settings.baseline)],
+                             "seeds": list(settings.baseline_seeds)},
+            QUASISTATIC_STUDY: {"points": [quasistatic_point(settings)],
+                                "seeds": list(settings.quasistatic_seeds)}}
+    for knob in settings.knobs:
+        made[STUDY_PREFIX + knob.name] = {
+            "points": [dict(p.parameters) for p in knob_points(knob, settings.baseline)],
+            "seeds": list(knob.seeds)}
+    return made

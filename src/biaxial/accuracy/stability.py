@@ -220,3 +220,75 @@ def stability_map(p: Mapping[str, Any], settings: StabilitySettings
             unique = {result.dt_fraction: result for result in probes}
             probe_rows.extend(asdict(unique[f]) for f in sorted(unique))
     return limit_rows, probe_rows
+
+
+# --- the minimiser ----------------------------------------------------------------------------
+
+MINIMISER_SYSTEMS = {"minimiser dt_max": "quasistatic.dt_max",
+                     "minimiser strain step": "quasistatic.strain_step"}
+MINIMISER_COLUMNS = ("system", "damping", "value", "stable", "error", "cause")
+
+
+def quasistatic_stress(state: Any, p: Mapping[str, Any], strain: float) -> tuple[float, float]:
+    """(sigma_v, tau) in N/m at the end of a quasi-static pure shear to ``strain``."""
+    from biaxial.dem.protocols import run_protocol
+
+    q = params.validate({**p, "loading": "quasistatic", "n_samples": 2, "shear.strain": strain})
+    ds, _ = run_protocol(copy.deepcopy(state), q, "shear")
+    return float(ds.sigma_v[-1]), float(ds.tau[-1])
+
+
+def minimiser_prober(state: Any, p: Mapping[str, Any], key: str, reference_value: float,
+                     strain: float, system: str) -> Callable[[float], Probe]:
+    """A function value -> Probe of the minimiser with ``key`` at that value; the error is the
+    final shear stress against the run at ``reference_value``, relative to its change."""
+    _, tau_ref = quasistatic_stress(state, {**p, key: reference_value}, strain)
+    scale = max(abs(tau_ref), 1e-300)  # the packing starts isotropic: tau = 0
+
+    def probe(value: float) -> Probe:
+        try:
+            sigma, tau = quasistatic_stress(state, {**p, key: value}, strain)
+        except SimulationError as exc:
+            return Probe(system, key.split(".")[1], value, False, math.nan, str(exc))
+        if not (math.isfinite(sigma) and math.isfinite(tau)):
+            return Probe(system, key.split(".")[1], value, False, math.nan,
+                         f"non-finite stress ({key} = {value:g})")
+        return Probe(system, key.split(".")[1], value, True, abs(tau - tau_ref) / scale, "")
+
+    return probe
+
+
+def minimiser_map(p: Mapping[str, Any], settings: StabilitySettings
+                  ) -> tuple[list[dict[str, Any]], list[dict[str, Any]]]:
+    """Limits (rows of LIMIT_COLUMNS) and probes (rows of MINIMISER_COLUMNS) of the minimiser:
+    its largest FIRE step dt_max and its strain increment, each scanned at the other's value
+    in ``p``, on a dense packing sheared quasi-statically to four times the largest strain
+    step. Without a quasi-static method in the engine: one row per system naming the cause."""
+    from biaxial.dem.protocols import prepare
+
+    packing_params = params.validate({**p, "n_particles": settings.n_particles,
+                                      "prepare.method": "walls"})
+    state = prepare(packing_params, settings.seed).state
+    strain = 4.0 * max(settings.strain_steps)
+    grids = {"minimiser dt_max": sorted(settings.dt_max),
+             "minimiser strain step": sorted(settings.strain_steps)}
+    limit_rows, probe_rows = [], []
+    for system, key in MINIMISER_SYSTEMS.items():
+        grid = grids[system]
+        try:
+            probe = minimiser_prober(state, packing_params, key, grid[0], strain, system)
+        except Exception as exc:  # noqa: BLE001 (an engine without the method says so)
+            limit_rows.append({"system": system, "damping": key.split(".")[1],
+                               "largest_stable": math.nan, "smallest_unstable": math.nan,
+                               "largest_accurate": math.nan, "smallest_inaccurate": math.nan,
+                               "tolerance": settings.tolerance,
+                               "cause": f"no quasi-static run: {type(exc).__name__}: {exc}"})
+            continue
+        row, probes = limits(probe, grid, settings.tolerance, settings.refine_steps)
+        limit_rows.append({"system": system, "damping": key.split(".")[1], **row})
+        unique = {result.dt_fraction: result for result in probes}
+        for value in sorted(unique):
+            found = asdict(unique[value])
+            found["value"] = found.pop("dt_fraction")
+            probe_rows.append(found)
+    return limit_rows, probe_rows

@@ -41,9 +41,14 @@ def _typed(text: str) -> Any:
         return text
 
 
+TEXT_COLUMNS = frozenset({"cause", "point", "reference", "label", "knob", "method", "quantity",
+                          "status", "how", "system", "damping", "kind", "where", "target",
+                          "goal"})
+
+
 def read_rows(path: str | Path, required: Sequence[str] = ()) -> list[dict[str, Any]]:
-    """Rows of a CSV written by :func:`write_rows` (numbers, booleans and NaN restored),
-    except text columns (``cause``), which stay text."""
+    """Rows of a CSV written by :func:`write_rows` or ``biaxial.tables.write_table`` (numbers,
+    booleans and NaN restored), except the text columns (TEXT_COLUMNS: ids, names, causes)."""
     path = Path(path)
     try:
         text = path.read_text()
@@ -53,4 +58,4 @@ def read_rows(path: str | Path, required: Sequence[str] = ()) -> list[dict[str, 
     missing = [c for c in required if c not in (reader.fieldnames or [])]
     if missing:
         raise InputFileError(f"table {str(path)!r} lacks the column {missing[0]!r}")
-    return [{k: (v if k == "cause" else _typed(v)) for k, v in row.items()} for row in reader]
+    return [{k: (v if k in TEXT_COLUMNS else _typed(v)) for k, v in row.items()} for row in reader]

@@ -1,127 +1,135 @@
-"""``biaxial accuracy``: the stability map, the accuracy report, and cost estimates."""
+"""``biaxial accuracy``: the stability maps, the accuracy report, and the study's plan."""
 
 from __future__ import annotations
 
 import argparse
 from pathlib import Path
 
-HELP = ("speed against accuracy: 'stability' maps the largest stable and accurate dt_fraction, "
+HELP = ("speed against accuracy: 'stability' maps the largest stable and accurate steps, "
         "'report' compares the study points with their references (charts, tables, REPORT.md), "
-        "'estimate' gives the CPU time of a workflow config from measured costs")
+        "'plan' gives the seeds and CPU time of a config's accuracy study")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     actions = parser.add_subparsers(dest="action", required=True, metavar="ACTION")
-    stability = actions.add_parser("stability", help="stability map of the time step")
+    stability = actions.add_parser("stability", help="stability maps of the time steps")
     stability.add_argument("--manifest", type=Path, required=True,
                            help="results/accuracy/study.yaml (its baseline and stability settings)")
     stability.add_argument("--out", type=Path, required=True,
-                           help="probes CSV; the limits go beside it as <stem>_limits.csv")
-    report = actions.add_parser("report", help="errors, cost, charts and REPORT.md")
+                           help="probes CSV; the limits go beside it as <stem>_limits.csv, "
+                                "the minimiser's as <stem>_minimiser[_limits].csv")
+    report = actions.add_parser("report", help="errors, cost, charts, tables and REPORT.md")
     report.add_argument("--manifest", type=Path, required=True, help="results/accuracy/study.yaml")
     report.add_argument("--stability", type=Path, required=True,
                         help="probes CSV of 'biaxial accuracy stability' (limits beside it)")
-    report.add_argument("--points-dir", type=Path, required=True, help="results/points")
     report.add_argument("--outdir", type=Path, required=True, help="results/accuracy")
-    estimate = actions.add_parser("estimate", help="CPU time of a config's whole study")
-    estimate.add_argument("--config", type=Path, required=True, help="a workflow config")
-    estimate.add_argument("--cost", type=Path, required=True,
-                          help="cost.csv of an accuracy report (the calibration)")
+    plan = actions.add_parser("plan", help="seeds per knob and CPU time of a config's study")
+    plan.add_argument("--config", type=Path, required=True, help="a workflow config")
 
 
-def limits_path(probes: Path) -> Path:
-    return probes.with_name(f"{probes.stem}_limits.csv")
+def limits_path(probes: Path, suffix: str = "") -> Path:
+    return probes.with_name(f"{probes.stem}{suffix}_limits.csv")
+
+
+def minimiser_path(probes: Path) -> Path:
+    return probes.with_name(f"{probes.stem}_minimiser.csv")
 
 
 def main(args: argparse.Namespace) -> None:
-    {"stability": run_stability, "report": run_report, "estimate": run_estimate}[args.action](args)
+    {"stability": run_stability, "report": run_report, "plan": run_plan}[args.action](args)
 
 
 def run_stability(args: argparse.Namespace) -> None:
     from biaxial.accuracy.settings import StabilitySettings
-    from biaxial.accuracy.stability import LIMIT_COLUMNS, PROBE_COLUMNS, stability_map
+    from biaxial.accuracy.stability import (
+        LIMIT_COLUMNS,
+        MINIMISER_COLUMNS,
+        PROBE_COLUMNS,
+        minimiser_map,
+        stability_map,
+    )
     from biaxial.accuracy.study import read_manifest
     from biaxial.accuracy.tablefiles import write_rows
 
     manifest = read_manifest(args.manifest)
-    stability = dict(manifest["stability"])
-    stability["dt_fractions"] = tuple(stability["dt_fractions"])
-    p = manifest["points"][manifest["baseline"]]
-    limits, probes = stability_map(p, StabilitySettings(**stability))
+    stability = {k: tuple(v) if isinstance(v, list) else v
+                 for k, v in manifest["stability"].items()}
+    settings = StabilitySettings(**stability)
+    p = manifest["points"][manifest["baseline"]]["parameters"]
+    limits, probes = stability_map(p, settings)
     write_rows(probes, args.out, PROBE_COLUMNS)
     write_rows(limits, limits_path(args.out), LIMIT_COLUMNS)
+    qs = manifest["points"][manifest["quasistatic"]]["parameters"]
+    m_limits, m_probes = minimiser_map(qs, settings)
+    write_rows(m_probes, minimiser_path(args.out), MINIMISER_COLUMNS)
+    write_rows(m_limits, limits_path(args.out, "_minimiser"), LIMIT_COLUMNS)
     summary = "; ".join(f"{r['system']} {r['damping']}: stable <= {r['largest_stable']:.3g}, "
-                        f"accurate <= {r['largest_accurate']:.3g}" for r in limits)
-    print(f"biaxial accuracy stability: {args.out} ({len(probes)} probes): {summary}")
+                        f"accurate <= {r['largest_accurate']:.3g}" for r in [*limits, *m_limits])
+    print(f"biaxial accuracy stability: {args.out} ({len(probes) + len(m_probes)} probes): "
+          f"{summary}")
 
 
 def run_report(args: argparse.Namespace) -> None:
-    from biaxial.accuracy import charts, study
-    from biaxial.accuracy.analysis import analyse
-    from biaxial.accuracy.costs import estimated_seconds
-    from biaxial.accuracy.recommend import knob_options, recommend
-    from biaxial.accuracy.report import render
-    from biaxial.accuracy.tablefiles import read_rows, write_rows
+    from biaxial.accuracy import charts, recommend, report
+    from biaxial.accuracy.analysis import analyse, rate_thresholds
+    from biaxial.accuracy.study import read_manifest
+    from biaxial.accuracy.tablefiles import read_rows
     from biaxial.files import write_text
 
-    manifest = study.read_manifest(args.manifest)
+    manifest = read_manifest(args.manifest)
     probes = read_rows(args.stability, ("system", "damping", "dt_fraction", "stable", "error"))
     limits = read_rows(limits_path(args.stability), ("system", "damping", "largest_stable"))
-    results = analyse(manifest, args.points_dir)
-    baseline_cost = next(r for r in results.cost if r["point"] == manifest["baseline"])
-    rate, per_job = baseline_cost["ns_per_particle_step"], baseline_cost["seconds_per_job"]
-    best = recommend(knob_options(results.deviations, results.cost, manifest),
-                     manifest["points"][manifest["baseline"]], manifest["candidate_realizations"],
-                     results.constants, manifest["targets"], rate, baseline_cost["prepare_time_s"],
-                     per_job)
-    paper = manifest["paper"]
-    paper_seconds = estimated_seconds(paper["parameters"], paper["seeds"], rate,
-                                      baseline_cost["prepare_time_s"], per_job)
+    m_probes = (read_rows(minimiser_path(args.stability))
+                if minimiser_path(args.stability).is_file() else [])
+    m_limits = (read_rows(limits_path(args.stability, "_minimiser"))
+                if limits_path(args.stability, "_minimiser").is_file() else [])
+    results = analyse(manifest)
     out = args.outdir
-    for name in ("deviations", "curves", "cost", "statistics", "phi", "failures"):
-        write_rows(getattr(results, name), out / f"{name}.csv",
-                   ("kind", "point", "where", "cause") if name == "failures" else None)
-    write_rows([{"knob": k, "value": v} for k, v in best["choice"].items()]
-               + [{"knob": "realizations", "value": best["n_realizations"]}]
-               + [{"knob": f"error {q}", "value": e} for q, e in best["errors"].items()]
-               + [{"knob": "cpu_seconds", "value": best["cpu_seconds"]},
-                  {"knob": "paper_cpu_seconds", "value": paper_seconds},
-                  {"knob": "targets_met", "value": best["met"]}],
-               out / "recommendation.csv", ("knob", "value"))
-    axis = {k["name"]: study.knob_axis(k["parameter"])[0] for k in manifest["knobs"]}
-    systematic = [k["name"] for k in manifest["knobs"]
-                  if k["parameter"] in ("dt_fraction", "shear.duration", "isotropic.duration")]
-    charts.error_vs_cost(results.deviations, results.cost, manifest["targets"], out)
-    charts.curves_rms(results.curves, axis, out)
-    charts.statistical_vs_systematic(results.statistics, results.constants, results.deviations,
-                                     systematic, axis, out)
+    baseline, quasistatic = manifest["baseline"], manifest["quasistatic"]
+    cheapest = recommend.cheapest(results.totals, results.constants, manifest["targets"],
+                                  baseline, int(manifest["paper_seeds"]))
+    paper = recommend.paper_error(results.deviations, baseline, quasistatic, manifest["targets"])
+    rate = [k for k in manifest["knobs"] if k["kind"] == "rate"]
+    rate_points = [e["point"] for k in rate for e in k["points"]]
+    thresholds = rate_thresholds(results.totals, rate_points)
+    report.write_tables(results, cheapest, paper, out)
+    seeds = sorted(len(e["seeds"]) for e in manifest["points"].values())
+    charts.error_vs_cost(results.totals, results.constants, manifest["targets"],
+                         (seeds[-1], max(seeds[-1], int(manifest["paper_seeds"]))), out)
+    qs_half = {r["quantity"]: 1.959964 * r["relative_spread"] for r in results.statistics
+               if r["point"] == quasistatic}
+    charts.rate_dependence(results.deviations, results.totals, rate_points, quasistatic, qs_half,
+                           thresholds, manifest["targets"], out)
     charts.stability_map(probes, limits, out)
-    write_text(render(results, limits, best, paper_seconds), out / "REPORT.md")
-    choice = ", ".join(f"{k} = {v:g}" for k, v in best["choice"].items())
-    print(f"biaxial accuracy report: {out / 'REPORT.md'}; recommended ({'meets' if best['met'] else 'misses'}"
-          f" the targets): {choice}, {best['n_realizations']} realizations, "
-          f"{best['cpu_seconds'] / paper_seconds:.2g} x the paper's cost")
+    charts.stability_map(m_probes, m_limits, out, "minimiser_stability", "value",
+                         "minimiser setting (dt_max in t_c, strain step)")
+    write_text(report.render(results, cheapest, paper, thresholds, limits, m_limits),
+               out / "REPORT.md")
+    overall = cheapest[-1]
+    verdict = (f"cheapest setting meeting every target: {overall['method']} at point "
+               f"{overall['point']}, {overall['seeds']} seeds, {overall['speed_up']:.3g} x "
+               "faster than the paper's" if overall.get("method")
+               else "no tested setting meets every target")
+    print(f"biaxial accuracy report: {out / 'REPORT.md'}; {verdict}")
 
 
-def run_estimate(args: argparse.Namespace) -> None:
+def run_plan(args: argparse.Namespace) -> None:
     import yaml
 
-    from biaxial import points
-    from biaxial.accuracy.costs import estimated_seconds
-    from biaxial.accuracy.tablefiles import read_rows
+    from biaxial.accuracy import plan, settings, study
     from biaxial.errors import InputFileError
 
     try:
         config = yaml.safe_load(args.config.read_text())
     except (OSError, yaml.YAMLError) as exc:
         raise InputFileError(f"config {str(args.config)!r} cannot be read ({exc})") from None
-    rows = read_rows(args.cost, ("ns_per_particle_step", "seconds_per_job", "prepare_time_s"))
-    rate, per_job = rows[0]["ns_per_particle_step"], rows[0]["seconds_per_job"]
-    prepare_time = max(r["prepare_time_s"] for r in rows)
-    found, _ = points.expand_studies(config["parameters"] or {}, config["studies"])
-    seeds = len(points.seed_list(config["seeds"]))
-    total = sum(estimated_seconds(p, seeds, rate, prepare_time, per_job) for p in found.values())
-    print(f"biaxial accuracy estimate: {args.config}: {len(found)} points x {seeds} "
-          f"realizations, about {total / 3600:.3g} CPU hours ({rate:.3g} ns per particle-step, "
-          f"{per_job:.3g} s per job, preparations of {prepare_time:.3g} s simulated; Python "
-          "start-up and I/O not included)")
+    manifest = study.build_manifest(settings.from_config(config), config.get("fit") or {})
+    cost = plan.study_cost(manifest)
+    for row in plan.seeds_table(manifest):
+        print(f"{row['knob']:>14} {row['quantity']:>14}: {row['seeds']:3d} seeds, interval "
+              f"{100 * row['width']:.2g} % (wanted {100 * row['width_wanted']:.2g} %), "
+              f"{row['seeds_needed']} seeds would reach it")
+    parts = ", ".join(f"{k} {v:.0f} s" for k, v in cost["per_study_s"].items())
+    print(f"biaxial accuracy plan: {args.config}: {len(manifest['points'])} points, "
+          f"{cost['n_preparations']} preparations and {cost['n_runs']} runs, about "
+          f"{cost['total_s']:.0f} CPU s ({parts}; without the report and the stability maps)")
