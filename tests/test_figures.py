@@ -126,8 +126,7 @@ def test_figure7_notes_a_missing_prediction(ensembles):
     record = unidentify(fit_record(), "s_max")
     figure = figure7(ensembles["shear"], record, predict(record, ensembles))
     assert not [x for x in labels(figure, 1) if x.startswith("model")]
-    assert notes(figure, 1) == ["model not drawn: the model needs s_max (unidentified: no "
-                                "plateau of tau/sigma_v)"]
+    assert notes(figure, 1) == ["model not drawn: it needs s_max, unidentified"]
 
 
 @pytest.mark.slow

@@ -198,11 +198,13 @@ def figure6(shear: Any, fit_record: Mapping[str, Any]) -> Figure:
 
 def figure7(shear: Any, fit_record: Mapping[str, Any], prediction: Any) -> Figure:
     """Fig. 7: Fig. 4 with the model predictions (green; Phi = 1 solid, Phi = S dashed); a
-    prediction that could not be made (``shear_not_predicted``) is noted instead."""
+    prediction that could not be made (``shear_not_predicted``) is noted instead, naming the
+    ``missing_parameters``."""
     figure, top, bottom = _shear_panels(shear, fit_record)
     gamma = prediction["shear_gamma"].values
     if prediction.attrs.get("shear_not_predicted"):
-        _note(bottom, f"model not drawn: {prediction.attrs['shear_not_predicted']}")
+        missing = prediction.attrs.get("missing_parameters", "a parameter")
+        _note(bottom, f"model not drawn: it needs {missing}, unidentified")
         bottom.legend(**LEGEND)
         return figure
     for phi, style in (("1", "-"), ("S", "--")):
