@@ -7,6 +7,7 @@ never in the repository's results/.
 
 from __future__ import annotations
 
+import base64
 import json
 import os
 import re
@@ -198,6 +199,27 @@ def test_smoke_study_directory_names_its_point_and_lists_table2(smoke):
 
 
 @pytest.mark.slow
+def test_report_holds_the_figures_and_tables_with_captions(smoke, tmp_path):
+    workdir, _ = smoke
+    _, ensemble_dir, _ = smoke_dirs(workdir)
+    report = tmp_path / "report.html"
+    result = snakemake(workdir, "--report", str(report))
+    assert result.returncode == 0, result.stderr[-3000:]
+    assert "ERROR" not in result.stderr  # every caption renders
+    html = report.read_text()
+    embedded = [ensemble_dir / "figures" / f"{name}.png" for name in FIGURES]
+    embedded += [ensemble_dir / f"{name}.csv" for name in ("table1", "table2")]
+    embedded += [workdir / "results" / "studies" / "smoke" / "sweep.csv"]
+    for path in embedded:
+        assert base64.b64encode(path.read_bytes()).decode() in html, path.name
+    pid, _ = smoke_point()
+    for caption in (f"Fig. 3, isotropic compression of point <tt class=\\\"docutils literal\\\">{pid}</tt>",
+                    "Fig. 7, the model against the DEM", "Table 2 of point",
+                    "Study <tt class=\\\"docutils literal\\\">smoke</tt>: one row per point"):
+        assert caption in html, caption
+
+
+@pytest.mark.slow
 def test_packing_from_the_preparation_parameters_is_the_packing_of_the_full_set(smoke, tmp_path):
     workdir, _ = smoke
     point, _, packings = smoke_dirs(workdir)
@@ -378,3 +400,27 @@ def test_smoke_through_the_slurm_profile(tmp_path):
     assert (tmp_path / "results" / "experiments.sqlite").stat().st_size > 0
     _, ensemble_dir, _ = smoke_dirs(tmp_path)
     assert (ensemble_dir / "figures" / "fig7_model.png").stat().st_size > 1000
+
+
+def test_conda_environment_holds_the_package_dependencies():
+    from importlib.metadata import requires
+
+    from packaging.requirements import Requirement
+
+    env = yaml.safe_load((REPO / "workflow" / "envs" / "biaxial.yaml").read_text())
+    conda_names = {"matplotlib-base": "matplotlib", "snakemake-minimal": "snakemake"}
+    listed = {}
+    for entry in env["dependencies"]:
+        if isinstance(entry, str):
+            name, _, spec = entry.partition(" ")
+            listed[conda_names.get(name, name).lower()] = spec.replace(" ", "")
+    needed = [Requirement(text) for text in requires("biaxial") if "extra ==" not in text]
+    assert needed
+    for requirement in needed:
+        assert listed.get(requirement.name.lower()) == str(requirement.specifier), requirement.name
+    (pip,) = [entry["pip"] for entry in env["dependencies"] if isinstance(entry, dict)]
+    assert pip == ["-e ../.."]  # the package itself, from the repository
+    rules = (REPO / "workflow" / "rules").glob("*.smk")
+    uses = {line.strip() for path in rules for line in path.read_text().splitlines()
+            if "envs/" in line}
+    assert uses == {'"../envs/biaxial.yaml"'}
