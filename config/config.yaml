@@ -1,7 +1,9 @@
 # The paper reproduction: `snakemake --cores 2` runs this file.
 # Checked against workflow/schemas/config.schema.yaml before any job starts; parameter names,
 # units and ranges: src/biaxial/schemas/params.schema.yaml (`biaxial prepare --help` lists them).
-# Flat dotted names throughout (`shear.strain`, not nested mappings).
+# Parameters take flat dotted names (`shear.strain`) or nested mappings (`shear: {strain: ..}`),
+# here and in the studies. The workflow refuses n_particles above 200000 (about 20 min of CPU
+# per shear run of the default ramp).
 
 parameters:
   # Table 1 and section 2.4 of the paper
@@ -24,15 +26,20 @@ parameters:
   shear.strain: 0.1          # final gamma (x compressed, y extended, constant area)
   shear.duration: 1.6        # s
 
-# realizations: a count n means seeds 1..n; or a list, e.g. [1, 2, 3]
+# realizations: a count n means seeds 1..n; or a list, e.g. [1, 2, 3]. The default of every
+# study; a study's own `seeds:` replaces it for that study.
 seeds: 100
 
 # Named sweeps. Each point = `parameters` above + the study's values; lists form a Cartesian
-# product, scalars are fixed, `points:` lists explicit points. A point's results live under
+# product, scalars are fixed, `points:` lists explicit points. A point's runs live under
 # results/points/<id>/ where <id> hashes its full parameter set, so a point shared by two
-# studies runs once, and adding a value to a sweep runs only the new point's jobs.
+# studies runs once, and adding a value to a sweep runs only the new point's jobs; packings
+# are shared by all points with the same preparation (results/packings/<prep_id>/), and
+# ensembles, fits and figures are made per seed set (results/points/<id>/seeds-1-100/).
+# results/studies/<study>/ names each point by what differs from the study's base.
 studies:
   paper: {}
+  # explore: {seeds: 8, wall_mass: [0.002, 0.05]}            # 8 seeds, beside the 100 of paper
   # stiffness: {k: [5000.0, 10000.0, 20000.0]}
   # size: {n_particles: [250, 1000, 4000]}
   # pressure_rate: {p0: [50.0, 100.0, 200.0], shear.duration: [0.8, 1.6]}

@@ -25,10 +25,11 @@ set-resources:
   fit: {runtime: 20, mem_mb: 2000}
   predict: {runtime: 20, mem_mb: 2000}
   figures: {runtime: 20, mem_mb: 2000}
+  study_tables: {runtime: 10, mem_mb: 1000}
   database: {runtime: 10, mem_mb: 1000}
-# A seed's prepare and its two runs form one group component; `seeds=2` packs two seeds
-# (6 jobs) into one SLURM job, run `cores` at a time inside it: 100 seeds -> 50 submissions
-# instead of 300. On bigger nodes raise both numbers, e.g. seeds=8 with cores: 8; a batch
+# A seed's prepare and the runs of every point that starts from that packing form one group
+# component; `seeds=2` packs two seeds (6 jobs for one point) into one SLURM job, run `cores`
+# at a time inside it: 100 seeds -> 50 submissions instead of 300. On bigger nodes raise both numbers, e.g. seeds=8 with cores: 8; a batch
 # asking for more CPUs than a node has pends forever.
 groups:
   - prepare=seeds
