@@ -35,7 +35,7 @@ wildcard_constraints:
     protocol="|".join(PROTOCOLS),
     seedset=r"seeds-(\d+-\d+|[0-9a-f]{8})",
     study="[A-Za-z][A-Za-z0-9_-]*",
-    name=rf"{biaxial_points.BASE_NAME}|[^/]+=[^/]+",
+    name=rf"{biaxial_points.BASE_NAME}|[^/]+=[^/]+|[0-9a-f]{{12}}",
 
 
 localrules:

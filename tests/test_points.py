@@ -155,6 +155,9 @@ def test_point_names_are_what_differs_from_the_study_base():
     found, members = points.expand_studies({}, {"p": picked})
     assert sorted(points.study_point_names({}, picked, found, members["p"]).values()) == [
         "dt_fraction=2e-05", "loading=quasistatic"]
+    many = params.validate({key: _changed(value) for key, value in params.defaults().items()
+                            if not isinstance(value, str) and not key.startswith("quasistatic.")})
+    assert points.point_name(many, params.defaults()) == points.point_id(many)
 
 
 def test_workflow_limits_name_the_key_and_the_bound():

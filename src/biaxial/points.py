@@ -42,6 +42,7 @@ from biaxial.errors import ParameterError
 ID_LENGTH = 12
 SEED_HASH_LENGTH = 8
 BASE_NAME = "base"
+NAME_MAX = 120  # longer names (a point differing in many parameters) fall back to the id
 # Bounds of the workflow (not of the engine): a study point beyond them is refused before any
 # job starts. 200000 discs at the default shear ramp are about 2.5e10 particle-steps, some
 # 20 minutes per run at 50 ns per particle-step and about 100 MB per run file.
@@ -177,13 +178,15 @@ def _name_value(value: Any) -> str:
 
 def point_name(full: Mapping[str, Any], base: Mapping[str, Any]) -> str:
     """The parameters of ``full`` that differ from ``base`` (both complete sets), as
-    ``key=value`` joined by commas in schema order; ``base`` when none differs.
+    ``key=value`` joined by commas in schema order; ``base`` when none differs, and the
+    point's id when the name would be longer than :data:`NAME_MAX` characters.
 
     Keys that do not enter the point's id (:func:`identity`) are left out.
     """
     keys = set(identity(full)) | set(identity({**params.defaults(), **base}))
     differ = [key for key in params.defaults() if key in keys and full[key] != base.get(key)]
-    return ",".join(f"{key}={_name_value(full[key])}" for key in differ) or BASE_NAME
+    name = ",".join(f"{key}={_name_value(full[key])}" for key in differ) or BASE_NAME
+    return name if len(name) <= NAME_MAX else point_id(full)
 
 
 def study_base(base: Mapping[str, Any], study: Mapping[str, Any] | None) -> dict[str, Any]:
