@@ -37,20 +37,51 @@ def _figure(n_panels: int, width: float = 3.3, height: float = 3.0) -> tuple[Any
     return fig, axes
 
 
-def _log_ticks(axis: Any, numticks: int = 4) -> None:
-    """Decade ticks only, at most ``numticks`` labelled, no minor labels (no overlap)."""
-    from matplotlib.ticker import LogFormatterSciNotation, LogLocator, NullFormatter
+def _log_ticks(axis: Any, low: float, high: float, numticks: int = 4) -> None:
+    """Labelled ticks of a log axis spanning [low, high] that cannot overlap: decades (at most
+    ``numticks``) when it spans two decades or more, else 1-2-5 (or 1..9) mantissas printed
+    plainly; no minor labels."""
+    from matplotlib.ticker import (
+        FuncFormatter,
+        LogFormatterSciNotation,
+        LogLocator,
+        NullFormatter,
+    )
 
-    axis.set_major_locator(LogLocator(base=10.0, numticks=numticks))
-    axis.set_major_formatter(LogFormatterSciNotation(base=10.0))
+    span = math.log10(high / low) if low > 0 and high > low else 0.0
+    if span >= 2.0:
+        axis.set_major_locator(LogLocator(base=10.0, numticks=numticks))
+        axis.set_major_formatter(LogFormatterSciNotation(base=10.0))
+    else:
+        subs = (1.0, 2.0, 5.0) if span >= 0.7 else (1.0, 1.5, 2.0, 3.0, 4.0, 5.0, 6.0, 8.0)
+        axis.set_major_locator(LogLocator(base=10.0, subs=subs, numticks=12))
+        axis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:.3g}"))
     axis.set_minor_locator(LogLocator(base=10.0, subs=np.arange(2, 10) * 0.1, numticks=12))
     axis.set_minor_formatter(NullFormatter())
+
+
+def _limits(ax: Any, which: str) -> tuple[float, float]:
+    low, high = ax.get_xlim() if which == "x" else ax.get_ylim()
+    return float(low), float(high)
+
+
+def _legend_below(fig: Any, axes: Sequence[Any]) -> None:
+    """One legend for every panel, below them (no panel's data is hidden by it)."""
+    handles, labels = [], []
+    for ax in axes:
+        for h, label in zip(*ax.get_legend_handles_labels(), strict=True):
+            if label not in labels:
+                handles.append(h)
+                labels.append(label)
+    if handles:
+        fig.legend(handles, labels, loc="lower center", ncol=min(len(labels), 7), fontsize=7,
+                   frameon=False)
 
 
 def _save(fig: Any, outdir: Path, name: str) -> list[Path]:
     from biaxial.files import atomic_path
 
-    fig.tight_layout()
+    fig.tight_layout(rect=(0, 0.1 if fig.legends else 0, 1, 1))
     paths = []
     for ext in ("png", "pdf"):
         path = outdir / f"{name}.{ext}"
@@ -68,10 +99,11 @@ def _abs_interval(delta: float, low: float, high: float) -> tuple[float, float, 
 
 
 def error_vs_cost(totals: Sequence[Mapping[str, Any]], constants: Mapping[str, float],
-                  targets: Mapping[str, float], seeds: tuple[int, int], outdir: Path
-                  ) -> list[Path]:
-    """One panel per quantity: |total error| vs CPU s per realization (see the module doc)."""
-    fig, axes = _figure(len(QUANTITIES))
+                  targets: Mapping[str, float], seeds: tuple[int, int], n_particles: int,
+                  outdir: Path) -> list[Path]:
+    """One panel per quantity: |total error| vs CPU s per realization (see the module doc);
+    the floor band is c/sqrt(nN) for n from ``seeds[0]`` to ``seeds[1]`` at ``n_particles``."""
+    fig, axes = _figure(len(QUANTITIES), height=3.3)
     for ax, q in zip(axes, QUANTITIES, strict=True):
         rows = [r for r in totals if r["quantity"] == q and not r["is_quasistatic"]
                 and math.isfinite(r["total"]) and math.isfinite(r["total_low"])]
@@ -102,24 +134,20 @@ def error_vs_cost(totals: Sequence[Mapping[str, Any]], constants: Mapping[str, f
         ax.axhline(targets[q], color="C2", ls="--", lw=1.0, label="target")
         c_q = constants.get(q, math.nan)
         if math.isfinite(c_q):
-            high, low = (c_q / math.sqrt(n * 1000) for n in seeds)
+            high, low = (c_q / math.sqrt(n * n_particles) for n in seeds)
             ax.axhspan(low, high, color="grey", alpha=0.2,
-                       label=f"c/sqrt(nN), N = 1000, n = {seeds[0]}…{seeds[1]}")
+                       label=f"statistical floor c/sqrt(nN), N = {n_particles}, "
+                             f"n = {seeds[0]}…{seeds[1]}")
         ax.set_xscale("log")
         ax.set_yscale("log")
-        _log_ticks(ax.xaxis, 4)
-        _log_ticks(ax.yaxis, 5)
+        ax.margins(x=0.1)
+        ax.autoscale_view()
+        _log_ticks(ax.xaxis, *_limits(ax, "x"), numticks=4)
+        _log_ticks(ax.yaxis, *_limits(ax, "y"), numticks=5)
         ax.set_title(QUANTITY_LABELS[q])
         ax.set_xlabel("CPU s per realization")
     axes[0].set_ylabel("|error| against the quasi-static limit")
-    handles, labels = axes[0].get_legend_handles_labels()
-    for ax in axes[1:]:
-        more_h, more_l = ax.get_legend_handles_labels()
-        for h, label in zip(more_h, more_l, strict=True):
-            if label not in labels:
-                handles.append(h)
-                labels.append(label)
-    axes[0].legend(handles, labels, fontsize=6, framealpha=0.7, loc="lower left")
+    _legend_below(fig, axes)
     return _save(fig, outdir, "error_vs_cost")
 
 
@@ -131,7 +159,7 @@ def rate_dependence(deviations: Sequence[Mapping[str, Any]], totals: Sequence[Ma
     intervals from the paired deviation), the quasi-static value with its interval (band) and
     the target around it, and the I below which the quantity is within target; ``qs_half``:
     the relative 95 % half-width of each quasi-static value."""
-    fig, axes = _figure(len(QUANTITIES))
+    fig, axes = _figure(len(QUANTITIES), height=3.3)
     for ax, q in zip(axes, QUANTITIES, strict=True):
         qs = [r for r in deviations if r["reference"] == quasistatic and r["quantity"] == q]
         ref_value = qs[0]["reference_value"] if qs else math.nan
@@ -157,7 +185,7 @@ def rate_dependence(deviations: Sequence[Mapping[str, Any]], totals: Sequence[Ma
             ax.axhline(ref_value, color="C3", lw=1.0, label="quasi-static")
             if math.isfinite(half):
                 ax.axhspan(ref_value * (1 - half), ref_value * (1 + half), color="C3", alpha=0.2,
-                           label="its 95 % interval (paired)")
+                           label="quasi-static 95 % interval")
             ax.axhspan(ref_value * (1 - targets[q]), ref_value * (1 + targets[q]), fill=False,
                        ls=":", ec="C2", lw=1.0, label="within target")
         threshold = thresholds.get(q, math.nan)
@@ -166,12 +194,13 @@ def rate_dependence(deviations: Sequence[Mapping[str, Any]], totals: Sequence[Ma
             ax.annotate(f"I ≤ {threshold:.2g}", (threshold, 0.02), xycoords=("data", "axes fraction"),
                         fontsize=7, color="C2", ha="right", rotation=90)
         ax.set_xscale("log")
-        _log_ticks(ax.xaxis, 4)
+        ax.margins(x=0.1)
+        ax.autoscale_view()
+        _log_ticks(ax.xaxis, *_limits(ax, "x"), numticks=4)
         ax.set_xlabel("peak inertial number I (shear)")
         ax.set_title(QUANTITY_LABELS[q])
     axes[0].set_ylabel("fitted value")
-    if axes[0].get_legend_handles_labels()[0]:
-        axes[0].legend(fontsize=6, framealpha=0.7)
+    _legend_below(fig, axes)
     return _save(fig, outdir, "rate_dependence")
 
 
@@ -200,8 +229,8 @@ def stability_map(probes: Sequence[Mapping[str, Any]], limits: Sequence[Mapping[
         if any(line.get_xdata().size for line in ax.get_lines()):
             ax.set_xscale("log")
             ax.set_yscale("log")
-            _log_ticks(ax.xaxis, 5)
-            _log_ticks(ax.yaxis, 5)
+            _log_ticks(ax.xaxis, *_limits(ax, "x"), numticks=5)
+            _log_ticks(ax.yaxis, *_limits(ax, "y"), numticks=5)
         else:
             ax.text(0.5, 0.5, "no data", transform=ax.transAxes, ha="center", va="center")
         ax.set_xlabel(xlabel)

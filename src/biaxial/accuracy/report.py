@@ -30,6 +30,15 @@ def _num(value: Any, digits: int = 3) -> str:
     return f"{value:.{digits}g}" if isinstance(value, float) else str(value)
 
 
+def _count(value: Any) -> str:
+    """A number of seeds, in full."""
+    return "n/a" if value is None or not math.isfinite(value) else f"{int(value):d}"
+
+
+def _width(value: float) -> str:
+    return "n/a" if value is None or not math.isfinite(value) else f"{100 * value:.3g} %"
+
+
 def _table(header: Sequence[str], rows: Sequence[Sequence[Any]]) -> str:
     lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
     lines += ["| " + " | ".join(str(cell).replace("|", "\\|") for cell in row) + " |"
@@ -95,7 +104,8 @@ def knobs_section(results: Any) -> str:
                      "it:\n\n" + _table(
                          ["quantity", "widest interval", "wanted", "seeds needed",
                           "unpaired width"],
-                         [[QUANTITY_LABELS[q], _pct(w[1]), _pct(w[2]), _num(w[0]), _pct(w[3])]
+                         [[QUANTITY_LABELS[q], _width(w[1]), _width(w[2]), _count(w[0]),
+                           _width(w[3])]
                           for q, w in worst.items()]))
         causes = sorted({r["cause"] for r in results.deviations
                          if r["knob"] == knob["name"] and r["cause"]})
@@ -163,11 +173,15 @@ def render(results: Any, cheapest: Sequence[Mapping[str, Any]],
            paper: Sequence[Mapping[str, Any]], thresholds: Mapping[str, float],
            limits: Sequence[Mapping[str, Any]], minimiser: Sequence[Mapping[str, Any]]) -> str:
     """The whole REPORT.md."""
+    from biaxial.accuracy.settings import peak_inertial_numbers
+
     manifest = results.manifest
+    base = manifest["points"][manifest["baseline"]]["parameters"]
+    inertial = peak_inertial_numbers(base)
     paper_rows = [[r["quantity"], _num(r["paper_settings"], 4), _num(r["quasistatic"], 4),
                    f"{_pct(r['deviation'])} [{_pct(r['ci_low'])}, {_pct(r['ci_high'])}]",
                    f"{100 * r['target']:g} %", "yes" if r["within_target"] else "**no**",
-                   "yes" if r["resolved"] else "no", _num(r["seeds_needed_for_interval"])]
+                   "yes" if r["resolved"] else "no", _count(r["seeds_needed_for_interval"])]
                   for r in paper]
     cheap_rows = []
     for r in cheapest:
@@ -195,8 +209,10 @@ def render(results: Any, cheapest: Sequence[Mapping[str, Any]],
         "## Knobs\n",
         _table(["knob", "kind", "points", "seeds", "reference"], knob_rows),
         "## The paper's settings against the quasi-static limit\n",
-        "Shear ramp at peak I = 4.9e-4, isotropic at 2.5e-4, dt = t_c/50, N = 1000 (bold: "
-        "outside the target).\n\n"
+        f"Shear ramp at peak I = {inertial['shear']:.2g}, isotropic at "
+        f"{inertial['isotropic']:.2g}, dt = t_c/{1 / base['dt_fraction']:.0f}, "
+        f"N = {base['n_particles']} (bold: outside the target; the last column: seeds for an "
+        "interval narrower than interval_fraction x target).\n\n"
         + _table(["quantity", "paper's settings", "quasi-static", "deviation [95 %]", "target",
                   "within target", "resolved", "seeds for the wanted interval"], paper_rows),
         "## Cheapest settings meeting each target\n",
@@ -212,7 +228,11 @@ def render(results: Any, cheapest: Sequence[Mapping[str, Any]],
         + _table(["quantity", "I within target"], threshold_rows)
         + "\n![rate dependence](rate_dependence.png)\n",
         "## Deviations per knob\n",
-        "95 % paired bootstrap intervals; **bold** where the interval excludes zero.\n",
+        "95 % paired bootstrap intervals; **bold** where the interval excludes zero. With "
+        "fewer than about ten seeds a percentile bootstrap has few distinct resamples and its "
+        "intervals come out too narrow: a 'resolved' deviation there can be chance, and a "
+        "protocol change that decorrelates the seeds in the critical state (s_max, beta_A) "
+        "pairs little.\n",
         knobs_section(results),
         "## Pairing\n", pairing_section(results),
         "## Statistical error\n", statistics_section(results),

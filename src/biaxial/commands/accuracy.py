@@ -95,7 +95,8 @@ def run_report(args: argparse.Namespace) -> None:
     report.write_tables(results, cheapest, paper, out)
     seeds = sorted(len(e["seeds"]) for e in manifest["points"].values())
     charts.error_vs_cost(results.totals, results.constants, manifest["targets"],
-                         (seeds[-1], max(seeds[-1], int(manifest["paper_seeds"]))), out)
+                         (seeds[-1], max(seeds[-1], int(manifest["paper_seeds"]))),
+                         int(manifest["points"][baseline]["parameters"]["n_particles"]), out)
     qs_half = {r["quantity"]: 1.959964 * r["relative_spread"] for r in results.statistics
                if r["point"] == quasistatic}
     charts.rate_dependence(results.deviations, results.totals, rate_points, quasistatic, qs_half,
