@@ -8,8 +8,16 @@ import pytest
 
 from biaxial import params
 from biaxial.accuracy.settings import StabilitySettings
-from biaxial.accuracy.stability import dense_prober, limits, two_disc_probe
+from biaxial.accuracy.stability import (
+    dense_prober,
+    limits,
+    minimiser_map,
+    minimiser_prober,
+    quasistatic_stress,
+    two_disc_probe,
+)
 from biaxial.dem.protocols import prepare
+from biaxial.errors import SimulationError
 
 VERLET_LIMIT = 2.0 / math.pi  # omega dt < 2 for undamped velocity Verlet: dt_fraction < 2/pi
 
@@ -63,3 +71,41 @@ def test_dense_packing_is_refused_by_the_engine_at_large_steps(packing, damping)
     assert fine.stable and fine.error < 1e-3
     assert not coarse.stable
     assert "unstable simulation" in coarse.cause and "dt_fraction = 0.9" in coarse.cause
+
+
+@pytest.fixture(scope="module")
+def minimiser_packing():
+    p = params.validate({"n_particles": 40, "loading": "quasistatic"})
+    return p, prepare(p, seed=4).state
+
+
+def test_minimiser_steps_give_the_same_elastic_stress(minimiser_packing):
+    p, state = minimiser_packing
+    strain = 2e-3  # elastic: the minimum does not depend on how the box got there
+    for key, grid in (("quasistatic.dt_max", [0.05, 0.4, 2.0]),
+                      ("quasistatic.strain_step", [1e-4, 2e-3])):
+        probe = minimiser_prober(state, p, key, grid[0], strain, key)
+        for value in grid[1:]:
+            result = probe(value)
+            assert result.stable and result.error < 1e-3, (key, value, result)
+            assert result.cost > 0
+
+
+def test_a_minimiser_that_cannot_converge_is_flagged_with_its_cause(minimiser_packing):
+    p, state = minimiser_packing
+    with pytest.raises(SimulationError) as info:
+        quasistatic_stress(state, {**p, "quasistatic.max_iterations": 3}, 2e-3)
+    probe = minimiser_prober(state, {**p, "quasistatic.max_iterations": 100000},
+                             "quasistatic.max_iterations", 100000, 2e-3, "starved minimiser")
+    starved = probe(3)
+    assert not starved.stable and starved.cause == str(info.value)
+
+
+def test_minimiser_map_names_both_systems(minimiser_packing):
+    p, _ = minimiser_packing
+    settings = StabilitySettings(n_particles=30, dt_max=(0.1, 1.0), strain_steps=(5e-4, 2e-3),
+                                 refine_steps=1, minimiser_strain=4e-3)
+    limits_rows, probes = minimiser_map(p, settings)
+    assert [r["system"] for r in limits_rows] == ["minimiser dt_max", "minimiser strain step"]
+    assert all(r["cause"] == "" and r["largest_stable"] > 0 for r in limits_rows)
+    assert {r["system"] for r in probes} == {"minimiser dt_max", "minimiser strain step"}

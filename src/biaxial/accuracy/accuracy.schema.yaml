@@ -81,6 +81,7 @@ properties:
       strain: {type: number, exclusiveMinimum: 0}
       dt_max: {type: array, minItems: 2, items: {type: number, exclusiveMinimum: 0, maximum: 2}}
       strain_steps: {type: array, minItems: 2, items: {type: number, exclusiveMinimum: 0}}
+      minimiser_strain: {type: number, exclusiveMinimum: 0, maximum: 0.5}
 $defs:
   seeds:
     oneOf:

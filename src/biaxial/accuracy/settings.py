@@ -86,7 +86,7 @@ class StabilitySettings:
     still counts as accurate; ``n_particles``/``seed``: the dense packing; ``contact_times``:
     length of the dense probe (an isotropic ramp of ``strain``) in contact times t_c;
     ``dt_max`` and ``strain_steps``: scan grids of the minimiser's largest FIRE step (in t_c)
-    and of its strain increment.
+    and of its strain increment; ``minimiser_strain``: the shear strain of its probes.
     """
 
     dt_fractions: tuple[float, ...] = (0.005, 0.01, 0.02, 0.05, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6,
@@ -99,6 +99,7 @@ class StabilitySettings:
     strain: float = 1e-3
     dt_max: tuple[float, ...] = (0.05, 0.1, 0.2, 0.4, 0.8, 1.6)
     strain_steps: tuple[float, ...] = (2.5e-5, 1e-4, 4e-4, 1.6e-3)
+    minimiser_strain: float = 0.05
 
 
 @dataclass(frozen=True)

@@ -54,6 +54,7 @@ class Probe:
     stable: bool
     error: float  # relative error against the reference, NaN when unstable
     cause: str  # why it is unstable, or ""
+    cost: float = math.nan  # force evaluations of the run (the minimiser's probes)
 
 
 def analytic_collision(p: Mapping[str, Any]) -> tuple[float, float]:
@@ -226,34 +227,37 @@ def stability_map(p: Mapping[str, Any], settings: StabilitySettings
 
 MINIMISER_SYSTEMS = {"minimiser dt_max": "quasistatic.dt_max",
                      "minimiser strain step": "quasistatic.strain_step"}
-MINIMISER_COLUMNS = ("system", "damping", "value", "stable", "error", "cause")
+MINIMISER_COLUMNS = ("system", "damping", "value", "stable", "error", "cause", "cost")
 
 
-def quasistatic_stress(state: Any, p: Mapping[str, Any], strain: float) -> tuple[float, float]:
-    """(sigma_v, tau) in N/m at the end of a quasi-static pure shear to ``strain``."""
+def quasistatic_stress(state: Any, p: Mapping[str, Any], strain: float
+                       ) -> tuple[float, float, float]:
+    """(sigma_v, tau) in N/m at the end of a quasi-static pure shear to ``strain``, and the
+    force evaluations it took."""
     from biaxial.dem.protocols import run_protocol
 
     q = params.validate({**p, "loading": "quasistatic", "n_samples": 2, "shear.strain": strain})
     ds, _ = run_protocol(copy.deepcopy(state), q, "shear")
-    return float(ds.sigma_v[-1]), float(ds.tau[-1])
+    return float(ds.sigma_v[-1]), float(ds.tau[-1]), float(ds.attrs.get("n_steps", math.nan))
 
 
 def minimiser_prober(state: Any, p: Mapping[str, Any], key: str, reference_value: float,
                      strain: float, system: str) -> Callable[[float], Probe]:
     """A function value -> Probe of the minimiser with ``key`` at that value; the error is the
     final shear stress against the run at ``reference_value``, relative to its change."""
-    _, tau_ref = quasistatic_stress(state, {**p, key: reference_value}, strain)
+    _, tau_ref, _ = quasistatic_stress(state, {**p, key: reference_value}, strain)
     scale = max(abs(tau_ref), 1e-300)  # the packing starts isotropic: tau = 0
 
     def probe(value: float) -> Probe:
         try:
-            sigma, tau = quasistatic_stress(state, {**p, key: value}, strain)
+            sigma, tau, evaluations = quasistatic_stress(state, {**p, key: value}, strain)
         except SimulationError as exc:
             return Probe(system, key.split(".")[1], value, False, math.nan, str(exc))
         if not (math.isfinite(sigma) and math.isfinite(tau)):
             return Probe(system, key.split(".")[1], value, False, math.nan,
                          f"non-finite stress ({key} = {value:g})")
-        return Probe(system, key.split(".")[1], value, True, abs(tau - tau_ref) / scale, "")
+        return Probe(system, key.split(".")[1], value, True, abs(tau - tau_ref) / scale, "",
+                     evaluations)
 
     return probe
 
@@ -262,14 +266,15 @@ def minimiser_map(p: Mapping[str, Any], settings: StabilitySettings
                   ) -> tuple[list[dict[str, Any]], list[dict[str, Any]]]:
     """Limits (rows of LIMIT_COLUMNS) and probes (rows of MINIMISER_COLUMNS) of the minimiser:
     its largest FIRE step dt_max and its strain increment, each scanned at the other's value
-    in ``p``, on a dense packing sheared quasi-statically to four times the largest strain
-    step. Without a quasi-static method in the engine: one row per system naming the cause."""
+    in ``p``, on a dense packing sheared quasi-statically to ``minimiser_strain`` (past the
+    elastic range, where the path matters). Without a quasi-static method in the engine: one
+    row per system naming the cause."""
     from biaxial.dem.protocols import prepare
 
     packing_params = params.validate({**p, "n_particles": settings.n_particles,
                                       "prepare.method": "walls"})
     state = prepare(packing_params, settings.seed).state
-    strain = 4.0 * max(settings.strain_steps)
+    strain = max(settings.minimiser_strain, 4.0 * max(settings.strain_steps))
     grids = {"minimiser dt_max": sorted(settings.dt_max),
              "minimiser strain step": sorted(settings.strain_steps)}
     limit_rows, probe_rows = [], []
