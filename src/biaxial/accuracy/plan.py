@@ -1,10 +1,12 @@
 """Planning an accuracy study: seeds per knob from a pilot's paired variance, and its CPU cost.
 
-The pilot is the reduced study (``config/accuracy-quick.yaml`` at 200 discs, five seeds):
-the relative standard error of each quantity is c/sqrt(nN) with ``PILOT_CONSTANTS``, and a
-deviation between two points on the same packings (a protocol-only knob) is correlated seed
-by seed with ``PILOT_CORRELATION`` (strong at small strain: 2B, 2G S0; weak in the critical
-state: s_max, beta_A). The 95 % interval of a paired deviation of n seeds of N discs is then
+The pilot is the reduced study: the relative standard error of each quantity is c/sqrt(nN)
+with ``PILOT_CONSTANTS`` (measured at 100-400 discs and five seeds), and a deviation between
+two points on the same packings (a protocol-only knob) is correlated seed by seed with
+``PILOT_CORRELATION``, from the pairing table of ``config/accuracy-quick.yaml`` (rho = 1 -
+(paired / unpaired width)^2, medians over its rate and time-step deviations; 2B capped at
+0.99): strong at small strain (2B, 2G S0), weak in the critical state (s_max, A_max/2B,
+beta_A). The 95 % interval of a paired deviation of n seeds of N discs is then
 
     width = 2 x 1.96 x c sqrt(2 (1 - rho)) / sqrt(n N)
 
@@ -29,8 +31,8 @@ from biaxial.accuracy.settings import QUANTITIES
 
 Z95 = 1.959964
 PILOT_CONSTANTS = {"2B": 0.36, "2G_S0": 4.1, "s_max": 1.7, "A_max_over_2B": 3.9, "beta_A": 8.8}
-PILOT_CORRELATION = {"2B": 0.99, "2G_S0": 0.97, "s_max": 0.6, "A_max_over_2B": 0.8,
-                     "beta_A": 0.6}
+PILOT_CORRELATION = {"2B": 0.99, "2G_S0": 0.99, "s_max": 0.55, "A_max_over_2B": 0.55,
+                     "beta_A": 0.75}
 
 
 def interval_width(q: str, n_seeds: int, n_particles: int, shared_packings: bool,
