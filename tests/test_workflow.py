@@ -318,15 +318,18 @@ def test_a_protocol_only_change_prepares_nothing(smoke, tmp_path):
 def test_a_study_with_fewer_seeds_leaves_the_full_ensemble_and_fit_alone(smoke, tmp_path):
     workdir, _ = smoke
     config = yaml.safe_load(SMOKE.read_text())
-    few = write_config(tmp_path / "few.yaml", studies={**config["studies"], "few": {"seeds": 2}})
+    few = write_config(tmp_path / "few.yaml", studies={
+        **config["studies"], "few": {"seeds": 2}, "odd": {"seeds": [1, 3]}})
     result = snakemake(workdir, "-n", configfile=few)
     assert result.returncode == 0, result.stderr
-    assert job_counts(result.stdout) == {"manifest": 1, "gather": 2, "fit": 1, "predict": 1,
-                                         "figures": 1, "study_tables": 1, "study_point": 1,
+    assert job_counts(result.stdout) == {"manifest": 1, "gather": 4, "fit": 2, "predict": 2,
+                                         "figures": 2, "study_tables": 2, "study_point": 2,
                                          "database": 1, "all": 1}
     _, ensemble_dir, _ = smoke_dirs(workdir)
     made = [path for path in job_outputs(result.stdout) if "/points/" in path]
-    assert made and all("/seeds-1-2/" in path for path in made)
+    labels = {"seeds-1-2", points.seed_set_id([1, 3])}
+    assert made and all(path.split("/")[3] in labels for path in made)
+    assert {path.split("/")[3] for path in made} == labels
     assert not [path for path in job_outputs(result.stdout) if ensemble_dir.name in path]
 
 
