@@ -91,6 +91,10 @@ def test_report_finds_the_known_errors_and_writes_everything(tmp_path, monkeypat
     assert fast_s_max["total"] == pytest.approx(0.3, abs=0.02)
     assert fast_s_max["meets_target"] is False
     assert totals[(baseline, "s_max")]["meets_target"] is True
+    # the reference's own error is bounded only by a coarser quasi-static setting (none here)
+    assert totals[(quasistatic, "2B")]["total"] == 0.0
+    assert math.isnan(totals[(quasistatic, "2B")]["upper"])
+    assert totals[(quasistatic, "2B")]["meets_target"] is False
     cost = {r["point"]: r for r in read_rows(out / "cost.csv")}
     expected = cpu(STEPS["prepare"]) + cpu(STEPS["isotropic"]) + cpu(STEPS["shear"])
     assert cost[baseline]["per_realization_s"] == pytest.approx(expected)

@@ -226,7 +226,28 @@ def analyse(manifest: Mapping[str, Any], n_bootstrap: int | None = None) -> Stud
                     "upper": upper, "target": targets[q],
                     "meets_target": bool(upper < targets[q]) if math.isfinite(upper) else False,
                     "how": how, "cost_s": cost[pid]["per_realization_s"]})
+    _bound_reference(results.totals, quasistatic, entries)
     return results
+
+
+def _bound_reference(totals: list[dict[str, Any]], quasistatic: str,
+                     entries: Mapping[str, Mapping[str, Any]]) -> None:
+    """The quasi-static reference's total error is zero by definition; its own distance from
+    the rate-free limit is bounded by the deviation of the next coarser quasi-static setting
+    on its packings (converging at first order or faster, the reference is at least twice
+    closer): its ``upper`` becomes the smallest such upper end, NaN (never meets a target)
+    without a coarser setting."""
+    group = entries[quasistatic]["packing_group"]
+    for row in totals:
+        if row["point"] != quasistatic:
+            continue
+        coarser = [r["upper"] for r in totals if r["quantity"] == row["quantity"]
+                   and r["method"] == "quasistatic" and r["point"] != quasistatic
+                   and entries[r["point"]]["packing_group"] == group
+                   and math.isfinite(r["upper"])]
+        row["upper"] = min(coarser) if coarser else math.nan
+        row["meets_target"] = bool(row["upper"] < row["target"]) if coarser else False
+        row["how"] = "the reference: bounded by its next coarser quasi-static setting"
 
 
 def rate_thresholds(totals: Sequence[Mapping[str, Any]], point_ids: Sequence[str]

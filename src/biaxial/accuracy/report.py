@@ -188,7 +188,8 @@ def render(results: Any, cheapest: Sequence[Mapping[str, Any]],
         if r.get("method"):
             what = (f"I = {r['I_shear']:.2g}" if r["method"] == "dynamic"
                     else f"strain step {r['strain_step']:g}, force_tol {r['force_tol']:g}")
-            cheap_rows.append([r["target"], r["goal"], r["method"], what, _num(r["dt_fraction"]),
+            dt = _num(r["dt_fraction"]) if r["method"] == "dynamic" else "—"
+            cheap_rows.append([r["target"], r["goal"], r["method"], what, dt,
                                r["n_particles"], r["seeds"], _num(r["cpu_s"]),
                                f"{r['speed_up']:.3g} x"])
         else:
