@@ -191,8 +191,10 @@ def rate_dependence(deviations: Sequence[Mapping[str, Any]], totals: Sequence[Ma
         threshold = thresholds.get(q, math.nan)
         if math.isfinite(threshold):
             ax.axvline(threshold, color="C2", ls="--", lw=1.0)
-            ax.annotate(f"I ≤ {threshold:.2g}", (threshold, 0.02), xycoords=("data", "axes fraction"),
-                        fontsize=7, color="C2", ha="right", rotation=90)
+            ax.annotate(f"within target for I ≤ {threshold:.2g}", (threshold, 0.97),
+                        xycoords=("data", "axes fraction"), xytext=(3, 0),
+                        textcoords="offset points", fontsize=7, color="C2", ha="left",
+                        va="top")
         ax.set_xscale("log")
         ax.margins(x=0.1)
         ax.autoscale_view()

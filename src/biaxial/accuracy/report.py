@@ -197,8 +197,8 @@ def render(results: Any, cheapest: Sequence[Mapping[str, Any]],
                                "", "", ""])
     threshold_rows = [[QUANTITY_LABELS[q], _num(thresholds[q], 2)] for q in QUANTITIES]
     failures = [[r["kind"], f"`{r['point']}`", r["where"], r["cause"]] for r in results.failures]
-    knob_rows = [[k["name"], k["kind"], len(k["points"]), len(k["seeds"]),
-                  k["reference_rule"]] for k in manifest["knobs"]]
+    knob_rows = [[k["name"], k["kind"], "; ".join(e["label"] for e in k["points"]),
+                  len(k["seeds"]), k["reference_rule"]] for k in manifest["knobs"]]
     sections = [
         f"# Speed against accuracy: {manifest['label']}\n",
         "Made by `snakemake accuracy` (workflow/rules/accuracy.smk, `biaxial accuracy report`). "
@@ -208,7 +208,7 @@ def render(results: Any, cheapest: Sequence[Mapping[str, Any]],
         + ", ".join(f"{QUANTITY_LABELS[q]} {100 * manifest['targets'][q]:g} %" for q in QUANTITIES)
         + ".\n",
         "## Knobs\n",
-        _table(["knob", "kind", "points", "seeds", "reference"], knob_rows),
+        _table(["knob", "kind", "settings", "seeds", "reference"], knob_rows),
         "## The paper's settings against the quasi-static limit\n",
         f"Shear ramp at peak I = {inertial['shear']:.2g}, isotropic at "
         f"{inertial['isotropic']:.2g}, dt = t_c/{1 / base['dt_fraction']:.0f}, "
