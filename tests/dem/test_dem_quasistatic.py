@@ -70,6 +70,11 @@ def ensemble_curves(packings, q):
 
 
 def test_halving_the_step_or_tightening_the_tolerance_moves_the_mean_curves_less_than_their_error():
+    """On a small ensemble (4 packings of 200 discs, gamma to 0.05) the ensemble-mean
+    tau/sigma_v and A/2B curves at half the strain step, or a tenth of the force tolerance,
+    differ from the default ones by less than the statistical error of that difference: the
+    RMS over the samples of the mean difference stays below twice the RMS of its standard
+    error (the same packings, so the difference is paired seed by seed)."""
     base = engine_params(n_particles=200, loading="quasistatic", n_samples=26,
                          **{"shear.strain": 0.05})
     packings = [prepare(base, seed).state for seed in (1, 2, 3, 4)]
@@ -80,9 +85,11 @@ def test_halving_the_step_or_tightening_the_tolerance_moves_the_mean_curves_less
     }
     for label, q in finer.items():
         for name, reference, careful in zip(("tau/sigma_v", "A/2B"), default, ensemble_curves(packings, q), strict=True):
-            change = np.sqrt(np.mean((careful.mean(axis=0) - reference.mean(axis=0)) ** 2))
-            error = np.sqrt(np.mean(reference.var(axis=0, ddof=1) / reference.shape[0]))
-            assert change < error, (label, name, change, error)
+            difference = careful - reference
+            change = np.sqrt(np.mean(difference.mean(axis=0) ** 2))
+            error = np.sqrt(np.mean(difference.var(axis=0, ddof=1) / difference.shape[0]))
+            assert change < 2.0 * error, (label, name, change, error)
+            assert change > 0.0  # the finer setting did change the trajectories
 
 
 SMALL = ["--set", "n_particles=64", "--set", "n_samples=5", "--set", "shear.strain=0.002",

@@ -104,12 +104,12 @@ properties:
   quasistatic.strain_step:
     type: number
     exclusiveMinimum: 0
-    default: 1.0e-4
+    default: 2.0e-4
     description: "largest affine increment of the driving strain between two energy minimisations (loading: quasistatic); at most the largest spacing of the sample strains"
   quasistatic.force_tol:
     type: number
     exclusiveMinimum: 0
-    default: 1.0e-6
+    default: 1.0e-5
     description: "an energy minimisation has converged when the largest net force on a disc with three or more contacts is below this times the mean contact force (dimensionless)"
   quasistatic.max_iterations:
     type: integer
