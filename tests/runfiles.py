@@ -1,4 +1,4 @@
-"""Synthetic run files in the per-run netCDF format of DESIGN.md, for tests that must not
+"""Synthetic run files in the per-run file format (docs/formats.md), for tests that must not
 depend on the DEM engine (values are random, layout and attributes are the contract's)."""
 
 from __future__ import annotations

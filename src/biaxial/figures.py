@@ -1,7 +1,7 @@
 """The paper's Figs. 3-7 for one study point (PNG and PDF, about 8 cm wide).
 
 Each figure shows one realization (red), the ensemble mean (thick black) and mean +- std (thin
-black), in DESIGN.md's convention (compression positive: tau > 0 and A > 0 under gamma > 0,
+black), in the project's convention (compression positive: tau > 0 and A > 0 under gamma > 0,
 where the paper plots negative values). Fitted lines are magenta (dashed), fits and model
 predictions green. Figures are drawn with matplotlib's object API (Agg canvas, no display).
 A line that needs an unidentified parameter (or a prediction that was not made) is left out,

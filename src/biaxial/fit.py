@@ -1,6 +1,6 @@
 """Model parameters from the DEM ensembles (paper sec. 4), with bootstrap confidence intervals.
 
-Estimators, each applied to ensemble-mean curves (DESIGN.md convention, compression positive):
+Estimators, each applied to ensemble-mean curves (the project's convention, compression positive):
 
 - B (eq. 14): half the slope of a straight line sigma_v = c + 2B eps_v fitted over the
   isotropic ramp (window as fractions of the final eps_v).

@@ -1,6 +1,6 @@
 """The incremental constitutive model of Magnanimo and Luding (paper eqs. 14, 18-21).
 
-Sign convention of DESIGN.md: compression positive for stress and strain, so pure shear with
+Sign convention of the project: compression positive for stress and strain, so pure shear with
 gamma > 0 (x compressed, y extended) gives tau > 0 and A > 0. In this convention
 
     dsigma_v = 2B deps_v + A S dgamma                          (eq. 18, first row)

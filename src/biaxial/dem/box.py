@@ -2,7 +2,7 @@
 
 Modelled on ``hoomd.variant``: a ramp is an object giving a value and its rate at time t; a
 strain path pairs two ramps (eps_xx, eps_yy) and turns them into box lengths
-L(t) = L0 exp(-eps(t)) (true strain, compression positive, DESIGN.md).
+L(t) = L0 exp(-eps(t)) (true strain, compression positive, the project's convention).
 """
 
 from __future__ import annotations

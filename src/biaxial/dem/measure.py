@@ -1,7 +1,7 @@
 """Measurements of a state: stress (eq. 22), fabric stiffness (eq. 23), moduli (eqs. 15-17),
 anisotropy (eq. 24), contacts, coordination, energies.
 
-Compression is positive (DESIGN.md): with l the branch vector and Delta_i = Delta n_i the
+Compression is positive (the project's convention): with l the branch vector and Delta_i = Delta n_i the
 overlap vector of a contact,
 
     sigma_ij = k/(Lx Ly) sum_c Delta_i l_j                                   (eq. 22)

@@ -179,7 +179,7 @@ def run_protocol(state: State, p: dict[str, Any], protocol: str) -> tuple[Any, S
     ``dynamic``: the half-cosine ramp in time (eq. 2 with the box on the prescribed path).
     ``quasistatic``: the same sample strains, reached by affine increments each followed by
     an energy minimisation (:func:`quasistatic_samples`). Returns the per-run xarray Dataset
-    (DESIGN.md: dim ``sample``, coords ``time`` and the driving strain) without the file
+    (docs/formats.md: dim ``sample``, coords ``time`` and the driving strain) without the file
     attributes, and the finished simulation.
     """
     import xarray as xr
