@@ -89,15 +89,19 @@ def test_ramp_duration_inverts_the_inertial_number():
     assert settings.peak_inertial_numbers(params.defaults())["shear"] == pytest.approx(4.9e-4, rel=0.01)
 
 
-def test_knob_studies_carry_their_seeds_and_the_workflow_expands_them():
-    config = load(QUICK)
+def test_knob_studies_are_workflow_studies_with_their_own_seeds():
+    config = load(FULL)
     made = settings.studies(settings.from_config(config))
     assert set(made) >= {"acc_baseline", "acc_quasistatic", "acc_rate", "acc_dt_fraction"}
-    assert made["acc_rate"]["seeds"] == [1, 2, 3, 4]
-    for spec in made.values():
-        candidates = points.study_points(config["parameters"], {"points": spec["points"]})
-        for candidate in candidates:
-            params.validate(candidate)
+    found, members = points.expand_studies(config["parameters"], made)
+    manifest = manifest_of(config)
+    assert set(found) == set(manifest["points"])  # the workflow's ids are the manifest's
+    for name, ids in members.items():
+        seeds = points.study_seeds(made[name], config["seeds"])
+        for pid in ids:
+            assert set(seeds) <= set(manifest["points"][pid]["seeds"])
+    assert points.study_seeds(made["acc_rate"], config["seeds"]) == list(range(1, 23))
+    assert points.study_seeds(made["acc_n_particles"], config["seeds"]) == [1, 2, 3, 4]
 
 
 def test_each_knobs_reference():
