@@ -10,6 +10,7 @@ import numpy as np
 import xarray as xr
 
 from biaxial import params
+from biaxial.files import write_netcdf
 
 VARIABLES = {
     "Lx": "m", "Ly": "m", "eps_xx": "1", "eps_yy": "1", "sigma_xx": "N/m", "sigma_yy": "N/m",
@@ -46,6 +47,5 @@ def make_run(seed: int, protocol: str, overrides: dict[str, Any] | None = None,
 
 
 def write_run(path: Path, seed: int, protocol: str, **kwargs: Any) -> Path:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    make_run(seed, protocol, **kwargs).to_netcdf(path)
+    write_netcdf(make_run(seed, protocol, **kwargs), path, title=f"synthetic {protocol} run")
     return path

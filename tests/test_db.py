@@ -11,6 +11,7 @@ import yaml
 from biaxial import db, ensemble, points
 from biaxial.cli import main as cli_main
 from biaxial.errors import InputFileError, ParameterError
+from biaxial.files import decode_attrs
 from runfiles import write_run
 
 FITTED = ("B", "G", "s_max", "A0", "A_max", "beta_A", "A_max_over_2B")
@@ -204,9 +205,12 @@ def test_runs_carry_loading_and_preparation_method(tmp_path):
     old = tmp_path / "results" / "points" / pid / "runs" / "shear" / "seed1.nc"
     with xr.open_dataset(old) as ds:
         run = ds.load()
-    for key in ("loading", "prepare.method"):  # a file made before these attributes existed
+    run.attrs = decode_attrs(run.attrs)  # a file made before the `parameters` attribute and
+    for key in ("loading", "prepare.method"):  # before these parameters existed
         del run.attrs[key]
     run.to_netcdf(old)
+    with xr.open_dataset(old) as ds:
+        assert "parameters" not in ds.attrs and "shear.duration" in ds.attrs
     quasistatic = tmp_path / "results" / "points" / pid / "runs" / "shear" / "seed2.nc"
     write_run(quasistatic, 2, "shear", overrides={"n_particles": 50, "loading": "quasistatic",
                                                   "prepare.method": "minimise"})

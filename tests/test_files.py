@@ -1,6 +1,8 @@
-"""Atomic writes: all or nothing, with the usual file mode; output failures named in one line."""
+"""Atomic writes: all or nothing, with the usual file mode; output failures named in one line;
+netCDF attributes encoded for CF 1.8 and decoded back to the dotted parameter names."""
 
 import errno
+import json
 import os
 import stat
 from pathlib import Path
@@ -165,3 +167,68 @@ def test_a_file_in_the_way_of_the_output_folder_is_named(tmp_path):
         files.write_text("{}", target)
     with pytest.raises(OutputFileError, match="is a file, not a folder"):
         files.check_writable(target)
+
+
+def dotted_dataset():
+    attrs = {"k": 5000.0, "shear.duration": 0.8, "prepare.method": "minimise", "seed": 3,
+             "n_steps": np.int64(120000), "big": 2**40, "protocol": "shear"}
+    return xr.Dataset({"n_contacts": ("sample", np.array([3, 4, 5], dtype=np.int64)),
+                       "wide": ("sample", np.array([0, 1, 2**40], dtype=np.int64))},
+                      coords={"sample": np.arange(3)}, attrs=attrs)
+
+
+def test_netcdf_attributes_are_cf_names_with_the_dotted_ones_in_parameters(tmp_path):
+    original = dotted_dataset()
+    files.write_netcdf(original, tmp_path / "a.nc", title="a test file")
+    assert original.attrs["shear.duration"] == 0.8 and "Conventions" not in original.attrs
+    with xr.open_dataset(tmp_path / "a.nc") as raw:
+        attrs = dict(raw.attrs)
+        dtypes = {name: raw[name].dtype for name in ("n_contacts", "wide", "sample")}
+    assert [name for name in attrs if not files.cf_name(name)] == []
+    assert (attrs["Conventions"], attrs["title"]) == ("CF-1.8", "a test file")
+    assert attrs["source"].startswith("biaxial ") and attrs["history"]
+    assert json.loads(attrs["parameters"]) == {"k": 5000.0, "shear.duration": 0.8,
+                                               "prepare.method": "minimise"}
+    assert attrs["k"] == 5000.0 and "shear.duration" not in attrs
+    assert isinstance(attrs["seed"], np.int32) and isinstance(attrs["n_steps"], np.int32)
+    assert isinstance(attrs["big"], np.int64)  # does not fit 32 bits: kept
+    assert dtypes == {"n_contacts": np.int32, "wide": np.int64, "sample": np.int32}
+
+
+def test_open_netcdf_and_file_parameters_decode_old_and_new_files_alike(tmp_path):
+    files.write_netcdf(dotted_dataset(), tmp_path / "new.nc")
+    dotted_dataset().to_netcdf(tmp_path / "old.nc")  # dotted names as plain attributes
+    new = files.open_netcdf(tmp_path / "new.nc", "run")
+    old = files.open_netcdf(tmp_path / "old.nc", "run")
+    assert new.attrs["shear.duration"] == old.attrs["shear.duration"] == 0.8
+    assert new.attrs["prepare.method"] == old.attrs["prepare.method"] == "minimise"
+    assert "parameters" not in new.attrs
+    with xr.open_dataset(tmp_path / "new.nc") as raw:
+        parameters = files.file_parameters(raw.attrs)
+    assert parameters == files.file_parameters(old.attrs) == {
+        "k": 5000.0, "shear.duration": 0.8, "prepare.method": "minimise"}
+
+
+def test_rewriting_a_file_appends_to_its_history_and_keeps_its_title(tmp_path):
+    files.write_netcdf(dotted_dataset(), tmp_path / "a.nc", title="first")
+    again = files.open_netcdf(tmp_path / "a.nc", "run")
+    files.write_netcdf(again, tmp_path / "b.nc")
+    with xr.open_dataset(tmp_path / "b.nc") as raw:
+        assert raw.attrs["title"] == "first"
+        assert len(raw.attrs["history"].splitlines()) == 2
+        assert json.loads(raw.attrs["parameters"])["shear.duration"] == 0.8
+
+
+def test_string_labels_of_a_dimension_are_an_auxiliary_coordinate_and_come_back(tmp_path):
+    ds = xr.Dataset({"a": (("phi", "s"), np.ones((2, 3)))}, coords={"phi": ["1", "S"]})
+    files.write_netcdf(ds, tmp_path / "p.nc")
+    with xr.open_dataset(tmp_path / "p.nc") as raw:
+        assert "phi" not in raw.variables and list(raw.phi_label.values) == ["1", "S"]
+    back = files.open_netcdf(tmp_path / "p.nc", "prediction")
+    assert back.a.sel(phi="S").shape == (3,)
+
+
+def test_a_malformed_parameters_attribute_is_named(tmp_path):
+    xr.Dataset(attrs={"parameters": "{k: 1"}).to_netcdf(tmp_path / "bad.nc")
+    with pytest.raises(InputFileError, match=r"run file .*bad.nc.*'parameters' is not a JSON mapping"):
+        files.open_netcdf(tmp_path / "bad.nc", "run")

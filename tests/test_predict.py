@@ -7,7 +7,7 @@ import pytest
 import xarray as xr
 
 from biaxial.errors import InputFileError
-from biaxial.files import write_netcdf
+from biaxial.files import open_netcdf, write_netcdf
 from biaxial.fitfile import read_fit, write_fit
 from biaxial.predict import error_table, predict
 from cli_runner import run_cli
@@ -87,9 +87,8 @@ def test_predict_command_writes_predictions_and_error_tables(tmp_path, capsys, m
     assert code == 0
     assert "biaxial predict:" in capsys.readouterr().out
     expected = predict(read_fit(tmp_path / "fit.json"), ensembles)
-    with xr.open_dataset(out) as written:
-        xr.testing.assert_allclose(written.reset_coords(drop=True),
-                                   expected.reset_coords(drop=True))
+    written = open_netcdf(out, "prediction")  # the phi labels back as the coordinate
+    xr.testing.assert_allclose(written.reset_coords(drop=True), expected.reset_coords(drop=True))
     header = (out.parent / "predict_errors.csv").read_text().splitlines()[0]
     assert header == "protocol,phi,quantity,rms_deviation,rms_over_std,rms_over_p0,note"
     assert (out.parent / "predict_errors.md").read_text().count("\n| shear |") == 4

@@ -42,7 +42,7 @@ from typing import Any
 
 from biaxial import params
 from biaxial.errors import InputFileError, ParameterError
-from biaxial.files import read_yaml_mapping
+from biaxial.files import decode_attrs, file_parameters, read_yaml_mapping
 
 DEFAULT_PATH = Path("results/experiments.sqlite")
 
@@ -101,6 +101,7 @@ def _netcdf_attrs(path: Path) -> dict[str, Any]:
 
     with netCDF4.Dataset(path) as nc:
         attrs = {name: _plain(nc.getncattr(name)) for name in nc.ncattrs()}
+        attrs = decode_attrs(attrs)
         attrs["_n_samples"] = len(nc.dimensions["sample"]) if "sample" in nc.dimensions else None
     return attrs
 
@@ -127,10 +128,10 @@ def _run_row(study: str, seed_set: str, point: str, protocol: str, seed: int,
     if path.is_file():
         try:
             attrs = _netcdf_attrs(path)
-        except OSError:
+        except (OSError, InputFileError):
             row["status"] = "unreadable"
         else:
-            run_params = {key: attrs[key] for key in params.defaults() if key in attrs}
+            run_params = file_parameters(attrs)
             row.update(
                 status="ok", parameters=json.dumps(run_params, sort_keys=True),
                 loading=attrs.get("loading", RUN_METHOD_DEFAULTS["loading"]),

@@ -56,10 +56,13 @@ def _read_run(path: Path) -> Any:
 
 
 def _run_parameters(run: Any, path: Path) -> dict[str, Any]:
-    missing = [key for key in params.defaults() if key not in run.attrs]
+    from biaxial.files import file_parameters
+
+    recorded = file_parameters(run.attrs)
+    missing = [key for key in params.defaults() if key not in recorded]
     if missing:
         raise InputFileError(f"run file {str(path)!r} lacks parameter attribute {missing[0]!r}")
-    return {key: run.attrs[key] for key in params.defaults()}
+    return recorded
 
 
 def _check_consistent(runs: Sequence[Any], paths: Sequence[Path]) -> None:
@@ -169,5 +172,6 @@ def gather(paths: Sequence[str | Path], out: str | Path) -> Any:
     from biaxial.files import write_netcdf
 
     ensemble = stack(paths)
-    write_netcdf(ensemble, out)
+    write_netcdf(ensemble, out, title=f"biaxial {ensemble.attrs['protocol']} ensemble of "
+                 f"{ensemble.attrs['n_realizations']} realizations")
     return ensemble

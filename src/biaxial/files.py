@@ -4,23 +4,42 @@ Every writer goes through :func:`atomic_path` (``write_netcdf``, ``write_text``,
 ``write_texts``, the figures, the database), so every output failure is reported the same
 way: :class:`~biaxial.errors.OutputFileError` (exit code 5), one line naming the file and the
 cause, and neither the file nor a temporary one left behind.
+
+netCDF files follow the CF conventions 1.8 (:func:`cf_dataset`): global ``Conventions``,
+``title``, ``history`` and ``source``; attribute names of letters, digits and underscores, so
+the parameters with dotted names (``shear.duration``) are kept, with every other parameter, in
+one JSON attribute ``parameters``, and the undotted ones are plain attributes too; 32-bit
+integers. :func:`decode_attrs` turns a file's attributes back into the flat dotted mapping
+(:func:`open_netcdf` applies it), :func:`file_parameters` gives the parameters alone.
 """
 
 from __future__ import annotations
 
 import contextlib
+import datetime as dt
+import json
 import os
+import re
+import shlex
 import subprocess
+import sys
 import tempfile
 from collections.abc import Iterator, Mapping
 from functools import cache
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from biaxial import __version__
 from biaxial.errors import InputFileError, OutputFileError
 
 NEARLY_FULL_BYTES = 64 * 1024  # less free space than this counts as a full file system
+CONVENTIONS = "CF-1.8"
+PARAMETERS_ATTR = "parameters"  # JSON mapping of the parameters by their flat dotted names
+_CF_NAME = re.compile(r"[A-Za-z][A-Za-z0-9_]*\Z")  # CF 1.8, section 2.3
+_INT32 = np.iinfo(np.int32)
+LABEL_SUFFIX = "_label"  # string labels of a dimension: an auxiliary coordinate <dim>_label
 
 
 @contextlib.contextmanager
@@ -103,13 +122,16 @@ def check_writable(path: str | Path) -> None:
         _temporary(Path(path)).unlink()
 
 
-def write_netcdf(dataset: Any, path: str | Path) -> None:
-    """Write an xarray Dataset to netCDF atomically (temporary file, then rename).
+def write_netcdf(dataset: Any, path: str | Path, title: str | None = None) -> None:
+    """Write an xarray Dataset to netCDF atomically (temporary file, then rename), as CF-1.8
+    (:func:`cf_dataset`; ``title`` is the file's title, by default the dataset's own or the
+    file name).
 
     The netCDF library reports a full disk or a failed write as ``RuntimeError: NetCDF: ...``;
     that too becomes :class:`OutputFileError` naming the file.
     """
     path = Path(path)
+    dataset = cf_dataset(dataset, title or dataset.attrs.get("title") or f"biaxial {path.stem}")
     with atomic_path(path) as tmp:
         try:
             dataset.to_netcdf(tmp)
@@ -117,6 +139,119 @@ def write_netcdf(dataset: Any, path: str | Path) -> None:
             if not str(exc).startswith("NetCDF:"):
                 raise
             raise OutputFileError(output_failure(path, exc)) from None
+
+
+def cf_name(name: str) -> bool:
+    """Whether ``name`` is a valid CF attribute or variable name."""
+    return bool(_CF_NAME.match(name))
+
+
+def cf_dataset(dataset: Any, title: str) -> Any:
+    """A copy of ``dataset`` ready for a CF-1.8 file: its attributes encoded
+    (:func:`encode_attrs`), 64-bit integer variables that fit as 32-bit ``int``, no
+    ``_FillValue`` on coordinates, and string labels of a dimension (CF coordinate variables
+    are numeric) as the auxiliary coordinate ``<dim>_label`` (:func:`open_netcdf` makes them
+    the dimension's coordinate again)."""
+    out = dataset.copy()
+    for name in dataset.dims:
+        if name in dataset.coords and dataset[name].dtype.kind in "OUS":
+            out = out.rename_vars({name: f"{name}{LABEL_SUFFIX}"})
+    for name, variable in dataset.variables.items():
+        if variable.dtype.kind in "iu" and variable.dtype.itemsize == 8 and _fits_int32(variable.values):
+            narrow = variable.astype(np.int32)
+            if name in dataset.coords:
+                out = out.assign_coords({name: narrow})
+            else:
+                out[name] = narrow
+    for name in out.coords:
+        if out.variables[name].dtype.kind == "f":
+            out.variables[name].encoding["_FillValue"] = None
+    out.attrs = encode_attrs(dataset.attrs, title)
+    return out
+
+
+def encode_attrs(attrs: Mapping[str, Any], title: str) -> dict[str, Any]:
+    """CF-1.8 global attributes for ``attrs`` (flat, dotted parameter names allowed):
+    ``Conventions``, ``title``, ``history`` (appended to the one ``attrs`` hold), ``source``,
+    every attribute with a CF name as it is (integers as 32-bit where they fit), and
+    ``parameters``: the JSON mapping of every parameter (``biaxial.params``) and of every
+    attribute whose name CF does not allow."""
+    from biaxial import params
+
+    flat = decode_attrs(attrs)
+    known = params.defaults()
+    command = shlex.join([Path(sys.argv[0]).name, *sys.argv[1:]]) if sys.argv else "python"
+    stamp = dt.datetime.now(dt.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ")
+    history = "\n".join(filter(None, [str(flat.pop("history", "")), f"{stamp} {command}"]))
+    encoded: dict[str, Any] = {"Conventions": CONVENTIONS, "title": title, "history": history,
+                               "source": str(flat.pop("source", "")) or _source()}
+    for key in ("Conventions", "title"):
+        flat.pop(key, None)
+    listed = {key: _plain(value) for key, value in flat.items() if key in known or not cf_name(key)}
+    for key, value in flat.items():
+        if cf_name(key):
+            encoded[key] = _int32(value)
+    encoded[PARAMETERS_ATTR] = json.dumps(listed, sort_keys=True)
+    return encoded
+
+
+def decode_attrs(attrs: Mapping[str, Any]) -> dict[str, Any]:
+    """A file's attributes with its ``parameters`` JSON expanded into the flat dotted names
+    (a file without it, whose dotted names are plain attributes, reads the same).
+    InputFileError if ``parameters`` is not a JSON mapping."""
+    flat = {key: value for key, value in attrs.items() if key != PARAMETERS_ATTR}
+    raw = attrs.get(PARAMETERS_ATTR)
+    if raw is None:
+        return flat
+    try:
+        listed = json.loads(raw) if isinstance(raw, str) else None
+    except ValueError:
+        listed = None
+    if not isinstance(listed, dict):
+        raise InputFileError(f"attribute {PARAMETERS_ATTR!r} is not a JSON mapping: {str(raw)[:80]!r}")
+    flat.update(listed)
+    return flat
+
+
+def file_parameters(attrs: Mapping[str, Any]) -> dict[str, Any]:
+    """The parameters (``biaxial.params`` names) a file's attributes record, decoded by
+    :func:`decode_attrs`, as plain Python values."""
+    from biaxial import params
+
+    flat = decode_attrs(attrs)
+    return {key: _plain(flat[key]) for key in params.defaults() if key in flat}
+
+
+def _plain(value: Any) -> Any:
+    """numpy scalars and arrays as plain Python values (JSON-ready)."""
+    return value.tolist() if hasattr(value, "tolist") else value
+
+
+def _fits_int32(values: Any) -> bool:
+    values = np.asarray(values)
+    return values.size == 0 or (_INT32.min <= values.min() and values.max() <= _INT32.max)
+
+
+def _int32(value: Any) -> Any:
+    """An integer attribute as a 32-bit integer where it fits (CF 1.8's ``int``)."""
+    if isinstance(value, bool | np.bool_):
+        return value
+    if isinstance(value, int | np.integer) and _INT32.min <= value <= _INT32.max:
+        return np.int32(value)
+    if isinstance(value, np.ndarray) and value.dtype.kind in "iu" and _fits_int32(value):
+        return value.astype(np.int32)
+    return value
+
+
+def _source() -> str:
+    """``biaxial <version>+<commit> (numba <version>)``."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        numba = version("numba")
+    except PackageNotFoundError:
+        numba = "unknown"
+    return f"biaxial {__version__}+{git_commit()} (numba {numba})"
 
 
 def write_text(text: str, path: str | Path) -> None:
@@ -135,7 +270,9 @@ def write_texts(texts: Mapping[str | Path, str]) -> None:
 
 
 def open_netcdf(path: str | Path, what: str, required: tuple[str, ...] = ()) -> Any:
-    """Load a netCDF file fully into memory, checking that it holds ``required`` variables.
+    """Load a netCDF file fully into memory, its attributes decoded (:func:`decode_attrs`:
+    dotted parameter names as attributes), checking that it holds ``required`` variables or
+    attributes.
 
     Raises :class:`InputFileError` naming the file and the cause.
     """
@@ -149,6 +286,16 @@ def open_netcdf(path: str | Path, what: str, required: tuple[str, ...] = ()) -> 
             dataset = ds.load()
     except Exception as exc:  # netCDF4/h5 raise many types for a malformed file
         raise InputFileError(f"{what} file {str(path)!r} is not a readable netCDF file ({exc})") from None
+    try:
+        dataset.attrs = decode_attrs(dataset.attrs)
+    except InputFileError as exc:
+        raise InputFileError(f"{what} file {str(path)!r}: {exc}") from None
+    for dim in list(dataset.dims):
+        label = f"{dim}{LABEL_SUFFIX}"
+        if dim not in dataset.variables and label in dataset.coords and dataset[label].dims == (dim,):
+            dataset = dataset.rename_vars({label: dim})
+            if dim not in dataset.indexes:
+                dataset = dataset.set_xindex(dim)
     missing = [name for name in required if name not in dataset.variables and name not in dataset.attrs]
     if missing:
         raise InputFileError(f"{what} file {str(path)!r} lacks {', '.join(missing)}")

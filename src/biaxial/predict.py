@@ -61,7 +61,8 @@ def predict(fit_record: Mapping[str, Any], ensembles: Mapping[str, Any],
     A0 = _value(fit_record, "A0")
     missing = missing_parameters(fit_record)
     variables: dict[str, Any] = {}
-    coords: dict[str, Any] = {"phi": list(PHI_CHOICES)}
+    coords: dict[str, Any] = {"phi": ("phi", list(PHI_CHOICES),
+                                      {"long_name": "Phi in dA/dgamma (eq. 20): '1' or 'S'"})}
     attrs: dict[str, Any] = {}
     for protocol in PROTOCOLS:
         ensemble = ensembles[protocol]
@@ -84,7 +85,7 @@ def predict(fit_record: Mapping[str, Any], ensembles: Mapping[str, Any],
                                                        dict(runs[0][quantity].attrs))
         coords[f"{protocol}_eps_v"] = (dim, eps_v, {"units": "1", "long_name": "eps_v"})
         coords[f"{protocol}_gamma"] = (dim, gamma, {"units": "1", "long_name": "gamma"})
-        coords[f"{protocol}_time"] = (dim, ensemble["time"].values, {"units": "s"})
+        coords[f"{protocol}_time"] = (dim, ensemble["time"].values, {"units": "s", "long_name": "time"})
     attrs.update({f"fit_{name}": _value(fit_record, name) for name in fit_record["parameters"]})
     if missing:
         attrs["missing_parameters"] = ", ".join(missing)

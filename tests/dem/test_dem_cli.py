@@ -7,9 +7,19 @@ import pytest
 import xarray as xr
 
 from biaxial.dem.measure import VARIABLES
+from biaxial.files import decode_attrs
 
 SMALL = ["--set", "n_particles=64", "--set", "shear.duration=0.02", "--set", "isotropic.duration=0.02",
          "--set", "n_samples=5"]
+
+
+def opened(path):
+    """The file in xarray, its dotted parameter names decoded from the `parameters` attribute
+    (CF attribute names have no dots)."""
+    ds = xr.open_dataset(path)
+    assert not [name for name in ds.attrs if "." in name]
+    ds.attrs = decode_attrs(ds.attrs)
+    return ds
 
 
 def biaxial(*args):
@@ -27,7 +37,7 @@ def packing(tmp_path_factory):
 
 
 def test_prepare_writes_a_packing_with_everything_a_run_needs(packing):
-    ds = xr.open_dataset(packing)
+    ds = opened(packing)
     for name in ("x", "y", "r", "vx", "vy"):
         assert ds[name].dims == ("particle",) and ds[name].size == 64
     for attr in ("Lx", "Ly", "seed", "k", "shear.strain", "biaxial_version", "numba_version", "n_steps"):
@@ -36,11 +46,11 @@ def test_prepare_writes_a_packing_with_everything_a_run_needs(packing):
 
 
 @pytest.mark.parametrize("protocol,driving", [("shear", "gamma"), ("isotropic", "eps_v")])
-def test_run_writes_the_per_run_file_of_the_design(packing, tmp_path, protocol, driving):
+def test_run_writes_the_per_run_file_format(packing, tmp_path, protocol, driving):
     out = tmp_path / f"{protocol}.nc"
     result = biaxial("run", "--protocol", protocol, "--packing", packing, *SMALL, "--out", out)
     assert result.returncode == 0, result.stderr
-    ds = xr.open_dataset(out)
+    ds = opened(out)
     assert set(ds.coords) == {"time", driving}
     assert ds[driving].dims == ("sample",) and ds.sizes["sample"] == 5
     for name, (unit, _) in VARIABLES.items():
@@ -59,7 +69,7 @@ def test_run_takes_the_preparation_parameters_from_the_packing(packing, tmp_path
     result = biaxial("run", "--protocol", "shear", "--packing", packing, *protocol_only,
                      "--out", out)
     assert result.returncode == 0, result.stderr
-    ds = xr.open_dataset(out)
+    ds = opened(out)
     assert ds.attrs["n_particles"] == 64 and ds.sizes["sample"] == 5
     assert ds.attrs["shear.duration"] == 0.02
 

@@ -41,7 +41,8 @@ def main(args: argparse.Namespace) -> None:
     prediction.attrs.update(biaxial_version=f"{__version__}+{git_commit()}", fit_file=args.fit.name,
                             isotropic_file=args.isotropic.name, shear_file=args.shear.name)
     rows = error_table(prediction, ensembles)
-    write_netcdf(prediction, args.out)
+    write_netcdf(prediction, args.out, title="biaxial model prediction along the ensemble-mean "
+                 "strain paths (Magnanimo-Luding model, fitted parameters)")
     errors_md = args.out.with_name(f"{args.out.stem}_errors.md")
     write_table(ERROR_COLUMNS, rows, errors_md,
                 title="RMS deviation of the model from the DEM ensemble mean (N/m), relative "

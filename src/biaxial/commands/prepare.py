@@ -37,7 +37,8 @@ def main(args: argparse.Namespace) -> None:
              "coordination": m["coordination"],
              "coordination_nonrattler": m["coordination_nonrattler"],
              "rattler_fraction": m["rattler_fraction"]}
-    write_netcdf(packing_dataset(prep.state, attrs), args.out)
+    write_netcdf(packing_dataset(prep.state, attrs), args.out,
+                 title=f"biaxial packing of {prep.state.n} discs at p0 = {p['p0']:g} N/m, seed {args.seed}")
     print(f"prepared {prep.state.n} discs (seed {args.seed}) in {prep.n_steps} steps "
           f"({prep.time:.3g} s simulated, {prep.wall_seconds:.1f} s wall): p = {prep.pressure:.4g} N/m, "
           f"tau/p = {prep.tau / prep.pressure:.2e}, Z = {m['coordination_nonrattler']:.3f} "

@@ -39,11 +39,9 @@ def run_parameters(packing: Path, config: str | None, overrides: list[str]) -> d
     and both values."""
     from biaxial import params
     from biaxial.errors import InputFileError, ParameterError
-    from biaxial.files import open_netcdf
+    from biaxial.files import file_parameters, open_netcdf
 
-    attrs = open_netcdf(packing, "packing").attrs
-    recorded = {key: attrs[key].item() if hasattr(attrs[key], "item") else attrs[key]
-                for key in params.defaults() if key in attrs}
+    recorded = file_parameters(open_netcdf(packing, "packing").attrs)
     try:
         as_prepared = params.validate(recorded)
     except ParameterError as exc:
@@ -75,7 +73,8 @@ def main(args: argparse.Namespace) -> None:
     ds, _ = run_protocol(state, p, args.protocol)
     ds.attrs.update({**p, "seed": int(packing_attrs.get("seed", -1)), **provenance(),
                      "packing": args.packing.name})
-    write_netcdf(ds, args.out)
+    write_netcdf(ds, args.out, title=f"biaxial {args.protocol} run of {state.n} discs, seed "
+                 f"{ds.attrs['seed']} ({p['loading']} loading)")
     if ds.attrs["quasi_static_warning"]:
         import sys
 

@@ -173,7 +173,8 @@ def packing_dataset(state: State, attrs: dict[str, Any]) -> Any:
         name: ("particle", arrays[name], {"units": unit, "long_name": long})
         for name, (unit, long) in PACKING_VARIABLES.items()
     }
-    ds = xr.Dataset(data_vars, coords={"particle": np.arange(state.n)})
+    labels = ("particle", np.arange(state.n, dtype=np.int32), {"units": "1", "long_name": "particle label"})
+    ds = xr.Dataset(data_vars, coords={"particle": labels})
     ds.attrs.update(attrs)
     ds.attrs.update({"Lx": state.Lx, "Ly": state.Ly})
     return ds
@@ -185,9 +186,10 @@ def load_packing(path: str | Path, p: dict[str, Any]) -> tuple[State, dict[str, 
     Returns the state and the file's attributes. Raises :class:`InputFileError` naming the
     file and the cause.
     """
-    from biaxial.files import open_netcdf
+    from biaxial.files import file_parameters, open_netcdf
 
     ds = open_netcdf(path, "packing", required=(*PACKING_VARIABLES, "Lx", "Ly"))
+    recorded = file_parameters(ds.attrs)
     name = str(path)
     arrays = {k: np.asarray(ds[k].values, dtype=np.float64) for k in PACKING_VARIABLES}
     n = arrays["x"].shape[0]
@@ -199,9 +201,9 @@ def load_packing(path: str | Path, p: dict[str, Any]) -> tuple[State, dict[str, 
     if np.any(arrays["r"] <= 0):
         raise InputFileError(f"packing file {name!r} holds non-positive radii")
     for key in PARTICLE_KEYS:
-        if key in ds.attrs and not math.isclose(float(ds.attrs[key]), float(p[key]), rel_tol=1e-12):
+        if key in recorded and not math.isclose(float(recorded[key]), float(p[key]), rel_tol=1e-12):
             raise InputFileError(
-                f"packing file {name!r} was prepared with {key} = {ds.attrs[key]} but the run "
+                f"packing file {name!r} was prepared with {key} = {recorded[key]} but the run "
                 f"asks for {key} = {p[key]}"
             )
     if n != p["n_particles"]:
