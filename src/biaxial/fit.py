@@ -381,13 +381,17 @@ METHODS = {
 
 
 def run_parameters(isotropic: Any, shear: Any) -> dict[str, Any]:
-    """Run parameters of the study point from the ensemble attributes (isotropic.* from its file)."""
+    """Run parameters of the study point from the ensemble attributes (isotropic.* from its
+    file), decoded by :func:`biaxial.files.file_parameters`."""
+    from biaxial.files import file_parameters
+
+    recorded = {"isotropic": file_parameters(isotropic.attrs), "shear": file_parameters(shear.attrs)}
     found = {}
     for key in run_params.defaults():
-        source = isotropic if key.startswith("isotropic.") else shear
-        value = source.attrs.get(key, isotropic.attrs.get(key))
+        source = recorded["isotropic" if key.startswith("isotropic.") else "shear"]
+        value = source.get(key, recorded["isotropic"].get(key))
         if value is not None:
-            found[key] = value.item() if hasattr(value, "item") else value
+            found[key] = value
     return found
 
 
