@@ -292,3 +292,23 @@ def test_a_broken_link_or_anchor_is_named(tmp_path, monkeypatch):
     assert "nothing.md" in reported[0] and "a.png" in reported[1]
     assert "#nowhere" in reported[2] and "outside" in reported[3]
 
+
+
+REPOSITORY_PATH = re.compile(r"(?<![\w/.-])((?:src|tests|tools|workflow|config|docs)/[\w./-]*\w)")
+
+
+def missing_paths(document: Path) -> list[str]:
+    """Paths of the repository that ``document`` names (in prose or code) and that do not exist."""
+    return [f"{document.name}: {path}" for path in REPOSITORY_PATH.findall(document.read_text())
+            if not (ROOT / path).exists()]
+
+
+@pytest.mark.parametrize("document", DOCUMENTS, ids=lambda p: str(p.relative_to(ROOT)))
+def test_named_repository_paths_exist(document):
+    assert missing_paths(document) == []
+
+
+def test_a_missing_repository_path_is_named(tmp_path):
+    document = tmp_path / "doc.md"
+    document.write_text("see `config/config.yaml` and `docs/nothing.md`, not results/x.nc\n")
+    assert missing_paths(document) == ["doc.md: docs/nothing.md"]
