@@ -39,6 +39,11 @@ seeds: 100
 # results/studies/<study>/ names each point by what differs from the study's base.
 studies:
   paper: {}
+  # The rate-free limit of the paper point (energy minimisation after each strain increment;
+  # about 1.7x the CPU of a dynamic realization, on the paper's packings): see
+  # docs/quasistatic.md, and config/quasistatic.yaml for the 20-seed comparison.
+  # quasistatic: {seeds: 20, loading: quasistatic}
+  # minimised: {seeds: 20, prepare.method: minimise}           # packings by energy minimisation
   # explore: {seeds: 8, wall_mass: [0.002, 0.05]}            # 8 seeds, beside the 100 of paper
   # stiffness: {k: [5000.0, 10000.0, 20000.0]}
   # size: {n_particles: [250, 1000, 4000]}
