@@ -3,13 +3,15 @@
 # dt = t_c/50), every deviation paired seed by seed against its reference on the same
 # packings; the rate knob and every total error against the converged quasi-static method.
 #   snakemake --cores 2 accuracy --configfile config/accuracy.yaml      # about 55 min, 2 cores
-# Seeds per knob: chosen from the reduced study's paired variance (biaxial.accuracy.plan)
-# within a 7000 CPU s budget; `biaxial accuracy plan --config config/accuracy.yaml` prints
-# the interval each knob's seeds give and the seeds each wanted interval would take (about
-# 4800 CPU s planned). The rate knob and its quasi-static reference get 22 seeds, where the
-# paired intervals of 2B, 2G S0 and A_max/2B reach their wanted width; s_max and beta_A,
-# barely paired in the critical state, would need about 64 and 60 seeds (some 4000 CPU s
-# more). The report says, from the study's own spreads, where the seeds fall short.
+# Seeds per knob: chosen from the pilots' paired variance (biaxial.accuracy.plan) within a
+# 7000 CPU s budget; `biaxial accuracy plan --config config/accuracy.yaml` prints the
+# interval each knob's seeds give and the seeds each wanted interval would take (about
+# 6000 CPU s planned at 58 ns per particle-step and 1.5 s per job; the machine measured
+# about half that). The rate knob and its quasi-static reference get 30 seeds: dynamic
+# against quasi-static pairs weakly (N = 1000 pilot), so A_max/2B and 2B come close to their
+# wanted intervals (33 and 40 seeds would reach them); 2G S0, s_max and beta_A would need
+# about 250, 140 and 100. The report says, from the study's own spreads, where the seeds
+# fall short.
 
 parameters:            # the baseline: the paper (config/config.yaml)
   n_particles: 1000
@@ -30,11 +32,11 @@ accuracy:
   seeds: 8
   quasistatic:               # converged quasi-static method: the rate-free reference
     parameters: {quasistatic.strain_step: 1.0e-4, quasistatic.force_tol: 1.0e-6}
-    seeds: 22
+    seeds: 30
   knobs:
     rate:                    # both ramps at each peak inertial number I
       inertial_numbers: [1.0e-2, 3.0e-3, 1.0e-3, 3.0e-4, 1.0e-4]
-      seeds: 22
+      seeds: 30
     dt_fraction:             # ramps' step on shared packings, 1/10 .. 1/200
       parameter: dt_fraction
       values: [0.1, 0.05, 0.01, 0.005]

@@ -13,6 +13,7 @@ from biaxial.accuracy.costs import (
     calibrate,
     estimated_seconds,
     estimated_steps,
+    measured_cpu,
     quasistatic_increments,
     read_benchmark,
 )
@@ -27,6 +28,10 @@ def test_benchmark_files_are_read_and_missing_ones_are_none(tmp_path):
                     "\tcpu_time\n3.5\t0:00:03\t200\t300\t150\t160\t0\t1\t40.0\t2.25\n")
     assert read_benchmark(path) == {"s": 3.5, "cpu_time": 2.25}
     assert read_benchmark(tmp_path / "absent.tsv") is None
+    assert measured_cpu(read_benchmark(path)) == 2.25
+    # Snakemake samples every 30 s after the first 15 s: a longer job's cpu_time misses its end
+    assert math.isnan(measured_cpu({"s": 23.4, "cpu_time": 6.4}))
+    assert math.isnan(measured_cpu(None))
 
 
 def test_calibration_recovers_rate_and_fixed_cost():
@@ -58,8 +63,10 @@ def test_quasistatic_increments_follow_the_sample_strains():
     assert 1000 <= quasistatic_increments(p, "shear") <= 1000 + 200
     coarse = params.validate({**p, "quasistatic.strain_step": 4e-4})
     assert quasistatic_increments(coarse, "shear") < 0.4 * quasistatic_increments(p, "shear")
-    # the measured minimiser: about 19 CPU s for the 1000-disc shear ramp
-    assert 12.0 < estimated_seconds(p, ("shear",)) < 30.0
+    # the measured minimiser: 11.7 CPU s for the 1000-disc shear ramp, 2.5 x the dynamic one;
+    # planned at that ratio to the dynamic method's planning rate
+    ratio = estimated_seconds(p, ("shear",)) / estimated_seconds(params.defaults(), ("shear",))
+    assert 2.0 < ratio < 3.0
 
 
 def test_plan_command_prints_seeds_and_budget(monkeypatch, capsys):

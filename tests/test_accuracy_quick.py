@@ -4,6 +4,7 @@ against the measured benchmark files, and the database rows."""
 
 from __future__ import annotations
 
+import math
 import statistics
 import subprocess
 import sys
@@ -14,7 +15,7 @@ import pytest
 import xarray as xr
 
 from biaxial.accuracy import database, plan
-from biaxial.accuracy.costs import read_benchmark
+from biaxial.accuracy.costs import measured_cpu, read_benchmark
 from biaxial.accuracy.study import read_manifest
 from biaxial.accuracy.tablefiles import read_rows
 
@@ -73,22 +74,20 @@ def test_cost_model_against_the_measured_benchmark_files(quick):
     workdir = quick.parents[1]
     cost = {r["point"]: r for r in read_rows(quick / "cost.csv")}
     errors = []
-    measured_total = 0.0
+    jobs: dict[str, float] = {}  # every job once (shared packings), measured or modelled
     for pid, entry in manifest["points"].items():
         for stage in ("prepare", "isotropic", "shear"):
-            cpu = [read_benchmark(workdir / path)["cpu_time"]
-                   for path in entry["files"][f"bench_{stage}"]]
-            errors.append(abs(cost[pid][f"{stage}_model_s"] / statistics.mean(cpu) - 1))
-    for path in {p for e in manifest["points"].values() for k in ("bench_prepare",)
-                 for p in e["files"][k]}:
-        measured_total += read_benchmark(workdir / path)["cpu_time"]
-    for entry in manifest["points"].values():
-        for protocol in ("isotropic", "shear"):
-            measured_total += sum(read_benchmark(workdir / p)["cpu_time"]
-                                  for p in entry["files"][f"bench_{protocol}"])
+            model = cost[pid][f"{stage}_model_s"]
+            for path in entry["files"][f"bench_{stage}"]:
+                cpu = measured_cpu(read_benchmark(workdir / path))
+                if math.isfinite(cpu):
+                    errors.append(abs(model / cpu - 1))
+                jobs[path] = cpu if math.isfinite(cpu) else model
+    assert len(errors) > len(jobs) / 2  # most jobs are short enough to be measured
     assert statistics.median(errors) < 0.15 and max(errors) < 0.5
+    # the plan (the planning rates, conservative) against what the jobs took
     planned = plan.study_cost(manifest)["total_s"]
-    assert 0.5 < planned / measured_total < 2.0
+    assert 0.8 < planned / sum(jobs.values()) < 3.0
 
 
 def test_database_rows_of_the_quick_study(quick):

@@ -16,7 +16,7 @@ from biaxial.errors import ParameterError
 REPO = Path(__file__).resolve().parents[1]
 FULL = REPO / "config" / "accuracy.yaml"
 QUICK = REPO / "config" / "accuracy-quick.yaml"
-BUDGET_CPU_S = 7000.0  # 60 min on two cores, with room for the report and the stability maps
+BUDGET_CPU_S = 7000.0  # 60 min on two cores
 
 
 def load(path: Path) -> dict:
@@ -71,11 +71,12 @@ def test_full_study_runs_at_the_papers_scale_and_spans_the_ranges():
     assert len(qs["seeds"]) >= len(knob_values(manifest, "rate")[0]["seeds"])
 
 
-@pytest.mark.parametrize("path, budget", [(FULL, BUDGET_CPU_S), (QUICK, 2 * 150.0)],
-                         ids=["full", "quick"])
-def test_planned_cpu_time_is_within_budget(path, budget):
+@pytest.mark.parametrize("path, budget, rest", [(FULL, BUDGET_CPU_S, 600.0),
+                                                (QUICK, 2 * 150.0, 30.0)], ids=["full", "quick"])
+def test_planned_cpu_time_is_within_budget(path, budget, rest):
     cost = plan.study_cost(manifest_of(load(path)))
-    assert 0.3 * budget < cost["total_s"] < 0.8 * budget
+    # the jobs, leaving ``rest`` for the stability maps and the report
+    assert 0.3 * budget < cost["total_s"] < budget - rest
 
 
 def test_ramp_duration_inverts_the_inertial_number():
@@ -100,7 +101,7 @@ def test_knob_studies_are_workflow_studies_with_their_own_seeds():
         seeds = points.study_seeds(made[name], config["seeds"])
         for pid in ids:
             assert set(seeds) <= set(manifest["points"][pid]["seeds"])
-    assert points.study_seeds(made["acc_rate"], config["seeds"]) == list(range(1, 23))
+    assert points.study_seeds(made["acc_rate"], config["seeds"]) == list(range(1, 31))
     assert points.study_seeds(made["acc_n_particles"], config["seeds"]) == [1, 2, 3, 4]
 
 

@@ -3,7 +3,10 @@
 Every job of a point (the preparation of a seed, its isotropic and its shear run) leaves a
 Snakemake benchmark file (``cpu_time``: CPU seconds of the whole command, start-up
 included) and its output records ``n_steps`` (time steps; for the quasi-static method its
-force evaluations). The study calibrates
+force evaluations). Snakemake samples a job every 0.5 s during its first 15 s and every 30 s
+after that, so the ``cpu_time`` of a job that ran longer than ``RELIABLE_BENCHMARK_S`` (wall)
+misses its end: only the shorter jobs are measured, the others take the model. The study
+calibrates
 
     CPU seconds of one job = a x particle-steps + b
 
@@ -42,10 +45,12 @@ NS_PER_PARTICLE_STEP = 58.0
 SECONDS_PER_JOB = 1.5
 PREPARE_STEPS = 60_000  # a wall preparation of 1000 discs to p0 at prepare.dt_fraction 0.02
 # The minimiser at strain_step 1e-4, force_tol 1e-6 on a 1000-disc packing (measured): shear
-# 704865 force evaluations over 1096 increments in 18.8 CPU s, isotropic 82718 over 200;
-# a force evaluation costs about half a dynamic step (no integration, fewer list rebuilds).
-QUASISTATIC_EVALUATIONS = {"isotropic": 414.0, "shear": 645.0}
-QUASISTATIC_NS_PER_EVALUATION = 27.0
+# 348113 force evaluations over 1096 increments in 11.7 CPU s, isotropic 61357 over 200; on
+# the same machine the dynamic shear ramp (122791 steps) took 4.75 CPU s, so a force
+# evaluation costs 1.1 dynamic steps: 64 ns at the planning rate of the dynamic method.
+QUASISTATIC_EVALUATIONS = {"isotropic": 310.0, "shear": 320.0}
+QUASISTATIC_NS_PER_EVALUATION = 64.0
+RELIABLE_BENCHMARK_S = 14.5
 
 
 def read_benchmark(path: str | Path) -> dict[str, float] | None:
@@ -67,6 +72,14 @@ def read_benchmark(path: str | Path) -> dict[str, float] | None:
     return {"s": number("s"), "cpu_time": number("cpu_time")}
 
 
+def measured_cpu(bench: Mapping[str, float] | None) -> float:
+    """The CPU seconds of a benchmark record, NaN when absent or when the job ran longer than
+    ``RELIABLE_BENCHMARK_S`` (Snakemake's sampling then misses the end of it)."""
+    if bench is None or not bench["s"] <= RELIABLE_BENCHMARK_S:
+        return math.nan
+    return bench["cpu_time"]
+
+
 def calibrate(work: Sequence[float], seconds: Sequence[float]) -> tuple[float, float]:
     """(ns per particle-step, s per job) of seconds = a work + b, least squares with b >= 0."""
     x, y = np.asarray(work, dtype=float), np.asarray(seconds, dtype=float)
@@ -82,7 +95,8 @@ def calibrate(work: Sequence[float], seconds: Sequence[float]) -> tuple[float, f
 def jobs(entries: Mapping[str, Mapping[str, Any]], loaded: Mapping[str, Any]
          ) -> list[dict[str, Any]]:
     """One row per job of every point: point, seed, stage, particle-steps, the engine's
-    wall seconds and the benchmark's CPU seconds (NaN without a benchmark file)."""
+    wall seconds and the benchmark's CPU seconds (NaN without a benchmark file, or when the
+    job ran longer than ``RELIABLE_BENCHMARK_S``)."""
     from biaxial.files import open_netcdf
 
     rows = []
@@ -101,10 +115,9 @@ def jobs(entries: Mapping[str, Mapping[str, Any]], loaded: Mapping[str, Any]
                 wall[protocol] = (float(ensemble["wall_seconds"].values[row])
                                   if "wall_seconds" in ensemble.coords else math.nan)
             for stage in STAGES:
-                bench = read_benchmark(files[f"bench_{stage}"][i])
                 rows.append({"point": pid, "seed": seed, "stage": stage,
                              "particle_steps": steps[stage] * n, "wall_s": wall[stage],
-                             "cpu_s": bench["cpu_time"] if bench else math.nan})
+                             "cpu_s": measured_cpu(read_benchmark(files[f"bench_{stage}"][i]))})
     return rows
 
 

@@ -6,7 +6,11 @@ two points on the same packings (a protocol-only knob) is correlated seed by see
 ``PILOT_CORRELATION``, from the pairing table of ``config/accuracy-quick.yaml`` (rho = 1 -
 (paired / unpaired width)^2, medians over its rate and time-step deviations; 2B capped at
 0.99): strong at small strain (2B, 2G S0), weak in the critical state (s_max, A_max/2B,
-beta_A). The 95 % interval of a paired deviation of n seeds of N discs is then
+beta_A). Points loaded by different methods (a dynamic ramp against the quasi-static reference:
+the rate knob, every total error) pair much less: ``PILOT_CORRELATION_ACROSS_METHODS``, from a
+pilot at the paper's N = 1000 (six seeds, the paper's ramps and I = 1e-3 against the
+quasi-static reference; negative estimates taken as 0). The 95 % interval of a paired
+deviation of n seeds of N discs is then
 
     width = 2 x 1.96 x c sqrt(2 (1 - rho)) / sqrt(n N)
 
@@ -33,6 +37,8 @@ Z95 = 1.959964
 PILOT_CONSTANTS = {"2B": 0.36, "2G_S0": 4.1, "s_max": 1.7, "A_max_over_2B": 3.9, "beta_A": 8.8}
 PILOT_CORRELATION = {"2B": 0.99, "2G_S0": 0.99, "s_max": 0.55, "A_max_over_2B": 0.55,
                      "beta_A": 0.75}
+PILOT_CORRELATION_ACROSS_METHODS = {"2B": 0.75, "2G_S0": 0.7, "s_max": 0.0,
+                                    "A_max_over_2B": 0.3, "beta_A": 0.6}
 
 
 def interval_width(q: str, n_seeds: int, n_particles: int, shared_packings: bool,
@@ -96,12 +102,16 @@ def seeds_table(manifest: Mapping[str, Any]) -> list[dict[str, Any]]:
         others = [entries[e["point"]]["parameters"] for e in knob["points"]
                   if e["point"] != knob["reference"]]
         shared = all(packing_group(p) == packing_group(reference) for p in others)
+        across = any(p["loading"] != reference["loading"] for p in others)
+        correlation = PILOT_CORRELATION_ACROSS_METHODS if across else PILOT_CORRELATION
         n_particles = min([reference["n_particles"], *(p["n_particles"] for p in others)])
         n = len(knob["seeds"])
         for q in QUANTITIES:
             wanted = manifest["interval_fraction"][q] * manifest["targets"][q]
-            width = interval_width(q, n, n_particles, shared)
+            width = interval_width(q, n, n_particles, shared, correlation=correlation)
             rows.append({"knob": knob["name"], "quantity": q, "seeds": n,
-                         "shared_packings": shared, "width": width, "width_wanted": wanted,
-                         "seeds_needed": seeds_for_width(q, wanted, n_particles, shared)})
+                         "shared_packings": shared, "across_methods": across, "width": width,
+                         "width_wanted": wanted,
+                         "seeds_needed": seeds_for_width(q, wanted, n_particles, shared,
+                                                         correlation=correlation)})
     return rows
