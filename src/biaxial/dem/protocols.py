@@ -142,7 +142,8 @@ def prepare_by_minimisation(p: dict[str, Any], seed: int) -> Preparation:
     )
 
 
-def _secant(previous, strain_slot, stress_slot, strain, stress, affine):
+def _secant(previous: tuple[float, float, float, float] | None, strain_slot: int, stress_slot: int,
+            strain: float, stress: float, affine: float) -> float:
     """Secant stiffness d stress / d strain of the last box update, kept within
     [0.02, 1] x the affine one (plastic events make single secants unreliable); the affine
     one when there is no previous update or the strain did not change."""
@@ -191,21 +192,8 @@ def run_protocol(state: State, p: dict[str, Any], protocol: str) -> tuple[Any, S
     path = protocol_path(protocol, strain, duration)
     Lx0, Ly0 = state.Lx, state.Ly
     started = time.perf_counter()
-    if p["loading"] == "quasistatic":
-        sim, records, extra, attrs = quasistatic_samples(state, p, protocol, schedule, path)
-    else:
-        sim, records = dynamic_samples(state, p, schedule, path)
-        extra = {}
-        peak_inertial = parameters.inertial_number(path.eps_xx.peak_rate, p)
-        kinetic_ratio = (np.array([rec["kinetic_energy"] for rec in records])
-                         / np.maximum([rec["elastic_energy"] for rec in records], 1e-300))
-        attrs = {
-            "dt": schedule.dt,
-            "peak_inertial_number": peak_inertial,
-            "max_kinetic_to_elastic": float(kinetic_ratio.max()),
-            "median_kinetic_to_elastic": float(np.median(kinetic_ratio)),
-            "quasi_static_warning": quasi_static_warning(peak_inertial, float(np.median(kinetic_ratio))),
-        }
+    samples = quasistatic_samples if p["loading"] == "quasistatic" else dynamic_samples
+    sim, records, extra, attrs = samples(state, p, protocol, schedule, path)
     wall_seconds = time.perf_counter() - started
 
     columns = {name: np.array([rec[name] for rec in records]) for name in records[0]}
@@ -240,9 +228,16 @@ def run_protocol(state: State, p: dict[str, Any], protocol: str) -> tuple[Any, S
     return ds, sim
 
 
-def dynamic_samples(state: State, p: dict[str, Any], schedule: RampSchedule,
-                    path: StrainPath) -> tuple[Simulation, list[dict[str, float]]]:
-    """Velocity-Verlet steps with the box on ``path``; a measurement at every sample step."""
+Samples = tuple[Simulation, list[dict[str, float]], dict[str, np.ndarray], dict[str, Any]]
+
+
+def dynamic_samples(state: State, p: dict[str, Any], protocol: str, schedule: RampSchedule,
+                    path: StrainPath) -> Samples:
+    """Velocity-Verlet steps with the box on ``path``; a measurement at every sample step.
+
+    Returns the simulation, the measurements, no extra variables, and the run attributes
+    (time step and the quasi-static diagnostics of the ramp).
+    """
     times = np.arange(schedule.n_steps + 1) * schedule.dt
     Lx_path, Ly_path = path.box_lengths(state.Lx, state.Ly, times)
     sim = Simulation(state, p, dt=schedule.dt)
@@ -250,7 +245,17 @@ def dynamic_samples(state: State, p: dict[str, Any], schedule: RampSchedule,
     for first, last in zip(schedule.sample_steps[:-1], schedule.sample_steps[1:], strict=True):
         sim.follow_path(Lx_path[first:last + 1], Ly_path[first:last + 1])
         records.append(sim.measure())
-    return sim, records
+    peak_inertial = parameters.inertial_number(path.eps_xx.peak_rate, p)
+    kinetic_ratio = (np.array([rec["kinetic_energy"] for rec in records])
+                     / np.maximum([rec["elastic_energy"] for rec in records], 1e-300))
+    attrs = {
+        "dt": schedule.dt,
+        "peak_inertial_number": peak_inertial,
+        "max_kinetic_to_elastic": float(kinetic_ratio.max()),
+        "median_kinetic_to_elastic": float(np.median(kinetic_ratio)),
+        "quasi_static_warning": quasi_static_warning(peak_inertial, float(np.median(kinetic_ratio))),
+    }
+    return sim, records, {}, attrs
 
 
 # name: (units, long_name) of the per-sample variables that only quasistatic runs hold
@@ -268,7 +273,7 @@ def sample_increments(driving_samples: np.ndarray, strain_step: float) -> np.nda
 
 
 def quasistatic_samples(state: State, p: dict[str, Any], protocol: str, schedule: RampSchedule,
-                        path: StrainPath) -> tuple[Simulation, list[dict[str, float]], dict[str, np.ndarray], dict[str, Any]]:
+                        path: StrainPath) -> Samples:
     """Athermal quasi-static loading through the sample strains of the dynamic ramp.
 
     The packing is first relaxed to its nearest energy minimum (the first sample). Between
