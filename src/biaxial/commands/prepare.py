@@ -39,7 +39,9 @@ def main(args: argparse.Namespace) -> None:
              "rattler_fraction": m["rattler_fraction"]}
     write_netcdf(packing_dataset(prep.state, attrs), args.out,
                  title=f"biaxial packing of {prep.state.n} discs at p0 = {p['p0']:g} N/m, seed {args.seed}")
-    print(f"prepared {prep.state.n} discs (seed {args.seed}) in {prep.n_steps} steps "
-          f"({prep.time:.3g} s simulated, {prep.wall_seconds:.1f} s wall): p = {prep.pressure:.4g} N/m, "
+    how = (f"{prep.n_steps} force evaluations of energy minimisation" if p["prepare.method"] == "minimise"
+           else f"{prep.n_steps} steps ({prep.time:.3g} s simulated)")
+    print(f"prepared {prep.state.n} discs (seed {args.seed}) in {how}, {prep.wall_seconds:.1f} s wall: "
+          f"p = {prep.pressure:.4g} N/m, "
           f"tau/p = {prep.tau / prep.pressure:.2e}, Z = {m['coordination_nonrattler']:.3f} "
           f"without {m['rattler_fraction']:.1%} rattlers -> {args.out}")
