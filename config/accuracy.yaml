@@ -2,7 +2,7 @@
 # time around the paper's settings (Table 1; shear ramp at peak I = 4.9e-4, isotropic 2.5e-4,
 # dt = t_c/50), every deviation paired seed by seed against its reference on the same
 # packings; the rate knob and every total error against the converged quasi-static method.
-#   snakemake --cores 2 accuracy --configfile config/accuracy.yaml      # about 55 min, 2 cores
+#   snakemake --cores 2 accuracy --configfile config/accuracy.yaml      # under 60 min, 2 cores
 # Seeds per knob: chosen from the pilots' paired variance (biaxial.accuracy.plan) within a
 # 7000 CPU s budget; `biaxial accuracy plan --config config/accuracy.yaml` prints the
 # interval each knob's seeds give and the seeds each wanted interval would take (about

@@ -78,13 +78,16 @@ def test_cost_model_against_the_measured_benchmark_files(quick):
     for pid, entry in manifest["points"].items():
         for stage in ("prepare", "isotropic", "shear"):
             model = cost[pid][f"{stage}_model_s"]
+            measured = []
             for path in entry["files"][f"bench_{stage}"]:
                 cpu = measured_cpu(read_benchmark(workdir / path))
                 if math.isfinite(cpu):
-                    errors.append(abs(model / cpu - 1))
+                    measured.append(cpu)
                 jobs[path] = cpu if math.isfinite(cpu) else model
-    assert len(errors) > len(jobs) / 2  # most jobs are short enough to be measured
-    assert statistics.median(errors) < 0.15 and max(errors) < 0.5
+            if measured:  # the mean over seeds (Snakemake samples CPU time every 0.5 s)
+                errors.append(abs(model / statistics.mean(measured) - 1))
+    assert len(errors) >= len(manifest["points"])  # most stages were measured
+    assert statistics.median(errors) < 0.15 and max(errors) < 0.4
     # the plan (the planning rates, conservative) against what the jobs took
     planned = plan.study_cost(manifest)["total_s"]
     assert 0.8 < planned / sum(jobs.values()) < 3.0
