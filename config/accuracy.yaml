@@ -6,7 +6,7 @@
 # Seeds per knob: chosen from the pilots' paired variance (biaxial.accuracy.plan) within a
 # 7000 CPU s budget; `biaxial accuracy plan --config config/accuracy.yaml` prints the
 # interval each knob's seeds give and the seeds each wanted interval would take (about
-# 6000 CPU s planned at 58 ns per particle-step and 1.5 s per job; the machine measured
+# 6200 CPU s planned at 58 ns per particle-step and 1.5 s per job; the machine measured
 # about half that). The rate knob and its quasi-static reference get 30 seeds: dynamic
 # against quasi-static pairs weakly (N = 1000 pilot), so A_max/2B and 2B come close to their
 # wanted intervals (33 and 40 seeds would reach them); 2G S0, s_max and beta_A would need
@@ -30,8 +30,8 @@ studies:
 accuracy:
   label: paper scale (N = 1000)
   seeds: 8
-  quasistatic:               # converged quasi-static method: the rate-free reference
-    parameters: {quasistatic.strain_step: 1.0e-4, quasistatic.force_tol: 1.0e-6}
+  quasistatic:               # converged quasi-static method (docs/quasistatic.md): the reference
+    parameters: {quasistatic.strain_step: 2.0e-4, quasistatic.force_tol: 1.0e-5}
     seeds: 30
   knobs:
     rate:                    # both ramps at each peak inertial number I
@@ -42,15 +42,15 @@ accuracy:
       values: [0.1, 0.05, 0.01, 0.005]
       reference: smallest
       seeds: 12
-    strain_step:
+    strain_step:             # around the quasi-static reference, against its half step
       parameter: quasistatic.strain_step
-      values: [4.0e-4, 2.0e-4]
-      fixed: {loading: quasistatic, quasistatic.strain_step: 1.0e-4, quasistatic.force_tol: 1.0e-6}
+      values: [4.0e-4, 1.0e-4]
+      fixed: {loading: quasistatic, quasistatic.strain_step: 2.0e-4, quasistatic.force_tol: 1.0e-5}
       reference: smallest
-    force_tol:
+    force_tol:               # around the quasi-static reference, against a tenth of its tolerance
       parameter: quasistatic.force_tol
-      values: [1.0e-4, 1.0e-5]
-      fixed: {loading: quasistatic, quasistatic.strain_step: 1.0e-4, quasistatic.force_tol: 1.0e-6}
+      values: [1.0e-4, 1.0e-6]
+      fixed: {loading: quasistatic, quasistatic.strain_step: 2.0e-4, quasistatic.force_tol: 1.0e-5}
       reference: smallest
     n_particles:
       parameter: n_particles

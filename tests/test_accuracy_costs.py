@@ -63,10 +63,14 @@ def test_quasistatic_increments_follow_the_sample_strains():
     assert 1000 <= quasistatic_increments(p, "shear") <= 1000 + 200
     coarse = params.validate({**p, "quasistatic.strain_step": 4e-4})
     assert quasistatic_increments(coarse, "shear") < 0.4 * quasistatic_increments(p, "shear")
-    # the measured minimiser: 11.7 CPU s for the 1000-disc shear ramp, 2.5 x the dynamic one;
-    # planned at that ratio to the dynamic method's planning rate
-    ratio = estimated_seconds(p, ("shear",)) / estimated_seconds(params.defaults(), ("shear",))
-    assert 2.0 < ratio < 3.0
+    # the minimiser at its defaults (2e-4, 1e-5) measured 2.25 x the dynamic shear ramp's CPU
+    # time and 3.03 x its steps; planned in between, at the dynamic method's planning rate
+    default = params.validate({"loading": "quasistatic"})
+    ratio = (estimated_seconds(default, ("shear",))
+             / estimated_seconds(params.defaults(), ("shear",)))
+    assert 2.2 < ratio < 3.1
+    tight = params.validate({"loading": "quasistatic", "quasistatic.force_tol": 1e-6})
+    assert estimated_steps(tight)["shear"] > estimated_steps(default)["shear"]
 
 
 def test_plan_command_prints_seeds_and_budget(monkeypatch, capsys):

@@ -62,7 +62,10 @@ def test_full_study_runs_at_the_papers_scale_and_spans_the_ranges():
         knob, values = knob_values(manifest, name)
         assert len({p[key] for p in values}) == 3 and all(p["loading"] == "quasistatic"
                                                            for p in values)
-        assert knob["reference"] == manifest["quasistatic"]  # the converged settings
+        # around the converged quasi-static reference, against its most careful value
+        assert manifest["quasistatic"] in [e["point"] for e in knob["points"]]
+        reference = manifest["points"][knob["reference"]]["parameters"]
+        assert reference[key] == min(p[key] for p in values)
     _, sizes = knob_values(manifest, "n_particles")
     assert (min(p["n_particles"] for p in sizes), max(p["n_particles"] for p in sizes)) == (250, 4000)
     _, prepared = knob_values(manifest, "prepare")

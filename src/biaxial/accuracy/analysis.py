@@ -233,10 +233,10 @@ def analyse(manifest: Mapping[str, Any], n_bootstrap: int | None = None) -> Stud
 def _bound_reference(totals: list[dict[str, Any]], quasistatic: str,
                      entries: Mapping[str, Mapping[str, Any]]) -> None:
     """The quasi-static reference's total error is zero by definition; its own distance from
-    the rate-free limit is bounded by the deviation of the next coarser quasi-static setting
-    on its packings (converging at first order or faster, the reference is at least twice
-    closer): its ``upper`` becomes the smallest such upper end, NaN (never meets a target)
-    without a coarser setting."""
+    the rate-free limit is taken as its deviation from the nearest other quasi-static setting
+    on its packings (a half step or a tenth of the tolerance: a converged reference moves
+    by no more than that): its ``upper`` becomes the smallest such upper end, NaN (never
+    meets a target) without another quasi-static setting."""
     group = entries[quasistatic]["packing_group"]
     for row in totals:
         if row["point"] != quasistatic:
@@ -247,7 +247,7 @@ def _bound_reference(totals: list[dict[str, Any]], quasistatic: str,
                    and math.isfinite(r["upper"])]
         row["upper"] = min(coarser) if coarser else math.nan
         row["meets_target"] = bool(row["upper"] < row["target"]) if coarser else False
-        row["how"] = "the reference: bounded by its next coarser quasi-static setting"
+        row["how"] = "the reference: bounded by its nearest other quasi-static setting"
 
 
 def rate_thresholds(totals: Sequence[Mapping[str, Any]], point_ids: Sequence[str]

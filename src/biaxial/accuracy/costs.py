@@ -44,12 +44,13 @@ STAGES = ("prepare", "isotropic", "shear")
 NS_PER_PARTICLE_STEP = 58.0
 SECONDS_PER_JOB = 1.5
 PREPARE_STEPS = 60_000  # a wall preparation of 1000 discs to p0 at prepare.dt_fraction 0.02
-# The minimiser at strain_step 1e-4, force_tol 1e-6 on a 1000-disc packing (measured): shear
-# 348113 force evaluations over 1096 increments in 11.7 CPU s, isotropic 61357 over 200; on
-# the same machine the dynamic shear ramp (122791 steps) took 4.75 CPU s, so a force
-# evaluation costs 1.1 dynamic steps: 64 ns at the planning rate of the dynamic method.
-QUASISTATIC_EVALUATIONS = {"isotropic": 310.0, "shear": 320.0}
-QUASISTATIC_NS_PER_EVALUATION = 64.0
+# The minimiser on 1000-disc packings (docs/quasistatic.md; measured): at its converged
+# defaults (strain_step 2e-4, force_tol 1e-5) the shear ramp takes 348113 force evaluations
+# (590 per increment) in 10.1 CPU s against the dynamic ramp's 122791 steps in 4.5 CPU s, the
+# isotropic ramp about 300 per increment; a force evaluation costs about one dynamic step, and
+# each tenfold tighter tolerance about 20 % more evaluations (1e-4 / 1e-6: 704865).
+QUASISTATIC_EVALUATIONS = {"isotropic": 300.0, "shear": 590.0}  # per increment, force_tol 1e-5
+QUASISTATIC_NS_PER_EVALUATION = 60.0
 RELIABLE_BENCHMARK_S = 14.5
 
 
@@ -176,7 +177,7 @@ def estimated_steps(p: Mapping[str, Any], prepare_steps: float = PREPARE_STEPS
         if p["loading"] == "quasistatic":
             found[protocol] = (quasistatic_increments(p, protocol)
                                * QUASISTATIC_EVALUATIONS[protocol]
-                               * max(1.0 + 0.1 * math.log10(1e-6 / p["quasistatic.force_tol"]),
+                               * max(1.0 + 0.2 * math.log10(1e-5 / p["quasistatic.force_tol"]),
                                      0.5))
         else:
             found[protocol] = float(math.ceil(p[f"{protocol}.duration"] / params.time_step(p)
