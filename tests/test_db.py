@@ -79,7 +79,8 @@ def database(tmp_path):
 
 def test_build_counts_rows_per_study(database):
     out, members, counts = database
-    assert counts == {"studies": 3, "seed_sets": 1, "points": 2, "runs": 12, "ensembles": 6, "fits": 21}
+    assert counts == {"studies": 3, "seed_sets": 1, "points": 2, "runs": 12, "ensembles": 6, "fits": 21,
+                      "accuracy": 0}
     con = sqlite3.connect(out)
     assert con.execute("SELECT COUNT(*) FROM runs WHERE status = 'ok'").fetchone()[0] == 12
     row = con.execute("SELECT n_particles, n_steps, wall_seconds, ns_per_particle_step, seed FROM runs "
@@ -230,3 +231,22 @@ def test_malformed_manifest_names_the_study(tmp_path):
     manifest.write_text(yaml.safe_dump(content))
     with pytest.raises(InputFileError, match="study 'base': seed set 'seeds-9-9'"):
         db.build(manifest, tmp_path / "db.sqlite")
+
+
+def test_the_accuracy_study_results_answer_which_settings_meet_a_target(tmp_path):
+    from biaxial.accuracy.report import ACCURACY_COLUMNS
+    from biaxial.tables import write_csv
+
+    manifest, _ = make_results(tmp_path / "results")
+    settings = [("rate", 1e-3, 0.04, 0.05, 1), ("rate", 1e-2, 0.30, 0.05, 0), ("strain_step", 4e-4, 0.02, 0.05, 1)]
+    rows = [{**{c: "" for c in ACCURACY_COLUMNS}, "knob": knob, "value": value, "quantity": "s_max",
+             "total": total, "target": target, "meets_target": meets, "cost": 10.0 * value}
+            for knob, value, total, target, meets in settings]
+    write_csv(list(ACCURACY_COLUMNS), rows, tmp_path / "results" / "accuracy" / "accuracy.csv")
+    out = tmp_path / "results" / "experiments.sqlite"
+    assert db.build(manifest, out)["accuracy"] == 3
+    con = sqlite3.connect(out)
+    meeting = con.execute("SELECT knob, value FROM accuracy WHERE quantity = 's_max' AND meets_target = 1 "
+                          "ORDER BY cost").fetchall()
+    assert meeting == [("strain_step", 4e-4), ("rate", 1e-3)]
+    assert con.execute("SELECT ci_low FROM accuracy LIMIT 1").fetchone() == (None,)

@@ -26,6 +26,10 @@ says which points each study holds, under which names, and with which seed set. 
   ``s_max``, ``A0``, ``A_max``, ``beta_A``, ``A_max_over_2B``); NaN is stored as NULL. A
   parameter the fit could not identify (``"value": null`` in fit.json) has a NULL value and
   interval and the fit's ``reason``; ``reason`` is NULL for the others.
+- ``accuracy``  (knob, point, label, value, method, quantity, deviation, ci_low, ci_high,
+  total, target, meets_target, cost, ...): the accuracy study's results, one row per knob
+  setting and fitted quantity (``biaxial.accuracy.database``), from ``accuracy/accuracy.csv``
+  beside the manifest when the accuracy study has run; empty otherwise.
 
 A point that belongs to two studies appears once per study in ``runs``, ``ensembles`` and
 ``fits`` (filter with ``study = ...``); its files exist once per seed set.
@@ -180,6 +184,7 @@ def build(manifest_path: str | Path, out: str | Path) -> dict[str, int]:
     ``points/<id>/<seed_set>/ensemble_<protocol>.nc`` and ``fit.json``. Returns the number
     of rows of each table.
     """
+    from biaxial.accuracy import database as accuracy_table
     from biaxial.files import atomic_path
     from biaxial.points import preparation_id
 
@@ -231,9 +236,12 @@ def build(manifest_path: str | Path, out: str | Path) -> dict[str, int]:
                     fit = point_dir / seed_set / "fit.json"
                     if fit.is_file():
                         insert(con, "fits", _fit_rows(study, seed_set, point, fit))
+            con.execute(accuracy_table.CREATE)
+            insert(con, "accuracy", accuracy_table.rows(root / "accuracy")[1])
             con.commit()
             counts = {table: con.execute(f"SELECT COUNT(*) FROM {table}").fetchone()[0]
-                      for table in ("studies", "seed_sets", "points", "runs", "ensembles", "fits")}
+                      for table in ("studies", "seed_sets", "points", "runs", "ensembles", "fits",
+                                    "accuracy")}
         finally:
             con.close()
     return counts
