@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import subprocess
+import sys
+
 import numpy as np
 
 from biaxial import params
@@ -71,3 +74,17 @@ def brute_force_forces(state, k, gamma_p, rate_x=0.0, rate_y=0.0):
     overlap_rate = -(nx * rel_vx + ny * rel_vy)
     fn = np.where(touching, k * overlap + gamma_p * overlap_rate, 0.0)
     return -(fn * nx).sum(axis=1), -(fn * ny).sum(axis=1)
+
+
+def run_biaxial(*args):
+    """The ``biaxial`` command in a fresh interpreter: (returncode, stdout, stderr)."""
+    return subprocess.run([sys.executable, "-m", "biaxial.cli", *map(str, args)],
+                          capture_output=True, text=True, timeout=300)
+
+
+def cli_packing(directory, seed, options):
+    """A packing made by ``biaxial prepare --seed seed *options`` in ``directory``."""
+    out = directory / "packing.nc"
+    result = run_biaxial("prepare", "--seed", seed, *options, "--out", out)
+    assert result.returncode == 0, result.stderr
+    return out, result

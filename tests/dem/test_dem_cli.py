@@ -1,10 +1,8 @@
 """The engine's command line: prepare and run end to end, and bad input caught early."""
 
-import subprocess
-import sys
-
 import pytest
 import xarray as xr
+from helpers import cli_packing, run_biaxial
 
 from biaxial.dem.measure import VARIABLES
 from biaxial.files import decode_attrs
@@ -22,16 +20,9 @@ def opened(path):
     return ds
 
 
-def biaxial(*args):
-    return subprocess.run([sys.executable, "-m", "biaxial.cli", *map(str, args)],
-                          capture_output=True, text=True, timeout=300)
-
-
 @pytest.fixture(scope="module")
 def packing(tmp_path_factory):
-    out = tmp_path_factory.mktemp("cli") / "packing.nc"
-    result = biaxial("prepare", "--seed", 7, *SMALL, "--out", out)
-    assert result.returncode == 0, result.stderr
+    out, result = cli_packing(tmp_path_factory.mktemp("cli"), 7, SMALL)
     assert "prepared 64 discs (seed 7)" in result.stdout
     return out
 
@@ -48,7 +39,7 @@ def test_prepare_writes_a_packing_with_everything_a_run_needs(packing):
 @pytest.mark.parametrize("protocol,driving", [("shear", "gamma"), ("isotropic", "eps_v")])
 def test_run_writes_the_per_run_file_format(packing, tmp_path, protocol, driving):
     out = tmp_path / f"{protocol}.nc"
-    result = biaxial("run", "--protocol", protocol, "--packing", packing, *SMALL, "--out", out)
+    result = run_biaxial("run", "--protocol", protocol, "--packing", packing, *SMALL, "--out", out)
     assert result.returncode == 0, result.stderr
     ds = opened(out)
     assert set(ds.coords) == {"time", driving}
@@ -66,7 +57,7 @@ def test_run_writes_the_per_run_file_format(packing, tmp_path, protocol, driving
 def test_run_takes_the_preparation_parameters_from_the_packing(packing, tmp_path):
     out = tmp_path / "shear.nc"
     protocol_only = ["--set", "shear.duration=0.02", "--set", "n_samples=5"]
-    result = biaxial("run", "--protocol", "shear", "--packing", packing, *protocol_only,
+    result = run_biaxial("run", "--protocol", "shear", "--packing", packing, *protocol_only,
                      "--out", out)
     assert result.returncode == 0, result.stderr
     ds = opened(out)
@@ -76,11 +67,11 @@ def test_run_takes_the_preparation_parameters_from_the_packing(packing, tmp_path
 
 def test_help_explains_every_option():
     for command in ("prepare", "run", "bench"):
-        result = biaxial(command, "--help")
+        result = run_biaxial(command, "--help")
         assert result.returncode == 0
         assert "--out" in result.stdout or command == "bench"
         assert "--set" in result.stdout
-    main = biaxial("--help")
+    main = run_biaxial("--help")
     assert all(name in main.stdout for name in ("prepare", "run", "gather", "fit", "db", "bench"))
 
 
@@ -113,7 +104,7 @@ def bad_inputs(tmp_path, packing):
 def test_bad_input_gives_one_line_naming_the_cause_and_no_output(tmp_path, packing):
     for args, expected in bad_inputs(tmp_path, packing):
         out = tmp_path / "out.nc"
-        result = biaxial(*args, "--out", out)
+        result = run_biaxial(*args, "--out", out)
         assert result.returncode == 2, (args, result.stderr)
         assert expected in result.stderr, (args, result.stderr)
         assert "Traceback" not in result.stderr
@@ -123,13 +114,13 @@ def test_bad_input_gives_one_line_naming_the_cause_and_no_output(tmp_path, packi
 
 
 def test_unknown_protocol_is_refused(packing, tmp_path):
-    result = biaxial("run", "--protocol", "simple", "--packing", packing, "--out", tmp_path / "o.nc")
+    result = run_biaxial("run", "--protocol", "simple", "--packing", packing, "--out", tmp_path / "o.nc")
     assert result.returncode == 2 and "invalid choice" in result.stderr
 
 
 def test_unstable_run_exits_3_with_the_cause_and_writes_nothing(packing, tmp_path):
     out = tmp_path / "unstable.nc"
-    result = biaxial("run", "--protocol", "shear", "--packing", packing, *SMALL,
+    result = run_biaxial("run", "--protocol", "shear", "--packing", packing, *SMALL,
                      "--set", "dt_fraction=0.9", "--out", out)
     assert result.returncode == 3
     assert "unstable simulation" in result.stderr and "dt_fraction = 0.9" in result.stderr

@@ -1,11 +1,8 @@
 """Quasi-static loading: its small-strain limit, its convergence, and its failures."""
 
-import subprocess
-import sys
-
 import numpy as np
 import pytest
-from helpers import engine_params
+from helpers import cli_packing, engine_params, run_biaxial
 
 from biaxial import params
 from biaxial.dem.protocols import prepare, run_protocol
@@ -96,17 +93,9 @@ SMALL = ["--set", "n_particles=64", "--set", "n_samples=5", "--set", "shear.stra
          "--set", "isotropic.strain=0.002"]
 
 
-def biaxial(*args):
-    return subprocess.run([sys.executable, "-m", "biaxial.cli", *map(str, args)],
-                          capture_output=True, text=True, timeout=300)
-
-
 @pytest.fixture(scope="module")
 def packing(tmp_path_factory):
-    out = tmp_path_factory.mktemp("quasistatic") / "packing.nc"
-    result = biaxial("prepare", "--seed", 4, *SMALL, "--out", out)
-    assert result.returncode == 0, result.stderr
-    return out
+    return cli_packing(tmp_path_factory.mktemp("quasistatic"), 4, SMALL)[0]
 
 
 @pytest.mark.parametrize("protocol", ["shear", "isotropic"])
@@ -114,8 +103,8 @@ def test_quasistatic_run_file_holds_the_dynamic_variables_and_the_minimiser_reco
     import xarray as xr
 
     dynamic, quasi = tmp_path / "dynamic.nc", tmp_path / "quasi.nc"
-    assert biaxial("run", "--protocol", protocol, "--packing", packing, *SMALL, "--out", dynamic).returncode == 0
-    result = biaxial("run", "--protocol", protocol, "--packing", packing, *SMALL,
+    assert run_biaxial("run", "--protocol", protocol, "--packing", packing, *SMALL, "--out", dynamic).returncode == 0
+    result = run_biaxial("run", "--protocol", protocol, "--packing", packing, *SMALL,
                      "--set", "loading=quasistatic", "--set", "quasistatic.strain_step=1e-4", "--out", quasi)
     assert result.returncode == 0, result.stderr
     d, q = xr.open_dataset(dynamic), xr.open_dataset(quasi)
@@ -142,7 +131,7 @@ def test_bad_quasistatic_input_exits_2_with_one_line_naming_the_key(packing, tmp
     ]
     for args, key in cases:
         out = tmp_path / "out.nc"
-        result = biaxial(*args, *SMALL[:2], "--out", out)
+        result = run_biaxial(*args, *SMALL[:2], "--out", out)
         assert result.returncode == 2, (args, result.stderr)
         assert f"'{key}'" in result.stderr, (args, result.stderr)
         assert len(result.stderr.strip().splitlines()) == 1 and "Traceback" not in result.stderr
@@ -151,7 +140,7 @@ def test_bad_quasistatic_input_exits_2_with_one_line_naming_the_key(packing, tmp
 
 def test_a_minimisation_that_does_not_converge_exits_3_naming_the_increment(packing, tmp_path):
     out = tmp_path / "out.nc"
-    result = biaxial("run", "--protocol", "shear", "--packing", packing, *SMALL, "--set", "loading=quasistatic",
+    result = run_biaxial("run", "--protocol", "shear", "--packing", packing, *SMALL, "--set", "loading=quasistatic",
                      "--set", "quasistatic.strain_step=1e-4", "--set", "quasistatic.max_iterations=5",
                      "--set", "quasistatic.force_tol=1e-9", "--out", out)
     assert result.returncode == 3, result.stderr
