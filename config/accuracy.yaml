@@ -2,16 +2,13 @@
 # time around the paper's settings (Table 1; shear ramp at peak I = 4.9e-4, isotropic 2.5e-4,
 # dt = t_c/50), every deviation paired seed by seed against its reference on the same
 # packings; the rate knob and every total error against the converged quasi-static method.
-#   snakemake --cores 2 accuracy --configfile config/accuracy.yaml      # under 60 min, 2 cores
-# Seeds per knob: chosen from the pilots' paired variance (biaxial.accuracy.plan) within a
-# 7000 CPU s budget; `biaxial accuracy plan --config config/accuracy.yaml` prints the
-# interval each knob's seeds give and the seeds each wanted interval would take (about
-# 6200 CPU s planned at 58 ns per particle-step and 1.5 s per job; the machine measured
-# about half that). The rate knob and its quasi-static reference get 30 seeds: dynamic
-# against quasi-static pairs weakly (N = 1000 pilot), so A_max/2B and 2B come close to their
-# wanted intervals (33 and 40 seeds would reach them); 2G S0, s_max and beta_A would need
-# about 250, 140 and 100. The report says, from the study's own spreads, where the seeds
-# fall short.
+#   snakemake --cores 2 accuracy --configfile config/accuracy.yaml      # about 40 min, 2 cores
+# Seeds per knob: 20 for the rate knob and its quasi-static reference, 8 for the numerical
+# knobs, 4 for the system size. `biaxial accuracy plan --config config/accuracy.yaml` prints
+# the interval each knob's seeds give and the seeds each wanted interval would take; the
+# report says, from the study's own spreads, where the seeds fall short (2B and A_max/2B of
+# the rate knob would need a few dozen seeds more, 2G S0, s_max and beta_A hundreds).
+# Measured: about 40 min wall on 2 cores shared with other work (docs/accuracy.md).
 
 parameters:            # the baseline: the paper (config/config.yaml)
   n_particles: 1000
@@ -32,16 +29,16 @@ accuracy:
   seeds: 8
   quasistatic:               # converged quasi-static method (docs/quasistatic.md): the reference
     parameters: {quasistatic.strain_step: 2.0e-4, quasistatic.force_tol: 1.0e-5}
-    seeds: 30
+    seeds: 20
   knobs:
     rate:                    # both ramps at each peak inertial number I
       inertial_numbers: [1.0e-2, 3.0e-3, 1.0e-3, 3.0e-4, 1.0e-4]
-      seeds: 30
+      seeds: 20
     dt_fraction:             # ramps' step on shared packings, 1/10 .. 1/200
       parameter: dt_fraction
       values: [0.1, 0.05, 0.01, 0.005]
       reference: smallest
-      seeds: 12
+      seeds: 8
     strain_step:             # around the quasi-static reference, against its half step
       parameter: quasistatic.strain_step
       values: [4.0e-4, 1.0e-4]
@@ -58,7 +55,7 @@ accuracy:
       reference: largest
       seeds: 4
     prepare:                 # preparation: loose and tight stop tolerances, the minimiser
-      seeds: 12
+      seeds: 8
       points:
         - {prepare.pressure_tol: 1.0e-2, prepare.shear_tol: 1.0e-2, prepare.kinetic_tol: 1.0e-6}
         - {prepare.method: minimise}

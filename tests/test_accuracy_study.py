@@ -104,8 +104,9 @@ def test_knob_studies_are_workflow_studies_with_their_own_seeds():
         seeds = points.study_seeds(made[name], config["seeds"])
         for pid in ids:
             assert set(seeds) <= set(manifest["points"][pid]["seeds"])
-    assert points.study_seeds(made["acc_rate"], config["seeds"]) == list(range(1, 31))
-    assert points.study_seeds(made["acc_n_particles"], config["seeds"]) == [1, 2, 3, 4]
+    knobs = config["accuracy"]["knobs"]
+    assert points.study_seeds(made["acc_rate"], config["seeds"]) == list(range(1, knobs["rate"]["seeds"] + 1))
+    assert points.study_seeds(made["acc_n_particles"], config["seeds"]) == list(range(1, knobs["n_particles"]["seeds"] + 1))
 
 
 def test_each_knobs_reference():

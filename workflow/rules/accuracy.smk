@@ -133,10 +133,9 @@ if "accuracy" in config:
             " || {{ rc=$?; echo 'accuracy report failed (exit '$rc'); log: {log}' >&2; tail -n 3 {log} >&2; exit $rc; }}"
 
     rule accuracy:
-        """Target: the whole accuracy study, and the database with its accuracy table."""
+        """Target: the whole accuracy study (`snakemake database` then adds its table)."""
         input:
             ACCURACY_REPORT,
-            DATABASE,
 
 else:
 
