@@ -13,8 +13,9 @@ import pytest
 from biaxial import params
 from biaxial.accuracy import database, settings, study
 from biaxial.accuracy.stability import LIMIT_COLUMNS, PROBE_COLUMNS
-from biaxial.accuracy.tablefiles import read_rows, write_rows
+from biaxial.accuracy.tablefiles import read_rows
 from biaxial.files import write_netcdf, write_text
+from biaxial.tables import write_csv
 from cli_runner import run_cli
 from synthetic_ensembles import TRUE_PARAMETERS, model_ensemble
 
@@ -72,13 +73,13 @@ def test_report_finds_the_known_errors_and_writes_everything(tmp_path, monkeypat
     manifest_path = tmp_path / "accuracy" / "study.yaml"
     write_text(study.manifest_text(manifest), manifest_path)
     probes = tmp_path / "accuracy" / "stability.csv"
-    write_rows([{"system": "two discs", "damping": "damped", "dt_fraction": f, "stable": f < 0.5,
-                 "error": f if f < 0.5 else float("nan"), "cause": "" if f < 0.5 else "boom"}
-                for f in (0.01, 0.1, 1.0)], probes, PROBE_COLUMNS)
-    write_rows([{"system": "two discs", "damping": "damped", "largest_stable": 0.1,
-                 "smallest_unstable": 1.0, "largest_accurate": 0.01, "smallest_inaccurate": 0.1,
-                 "tolerance": 0.01, "cause": "boom"}],
-               tmp_path / "accuracy" / "stability_limits.csv", LIMIT_COLUMNS)
+    write_csv(PROBE_COLUMNS, [{"system": "two discs", "damping": "damped", "dt_fraction": f, "stable": f < 0.5,
+                               "error": f if f < 0.5 else float("nan"), "cause": "" if f < 0.5 else "boom"}
+                              for f in (0.01, 0.1, 1.0)], probes)
+    write_csv(LIMIT_COLUMNS, [{"system": "two discs", "damping": "damped", "largest_stable": 0.1,
+                               "smallest_unstable": 1.0, "largest_accurate": 0.01, "smallest_inaccurate": 0.1,
+                               "tolerance": 0.01, "cause": "boom"}],
+              tmp_path / "accuracy" / "stability_limits.csv")
     out = tmp_path / "accuracy"
     code = run_cli(monkeypatch, ["accuracy", "report", "--manifest", str(manifest_path),
                                  "--stability", str(probes), "--outdir", str(out)])

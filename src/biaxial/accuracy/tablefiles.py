@@ -1,29 +1,15 @@
-"""CSV files of the accuracy study: written atomically, read back with their types."""
+"""CSV files of the accuracy study read back with their types (written by ``biaxial.tables``)."""
 
 from __future__ import annotations
 
 import csv
 import io
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
 from biaxial.errors import InputFileError
-from biaxial.files import write_text
-
-
-def write_rows(rows: Sequence[Mapping[str, Any]], path: str | Path,
-               columns: Sequence[str] | None = None) -> None:
-    """Rows as CSV (columns: ``columns`` or the keys of the first row); NaN as empty."""
-    columns = list(columns or (rows[0].keys() if rows else []))
-    buffer = io.StringIO()
-    writer = csv.DictWriter(buffer, columns, extrasaction="ignore", lineterminator="\n")
-    writer.writeheader()
-    for row in rows:
-        writer.writerow({k: "" if isinstance(v, float) and math.isnan(v) else v
-                         for k, v in row.items()})
-    write_text(buffer.getvalue(), path)
 
 
 def _typed(text: str) -> Any:
@@ -47,7 +33,7 @@ TEXT_COLUMNS = frozenset({"cause", "point", "reference", "label", "knob", "metho
 
 
 def read_rows(path: str | Path, required: Sequence[str] = ()) -> list[dict[str, Any]]:
-    """Rows of a CSV written by :func:`write_rows` or ``biaxial.tables.write_table`` (numbers,
+    """Rows of a CSV written by ``biaxial.tables.write_csv`` or ``write_table`` (numbers,
     booleans and NaN restored), except the text columns (TEXT_COLUMNS: ids, names, causes)."""
     path = Path(path)
     try:

@@ -49,7 +49,7 @@ def run_stability(args: argparse.Namespace) -> None:
         stability_map,
     )
     from biaxial.accuracy.study import read_manifest
-    from biaxial.accuracy.tablefiles import write_rows
+    from biaxial.tables import write_csv
 
     manifest = read_manifest(args.manifest)
     stability = {k: tuple(v) if isinstance(v, list) else v
@@ -57,12 +57,12 @@ def run_stability(args: argparse.Namespace) -> None:
     settings = StabilitySettings(**stability)
     p = manifest["points"][manifest["baseline"]]["parameters"]
     limits, probes = stability_map(p, settings)
-    write_rows(probes, args.out, PROBE_COLUMNS)
-    write_rows(limits, limits_path(args.out), LIMIT_COLUMNS)
+    write_csv(PROBE_COLUMNS, probes, args.out)
+    write_csv(LIMIT_COLUMNS, limits, limits_path(args.out))
     qs = manifest["points"][manifest["quasistatic"]]["parameters"]
     m_limits, m_probes = minimiser_map(qs, settings)
-    write_rows(m_probes, minimiser_path(args.out), MINIMISER_COLUMNS)
-    write_rows(m_limits, limits_path(args.out, "_minimiser"), LIMIT_COLUMNS)
+    write_csv(MINIMISER_COLUMNS, m_probes, minimiser_path(args.out))
+    write_csv(LIMIT_COLUMNS, m_limits, limits_path(args.out, "_minimiser"))
     summary = "; ".join(f"{r['system']} {r['damping']}: stable <= {r['largest_stable']:.3g}, "
                         f"accurate <= {r['largest_accurate']:.3g}" for r in [*limits, *m_limits])
     print(f"biaxial accuracy stability: {args.out} ({len(probes) + len(m_probes)} probes): "
