@@ -272,6 +272,12 @@ def sample_increments(driving_samples: np.ndarray, strain_step: float) -> np.nda
     return np.maximum(1, np.ceil(spacing / strain_step - 1e-9)).astype(np.int64)
 
 
+def driving_strain(protocol: str, eps_xx: Any, eps_yy: Any) -> Any:
+    """The strain a protocol ramps: eps_v = (eps_xx + eps_yy)/2 (isotropic) or
+    gamma = (eps_xx - eps_yy)/2 (shear)."""
+    return 0.5 * (eps_xx + eps_yy) if protocol == "isotropic" else 0.5 * (eps_xx - eps_yy)
+
+
 def quasistatic_samples(state: State, p: dict[str, Any], protocol: str, schedule: RampSchedule,
                         path: StrainPath) -> Samples:
     """Athermal quasi-static loading through the sample strains of the dynamic ramp.
@@ -284,7 +290,7 @@ def quasistatic_samples(state: State, p: dict[str, Any], protocol: str, schedule
     """
     sample_times = schedule.sample_steps * schedule.dt
     eps_xx, eps_yy = path.eps_xx.value(sample_times), path.eps_yy.value(sample_times)
-    driving = 0.5 * (eps_xx + eps_yy) if protocol == "isotropic" else 0.5 * (eps_xx - eps_yy)
+    driving = driving_strain(protocol, eps_xx, eps_yy)
     strain_step = p["quasistatic.strain_step"]
     force_tol, max_iterations = p["quasistatic.force_tol"], p["quasistatic.max_iterations"]
     dt_max = parameters.time_step(p, "quasistatic.dt_max")
@@ -305,7 +311,7 @@ def quasistatic_samples(state: State, p: dict[str, Any], protocol: str, schedule
             exx = eps_xx[k - 1] + fraction * (eps_xx[k] - eps_xx[k - 1])
             eyy = eps_yy[k - 1] + fraction * (eps_yy[k] - eps_yy[k - 1])
             sim.deform_affinely(Lx0 * np.exp(-exx), Ly0 * np.exp(-eyy))
-            driven = 0.5 * (exx + eyy) if protocol == "isotropic" else 0.5 * (exx - eyy)
+            driven = driving_strain(protocol, exx, eyy)
             its, _, residual = sim.minimise(
                 force_tol, max_iterations, dt_max,
                 f"increment {increment} ({DRIVING_STRAIN[protocol]} = {driven:.6g})")
