@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import xarray as xr
+from snakemake.benchmark import BENCHMARK_INTERVAL_SHORT as SAMPLING_S
 
 from biaxial.accuracy import database, plan
 from biaxial.accuracy.costs import measured_cpu, read_benchmark
@@ -84,8 +85,13 @@ def test_cost_model_against_the_measured_benchmark_files(quick):
                 if math.isfinite(cpu):
                     measured.append(cpu)
                 jobs[path] = cpu if math.isfinite(cpu) else model
-            if measured:  # the mean over seeds (Snakemake samples CPU time every 0.5 s)
-                errors.append(abs(model / statistics.mean(measured) - 1))
+            if measured:
+                # Snakemake records the CPU time of its last sample, one sample every
+                # SAMPLING_S: a job's true CPU time lies in [measured, measured + SAMPLING_S],
+                # which is half of a one-second job. The model's error is its distance from
+                # that interval of the mean over seeds.
+                low = statistics.mean(measured)
+                errors.append(max(low - model, model - (low + SAMPLING_S), 0.0) / low)
     assert len(errors) >= len(manifest["points"])  # most stages were measured
     assert statistics.median(errors) < 0.15 and max(errors) < 0.4
     # the plan (the planning rates, conservative) against what the jobs took
