@@ -1,7 +1,7 @@
 # The accuracy study reduced to a few minutes on two cores (config/accuracy.yaml is the one at
 # the paper's scale): 200 discs, 4 seeds, one or two values per knob, the quasi-static
 # reference at a coarser strain step. Its numbers show the method and the trends, not the
-# paper's accuracy; tests/test_accuracy_study.py runs it end to end.
+# paper's accuracy; tests/accuracy/test_accuracy_quick.py runs it end to end.
 #   snakemake accuracy --cores 2 --configfile config/accuracy-quick.yaml
 
 parameters:

@@ -1,6 +1,6 @@
 # The paper reproduction: `snakemake --cores 2` runs this file.
 # Checked against workflow/schemas/config.schema.yaml before any job starts; parameter names,
-# units and ranges: src/biaxial/schemas/params.schema.yaml (`biaxial prepare --help` lists them).
+# units and ranges: src/biaxial/params/params.schema.yaml (`biaxial prepare --help` lists them).
 # Parameters take flat dotted names (`shear.strain`) or nested mappings (`shear: {strain: ..}`),
 # here and in the studies. The workflow refuses n_particles above 200000 (about 20 min of CPU
 # per shear run of the default ramp).

@@ -14,7 +14,7 @@ import xarray as xr
 
 from biaxial import params as run_params
 from biaxial.files import write_netcdf
-from biaxial.model import ModelParameters, integrate
+from biaxial.model.equations import ModelParameters, integrate
 
 TRUE_PARAMETERS = ModelParameters(B=5210.0, G=597.0, s_max=0.08, A_max=271.0, beta_A=72.4)
 # Ten times softer in shear: tau/sigma_v is still rising over the default s_max range

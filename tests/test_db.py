@@ -8,10 +8,11 @@ import pytest
 import xarray as xr
 import yaml
 
-from biaxial import db, ensemble, points
+from biaxial import db, ensemble
 from biaxial.cli import main as cli_main
 from biaxial.errors import InputFileError, ParameterError
 from biaxial.files import decode_attrs
+from biaxial.params import points
 from runfiles import write_run
 
 FITTED = ("B", "G", "s_max", "A0", "A_max", "beta_A", "A_max_over_2B")
@@ -235,7 +236,7 @@ def test_malformed_manifest_names_the_study(tmp_path):
 
 def test_the_accuracy_study_results_answer_which_settings_meet_a_target(tmp_path):
     from biaxial.accuracy.report import ACCURACY_COLUMNS
-    from biaxial.tables import write_csv
+    from biaxial.report.tables import write_csv
 
     manifest, _ = make_results(tmp_path / "results")
     settings = [("rate", 1e-3, 0.04, 0.05, 1), ("rate", 1e-2, 0.30, 0.05, 0), ("strain_step", 4e-4, 0.02, 0.05, 1)]

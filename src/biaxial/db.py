@@ -186,7 +186,7 @@ def build(manifest_path: str | Path, out: str | Path) -> dict[str, int]:
     """
     from biaxial.accuracy import database as accuracy_table
     from biaxial.files import atomic_path
-    from biaxial.points import preparation_id
+    from biaxial.params.points import preparation_id
 
     manifest_path = Path(manifest_path)
     manifest = read_manifest(manifest_path)

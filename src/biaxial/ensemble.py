@@ -16,6 +16,10 @@ variables: the cost (``n_steps``, ``wall_seconds``, ``ns_per_particle_step``, an
 (``peak_inertial_number``, ``max_kinetic_to_elastic``, ``median_kinetic_to_elastic``, and
 ``quasi_static_warning``, a string, empty for a quasi-static run). Each one is carried when
 every run has it.
+
+Reading: :func:`load_ensemble` opens an ensemble file for the analysis and checks everything
+the fit, the figures and the predictions read (one line naming the file and the variable at
+fault); :func:`strain_path` is its ensemble-mean strain path.
 """
 
 from __future__ import annotations
@@ -30,6 +34,7 @@ import numpy as np
 from biaxial import params
 from biaxial.dem.box import DRIVING_STRAIN
 from biaxial.errors import InputFileError
+from biaxial.files import open_netcdf
 
 PER_RUN_ATTRS = ("n_steps", "wall_seconds", "ns_per_particle_step", "n_force_evaluations",
                  "peak_inertial_number", "max_kinetic_to_elastic", "median_kinetic_to_elastic",
@@ -41,8 +46,6 @@ COORD_ATOL = 1e-12
 
 
 def _read_run(path: Path) -> Any:
-    from biaxial.files import open_netcdf
-
     run = open_netcdf(path, "run", required=("seed", "protocol"))
     protocol = run.attrs["protocol"]
     if protocol not in DRIVING_STRAIN:
@@ -175,3 +178,49 @@ def gather(paths: Sequence[str | Path], out: str | Path) -> Any:
     write_netcdf(ensemble, out, title=f"biaxial {ensemble.attrs['protocol']} ensemble of "
                  f"{ensemble.attrs['n_realizations']} realizations")
     return ensemble
+
+
+CURVES = ("eps_v", "gamma", "sigma_v", "tau", "A", "anisotropy")
+
+
+def load_ensemble(path: str | Path, protocol: str) -> Any:
+    """Open an ensemble file of ``protocol`` and check everything the analysis reads.
+
+    Raises :class:`InputFileError` with one line naming the file and the variable at fault.
+    """
+    what = f"{protocol} ensemble"
+    dataset = open_netcdf(path, what, required=(*CURVES, "p0", "protocol"))
+    name = repr(str(path))
+    if dataset.attrs["protocol"] != protocol:
+        raise InputFileError(
+            f"{what} file {name} holds protocol {dataset.attrs['protocol']!r}, not {protocol!r}"
+        )
+    driving = DRIVING_STRAIN[protocol]
+    if driving not in dataset.coords or dataset[driving].dims != ("sample",):
+        raise InputFileError(f"{what} file {name}: {driving!r} must be a coordinate on 'sample'")
+    for variable in CURVES:
+        if variable == driving:
+            continue
+        if dataset[variable].dims != ("realization", "sample"):
+            raise InputFileError(
+                f"{what} file {name}: variable {variable!r} has dimensions "
+                f"{dataset[variable].dims}, expected ('realization', 'sample')"
+            )
+    for variable in CURVES:
+        if not np.all(np.isfinite(dataset[variable].values)):
+            raise InputFileError(f"{what} file {name}: variable {variable!r} has non-finite values")
+    if dataset.sizes["sample"] < 2 or dataset.sizes["realization"] < 1:
+        raise InputFileError(f"{what} file {name} needs >= 1 realization and >= 2 samples")
+    if "seed" not in dataset.coords:
+        raise InputFileError(f"{what} file {name} lacks the coordinate 'seed' on 'realization'")
+    return dataset
+
+
+def strain_path(dataset: Any) -> tuple[np.ndarray, np.ndarray]:
+    """Ensemble-mean (eps_v, gamma) on the sample grid; the driving strain is the coordinate."""
+
+    def mean(variable: str) -> np.ndarray:
+        values = dataset[variable]
+        return values.values if values.dims == ("sample",) else values.mean("realization").values
+
+    return mean("eps_v"), mean("gamma")

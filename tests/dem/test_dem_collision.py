@@ -6,11 +6,12 @@ from helpers import engine_params
 from biaxial import params
 from biaxial.accuracy import stability
 from biaxial.accuracy.stability import analytic_collision
+from biaxial.dem import scales
 
 
 def collide(p, dt):
     """The head-on collision of two smallest discs at time step ``dt`` (s)."""
-    t_c = params.time_step({**p, "dt_fraction": 1.0})
+    t_c = scales.time_step({**p, "dt_fraction": 1.0})
     return stability.collide(params.validate({**p, "dt_fraction": dt / t_c}))
 
 
@@ -18,9 +19,9 @@ def test_defaults_give_the_papers_restitution():
     p = engine_params(gamma_b=0.0)
     _, e = analytic_collision(p)
     assert e == pytest.approx(0.800, abs=5e-4)
-    m_min = params.mass(p["r_min"], p["density"])
-    assert params.contact_time(p["k"], m_min) == pytest.approx(6.5e-4, rel=0.01)
-    assert params.time_step(p) == pytest.approx(1.3e-5, rel=0.01)
+    m_min = scales.mass(p["r_min"], p["density"])
+    assert scales.contact_time(p["k"], m_min) == pytest.approx(6.5e-4, rel=0.01)
+    assert scales.time_step(p) == pytest.approx(1.3e-5, rel=0.01)
 
 
 def test_fine_time_step_matches_analytic_to_half_a_percent():
@@ -37,8 +38,8 @@ def test_default_time_step_error_is_the_schemes():
     at separation (gamma_p * relative speed, acting for at most one step: 2 eta dt)."""
     p = engine_params(gamma_b=0.0)
     t_exact, e_exact = analytic_collision(p)
-    eta = p["gamma_p"] / (params.mass(p["r_min"], p["density"]))  # gamma_p / (2 m_red)
-    dt = params.time_step(p)
+    eta = p["gamma_p"] / (scales.mass(p["r_min"], p["density"]))  # gamma_p / (2 m_red)
+    dt = scales.time_step(p)
     time_errors = []
     for factor in (1, 2, 4, 8):
         t_contact, e = collide(p, dt=dt / factor)

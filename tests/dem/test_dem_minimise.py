@@ -7,6 +7,7 @@ from scipy.optimize import minimize
 from test_dem_measure import triangular_lattice
 
 from biaxial import params
+from biaxial.dem import scales
 from biaxial.dem.protocols import prepare, run_protocol
 from biaxial.dem.simulation import Simulation
 from biaxial.dem.state import make_state
@@ -105,7 +106,7 @@ def test_fire_reaches_the_minimum_that_lbfgs_finds_after_an_affine_increment(pac
     sim.deform_affinely(Lx, Ly)
     start = sim.state.in_label_order()
     tol = 1e-11
-    _, _, residual = sim.minimise(tol, 200000, params.time_step(p, "quasistatic.dt_max"), "the test increment")
+    _, _, residual = sim.minimise(tol, 200000, scales.time_step(p, "quasistatic.dt_max"), "the test increment")
     assert residual < tol
     fire = sim.state.in_label_order()
     fire_stress = sim.stress

@@ -5,6 +5,7 @@ import pytest
 from helpers import cli_packing, engine_params, run_biaxial
 
 from biaxial import params
+from biaxial.dem import scales
 from biaxial.dem.protocols import prepare, run_protocol
 from biaxial.dem.state import make_state
 
@@ -15,7 +16,7 @@ def fresh(state, density):
 
 def duration_at_inertial_number(p, protocol, inertial):
     """Ramp duration (s) whose peak inertial number is ``inertial`` (peak rate pi a/(2T))."""
-    peak_rate = params.inertial_number(1.0, p)  # I per unit strain rate
+    peak_rate = scales.inertial_number(1.0, p)  # I per unit strain rate
     return np.pi * p[f"{protocol}.strain"] / (2.0 * inertial / peak_rate)
 
 
@@ -152,7 +153,7 @@ def test_a_minimisation_that_does_not_converge_exits_3_naming_the_increment(pack
 
 
 def test_minimiser_benchmark_reports_iterations_per_increment_in_both_regimes():
-    from biaxial.bench import run_minimiser_benchmark
+    from biaxial.dem.bench import run_minimiser_benchmark
 
     p = engine_params(n_particles=64, **{"shear.strain": 0.01, "shear.duration": 0.05})
     results = run_minimiser_benchmark(p, seed=2, increments=3)

@@ -7,7 +7,7 @@ from snakemake.exceptions import WorkflowError
 from snakemake.utils import validate
 
 from biaxial import params as biaxial_params
-from biaxial import points as biaxial_points
+from biaxial.params import points as biaxial_points
 from biaxial.errors import ParameterError
 
 

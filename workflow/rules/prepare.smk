@@ -4,10 +4,12 @@
 
 rule warmup:
     """Compile and cache the numba kernels once, so that the many small jobs after it load
-    them instead of each compiling them: a tiny preparation and both protocols."""
+    them instead of each compiling them: a tiny preparation, both protocols, and the
+    quasi-static loading (the minimiser's kernel, also that of `prepare.method: minimise`)."""
     output:
         packing="results/warmup/packing.nc",
         isotropic="results/warmup/isotropic.nc",
+        quasistatic="results/warmup/quasistatic.nc",
         shear=WARM,
     log:
         "results/logs/warmup.log",
@@ -22,7 +24,9 @@ rule warmup:
         " && biaxial run --protocol isotropic --packing {output.packing} {params.small}"
         " --set isotropic.duration=0.005 --out {output.isotropic}"
         " && biaxial run --protocol shear --packing {output.packing} {params.small}"
-        " --set shear.duration=0.005 --out {output.shear}) > {log} 2>&1"
+        " --set shear.duration=0.005 --out {output.shear}"
+        " && biaxial run --protocol shear --packing {output.packing} {params.small}"
+        " --set loading=quasistatic --out {output.quasistatic}) > {log} 2>&1"
         " || {{ rc=$?; echo 'warm-up failed (exit '$rc'); log: {log}' >&2; tail -n 3 {log} >&2; exit $rc; }}"
 
 

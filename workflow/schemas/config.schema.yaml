@@ -2,7 +2,7 @@
 # snakemake.utils.validate before any job runs. Run parameters are not repeated here: the
 # Snakefile (workflow/rules/common.smk) checks the `parameters:` block, and every point of
 # every study after the sweep is expanded, against the installed package's own parameter
-# schema (src/biaxial/schemas/params.schema.yaml: the single source of truth for names, types,
+# schema (src/biaxial/params/params.schema.yaml: the single source of truth for names, types,
 # ranges and defaults), again with snakemake.utils.validate.
 $schema: "https://json-schema.org/draft/2020-12/schema"
 title: biaxial workflow config

@@ -1,8 +1,8 @@
-"""The `study_tables` rule: a study's sweep table and index.md (biaxial.studyindex)."""
+"""The `study_tables` rule: a study's sweep table and index.md (biaxial.report.studies)."""
 
 import sys
 
-from biaxial.studyindex import write_study_tables
+from biaxial.report.studies import write_study_tables
 
 with open(snakemake.log[0], "w") as log:  # noqa: F821 (the rule's snakemake object)
     sys.stdout = sys.stderr = log

@@ -25,11 +25,11 @@ from typing import Any
 
 import numpy as np
 
-from biaxial import fit as fitting
 from biaxial.accuracy.settings import QUANTITIES
 from biaxial.dem.box import DRIVING_STRAIN
 from biaxial.errors import FitError, ParameterError
-from biaxial.fit import FitSettings, Realizations, estimate
+from biaxial.fit import estimators as fitting
+from biaxial.fit.estimators import FitSettings, Realizations, estimate
 
 CURVE_QUANTITIES = ("sigma_v", "tau")
 _COLUMN = {name: i for i, name in enumerate(fitting.PARAMETERS)}

@@ -36,7 +36,7 @@ from typing import Any
 
 import numpy as np
 
-from biaxial import params
+from biaxial.dem import scales
 
 JOBS_PER_REALIZATION = 3  # preparation, isotropic run, shear run
 STAGES = ("prepare", "isotropic", "shear")
@@ -180,7 +180,7 @@ def estimated_steps(p: Mapping[str, Any], prepare_steps: float = PREPARE_STEPS
                                * max(1.0 + 0.2 * math.log10(1e-5 / p["quasistatic.force_tol"]),
                                      0.5))
         else:
-            found[protocol] = float(math.ceil(p[f"{protocol}.duration"] / params.time_step(p)
+            found[protocol] = float(math.ceil(p[f"{protocol}.duration"] / scales.time_step(p)
                                               - 1e-9))
     return found
 

@@ -1,5 +1,5 @@
 """``results/accuracy/REPORT.md`` and the study's tables (Markdown + CSV through
-``biaxial.tables.write_table``)."""
+``biaxial.report.tables.write_table``)."""
 
 from __future__ import annotations
 
@@ -247,8 +247,8 @@ def render(results: Any, cheapest: Sequence[Mapping[str, Any]],
 
 def write_tables(results: Any, cheapest: Sequence[Mapping[str, Any]],
                  paper: Sequence[Mapping[str, Any]], outdir: Path) -> list[Path]:
-    """Every table of the study as Markdown + CSV (``biaxial.tables.write_table``)."""
-    from biaxial.tables import write_table
+    """Every table of the study as Markdown + CSV (``biaxial.report.tables.write_table``)."""
+    from biaxial.report.tables import write_table
 
     tables: dict[str, tuple[Sequence[str], Sequence[Mapping[str, Any]]]] = {
         "accuracy": (ACCURACY_COLUMNS, accuracy_rows(results.deviations, results.totals)),

@@ -40,6 +40,7 @@ from typing import Any
 import yaml
 
 from biaxial import params
+from biaxial.dem import scales
 from biaxial.errors import ParameterError
 
 QUANTITIES = ("2B", "2G_S0", "s_max", "A_max_over_2B", "beta_A")
@@ -130,21 +131,21 @@ def ramp_duration(inertial_number: float, strain: float, p: Mapping[str, Any]) -
 
     The peak rate of eps_xx is strain pi/(2T) for both protocols (isotropic: eps_xx = eps_v,
     shear: eps_xx = gamma), and I = rate d_mean sqrt(density/p0), d_mean = r_min + r_max
-    (``params.inertial_number``), so T = strain (pi/2) d_mean sqrt(density/p0) / I.
+    (``scales.inertial_number``), so T = strain (pi/2) d_mean sqrt(density/p0) / I.
     """
-    scale = params.mean_diameter(p) * math.sqrt(p["density"] / p["p0"])
+    scale = scales.mean_diameter(p) * math.sqrt(p["density"] / p["p0"])
     return strain * math.pi / 2.0 * scale / inertial_number
 
 
 def peak_inertial_numbers(p: Mapping[str, Any]) -> dict[str, float]:
     """Peak inertial number of the isotropic and the shear ramp of a parameter set."""
-    return {protocol: params.inertial_number(
+    return {protocol: scales.inertial_number(
         p[f"{protocol}.strain"] * math.pi / (2.0 * p[f"{protocol}.duration"]), p)
         for protocol in ("isotropic", "shear")}
 
 
 def _seeds(value: Any, default: Sequence[int]) -> tuple[int, ...]:
-    from biaxial.points import seed_list
+    from biaxial.params.points import seed_list
 
     return tuple(default) if value is None else tuple(seed_list(value))
 

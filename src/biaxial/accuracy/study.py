@@ -17,7 +17,7 @@ from typing import Any
 
 import yaml
 
-from biaxial import params, points
+from biaxial import params
 from biaxial.accuracy.settings import (
     BASELINE_STUDY,
     QUASISTATIC_STUDY,
@@ -30,6 +30,7 @@ from biaxial.accuracy.settings import (
 )
 from biaxial.errors import ParameterError
 from biaxial.files import read_yaml_mapping
+from biaxial.params import points
 
 __all__ = ["build_manifest", "manifest_text", "peak_inertial_numbers", "ramp_duration",
            "read_manifest"]

@@ -1,4 +1,4 @@
-"""CSV files of the accuracy study read back with their types (written by ``biaxial.tables``)."""
+"""CSV files of the accuracy study read back with their types (written by ``biaxial.report.tables``)."""
 
 from __future__ import annotations
 
@@ -33,7 +33,7 @@ TEXT_COLUMNS = frozenset({"cause", "point", "reference", "label", "knob", "metho
 
 
 def read_rows(path: str | Path, required: Sequence[str] = ()) -> list[dict[str, Any]]:
-    """Rows of a CSV written by ``biaxial.tables.write_csv`` or ``write_table`` (numbers,
+    """Rows of a CSV written by ``biaxial.report.tables.write_csv`` or ``write_table`` (numbers,
     booleans and NaN restored), except the text columns (TEXT_COLUMNS: ids, names, causes)."""
     path = Path(path)
     try:

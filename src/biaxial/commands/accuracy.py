@@ -49,7 +49,7 @@ def run_stability(args: argparse.Namespace) -> None:
         stability_map,
     )
     from biaxial.accuracy.study import read_manifest
-    from biaxial.tables import write_csv
+    from biaxial.report.tables import write_csv
 
     manifest = read_manifest(args.manifest)
     stability = {k: tuple(v) if isinstance(v, list) else v

@@ -31,7 +31,7 @@ def main(args: argparse.Namespace) -> None:
 
     if args.steps < 1 or args.repeats < 1 or min(args.tilings) < 1 or args.increments < 0:
         raise ParameterError("--steps, --repeats and --tilings must be positive, --increments not negative")
-    from biaxial.bench import run_benchmark, run_minimiser_benchmark
+    from biaxial.dem.bench import run_benchmark, run_minimiser_benchmark
 
     results = run_benchmark(p, args.seed, tuple(args.tilings), args.steps, args.repeats)
     print(f"{'N':>7} {'ns/particle-step (min median max)':>36} {'particle-steps/s':>17}")

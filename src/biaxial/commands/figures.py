@@ -24,12 +24,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def main(args: argparse.Namespace) -> None:
-    from biaxial.figures import draw_all
+    from biaxial.ensemble import load_ensemble
     from biaxial.files import open_netcdf
-    from biaxial.fit import run_parameters
-    from biaxial.fitfile import read_fit
-    from biaxial.inputs import load_ensemble
-    from biaxial.tables import (
+    from biaxial.fit.estimators import run_parameters
+    from biaxial.fit.record import read_fit
+    from biaxial.report.figures import draw_all
+    from biaxial.report.tables import (
         TABLE1_COLUMNS,
         TABLE2_COLUMNS,
         table1,

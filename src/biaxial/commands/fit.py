@@ -26,7 +26,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     from dataclasses import fields
 
     from biaxial.commands import add_out_option
-    from biaxial.fit_settings import FitSettings, flag, valid_range
+    from biaxial.fit.settings import FitSettings, flag, valid_range
 
     add_ensemble_options(parser)
     add_out_option(parser, "fit record (JSON); the CSV is written beside it with suffix .csv")
@@ -49,10 +49,10 @@ def _shown(value: float, digits: int) -> str:
 def main(args: argparse.Namespace) -> None:
     import sys
 
-    from biaxial.fit import fit_ensembles
-    from biaxial.fit_settings import FitSettings, option_names
-    from biaxial.fitfile import unidentified, unidentified_text, write_fit
-    from biaxial.inputs import load_ensemble
+    from biaxial.ensemble import load_ensemble
+    from biaxial.fit.estimators import fit_ensembles
+    from biaxial.fit.record import unidentified, unidentified_text, write_fit
+    from biaxial.fit.settings import FitSettings, option_names
 
     settings = FitSettings(**{name: getattr(args, name) for name in option_names()})
     isotropic = load_ensemble(args.isotropic, "isotropic")

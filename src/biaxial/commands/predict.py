@@ -25,12 +25,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def main(args: argparse.Namespace) -> None:
     from biaxial import __version__
+    from biaxial.ensemble import load_ensemble
     from biaxial.errors import ParameterError
     from biaxial.files import git_commit, write_netcdf
-    from biaxial.fitfile import read_fit
-    from biaxial.inputs import load_ensemble
-    from biaxial.predict import ERROR_COLUMNS, error_table, predict
-    from biaxial.tables import write_table
+    from biaxial.fit.record import read_fit
+    from biaxial.model.predict import ERROR_COLUMNS, error_table, predict
+    from biaxial.report.tables import write_table
 
     if args.substeps < 1:
         raise ParameterError(f"--substeps must be >= 1, got {args.substeps}")

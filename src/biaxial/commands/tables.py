@@ -19,8 +19,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def main(args: argparse.Namespace) -> None:
-    from biaxial.fitfile import read_fit
-    from biaxial.tables import sweep_markdown, sweep_table, write_table
+    from biaxial.fit.record import read_fit
+    from biaxial.report.tables import sweep_markdown, sweep_table, write_table
 
     points = [(path.resolve().parent.name, read_fit(path)) for path in args.fits]
     columns, rows = sweep_table(points)

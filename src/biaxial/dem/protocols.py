@@ -11,7 +11,7 @@ from typing import Any
 
 import numpy as np
 
-from biaxial import params as parameters
+from biaxial.dem import scales
 from biaxial.dem.box import DRIVING_STRAIN, PROTOCOLS, StrainPath, protocol_path
 from biaxial.dem.measure import VARIABLES
 from biaxial.dem.simulation import Simulation
@@ -55,7 +55,7 @@ def prepare_with_walls(p: dict[str, Any], seed: int) -> Preparation:
     this is not reached within prepare.max_time s.
     """
     started = time.perf_counter()
-    sim = Simulation(random_state(p, seed), p, dt=parameters.time_step(p, "prepare.dt_fraction"))
+    sim = Simulation(random_state(p, seed), p, dt=scales.time_step(p, "prepare.dt_fraction"))
     p0 = p["p0"]
     r_mean = 0.5 * (p["r_min"] + p["r_max"])
     energy_scale = p0 * r_mean**2
@@ -112,7 +112,7 @@ def prepare_by_minimisation(p: dict[str, Any], seed: int) -> Preparation:
     started = time.perf_counter()
     sim = Simulation(random_state(p, seed), p)
     p0 = p["p0"]
-    dt_max = parameters.time_step(p, "quasistatic.dt_max")
+    dt_max = scales.time_step(p, "quasistatic.dt_max")
     Lx0, Ly0 = sim.state.Lx, sim.state.Ly
     eps_v = gamma = 0.0
     previous = None  # (eps_v, gamma, p, tau) of the last update
@@ -188,7 +188,7 @@ def run_protocol(state: State, p: dict[str, Any], protocol: str) -> tuple[Any, S
     if protocol not in PROTOCOLS:
         raise ParameterError(f"unknown protocol {protocol!r} (choose from {', '.join(PROTOCOLS)})")
     strain, duration = p[f"{protocol}.strain"], p[f"{protocol}.duration"]
-    schedule = RampSchedule.for_ramp(duration, parameters.time_step(p), p["n_samples"])
+    schedule = RampSchedule.for_ramp(duration, scales.time_step(p), p["n_samples"])
     path = protocol_path(protocol, strain, duration)
     Lx0, Ly0 = state.Lx, state.Ly
     started = time.perf_counter()
@@ -245,7 +245,7 @@ def dynamic_samples(state: State, p: dict[str, Any], protocol: str, schedule: Ra
     for first, last in zip(schedule.sample_steps[:-1], schedule.sample_steps[1:], strict=True):
         sim.follow_path(Lx_path[first:last + 1], Ly_path[first:last + 1])
         records.append(sim.measure())
-    peak_inertial = parameters.inertial_number(path.eps_xx.peak_rate, p)
+    peak_inertial = scales.inertial_number(path.eps_xx.peak_rate, p)
     kinetic_ratio = (np.array([rec["kinetic_energy"] for rec in records])
                      / np.maximum([rec["elastic_energy"] for rec in records], 1e-300))
     attrs = {
@@ -293,7 +293,7 @@ def quasistatic_samples(state: State, p: dict[str, Any], protocol: str, schedule
     driving = driving_strain(protocol, eps_xx, eps_yy)
     strain_step = p["quasistatic.strain_step"]
     force_tol, max_iterations = p["quasistatic.force_tol"], p["quasistatic.max_iterations"]
-    dt_max = parameters.time_step(p, "quasistatic.dt_max")
+    dt_max = scales.time_step(p, "quasistatic.dt_max")
     Lx0, Ly0 = state.Lx, state.Ly
     sim = Simulation(state, p)
     iterations, _, residual = sim.minimise(force_tol, max_iterations, dt_max,

@@ -10,9 +10,9 @@ from typing import Any
 
 import numpy as np
 
-from biaxial import params as parameters
 from biaxial.dem import integrator as kernel
 from biaxial.dem import minimise as fire
+from biaxial.dem import scales
 from biaxial.dem.measure import derived, force_balance, raw_sums
 from biaxial.dem.neighbours import NeighbourList, needs_rebuild
 from biaxial.dem.state import State
@@ -35,7 +35,7 @@ class Simulation:
         self.k = float(p["k"])
         self.gamma_p = float(p["gamma_p"])
         self.gamma_b = float(p["gamma_b"])
-        self.dt = float(parameters.time_step(p) if dt is None else dt)
+        self.dt = float(scales.time_step(p) if dt is None else dt)
         self.r_max = float(state.r.max())
         self.skin = float(p["verlet_skin"] * p["r_min"])
         self.max_step = 0.25 * float(state.r.min())
@@ -188,9 +188,9 @@ class Simulation:
         self._evaluate_elastic_forces()
         progress = fire.fire_state(0.1 * dt_max)
         progress[fire.EVALUATIONS] = 1
-        inv_mass = 1.0 / parameters.mass(self.p["r_min"], self.p["density"])
+        inv_mass = 1.0 / scales.mass(self.p["r_min"], self.p["density"])
         max_move = 0.1 * self.p["r_min"]
-        floor = UNJAMMED_FORCE * self.p["p0"] * parameters.mean_diameter(self.p)
+        floor = UNJAMMED_FORCE * self.p["p0"] * scales.mean_diameter(self.p)
         while True:
             _, mean_force = self.force_balance()
             if mean_force < floor:  # unjammed: no load to balance

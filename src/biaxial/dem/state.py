@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 from numba import njit
 
-from biaxial import params as parameters
+from biaxial.dem import scales
 from biaxial.errors import InputFileError, SimulationError
 
 PARTICLE_KEYS = ("n_particles", "r_min", "r_max", "density")
@@ -65,7 +65,7 @@ class State:
 def make_state(x, y, vx, vy, r, Lx: float, Ly: float, density: float) -> State:
     """A :class:`State` from arrays (copied, float64) and the areal density (kg/m^2)."""
     arrays = [np.array(a, dtype=np.float64) for a in (x, y, vx, vy, r)]
-    inv_mass = 1.0 / parameters.mass(arrays[4], density)
+    inv_mass = 1.0 / scales.mass(arrays[4], density)
     return State(*arrays, inv_mass=inv_mass, Lx=float(Lx), Ly=float(Ly))
 
 

@@ -1,0 +1,5 @@
+"""The constitutive model of the paper (eqs. 16-20).
+
+``equations``: the parameters and the incremental equations, integrated along a strain path;
+``predict``: the model's predictions on the ensembles' strain paths (``predict.nc``, Fig. 7).
+"""

@@ -1,0 +1,190 @@
+"""Run parameters: defaults, loading, overriding and validation.
+
+All parameters live in one flat, dotted namespace (``k``, ``isotropic.strain``, ...). Their
+types, ranges, units and defaults are defined once, in ``params.schema.yaml`` (beside this module); config
+files may write them flat (``isotropic.strain: 0.01``) or nested (``isotropic: {strain: 0.01}``).
+Everything is validated before any expensive work starts; errors name the offending key.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Mapping
+from functools import cache
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from biaxial.errors import ParameterError
+
+SCHEMA_RESOURCE = "params.schema.yaml"
+
+
+@cache
+def schema() -> dict[str, Any]:
+    """The JSON schema of the run parameters (see ``params.schema.yaml`` (beside this module))."""
+    text = resources.files("biaxial.params").joinpath(SCHEMA_RESOURCE).read_text()
+    return yaml.safe_load(text)
+
+
+def schema_path() -> Path:
+    """Filesystem path of the parameter schema (for ``$ref`` from the workflow schema)."""
+    return Path(str(resources.files("biaxial.params").joinpath(SCHEMA_RESOURCE)))
+
+
+def defaults() -> dict[str, Any]:
+    """All parameters at their default values (the paper's Table 1 and documented choices)."""
+    return {key: spec["default"] for key, spec in schema()["properties"].items()}
+
+
+def describe(key: str) -> str:
+    """One-line description (with unit) of a parameter."""
+    return schema()["properties"][key]["description"]
+
+
+def flatten(mapping: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
+    """Flatten nested mappings to dotted keys: ``{"shear": {"strain": 1}} -> {"shear.strain": 1}``."""
+    flat: dict[str, Any] = {}
+    for key, value in mapping.items():
+        dotted = f"{prefix}{key}"
+        if isinstance(value, Mapping):
+            flat.update(flatten(value, prefix=f"{dotted}."))
+        else:
+            flat[dotted] = value
+    return flat
+
+
+def validate(params: Mapping[str, Any]) -> dict[str, Any]:
+    """Check a flat parameter mapping against the schema and cross-field rules.
+
+    Returns a complete parameter set (defaults filled in, integers as ``int``). Raises
+    :class:`ParameterError` naming the first offending key.
+    """
+    import jsonschema
+
+    flat = flatten(params)
+    props = schema()["properties"]
+    unknown = sorted(set(flat) - set(props))
+    if unknown:
+        raise ParameterError(f"unknown parameter {unknown[0]!r}")
+    full = defaults()
+    full.update(flat)
+    for key, value in full.items():
+        if isinstance(value, str):  # YAML 1.1 reads 2e4 (no dot) as a string
+            try:
+                full[key] = value = float(value)
+            except ValueError:
+                pass
+        if isinstance(value, bool):
+            raise ParameterError(f"parameter {key!r}: expected a number, got {value!r}")
+        if isinstance(value, float) and not math.isfinite(value):
+            raise ParameterError(f"parameter {key!r}: {value!r} is not finite")
+        if props[key]["type"] == "integer" and isinstance(value, float) and value.is_integer():
+            full[key] = int(value)
+    validator = jsonschema.Draft202012Validator(schema())
+    for error in sorted(validator.iter_errors(full), key=lambda e: list(e.path)):
+        key = error.path[0] if error.path else "?"
+        raise ParameterError(f"parameter {key!r}: {error.message}")
+    for key in props:
+        if props[key]["type"] == "number":
+            full[key] = float(full[key])
+    if full["r_min"] >= full["r_max"]:
+        raise ParameterError(
+            f"parameters 'r_min' and 'r_max': r_min = {full['r_min']} must be below r_max = {full['r_max']}"
+        )
+    if full["loading"] == "quasistatic":
+        spacing = max(largest_sample_spacing(full[f"{protocol}.strain"], full["n_samples"])
+                      for protocol in ("isotropic", "shear"))
+        if full["quasistatic.strain_step"] > spacing:
+            raise ParameterError(
+                f"parameter 'quasistatic.strain_step': {full['quasistatic.strain_step']:g} is larger "
+                f"than the largest spacing {spacing:.3g} of the {full['n_samples']} sample strains "
+                "of every protocol, so it would bound no increment"
+            )
+    return full
+
+
+def largest_sample_spacing(amplitude: float, n_samples: int) -> float:
+    """Largest strain between two successive samples of a half-cosine ramp of ``amplitude``
+    sampled at ``n_samples`` equally spaced times (the middle of the ramp)."""
+    intervals = n_samples - 1
+    return max(0.5 * amplitude * (math.cos(math.pi * i / intervals) - math.cos(math.pi * (i + 1) / intervals))
+               for i in range(intervals))
+
+
+# What `biaxial prepare` reads, whatever the method; the method adds its own settings.
+_PREPARATION_COMMON = ("n_particles", "r_min", "r_max", "density", "k", "p0", "verlet_skin",
+                       "prepare.method", "prepare.packing_fraction", "prepare.pressure_tol",
+                       "prepare.shear_tol")
+_PREPARATION_METHOD = {
+    "walls": ("gamma_p", "gamma_b", "gamma_w", "wall_mass", "prepare.dt_fraction",
+              "prepare.kinetic_tol", "prepare.check_interval", "prepare.max_time"),
+    "minimise": ("quasistatic.force_tol", "quasistatic.max_iterations", "quasistatic.dt_max"),
+}
+
+
+def preparation_parameters(full: Mapping[str, Any]) -> dict[str, Any]:
+    """The parameters a packing depends on (a validated set in, a subset out).
+
+    Points that agree on these share their packings: a protocol-only change (ramp duration,
+    ramp time step, loading method, n_samples) never prepares again.
+    """
+    keys = _PREPARATION_COMMON + _PREPARATION_METHOD[full["prepare.method"]]
+    return {key: full[key] for key in keys}
+
+
+def parse_value(text: str) -> Any:
+    """Parse the VALUE of ``--set KEY=VALUE``: a Python number (``2e4`` too), else YAML."""
+    for convert in (int, float):
+        try:
+            return convert(text)
+        except ValueError:
+            pass
+    try:
+        return yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        raise ParameterError(f"cannot parse value {text!r}: {exc}") from None
+
+
+def parse_overrides(items: Iterable[str]) -> dict[str, Any]:
+    """Turn ``["k=5000", "shear.strain=0.05"]`` into a flat mapping."""
+    overrides: dict[str, Any] = {}
+    for item in items:
+        key, sep, value = item.partition("=")
+        if not sep or not key.strip():
+            raise ParameterError(f"--set expects KEY=VALUE, got {item!r}")
+        overrides[key.strip()] = parse_value(value.strip())
+    return overrides
+
+
+def read_config(path: str | Path) -> dict[str, Any]:
+    """Read a YAML parameter file (flat or nested); its ``parameters:`` block if it has one.
+
+    A workflow config (``config/config.yaml``) keeps run parameters under ``parameters:``
+    beside ``seeds`` and ``studies``; a plain parameter file holds them at top level.
+    """
+    path = Path(path)
+    try:
+        content = yaml.safe_load(path.read_text())
+    except OSError as exc:
+        raise ParameterError(f"cannot read config file {str(path)!r}: {exc.strerror}") from None
+    except yaml.YAMLError as exc:
+        raise ParameterError(f"config file {str(path)!r} is not valid YAML: {exc}") from None
+    if content is None:
+        return {}
+    if not isinstance(content, Mapping):
+        raise ParameterError(f"config file {str(path)!r} must hold a mapping of parameters")
+    if "parameters" in content:
+        content = content["parameters"] or {}
+    return flatten(content)
+
+
+def load(config: str | Path | None = None, overrides: Iterable[str] = ()) -> dict[str, Any]:
+    """Defaults, then the config file, then ``--set`` overrides; validated."""
+    params: dict[str, Any] = {}
+    if config is not None:
+        params.update(read_config(config))
+    params.update(parse_overrides(overrides))
+    return validate(params)

@@ -1,0 +1,127 @@
+"""``biaxial accuracy report`` end to end on a synthetic study of known errors: run files made
+from the model plus noise shared by the points (shared packings), benchmark files of known
+cost, the report's tables, charts and database rows."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import sqlite3
+
+import pytest
+
+from biaxial import params
+from biaxial.accuracy import database, settings, study
+from biaxial.accuracy.stability import LIMIT_COLUMNS, PROBE_COLUMNS
+from biaxial.accuracy.tablefiles import read_rows
+from biaxial.files import write_netcdf, write_text
+from biaxial.report.tables import write_csv
+from cli_runner import run_cli
+from synthetic_ensembles import TRUE_PARAMETERS, model_ensemble
+
+SEEDS = [1, 2, 3, 4, 5, 6]
+CONFIG = {
+    "parameters": {}, "seeds": SEEDS, "studies": {"paper": {}},
+    "accuracy": {"label": "synthetic", "n_bootstrap": 40,
+                 "knobs": {"rate": {"inertial_numbers": [1e-2]}}},
+}
+STEPS = {"prepare": 50_000, "isotropic": 20_000, "shear": 100_000}
+
+
+def cpu(steps: float, n_particles: int = 1000) -> float:
+    """Synthetic CPU time of a job: 50 ns per particle-step and 1.5 s per job."""
+    return 5e-8 * steps * n_particles + 1.5
+
+
+def write_point(files, p, parameters, quasistatic, fast=False):
+    for protocol in ("isotropic", "shear"):
+        ensemble = model_ensemble(protocol, parameters, n_realizations=len(SEEDS), seeds=SEEDS,
+                                  seed=7 if protocol == "shear" else 3,  # the same noise
+                                  stress_noise=0.5, anisotropy_noise=1e-3)
+        steps = STEPS[protocol] * (3 if quasistatic else 0.1 if fast else 1)
+        for i, seed in enumerate(SEEDS):
+            run = ensemble.isel(realization=i).drop_vars("seed")
+            run = run[[v for v in run.data_vars if not v.endswith(("_mean", "_std"))]]
+            run.attrs = {**p, "seed": seed, "protocol": protocol, "n_steps": steps,
+                         "wall_seconds": 1.0}
+            write_netcdf(run, files[protocol][i])
+            write_text(f"s\tcpu_time\n{cpu(steps) + 0.3}\t{cpu(steps)}\n",
+                       files[f"bench_{protocol}"][i])
+    for i, _ in enumerate(SEEDS):
+        import xarray as xr
+
+        write_netcdf(xr.Dataset(attrs={"n_steps": STEPS["prepare"], "wall_seconds": 1.0,
+                                       "time": 0.5}), files["packing"][i])
+        write_text(f"s\tcpu_time\n9\t{cpu(STEPS['prepare'])}\n", files["bench_prepare"][i])
+
+
+def test_report_finds_the_known_errors_and_writes_everything(tmp_path, monkeypatch):
+    def namer(kind, point, seed):
+        return str(tmp_path / "files" / point / kind / f"seed{seed}")
+
+    manifest = study.build_manifest(settings.from_config(CONFIG), {}, namer)
+    baseline, quasistatic = manifest["baseline"], manifest["quasistatic"]
+    (knob,) = manifest["knobs"]
+    fast = next(e["point"] for e in knob["points"] if not e["baseline"])
+    assert knob["reference"] == quasistatic
+    truth = {quasistatic: TRUE_PARAMETERS,
+             baseline: dataclasses.replace(TRUE_PARAMETERS, B=1.004 * TRUE_PARAMETERS.B),
+             fast: dataclasses.replace(TRUE_PARAMETERS, s_max=1.3 * TRUE_PARAMETERS.s_max)}
+    for pid, entry in manifest["points"].items():
+        write_point(entry["files"], entry["parameters"], truth[pid], pid == quasistatic,
+                    pid == fast)
+    manifest_path = tmp_path / "accuracy" / "study.yaml"
+    write_text(study.manifest_text(manifest), manifest_path)
+    probes = tmp_path / "accuracy" / "stability.csv"
+    write_csv(PROBE_COLUMNS, [{"system": "two discs", "damping": "damped", "dt_fraction": f, "stable": f < 0.5,
+                               "error": f if f < 0.5 else float("nan"), "cause": "" if f < 0.5 else "boom"}
+                              for f in (0.01, 0.1, 1.0)], probes)
+    write_csv(LIMIT_COLUMNS, [{"system": "two discs", "damping": "damped", "largest_stable": 0.1,
+                               "smallest_unstable": 1.0, "largest_accurate": 0.01, "smallest_inaccurate": 0.1,
+                               "tolerance": 0.01, "cause": "boom"}],
+              tmp_path / "accuracy" / "stability_limits.csv")
+    out = tmp_path / "accuracy"
+    code = run_cli(monkeypatch, ["accuracy", "report", "--manifest", str(manifest_path),
+                                 "--stability", str(probes), "--outdir", str(out)])
+    assert code == 0
+    paper = {r["quantity"]: r for r in read_rows(out / "paper_error.csv")}
+    assert paper["2B"]["deviation"] == pytest.approx(0.004, abs=1e-3)
+    assert paper["2B"]["within_target"] is True and paper["2B"]["resolved"] is True
+    totals = {(r["point"], r["quantity"]): r for r in read_rows(out / "totals.csv")}
+    fast_s_max = totals[(fast, "s_max")]
+    assert fast_s_max["total"] == pytest.approx(0.3, abs=0.02)
+    assert fast_s_max["meets_target"] is False
+    assert totals[(baseline, "s_max")]["meets_target"] is True
+    # the reference's own error is bounded only by a coarser quasi-static setting (none here)
+    assert totals[(quasistatic, "2B")]["total"] == 0.0
+    assert math.isnan(totals[(quasistatic, "2B")]["upper"])
+    assert totals[(quasistatic, "2B")]["meets_target"] is False
+    cost = {r["point"]: r for r in read_rows(out / "cost.csv")}
+    expected = cpu(STEPS["prepare"]) + cpu(STEPS["isotropic"]) + cpu(STEPS["shear"])
+    assert cost[baseline]["per_realization_s"] == pytest.approx(expected)
+    assert cost[quasistatic]["per_realization_s"] == pytest.approx(
+        cpu(STEPS["prepare"]) + cpu(3 * STEPS["isotropic"]) + cpu(3 * STEPS["shear"]))
+    assert cost[baseline]["ns_per_particle_step"] == pytest.approx(50.0, rel=1e-6)
+    cheapest = {r["target"]: r for r in read_rows(out / "cheapest.csv")}
+    # the fast ramp misses s_max but is the cheapest for 2B; every target: the paper's ramp
+    assert cheapest["2B"]["point"] == fast
+    assert cheapest["all"]["point"] == baseline and cheapest["all"]["seeds"] >= 1
+    assert cheapest["all"]["speed_up"] == pytest.approx(100 / cheapest["all"]["seeds"])
+    report = (out / "REPORT.md").read_text()
+    for heading in ("## The paper's settings against the quasi-static limit",
+                    "## Cheapest settings meeting each target", "## Rate dependence",
+                    "## Pairing", "## Stability maps", "## Where the methods fail"):
+        assert heading in report
+    for name in ("error_vs_cost", "rate_dependence", "stability_map"):
+        assert (out / f"{name}.png").stat().st_size > 0
+    columns, rows = database.rows(out)
+    assert columns[:6] == ["knob", "point", "label", "value", "method", "quantity"]
+    with sqlite3.connect(":memory:") as con:
+        con.execute(database.CREATE)
+        con.executemany(f"INSERT INTO accuracy VALUES ({', '.join('?' * len(columns))})", rows)
+        (count,) = con.execute("SELECT COUNT(*) FROM accuracy WHERE knob = 'rate'").fetchone()
+        (meets,) = con.execute("SELECT meets_target FROM accuracy WHERE point = ? AND "
+                               "quantity = 's_max'", (fast,)).fetchone()
+    assert count == 2 * 5 and meets == 0
+    assert all(math.isfinite(r[columns.index("cost")]) for r in rows)
+    assert params.validate(manifest["points"][fast]["parameters"])["shear.duration"] < 0.1

@@ -1,0 +1,166 @@
+"""The accuracy study's configs, settings (schema), knob points, references and plan."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import jsonschema
+import pytest
+import yaml
+
+from biaxial import params
+from biaxial.accuracy import plan, settings, study
+from biaxial.errors import ParameterError
+from biaxial.params import points
+
+REPO = Path(__file__).resolve().parents[2]
+FULL = REPO / "config" / "accuracy.yaml"
+QUICK = REPO / "config" / "accuracy-quick.yaml"
+BUDGET_CPU_S = 7000.0  # 60 min on two cores
+
+
+def load(path: Path) -> dict:
+    return yaml.safe_load(path.read_text())
+
+
+def manifest_of(config: dict) -> dict:
+    return study.build_manifest(settings.from_config(config), config.get("fit") or {})
+
+
+def knob_values(manifest: dict, name: str) -> list:
+    (knob,) = [k for k in manifest["knobs"] if k["name"] == name]
+    return knob, [manifest["points"][e["point"]]["parameters"] for e in knob["points"]]
+
+
+@pytest.mark.parametrize("path", [FULL, QUICK], ids=["full", "quick"])
+def test_configs_pass_the_workflow_and_accuracy_schemas(path):
+    config = load(path)
+    schema = yaml.safe_load((REPO / "workflow" / "schemas" / "config.schema.yaml").read_text())
+    jsonschema.validate(config, schema)
+    jsonschema.validate(config["accuracy"], settings.schema())
+    settings.from_config(config)
+
+
+def test_full_study_runs_at_the_papers_scale_and_spans_the_ranges():
+    manifest = manifest_of(load(FULL))
+    baseline = manifest["points"][manifest["baseline"]]["parameters"]
+    assert baseline == params.defaults()  # the paper's settings, N = 1000
+    knob, rate = knob_values(manifest, "rate")
+    inertial = sorted(settings.peak_inertial_numbers(p)["shear"] for p in rate)
+    assert inertial[0] == pytest.approx(1e-4, rel=1e-9) and inertial[-1] == pytest.approx(1e-2)
+    assert knob["reference"] == manifest["quasistatic"]
+    for p in rate:  # both ramps at the same I, except the paper's own point
+        numbers = settings.peak_inertial_numbers(p)
+        if p != baseline:
+            assert numbers["isotropic"] == pytest.approx(numbers["shear"], rel=1e-9)
+    _, dt = knob_values(manifest, "dt_fraction")
+    fractions = sorted(p["dt_fraction"] for p in dt)
+    assert fractions[0] == pytest.approx(1 / 200) and fractions[-1] == pytest.approx(1 / 10)
+    assert len({study.packing_group(p) for p in dt + rate}) == 1  # shared packings
+    for name, key in (("strain_step", "quasistatic.strain_step"),
+                      ("force_tol", "quasistatic.force_tol")):
+        knob, values = knob_values(manifest, name)
+        assert len({p[key] for p in values}) == 3 and all(p["loading"] == "quasistatic"
+                                                           for p in values)
+        # around the converged quasi-static reference, against its most careful value
+        assert manifest["quasistatic"] in [e["point"] for e in knob["points"]]
+        reference = manifest["points"][knob["reference"]]["parameters"]
+        assert reference[key] == min(p[key] for p in values)
+    _, sizes = knob_values(manifest, "n_particles")
+    assert (min(p["n_particles"] for p in sizes), max(p["n_particles"] for p in sizes)) == (250, 4000)
+    _, prepared = knob_values(manifest, "prepare")
+    assert {p["prepare.method"] for p in prepared} == {"walls", "minimise"}
+    qs = manifest["points"][manifest["quasistatic"]]
+    assert len(qs["seeds"]) >= len(knob_values(manifest, "rate")[0]["seeds"])
+
+
+@pytest.mark.parametrize("path, budget, rest", [(FULL, BUDGET_CPU_S, 600.0),
+                                                (QUICK, 2 * 150.0, 30.0)], ids=["full", "quick"])
+def test_planned_cpu_time_is_within_budget(path, budget, rest):
+    cost = plan.study_cost(manifest_of(load(path)))
+    # the jobs, leaving ``rest`` for the stability maps and the report
+    assert 0.3 * budget < cost["total_s"] < budget - rest
+
+
+def test_ramp_duration_inverts_the_inertial_number():
+    p = params.defaults()
+    duration = settings.ramp_duration(3e-4, p["shear.strain"], p)
+    p["shear.duration"] = duration
+    assert settings.peak_inertial_numbers(p)["shear"] == pytest.approx(3e-4, rel=1e-12)
+    # T = strain (pi/2) / (I / (d_mean sqrt(rho/p0))), d_mean = r_min + r_max
+    scale = (p["r_min"] + p["r_max"]) * math.sqrt(p["density"] / p["p0"])
+    assert duration == pytest.approx(0.1 * math.pi / 2 * scale / 3e-4)
+    assert settings.peak_inertial_numbers(params.defaults())["shear"] == pytest.approx(4.9e-4, rel=0.01)
+
+
+def test_knob_studies_are_workflow_studies_with_their_own_seeds():
+    config = load(FULL)
+    made = settings.studies(settings.from_config(config))
+    assert set(made) >= {"acc_baseline", "acc_quasistatic", "acc_rate", "acc_dt_fraction"}
+    found, members = points.expand_studies(config["parameters"], made)
+    manifest = manifest_of(config)
+    assert set(found) == set(manifest["points"])  # the workflow's ids are the manifest's
+    for name, ids in members.items():
+        seeds = points.study_seeds(made[name], config["seeds"])
+        for pid in ids:
+            assert set(seeds) <= set(manifest["points"][pid]["seeds"])
+    knobs = config["accuracy"]["knobs"]
+    assert points.study_seeds(made["acc_rate"], config["seeds"]) == list(range(1, knobs["rate"]["seeds"] + 1))
+    assert points.study_seeds(made["acc_n_particles"], config["seeds"]) == list(range(1, knobs["n_particles"]["seeds"] + 1))
+
+
+def test_each_knobs_reference():
+    manifest = manifest_of(load(QUICK))
+    knobs = {k["name"]: k for k in manifest["knobs"]}
+    p = {pid: e["parameters"] for pid, e in manifest["points"].items()}
+    dt = knobs["dt_fraction"]
+    assert p[dt["reference"]]["dt_fraction"] == min(p[e["point"]]["dt_fraction"] for e in dt["points"])
+    size = knobs["n_particles"]
+    assert p[size["reference"]]["n_particles"] == 200
+    prep = knobs["prepare"]
+    assert p[prep["reference"]]["prepare.pressure_tol"] == 1e-4  # the last explicit point
+    assert knobs["rate"]["reference"] == manifest["quasistatic"]
+    assert p[manifest["quasistatic"]]["loading"] == "quasistatic"
+    # the baseline is a point of every knob without fixed parameters (shared id)
+    for name in ("rate", "dt_fraction", "n_particles", "prepare"):
+        assert manifest["baseline"] in [e["point"] for e in knobs[name]["points"]]
+
+
+@pytest.mark.parametrize("change, message", [
+    ({"knobs": {"dt": {"parameter": "dt", "values": [0.1], "reference": "smallest"}}},
+     "'dt' is not a run parameter"),
+    ({"knobs": {"dt": {"parameter": "dt_fraction", "values": [0.1], "reference": "least"}}},
+     "knobs/dt/reference"),
+    ({"knobs": {"dt": {"parameter": "dt_fraction", "values": [0.1]}}}, "say which value"),
+    ({"knobs": {"rate": {"inertial_numbers": [1e-3], "values": [1]}}}, "knobs/rate"),
+    ({"targets": {"G": 0.05}}, "'G' was unexpected"),
+    ({"targets": {"2B": -1}}, "targets/2B"),
+    ({"stability": {"dt_fraction": [0.1]}}, "'dt_fraction' was unexpected"),
+    ({"seeds": 0}, "seeds"),
+    ({"quasistatic": {"parameters": {"quasistatic.step": 1e-4}}}, "'quasistatic.step' is not"),
+])
+def test_bad_accuracy_blocks_name_the_key(change, message):
+    config = load(QUICK)
+    config["accuracy"].update(change)
+    with pytest.raises(ParameterError, match=message.replace("(", r"\(")):
+        settings.from_config(config)
+
+
+def test_targets_default_to_the_studys_values():
+    config = load(QUICK)
+    config["accuracy"].pop("targets", None)
+    targets = settings.from_config(config).targets
+    assert targets == {"2B": 0.01, "2G_S0": 0.05, "s_max": 0.05, "A_max_over_2B": 0.10,
+                       "beta_A": 0.10}
+
+
+def test_planned_interval_width_follows_the_pilot_numbers():
+    # 2B, unpaired: 2 x 1.96 x 0.36 x sqrt(2) / sqrt(10 x 1000)
+    width = plan.interval_width("2B", 10, 1000, shared_packings=False)
+    assert width == pytest.approx(2 * 1.959964 * 0.36 * math.sqrt(2) / 100)
+    paired = plan.interval_width("2B", 10, 1000, shared_packings=True)
+    assert paired == pytest.approx(width * math.sqrt(1 - plan.PILOT_CORRELATION["2B"]))
+    n = plan.seeds_for_width("s_max", 0.025, 1000, True)
+    assert plan.interval_width("s_max", n, 1000, True) <= 0.025
+    assert plan.interval_width("s_max", n - 1, 1000, True) > 0.025

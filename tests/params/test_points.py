@@ -1,0 +1,168 @@
+"""Study expansion and point ids (biaxial.params.points)."""
+
+import pytest
+
+from biaxial import params
+from biaxial.errors import ParameterError
+from biaxial.params import points
+
+
+def test_point_id_is_stable_under_spelling_of_the_same_parameters():
+    a = points.point_id({})
+    assert a == points.point_id({"k": 10000})  # the default, written as an integer
+    assert a == points.point_id(params.defaults())
+    assert a == points.point_id({"isotropic": {"strain": params.defaults()["isotropic.strain"]}})
+    assert len(a) == points.ID_LENGTH and int(a, 16) >= 0
+
+
+def _changed(value):
+    return value + 1 if isinstance(value, int) else value * 1.1
+
+
+def test_point_id_changes_with_any_parameter_the_run_reads():
+    numeric = {key: value for key, value in params.defaults().items() if not isinstance(value, str)}
+    for base_point in ({}, {"loading": "quasistatic"}, {"prepare.method": "minimise"}):
+        base = points.point_id(base_point)
+        read = {key: value for key, value in numeric.items()
+                if not key.startswith("quasistatic.") or base_point}
+        changed = {points.point_id({**base_point, key: _changed(value)}) for key, value in read.items()}
+        assert base not in changed
+        assert len(changed) == len(read)
+    assert len({points.point_id({}), points.point_id({"loading": "quasistatic"}),
+                points.point_id({"prepare.method": "minimise"})}) == 3
+
+
+def test_dynamic_wall_prepared_point_hashes_what_it_hashed_before_the_other_methods():
+    # the id of a point that neither minimises nor sets its own preparation step leaves out
+    # the keys of those methods, so results made before them keep their ids
+    full = params.validate({"dt_fraction": 0.01, "prepare.dt_fraction": 0.01})
+    later = {"loading", "prepare.method", "prepare.dt_fraction"}
+    expected = {k: v for k, v in full.items() if k not in later and not k.startswith("quasistatic.")}
+    assert points.identity(full) == expected
+    assert points.point_id({"quasistatic.force_tol": 1e-9}) == points.point_id({})
+    assert points.point_id({"dt_fraction": 0.01}) != points.point_id({"dt_fraction": 0.01, "prepare.dt_fraction": 0.01})
+
+
+def test_sweep_lists_form_a_cartesian_product_over_the_base():
+    base = {"n_particles": 200}
+    got = points.study_points(base, {"k": [5000, 20000], "p0": [50.0, 100.0, 200.0], "gamma_b": 0.0})
+    assert len(got) == 6
+    assert {(p["k"], p["p0"]) for p in got} == {(k, p) for k in (5000, 20000) for p in (50.0, 100.0, 200.0)}
+    assert all(p["n_particles"] == 200 and p["gamma_b"] == 0.0 for p in got)
+
+
+def test_explicit_points_and_empty_study():
+    assert points.study_points({"k": 1.0}, {}) == [{"k": 1.0}]
+    assert points.study_points({}, None) == [{}]
+    got = points.study_points({"k": 1.0}, {"points": [{"p0": 5.0}, {"k": 2.0}]})
+    assert got == [{"k": 1.0, "p0": 5.0}, {"k": 2.0}]
+
+
+def test_shared_points_are_deduplicated_across_studies():
+    found, members = points.expand_studies(
+        {"n_particles": 200}, {"a": {}, "b": {"k": [10000.0, 5000.0]}, "c": {"n_particles": 200}})
+    assert len(found) == 2
+    assert members["a"] == members["c"] == [members["b"][0]]
+    assert found[members["b"][1]]["k"] == 5000.0
+
+
+@pytest.mark.parametrize(("study", "message"), [
+    ({"kk": [1.0]}, "'kk'"),
+    ({"k": [-1.0]}, "'k'"),
+    ({"r_min": 0.1}, "r_min"),
+    ({"k": []}, "'k'"),
+    ({"k": [1.0], "points": [{}]}, "points"),
+])
+def test_bad_study_is_refused_naming_study_and_key(study, message):
+    with pytest.raises(ParameterError, match=message) as info:
+        points.expand_studies({}, {"sweep": study})
+    assert "sweep" in str(info.value)
+
+
+def test_seed_list():
+    assert points.seed_list(3) == [1, 2, 3]
+    assert points.seed_list([7, 2]) == [2, 7]
+    for bad in (0, [], [1, 1], [-1], True):
+        with pytest.raises(ParameterError, match="seeds"):
+            points.seed_list(bad)
+
+
+PROTOCOL_ONLY = {"shear.duration": 0.8, "isotropic.duration": 0.1, "shear.strain": 0.05,
+                 "isotropic.strain": 0.02, "dt_fraction": 0.01, "n_samples": 51,
+                 "loading": "quasistatic", "quasistatic.strain_step": 5e-5,
+                 "quasistatic.force_tol": 1e-8}
+
+
+def test_preparation_id_is_shared_by_protocol_only_changes():
+    base = points.preparation_id({})
+    for key, value in PROTOCOL_ONLY.items():
+        start = {"loading": "quasistatic"} if key.startswith("quasistatic.") else {}
+        assert points.point_id({**start, key: value}) != points.point_id(start)  # another point
+        assert points.preparation_id({**start, key: value}) == base, key  # the same packing
+    assert points.preparation_id(PROTOCOL_ONLY) == base
+    assert points.preparation_id({"k": 10000}) == base  # spelled differently, same set
+    assert len(base) == points.ID_LENGTH and int(base, 16) >= 0
+
+
+def test_preparation_id_changes_with_every_preparation_parameter():
+    for method in ("walls", "minimise"):
+        full = params.validate({"prepare.method": method})
+        read = {key: value for key, value in params.preparation_parameters(full).items()
+                if not isinstance(value, str)}
+        base = points.preparation_id(full)
+        changed = {points.preparation_id({**full, key: _changed(value)}) for key, value in read.items()}
+        assert base not in changed and len(changed) == len(read)
+    assert points.preparation_id({"prepare.method": "minimise"}) != points.preparation_id({})
+    # ramps at another time step share the packing; its own step does not
+    assert points.preparation_id({"prepare.dt_fraction": 0.01}) != points.preparation_id({})
+
+
+def test_seed_set_id_labels_ranges_and_hashes_other_lists():
+    assert points.seed_set_id(100) == "seeds-1-100"
+    assert points.seed_set_id([3, 4, 5]) == points.seed_set_id([5, 3, 4]) == "seeds-3-5"
+    odd = points.seed_set_id([1, 3])
+    assert odd.startswith("seeds-") and len(odd) == len("seeds-") + points.SEED_HASH_LENGTH
+    assert odd != points.seed_set_id([1, 4]) and "-" not in odd[len("seeds-"):]
+    with pytest.raises(ParameterError, match="seeds"):
+        points.seed_set_id([])
+
+
+def test_a_study_has_its_own_seeds_or_the_default():
+    assert points.study_seeds({"seeds": 8, "k": [1.0]}, 100) == list(range(1, 9))
+    assert points.study_seeds({"seeds": [9, 2]}, 100) == [2, 9]
+    assert points.study_seeds({"k": [1.0]}, 3) == [1, 2, 3]
+    assert points.study_seeds(None, [4]) == [4]
+    # `seeds` is not a parameter: it does not enter the points
+    assert points.study_points({}, {"seeds": 8, "k": [1.0, 2.0]}) == [{"k": 1.0}, {"k": 2.0}]
+    with pytest.raises(ParameterError, match="seeds"):
+        points.study_seeds({"seeds": 0}, 3)
+
+
+def test_nested_study_values_are_the_dotted_ones():
+    assert points.study_points({"shear": {"strain": 0.05}}, {"shear": {"duration": [0.8, 1.6]}}) == \
+        points.study_points({"shear.strain": 0.05}, {"shear.duration": [0.8, 1.6]})
+
+
+def test_point_names_are_what_differs_from_the_study_base():
+    base = {"n_particles": 200}
+    study = {"k": [5000.0, 10000.0], "p0": [50.0, 100.0], "gamma_b": 0.0}
+    found, members = points.expand_studies(base, {"s": study})
+    names = points.study_point_names(base, study, found, members["s"])
+    assert sorted(names.values()) == ["base", "k=5000", "k=5000,p0=50", "p0=50"]
+    by_name = {name: found[pid] for pid, name in names.items()}
+    assert by_name["base"]["k"] == 10000.0 and by_name["base"]["gamma_b"] == 0.0
+    assert by_name["k=5000,p0=50"]["p0"] == 50.0
+    picked = {"points": [{"loading": "quasistatic"}, {"dt_fraction": 2e-05}]}
+    found, members = points.expand_studies({}, {"p": picked})
+    assert sorted(points.study_point_names({}, picked, found, members["p"]).values()) == [
+        "dt_fraction=2e-05", "loading=quasistatic"]
+    many = params.validate({key: _changed(value) for key, value in params.defaults().items()
+                            if not isinstance(value, str) and not key.startswith("quasistatic.")})
+    assert points.point_name(many, params.defaults()) == points.point_id(many)
+
+
+def test_workflow_limits_name_the_key_and_the_bound():
+    bound = points.WORKFLOW_LIMITS["n_particles"]
+    points.check_workflow_limits(params.validate({"n_particles": bound}))
+    with pytest.raises(ParameterError, match=f"'n_particles': {bound + 1} is above the workflow's bound of {bound}"):
+        points.check_workflow_limits(params.validate({"n_particles": bound + 1}))
