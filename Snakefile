@@ -44,6 +44,8 @@ localrules:
     packing_params,
     manifest,
     study_point,
+    accuracy,
+    accuracy_manifest,
 
 
 include: "workflow/rules/params.smk"
@@ -55,6 +57,7 @@ include: "workflow/rules/predict.smk"
 include: "workflow/rules/figures.smk"
 include: "workflow/rules/studies.smk"
 include: "workflow/rules/database.smk"
+include: "workflow/rules/accuracy.smk"
 
 
 rule all:
@@ -62,6 +65,3 @@ rule all:
         DATABASE,
         [figure_outputs(p, s) for p, s in ENSEMBLE_SETS],
         [study_targets(study) for study in STUDIES],
-
-
-include: "workflow/rules/accuracy.smk"

@@ -1,9 +1,8 @@
 """Run `snakemake --lint` on the workflow and fail on any lint.
 
-    python tools/lint_workflow.py [--configfile FILE] [--skip PATH ...]
+    python tools/lint_workflow.py [--configfile FILE]
 
-Prints every lint with the file (and rule) it is about, and a count per file. Lints of the
-files given with --skip are counted and shown but do not fail the check.
+Prints every lint with the file (and rule) it is about, and a count per file.
 """
 
 from __future__ import annotations
@@ -37,7 +36,6 @@ def lints(output: str) -> list[tuple[str, str]]:
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--configfile", default=None)
-    parser.add_argument("--skip", nargs="*", default=[], help="files whose lints do not fail the check")
     args = parser.parse_args()
     cmd = [sys.executable, "-m", "snakemake", "--lint", "--cores", "1"]
     if args.configfile:
@@ -48,14 +46,12 @@ def main() -> int:
         print(result.stdout + result.stderr, file=sys.stderr)
         print("snakemake --lint failed without reporting a lint", file=sys.stderr)
         return 1
-    failing = [(where, title) for where, title in found
-               if not any(where.split(" (rule ")[0] == skip for skip in args.skip)]
     for where, title in found:
         print(f"{where}: {title}")
     counts = Counter(where.split(" (rule ")[0] for where, _ in found)
-    print(f"snakemake --lint: {len(found)} lints ({len(failing)} failing)"
+    print(f"snakemake --lint: {len(found)} lints"
           + "".join(f"; {path}: {n}" for path, n in sorted(counts.items())))
-    return 1 if failing else 0
+    return 1 if found else 0
 
 
 if __name__ == "__main__":

@@ -31,48 +31,63 @@ def validate_config(config):
         raise WorkflowError(f"config: {validation_summary(exc)}") from None
 
 
-def check_parameters(values, where):
-    """A flat parameter set against the package's schema, then the workflow's bounds."""
-    try:
-        validate(dict(values), str(biaxial_params.schema_path()))
-        biaxial_points.check_workflow_limits(biaxial_params.validate(values))
-    except WorkflowError as exc:
-        raise WorkflowError(f"config: {where}: {validation_summary(exc)}") from None
-    except ParameterError as exc:
-        raise WorkflowError(f"config: {where}: {exc}") from None
+def accuracy_studies(config):
+    """The accuracy study's settings and its studies (``acc_<knob>``, ``acc_baseline``,
+    ``acc_quasistatic``: explicit points with their seeds) when the config has an
+    ``accuracy:`` block (checked against src/biaxial/accuracy/accuracy.schema.yaml), else
+    (None, {})."""
+    if "accuracy" not in config:
+        return None, {}
+    from biaxial.accuracy import settings as accuracy_settings
 
-
-def expand_config(config):
-    """Validate the base parameters and every point of every study (nested mappings are
-    flattened to dotted names first); return the points by id, each study's point ids, the
-    default seeds, each study's seeds and each study's point names (id -> name)."""
-    config["parameters"] = biaxial_params.flatten(config["parameters"] or {})
-    check_parameters(config["parameters"], "parameters")
-    study_seeds, names = {}, {}
-    for name, study in config["studies"].items():
-        try:
-            candidates = biaxial_points.study_points(config["parameters"], study)
-            study_seeds[name] = biaxial_points.study_seeds(study, config["seeds"])
-        except ParameterError as exc:
-            raise WorkflowError(f"config: study {name!r}: {exc}") from None
-        for number, candidate in enumerate(candidates, start=1):
-            check_parameters(candidate, f"study {name!r}, point {number}")
     try:
-        found, members = biaxial_points.expand_studies(
-            config["parameters"], config["studies"]
-        )
-        seeds = biaxial_points.seed_list(config["seeds"])
+        settings = accuracy_settings.from_config(config)
+        return settings, accuracy_settings.studies(settings)
     except ParameterError as exc:
         raise WorkflowError(f"config: {exc}") from None
-    for name, study in config["studies"].items():
-        names[name] = biaxial_points.study_point_names(
+
+
+def expand_config(config, extra_studies):
+    """Every point of the config's studies and of ``extra_studies``, each validated once
+    (nested mappings are flattened to dotted names first); return the points by id, each
+    study's point ids, the default seeds, each study's seeds and each study's point names
+    (id -> name)."""
+    config["parameters"] = biaxial_params.flatten(config["parameters"] or {})
+    taken = sorted(set(config["studies"]) & set(extra_studies))
+    if taken:
+        raise WorkflowError(
+            f"config: study {taken[0]!r}: the name is the accuracy study's own"
+        )
+    studies = {**config["studies"], **extra_studies}
+    try:
+        biaxial_params.validate(config["parameters"])
+    except ParameterError as exc:
+        raise WorkflowError(f"config: parameters: {exc}") from None
+    try:
+        found, members = biaxial_points.expand_studies(config["parameters"], studies)
+        for full in found.values():
+            biaxial_points.check_workflow_limits(full)
+        seeds = biaxial_points.seed_list(config["seeds"])
+        study_seeds = {
+            name: biaxial_points.study_seeds(study, config["seeds"])
+            for name, study in studies.items()
+        }
+    except ParameterError as exc:
+        raise WorkflowError(f"config: {exc}") from None
+    names = {
+        name: biaxial_points.study_point_names(
             config["parameters"], study, found, members[name]
         )
+        for name, study in studies.items()
+    }
     return found, members, seeds, study_seeds, names
 
 
 validate_config(config)
-POINTS, STUDIES, SEEDS, STUDY_SEEDS, POINT_NAMES = expand_config(config)
+ACCURACY_SETTINGS, ACCURACY_STUDIES = accuracy_studies(config)
+POINTS, STUDIES, SEEDS, STUDY_SEEDS, POINT_NAMES = expand_config(
+    config, ACCURACY_STUDIES
+)
 PROTOCOLS = biaxial_points.PROTOCOLS
 FIGURES = (
     "fig3_isotropic",
@@ -273,3 +288,55 @@ def relative_link(target, path):
         os.remove(tmp)
     os.symlink(target, tmp)
     os.replace(tmp, path)
+
+
+def accuracy_file(kind, point, seed):
+    """The file of a point and seed the accuracy report reads: its runs, its packing, the
+    benchmarks of the jobs that made them."""
+    if kind in PROTOCOLS:
+        return RUN.format(point=point, protocol=kind, seed=seed)
+    if kind == "packing":
+        return PACKING.format(prep=PREPARATION[point], seed=seed)
+    if kind == "bench_prepare":
+        return f"results/benchmarks/packings/{PREPARATION[point]}/seed{seed}.tsv"
+    protocol = kind.removeprefix("bench_")
+    return f"results/benchmarks/{point}/run/{protocol}/seed{seed}.tsv"
+
+
+def accuracy_manifest_content():
+    """The accuracy study's index (knobs, points, references, seeds, files); {} without an
+    ``accuracy:`` block."""
+    if ACCURACY_SETTINGS is None:
+        return {}
+    from biaxial.accuracy import study as accuracy_study
+
+    try:
+        return accuracy_study.build_manifest(
+            ACCURACY_SETTINGS, config.get("fit", {}), accuracy_file
+        )
+    except ParameterError as exc:
+        raise WorkflowError(f"config: {exc}") from None
+
+
+def accuracy_report(wildcards):
+    """The target of `snakemake accuracy`: the report, or what to run without the block."""
+    if ACCURACY_SETTINGS is None:
+        raise WorkflowError(
+            "the config has no 'accuracy:' block; run "
+            "snakemake accuracy --cores 2 --configfile config/accuracy.yaml"
+        )
+    return ACCURACY_REPORT
+
+
+ACCURACY_REPORT = "results/accuracy/REPORT.md"
+ACCURACY_TABLE = "results/accuracy/accuracy.csv"
+ACCURACY_CONTENT = accuracy_manifest_content()
+# The run and packing files the accuracy report stacks and refits itself.
+ACCURACY_INPUTS = sorted(
+    {
+        path
+        for entry in ACCURACY_CONTENT.get("points", {}).values()
+        for kind in ("isotropic", "shear", "packing")
+        for path in entry["files"][kind]
+    }
+)

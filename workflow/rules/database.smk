@@ -17,7 +17,7 @@ rule database:
         ],
         fits=[FIT.format(point=p, seedset=s) for p, s in ENSEMBLE_SETS],
         params=[PARAMS_FILE.format(point=p) for p in POINTS],
-        accuracy=["results/accuracy/accuracy.csv"] if "accuracy" in config else [],
+        accuracy=[ACCURACY_TABLE] if ACCURACY_SETTINGS else [],
     output:
         DATABASE,
     log:

@@ -5,7 +5,8 @@
 rule warmup:
     """Compile and cache the numba kernels once, so that the many small jobs after it load
     them instead of each compiling them: a tiny preparation, both protocols, and the
-    quasi-static loading (the minimiser's kernel, also that of `prepare.method: minimise`)."""
+    quasi-static loading (the minimiser's kernel, also that of `prepare.method: minimise`).
+    """
     output:
         packing="results/warmup/packing.nc",
         isotropic="results/warmup/isotropic.nc",
