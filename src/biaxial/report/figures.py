@@ -36,16 +36,17 @@ FIGURE_NAMES = ("fig3_isotropic", "fig4_shear", "fig5_shear_zoom", "fig6_anisotr
                 "fig7_model")
 
 
-def _figure(rows: int, height: float) -> tuple[Figure, list[Axes]]:
-    """A figure one paper column wide (draw inside ``matplotlib.rc_context(STYLE)``).
+def column_figure(rows: int, height: float, sharex: bool = True) -> tuple[Figure, list[Axes]]:
+    """A figure one paper column wide of ``rows`` panels, ``height`` inches (draw inside
+    ``matplotlib.rc_context(STYLE)``); panels that do not share x get room for their labels.
 
     Fixed margins (in inches) instead of a layout engine: the size is fixed, and the layout
     engines double the drawing time.
     """
     figure = Figure(figsize=(WIDTH, height))
     figure.subplots_adjust(left=0.6 / WIDTH, right=1.0 - 0.08 / WIDTH, bottom=0.42 / height,
-                           top=1.0 - 0.08 / height, hspace=0.1)
-    return figure, list(figure.subplots(rows, 1, sharex=True, squeeze=False)[:, 0])
+                           top=1.0 - 0.08 / height, hspace=0.1 if sharex else 0.45)
+    return figure, list(figure.subplots(rows, 1, sharex=sharex, squeeze=False)[:, 0])
 
 
 def ensemble_band(ax: Axes, strain: np.ndarray, values: Any, limit: slice = slice(None)) -> None:
@@ -85,7 +86,7 @@ def _note(ax: Axes, text: str) -> None:
 def figure3(isotropic: Any, fit_record: Mapping[str, Any]) -> Figure:
     """Fig. 3: sigma_v and tau vs eps_v under isotropic compression, with the 2B line."""
     eps_v = isotropic["eps_v"].values
-    figure, (top, bottom) = _figure(2, 3.6)
+    figure, (top, bottom) = column_figure(2, 3.6)
     ensemble_band(top, eps_v, isotropic["sigma_v"])
     ensemble_band(bottom, eps_v, isotropic["tau"])
     if _identified(top, fit_record, "B"):
@@ -115,7 +116,7 @@ def _two_g_line(ax: Axes, shear: Any, fit_record: Mapping[str, Any], gamma_end: 
 def _shear_panels(shear: Any, fit_record: Mapping[str, Any], limit: slice = slice(None)
                   ) -> tuple[Figure, Axes, Axes]:
     gamma = shear["gamma"].values
-    figure, (top, bottom) = _figure(2, 3.6)
+    figure, (top, bottom) = column_figure(2, 3.6)
     ensemble_band(top, gamma, shear["sigma_v"], limit)
     ensemble_band(bottom, gamma, shear["tau"], limit)
     top.set_ylabel(SIGMA_V)
@@ -171,7 +172,7 @@ def figure6(shear: Any, fit_record: Mapping[str, Any]) -> Figure:
     initial slope and its saturation level (magenta dashed)."""
     gamma = shear["gamma"].values
     direction = float(np.sign(gamma[-1]))
-    figure, (ax,) = _figure(1, 2.3)
+    figure, (ax,) = column_figure(1, 2.3)
     ensemble_band(ax, gamma, shear["anisotropy"])
     ax.set_xlabel(GAMMA)
     ax.set_ylabel(r"anisotropy $A/2B$")

@@ -1,0 +1,95 @@
+"""``biaxial paths``: the fitted model and its reductions on reversal, cyclic and biaxial paths."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+HELP = ("predict reversal, cyclic and biaxial ensembles with the model fitted on isotropic "
+        "compression and monotonic shear (the full model with Phi = 1 and Phi = S, and its "
+        "reductions A = 0 and S = 1, not refitted); writes paths_error, least_model and "
+        "phi_verdict (.csv/.md) and the figures paths_<protocol> (.png/.pdf) into OUTDIR")
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--fit", metavar="FIT.json", type=Path, required=True,
+                        help="fit record from biaxial fit (every model parameter identified)")
+    parser.add_argument("--ensemble", metavar="ENSEMBLE.nc", type=Path, action="append",
+                        required=True, dest="ensembles",
+                        help="an ensemble of protocol reversal, cyclic or biaxial from biaxial "
+                        "gather (repeatable, one per protocol)")
+    parser.add_argument("--outdir", metavar="DIR", type=Path, required=True,
+                        help="directory of the tables; the figures go to DIR/figures")
+    parser.add_argument("--n-bootstrap", type=int, default=200,
+                        help="resamples of the realizations for the Phi verdict's interval")
+    parser.add_argument("--bootstrap-seed", type=int, default=0,
+                        help="seed of the bootstrap resampling")
+    parser.add_argument("--substeps", type=int, default=8,
+                        help="RK4 steps between two samples of the path")
+    parser.add_argument("--dpi", type=int, default=300, help="resolution of the PNG files")
+
+
+def main(args: argparse.Namespace) -> None:
+    from biaxial.errors import InputFileError, ParameterError
+
+    for option in ("n_bootstrap", "substeps", "dpi"):
+        if getattr(args, option) < 1:
+            raise ParameterError(f"--{option.replace('_', '-')} must be >= 1, "
+                                 f"got {getattr(args, option)}")
+
+    from biaxial.fit.record import read_fit
+    from biaxial.model.paths import (
+        ERROR_COLUMNS,
+        LEAST_COLUMNS,
+        VERDICT_COLUMNS,
+        check_fit,
+        error_rows,
+        least_model,
+        load_path_ensemble,
+        phi_verdict,
+        predict_path,
+    )
+    from biaxial.report.paths import draw_paths, save_all
+    from biaxial.report.tables import write_table
+
+    record = read_fit(args.fit)
+    check_fit(record, args.fit)
+    ensembles, sources = {}, {}
+    for path in args.ensembles:
+        ensemble = load_path_ensemble(path)
+        protocol = ensemble.attrs["protocol"]
+        if protocol in ensembles:
+            raise InputFileError(f"ensemble files {str(sources[protocol])!r} and {str(path)!r} "
+                                 f"hold the same protocol {protocol!r}")
+        ensembles[protocol], sources[protocol] = ensemble, path
+    predictions = {protocol: predict_path(record, ensemble, substeps=args.substeps)
+                   for protocol, ensemble in ensembles.items()}
+    errors = [row for protocol, ensemble in ensembles.items()
+              for row in error_rows(ensemble, predictions[protocol])]
+    least = least_model(errors)
+    verdicts = [row for protocol, ensemble in ensembles.items()
+                for row in phi_verdict(ensemble, predictions[protocol], args.n_bootstrap,
+                                       args.bootstrap_seed)]
+    figures = draw_paths(ensembles, predictions)
+
+    fitted = ("model fitted on isotropic compression and monotonic pure shear "
+              f"({args.fit.name}); the reductions switch terms off and are not refitted")
+    paths = list(write_table(ERROR_COLUMNS, errors, args.outdir / "paths_error.md",
+                             title="RMS error of the model variants from the ensemble mean on "
+                             f"paths the model was not fitted to: in the quantity's unit, in p0 "
+                             f"(stresses) and over the RMS ensemble std; {fitted}"))
+    paths += write_table(LEAST_COLUMNS, least, args.outdir / "least_model.md",
+                         title="The least model per path: the simplest variant (elastic < "
+                         "no_anisotropy < no_saturation < full_phi_1 < full_phi_S) with RMS "
+                         f"error below one RMS ensemble std for every quantity; {fitted}")
+    paths += write_table(VERDICT_COLUMNS, verdicts, args.outdir / "phi_verdict.md",
+                         title="Phi = 1 or Phi = S: RMS error of the full model with Phi = S "
+                         "minus that with Phi = 1 (> 0: Phi = 1 is closer), 95 % bootstrap "
+                         f"interval over realizations (seed {args.bootstrap_seed}); 'all': "
+                         "RMS over the quantities of the error in ensemble stds")
+    paths += save_all(figures, args.outdir / "figures", args.dpi)
+    summary = "; ".join(
+        f"{row['path']}: least model {row['least_model'] or 'none'}, "
+        + next(v["verdict"] for v in verdicts if v["path"] == row["path"] and v["quantity"] == "all")
+        for row in least)
+    print(f"biaxial paths: {len(paths)} files in {args.outdir}; {summary}")
