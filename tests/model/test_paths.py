@@ -89,10 +89,14 @@ def test_one_realization_has_no_scatter_to_compare_with():
     assert all(row["verdict"] == "undecided" and math.isnan(row["ci_low"]) for row in verdicts)
 
 
-def test_biaxial_prediction_holds_sigma_yy_at_p0_along_the_mean_eps_xx():
+@pytest.mark.parametrize("target", [None, 80.0])
+def test_biaxial_prediction_holds_sigma_yy_at_the_target_along_the_mean_eps_xx(target):
+    """The target is biaxial.stress, p0 when that is null."""
     ensemble = path_ensemble("biaxial", n_realizations=4)
+    ensemble.attrs["biaxial.stress"] = target
     prediction = predict_path(fit_record(), ensemble)
-    np.testing.assert_allclose(prediction["sigma_yy"].values, ensemble.attrs["p0"], rtol=1e-12)
+    held = ensemble.attrs["p0"] if target is None else target
+    np.testing.assert_allclose(prediction["sigma_yy"].values, held, rtol=1e-12)
     np.testing.assert_allclose(prediction["eps_xx"].values[0],
                                ensemble["eps_xx"].mean("realization").values)
     assert list(prediction["variant"].values) == list(VARIANT_NAMES)

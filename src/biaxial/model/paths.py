@@ -16,8 +16,8 @@ Predictions: reversal and cyclic ensembles are strain controlled, so the model r
 ensemble-mean (eps_v, gamma) from the ensemble-mean sigma_v, tau of sample 0 and the fitted A0
 (as ``biaxial predict`` does). The biaxial ensemble is under mixed control: the model gets the
 ensemble-mean eps_xx, starts from the mean sigma_xx and eps_yy of sample 0, and holds
-sigma_yy at the ensemble's target p0 (eq. 18 solved for deps_yy,
-:func:`biaxial.model.equations.integrate_mixed`).
+sigma_yy at the ensemble's target, ``biaxial.stress`` or p0 where that is null
+(:func:`held_stress`; eq. 18 solved for deps_yy, :func:`biaxial.model.equations.integrate_mixed`).
 
 Errors (one row per path, variant and quantity): tau, sigma_v and A/2B (eq. 24; the model's
 A over its 2B) on reversal and cyclic paths; sigma_xx - sigma_yy and eps_v on the biaxial
@@ -51,12 +51,12 @@ from typing import Any
 import numpy as np
 import xarray as xr
 
+from biaxial.dem.box import PROTOCOLS
 from biaxial.ensemble import strain_path
 from biaxial.errors import InputFileError
 from biaxial.files import open_netcdf
 from biaxial.model.equations import ModelParameters, Phi, integrate, integrate_mixed
 from biaxial.model.predict import (
-    FITTED_PROTOCOLS,
     missing_parameters,
     model_parameters,
     not_predicted,
@@ -134,7 +134,7 @@ def load_path_ensemble(path: str | Path) -> xr.Dataset:
     dataset = open_netcdf(path, what, required=(*PATH_VARIABLES, "p0", "protocol"))
     name = repr(str(path))
     protocol = dataset.attrs["protocol"]
-    if protocol in FITTED_PROTOCOLS:
+    if protocol in PROTOCOLS:
         raise InputFileError(f"{what} file {name} holds protocol {protocol!r}, one the model is "
                              f"fitted to; give a {', '.join(PATH_PROTOCOLS)} ensemble")
     if protocol not in PATH_PROTOCOLS:
@@ -168,6 +168,12 @@ def realizations(ensemble: xr.Dataset, quantity: str) -> np.ndarray:
     return values.transpose("realization", "sample").values
 
 
+def held_stress(ensemble: xr.Dataset) -> float:
+    """The sigma_yy that the biaxial path's wall holds, N/m: ``biaxial.stress``, p0 if null."""
+    target = ensemble.attrs.get("biaxial.stress")
+    return float(ensemble.attrs["p0"] if target is None else target)
+
+
 def _start(ensemble: xr.Dataset, quantity: str) -> float:
     return float(realizations(ensemble, quantity)[:, 0].mean())
 
@@ -196,7 +202,7 @@ def predict_path(fit_record: Mapping[str, Any], ensemble: xr.Dataset,
         else:
             eps_xx = realizations(ensemble, "eps_xx").mean(axis=0)
             run = integrate_mixed(params, eps_xx, _start(ensemble, "sigma_xx"),
-                                  float(ensemble.attrs["p0"]), A0, _start(ensemble, "eps_yy"),
+                                  held_stress(ensemble), A0, _start(ensemble, "eps_yy"),
                                   substeps).reset_coords()
         run = run.assign(deviator=run.sigma_xx - run.sigma_yy,
                          anisotropy=run.A / (2.0 * fitted.B))

@@ -21,10 +21,10 @@ from typing import Any
 import numpy as np
 import xarray as xr
 
+from biaxial.dem.box import PROTOCOLS
 from biaxial.ensemble import strain_path
 from biaxial.model.equations import PHI_CHOICES, VARIABLE_ATTRS, ModelParameters, integrate
 
-FITTED_PROTOCOLS = ("isotropic", "shear")  # the protocols the model is fitted to and predicts
 PREDICTED = ("sigma_v", "tau", "A", "S")
 ERROR_COLUMNS = ("protocol", "phi", "quantity", "rms_deviation", "rms_over_std", "rms_over_p0",
                  "note")
@@ -64,7 +64,7 @@ def predict(fit_record: Mapping[str, Any], ensembles: Mapping[str, Any],
     coords: dict[str, Any] = {"phi": ("phi", list(PHI_CHOICES),
                                       {"long_name": "Phi in dA/dgamma (eq. 20): '1' or 'S'"})}
     attrs: dict[str, Any] = {}
-    for protocol in FITTED_PROTOCOLS:
+    for protocol in PROTOCOLS:
         ensemble = ensembles[protocol]
         eps_v, gamma = strain_path(ensemble)
         sigma_v0 = float(ensemble["sigma_v"].isel(sample=0).mean("realization"))
@@ -110,7 +110,7 @@ def error_table(prediction: xr.Dataset, ensembles: Mapping[str, Any]) -> list[di
     RMS ensemble std along the path and to p0. NaN relative to std for one realization; NaN
     throughout, with the reason as ``note``, for a protocol that was not predicted."""
     rows = []
-    for protocol in FITTED_PROTOCOLS:
+    for protocol in PROTOCOLS:
         ensemble = ensembles[protocol]
         p0 = float(ensemble.attrs["p0"])
         note = str(prediction.attrs.get(f"{protocol}_not_predicted", ""))
