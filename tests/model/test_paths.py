@@ -89,13 +89,15 @@ def test_one_realization_has_no_scatter_to_compare_with():
     assert all(row["verdict"] == "undecided" and math.isnan(row["ci_low"]) for row in verdicts)
 
 
-@pytest.mark.parametrize("target", [None, 80.0])
-def test_biaxial_prediction_holds_sigma_yy_at_the_target_along_the_mean_eps_xx(target):
-    """The target is biaxial.stress, p0 when that is null."""
+@pytest.mark.parametrize("ratio", [None, 0.8])
+def test_biaxial_prediction_holds_sigma_yy_at_the_target_along_the_mean_eps_xx(ratio):
+    """The target is biaxial.stress_ratio p0 (p0 in a file without the ratio)."""
     ensemble = path_ensemble("biaxial", n_realizations=4)
-    ensemble.attrs["biaxial.stress"] = target
+    ensemble.attrs.pop("biaxial.stress_ratio", None)
+    if ratio is not None:
+        ensemble.attrs["biaxial.stress_ratio"] = ratio
     prediction = predict_path(fit_record(), ensemble)
-    held = ensemble.attrs["p0"] if target is None else target
+    held = ensemble.attrs["p0"] * (1.0 if ratio is None else ratio)
     np.testing.assert_allclose(prediction["sigma_yy"].values, held, rtol=1e-12)
     np.testing.assert_allclose(prediction["eps_xx"].values[0],
                                ensemble["eps_xx"].mean("realization").values)

@@ -16,7 +16,7 @@ Predictions: reversal and cyclic ensembles are strain controlled, so the model r
 ensemble-mean (eps_v, gamma) from the ensemble-mean sigma_v, tau of sample 0 and the fitted A0
 (as ``biaxial predict`` does). The biaxial ensemble is under mixed control: the model gets the
 ensemble-mean eps_xx, starts from the mean sigma_xx and eps_yy of sample 0, and holds
-sigma_yy at the ensemble's target, ``biaxial.stress`` or p0 where that is null
+sigma_yy at the ensemble's target, ``biaxial.stress_ratio`` times p0
 (:func:`held_stress`; eq. 18 solved for deps_yy, :func:`biaxial.model.equations.integrate_mixed`).
 
 Errors (one row per path, variant and quantity): tau, sigma_v and A/2B (eq. 24; the model's
@@ -169,9 +169,9 @@ def realizations(ensemble: xr.Dataset, quantity: str) -> np.ndarray:
 
 
 def held_stress(ensemble: xr.Dataset) -> float:
-    """The sigma_yy that the biaxial path's wall holds, N/m: ``biaxial.stress``, p0 if null."""
-    target = ensemble.attrs.get("biaxial.stress")
-    return float(ensemble.attrs["p0"] if target is None else target)
+    """The sigma_yy that the biaxial path's wall holds, N/m: ``biaxial.stress_ratio`` times
+    p0 (the ratio 1 when the file does not record it)."""
+    return float(ensemble.attrs.get("biaxial.stress_ratio", 1.0)) * float(ensemble.attrs["p0"])
 
 
 def _start(ensemble: xr.Dataset, quantity: str) -> float:
