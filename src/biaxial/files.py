@@ -25,6 +25,7 @@ import subprocess
 import sys
 import tempfile
 from collections.abc import Iterator, Mapping
+from dataclasses import dataclass, field
 from functools import cache
 from pathlib import Path
 from typing import Any
@@ -122,23 +123,71 @@ def check_writable(path: str | Path) -> None:
         _temporary(Path(path)).unlink()
 
 
+@dataclass(frozen=True)
+class Columns:
+    """The content of a netCDF file of one dimension, written by :func:`write_netcdf` with
+    netCDF4 alone (no xarray import: the engine's start-up), laid out as xarray writes it.
+
+    ``dim`` is the dimension and its coordinate variable (values ``coordinate``, attributes
+    ``coordinate_attrs``); ``variables`` maps each data variable's name to its values on
+    ``dim`` and its attributes; ``attrs`` are the global attributes (flat, dotted names
+    allowed: :func:`encode_attrs` encodes them).
+    """
+
+    dim: str
+    coordinate: np.ndarray
+    coordinate_attrs: Mapping[str, str]
+    variables: Mapping[str, tuple[np.ndarray, Mapping[str, str]]]
+    attrs: Mapping[str, Any] = field(default_factory=dict)
+
+
 def write_netcdf(dataset: Any, path: str | Path, title: str | None = None) -> None:
-    """Write an xarray Dataset to netCDF atomically (temporary file, then rename), as CF-1.8
-    (:func:`cf_dataset`; ``title`` is the file's title, by default the dataset's own or the
-    file name).
+    """Write an xarray Dataset or :class:`Columns` to netCDF atomically (temporary file, then
+    rename), as CF-1.8 (:func:`cf_dataset`, :func:`encode_attrs`; ``title`` is the file's
+    title, by default the dataset's own or the file name).
 
     The netCDF library reports a full disk or a failed write as ``RuntimeError: NetCDF: ...``;
     that too becomes :class:`OutputFileError` naming the file.
     """
     path = Path(path)
-    dataset = cf_dataset(dataset, title or dataset.attrs.get("title") or f"biaxial {path.stem}")
+    title = title or dataset.attrs.get("title") or f"biaxial {path.stem}"
+    if not isinstance(dataset, Columns):
+        dataset = cf_dataset(dataset, title)
     with atomic_path(path) as tmp:
         try:
-            dataset.to_netcdf(tmp)
+            if isinstance(dataset, Columns):
+                _write_columns(dataset, encode_attrs(dataset.attrs, title), tmp)
+            else:
+                dataset.to_netcdf(tmp)
         except RuntimeError as exc:
             if not str(exc).startswith("NetCDF:"):
                 raise
             raise OutputFileError(output_failure(path, exc)) from None
+
+
+def _write_columns(content: Columns, attrs: Mapping[str, Any], path: Path) -> None:
+    """``content`` as a netCDF4 file: the coordinate without ``_FillValue``, float data
+    variables with a NaN ``_FillValue`` (as xarray writes them), integers as 32-bit where
+    they fit."""
+    import netCDF4
+
+    def narrow(values: np.ndarray) -> np.ndarray:
+        values = np.asarray(values)
+        if values.dtype.kind in "iu" and values.dtype.itemsize == 8 and _fits_int32(values):
+            return values.astype(np.int32)
+        return values
+
+    with netCDF4.Dataset(path, "w", format="NETCDF4") as nc:
+        nc.createDimension(content.dim, len(content.coordinate))
+        for name, values, variable_attrs in [
+                (content.dim, content.coordinate, content.coordinate_attrs),
+                *((name, values, meta) for name, (values, meta) in content.variables.items())]:
+            values = narrow(values)
+            fill = np.nan if values.dtype.kind == "f" and name != content.dim else None
+            variable = nc.createVariable(name, values.dtype, (content.dim,), fill_value=fill)
+            variable.setncatts(dict(variable_attrs))
+            variable[:] = values
+        nc.setncatts(dict(attrs))
 
 
 def cf_name(name: str) -> bool:
@@ -300,6 +349,39 @@ def open_netcdf(path: str | Path, what: str, required: tuple[str, ...] = ()) -> 
     if missing:
         raise InputFileError(f"{what} file {str(path)!r} lacks {', '.join(missing)}")
     return dataset
+
+
+def read_netcdf(path: str | Path, what: str, variables: tuple[str, ...] = (),
+                required: tuple[str, ...] = ()) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+    """The ``variables`` (arrays) and the decoded global attributes (:func:`decode_attrs`) of
+    a netCDF file, read with netCDF4 alone: no xarray import, for the engine's start-up (a
+    packing's particles, a run's ``wall_seconds``). Every name of ``variables`` and
+    ``required`` must be a variable or an attribute of the file.
+
+    Raises :class:`InputFileError` naming the file and the cause.
+    """
+    import netCDF4
+
+    path = Path(path)
+    if not path.is_file():
+        raise InputFileError(f"{what} file {str(path)!r} does not exist")
+    try:
+        with netCDF4.Dataset(path) as nc:
+            nc.set_auto_mask(False)
+            attrs = {name: nc.getncattr(name) for name in nc.ncattrs()}
+            names = set(nc.variables)
+            arrays = {name: np.asarray(nc.variables[name][...]) for name in variables if name in names}
+    except Exception as exc:  # netCDF4/h5 raise many types for a malformed file
+        raise InputFileError(f"{what} file {str(path)!r} is not a readable netCDF file ({exc})") from None
+    try:
+        attrs = decode_attrs(attrs)
+    except InputFileError as exc:
+        raise InputFileError(f"{what} file {str(path)!r}: {exc}") from None
+    missing = [name for name in dict.fromkeys((*variables, *required))
+               if name not in names and name not in attrs]
+    if missing:
+        raise InputFileError(f"{what} file {str(path)!r} lacks {', '.join(missing)}")
+    return arrays, attrs
 
 
 def read_yaml_mapping(path: str | Path, what: str, required: tuple[str, ...] = ()) -> dict[str, Any]:

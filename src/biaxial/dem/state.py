@@ -18,7 +18,11 @@ import numpy as np
 from numba import njit
 
 from biaxial.dem import scales
+from biaxial.dem.numba_start import initialise_target
 from biaxial.errors import InputFileError, SimulationError
+from biaxial.files import Columns
+
+initialise_target()  # before any kernel's first call: numba's start-up without scipy.linalg
 
 PARTICLE_KEYS = ("n_particles", "r_min", "r_max", "density")
 
@@ -164,20 +168,15 @@ PACKING_VARIABLES = {
 }
 
 
-def packing_dataset(state: State, attrs: dict[str, Any]) -> Any:
+def packing_dataset(state: State, attrs: dict[str, Any]) -> Columns:
     """The packing netCDF content: per-particle arrays on ``particle``, box in attributes."""
-    import xarray as xr
-
     arrays = state.in_label_order()
-    data_vars = {
-        name: ("particle", arrays[name], {"units": unit, "long_name": long})
-        for name, (unit, long) in PACKING_VARIABLES.items()
-    }
-    labels = ("particle", np.arange(state.n, dtype=np.int32), {"units": "1", "long_name": "particle label"})
-    ds = xr.Dataset(data_vars, coords={"particle": labels})
-    ds.attrs.update(attrs)
-    ds.attrs.update({"Lx": state.Lx, "Ly": state.Ly})
-    return ds
+    return Columns(
+        dim="particle", coordinate=np.arange(state.n, dtype=np.int32),
+        coordinate_attrs={"units": "1", "long_name": "particle label"},
+        variables={name: (arrays[name], {"units": unit, "long_name": long})
+                   for name, (unit, long) in PACKING_VARIABLES.items()},
+        attrs={**attrs, "Lx": state.Lx, "Ly": state.Ly})
 
 
 def load_packing(path: str | Path, p: dict[str, Any]) -> tuple[State, dict[str, Any]]:
@@ -186,16 +185,17 @@ def load_packing(path: str | Path, p: dict[str, Any]) -> tuple[State, dict[str, 
     Returns the state and the file's attributes. Raises :class:`InputFileError` naming the
     file and the cause.
     """
-    from biaxial.files import file_parameters, open_netcdf
+    from biaxial.files import file_parameters, read_netcdf
 
-    ds = open_netcdf(path, "packing", required=(*PACKING_VARIABLES, "Lx", "Ly"))
-    recorded = file_parameters(ds.attrs)
+    values, attrs = read_netcdf(path, "packing", variables=tuple(PACKING_VARIABLES),
+                                required=("Lx", "Ly"))
+    recorded = file_parameters(attrs)
     name = str(path)
-    arrays = {k: np.asarray(ds[k].values, dtype=np.float64) for k in PACKING_VARIABLES}
+    arrays = {k: np.asarray(values[k], dtype=np.float64) for k in PACKING_VARIABLES}
     n = arrays["x"].shape[0]
     if any(a.ndim != 1 or a.shape[0] != n for a in arrays.values()) or n < 2:
         raise InputFileError(f"packing file {name!r}: x, y, r, vx, vy must be 1-D of one length >= 2")
-    Lx, Ly = float(ds.attrs["Lx"]), float(ds.attrs["Ly"])
+    Lx, Ly = float(attrs["Lx"]), float(attrs["Ly"])
     if not all(np.all(np.isfinite(a)) for a in arrays.values()) or not (Lx > 0 and Ly > 0):
         raise InputFileError(f"packing file {name!r} holds non-finite values or a non-positive box")
     if np.any(arrays["r"] <= 0):
@@ -209,4 +209,4 @@ def load_packing(path: str | Path, p: dict[str, Any]) -> tuple[State, dict[str, 
     if n != p["n_particles"]:
         raise InputFileError(f"packing file {name!r} holds {n} particles, n_particles = {p['n_particles']}")
     state = make_state(arrays["x"], arrays["y"], arrays["vx"], arrays["vy"], arrays["r"], Lx, Ly, p["density"])
-    return state, dict(ds.attrs)
+    return state, attrs

@@ -1,0 +1,78 @@
+"""Start-up of the engine's commands: what a `biaxial prepare` or `biaxial run` process imports,
+and numba's target initialised without scipy.linalg."""
+
+import subprocess
+import sys
+
+import pytest
+
+from biaxial.dem.state import make_state, packing_dataset
+from biaxial.files import write_netcdf
+
+HEAVY = ("scipy.linalg", "scipy.optimize", "scipy.stats", "matplotlib")
+
+
+def loaded_modules(argv: list[str], cwd) -> set[str]:
+    """The modules a whole `biaxial` process loaded, from `python -X importtime`."""
+    done = subprocess.run([sys.executable, "-X", "importtime", "-m", "biaxial.cli", *argv],
+                          capture_output=True, text=True, cwd=cwd)
+    assert done.returncode == 0, done.stderr
+    lines = [line.split("|")[-1] for line in done.stderr.splitlines() if line.startswith("import time:")]
+    return {line.strip() for line in lines[1:]}
+
+
+@pytest.fixture(scope="module")
+def packing_file(tmp_path_factory, small_packing, small_params):
+    path = tmp_path_factory.mktemp("startup") / "packing.nc"
+    write_netcdf(packing_dataset(small_packing.state, {**small_params, "seed": 11}), path)
+    return path
+
+
+def test_prepare_imports_neither_xarray_nor_scipy_linalg_nor_matplotlib(tmp_path):
+    loaded = loaded_modules(["prepare", "--seed", "3", "--set", "n_particles=60",
+                             "--set", "prepare.max_time=0.3", "--set", "prepare.pressure_tol=0.5",
+                             "--set", "prepare.shear_tol=0.9", "--set", "prepare.kinetic_tol=1e3",
+                             "--out", "p.nc"], tmp_path)
+    assert "numba" in loaded and "netCDF4" in loaded  # the probe sees what a run needs
+    for heavy in (*HEAVY, "xarray", "pandas"):
+        assert heavy not in loaded, heavy
+
+
+def test_run_imports_neither_scipy_linalg_nor_matplotlib(tmp_path, packing_file):
+    loaded = loaded_modules(["run", "--protocol", "isotropic", "--packing", str(packing_file),
+                             "--set", "isotropic.duration=0.01", "--set", "n_samples=3",
+                             "--out", "r.nc"], tmp_path)
+    assert "numba" in loaded
+    for heavy in HEAVY:
+        assert heavy not in loaded, heavy
+
+
+def test_numba_target_starts_without_scipy_linalg_and_leaves_it_importable():
+    code = ("import sys, numpy as np\n"
+            "from biaxial.dem.neighbours import wrap_positions\n"
+            "x, y = np.array([1.25, -0.25]), np.array([0.5, 2.75])\n"
+            "wrap_positions(x, y, 1.0, 2.0)\n"
+            "print('scipy.linalg' in sys.modules, x.tolist(), y.tolist())\n"
+            "import scipy.linalg\n"
+            "print(float(scipy.linalg.norm([3.0, 4.0])))\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True).stdout.split("\n")
+    assert out[0] == "False [0.25, 0.75] [0.5, 0.75]"
+    assert out[1] == "5.0"
+
+
+def test_a_packing_file_round_trips_without_xarray(tmp_path, small_packing, small_params):
+    from biaxial.dem.state import load_packing
+
+    path = tmp_path / "p.nc"
+    write_netcdf(packing_dataset(small_packing.state, {**small_params, "seed": 11}), path)
+    state, attrs = load_packing(path, small_params)
+    original = small_packing.state.in_label_order()
+    again = state.in_label_order()
+    for name in ("x", "y", "vx", "vy", "r"):
+        assert (again[name] == original[name]).all(), name
+    assert (state.Lx, state.Ly) == (small_packing.state.Lx, small_packing.state.Ly)
+    assert attrs["seed"] == 11 and attrs["shear.duration"] == small_params["shear.duration"]
+    copy = make_state(state.x, state.y, state.vx, state.vy, state.r, state.Lx, state.Ly,
+                      small_params["density"])
+    assert (copy.inv_mass == state.inv_mass).all()
