@@ -96,24 +96,13 @@ VARIANT_NAMES = tuple(variant.name for variant in VARIANTS)
 PHI_VARIANTS = {"1": "full_phi_1", "S": "full_phi_S"}
 
 
-@dataclass(frozen=True)
-class Quantity:
-    """A compared quantity: its name in the tables, unit, and whether it is a stress."""
-
-    name: str
-    unit: str
-    stress: bool
-
-
-QUANTITIES = {"tau": Quantity("tau", "N/m", True),
-              "sigma_v": Quantity("sigma_v", "N/m", True),
-              "anisotropy": Quantity("anisotropy", "1", False),
-              "deviator": Quantity("deviator", "N/m", True),
-              "eps_v": Quantity("eps_v", "1", False)}
+# The compared quantities and their units; the stresses are also compared in units of p0.
+QUANTITY_UNITS = {"tau": "N/m", "sigma_v": "N/m", "anisotropy": "1", "deviator": "N/m",
+                  "eps_v": "1"}
+STRESSES = ("tau", "sigma_v", "deviator")
 PATH_QUANTITIES = {"reversal": ("tau", "sigma_v", "anisotropy"),
                    "cyclic": ("tau", "sigma_v", "anisotropy"),
                    "biaxial": ("deviator", "eps_v")}
-QUANTITY_NOTES = {"anisotropy": "A/2B (eq. 24)", "deviator": "sigma_xx - sigma_yy"}
 ERROR_COLUMNS = ("path", "variant", "quantity", "unit", "rms_error", "rms_over_p0", "rms_over_std",
                  "n_realizations")
 LEAST_COLUMNS = ("path", "least_model", "description", "simplicity", "max_rms_over_std",
@@ -232,7 +221,7 @@ def _errors(values: np.ndarray, predicted: np.ndarray) -> tuple[np.ndarray, np.n
 
 def _scale(quantity: str, p0: float) -> float:
     """What a quantity's error is divided by in the verdict: p0 for stresses, 1 otherwise."""
-    return p0 if QUANTITIES[quantity].stress else 1.0
+    return p0 if quantity in STRESSES else 1.0
 
 
 def error_rows(ensemble: xr.Dataset, prediction: xr.Dataset) -> list[dict[str, Any]]:
@@ -245,9 +234,8 @@ def error_rows(ensemble: xr.Dataset, prediction: xr.Dataset) -> list[dict[str, A
             error, spread = _errors(realizations(ensemble, quantity),
                                     prediction[quantity].sel(variant=variant).values)
             rows.append({"path": protocol, "variant": str(variant), "quantity": quantity,
-                         "unit": QUANTITIES[quantity].unit, "rms_error": float(error),
-                         "rms_over_p0": float(error) / p0 if QUANTITIES[quantity].stress
-                         else math.nan,
+                         "unit": QUANTITY_UNITS[quantity], "rms_error": float(error),
+                         "rms_over_p0": float(error) / p0 if quantity in STRESSES else math.nan,
                          "rms_over_std": float(error / spread) if spread > 0 else math.nan,
                          "n_realizations": ensemble.sizes["realization"]})
     return rows
@@ -342,7 +330,7 @@ def phi_verdict(ensemble: xr.Dataset, prediction: xr.Dataset, n_bootstrap: int =
             note = "one realization: no interval"
         else:
             note = ""
-        unit = ("std" if quantity == "all" else "p0" if QUANTITIES[quantity].stress else "1")
+        unit = "std" if quantity == "all" else "p0" if quantity in STRESSES else "1"
         rows.append({"path": protocol, "quantity": quantity, "unit": unit,
                      "difference": float(observed[quantity]), "ci_low": float(low),
                      "ci_high": float(high), "verdict": verdict,
