@@ -275,8 +275,8 @@ def least_model(rows: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
 
 def _phi_scores(values: Mapping[str, np.ndarray], prediction: xr.Dataset, quantities: Sequence[str],
                 p0: float) -> dict[str, np.ndarray]:
-    """Phi = S minus Phi = 1 differences of the errors per quantity and 'all', for
-    realization values with any leading resample axes."""
+    """Phi = S minus Phi = 1 differences of the errors per quantity and 'all', for the
+    realization values (realization, sample) of each quantity."""
     differences: dict[str, np.ndarray] = {}
     normalised = {"1": [], "S": []}
     for quantity in quantities:
@@ -305,10 +305,14 @@ def phi_verdict(ensemble: xr.Dataset, prediction: xr.Dataset, n_bootstrap: int =
                               prediction[q].sel(variant=PHI_VARIANTS["S"]).values)
                for q in quantities)
     if n_realizations > 1:
-        picks = np.random.default_rng(seed).integers(0, n_realizations,
-                                                      (n_bootstrap, n_realizations))
-        resampled = _phi_scores({q: v[picks] for q, v in values.items()}, prediction, quantities,
-                                p0)
+        rng = np.random.default_rng(seed)
+        draws_by_resample = []
+        for _ in range(n_bootstrap):  # one resample at a time: memory of one ensemble
+            picks = rng.integers(0, n_realizations, n_realizations)
+            draws_by_resample.append(_phi_scores({q: v[picks] for q, v in values.items()},
+                                                 prediction, quantities, p0))
+        resampled = {key: np.array([draw[key] for draw in draws_by_resample])
+                     for key in (*quantities, "all")}
     rows = []
     tail = 50.0 * (1.0 - CONFIDENCE)
     for quantity in (*quantities, "all"):
