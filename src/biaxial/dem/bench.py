@@ -7,6 +7,12 @@ Larger systems are periodic tilings of it (N x 4, N x 16: still jammed and pre-s
 repeat times ``steps`` steps of pure shear at the protocol's peak rate, with a measurement
 every ``sample_every`` steps as in a protocol run (sampling amortised); the median is reported.
 
+Each repeat also times its measurements apart: their share of the stepping's time.
+
+Start-up: ``biaxial prepare`` and ``biaxial run`` of a few hundred particle-steps as whole
+processes, alternated with ``python -c pass``; the start-up is a process's wall time beyond
+that and beyond its simulation's own ``wall_seconds`` (medians).
+
 Minimiser: quasi-static pure-shear increments of ``quasistatic.strain_step``, each minimised to
 ``quasistatic.force_tol``, at small strain (from the fresh packing) and in the critical state
 (after a dynamic pre-shear to ``shear.strain``).
@@ -33,12 +39,18 @@ class BenchResult:
     n_particles: int
     steps: int
     seconds: tuple[float, ...]  # wall time of each repeat
+    measure_seconds: tuple[float, ...]  # of which in the measurements
 
     @property
     def ns_per_particle_step(self) -> tuple[float, float, float]:
         """(min, median, max) ns per particle-step over the repeats."""
         values = [s * 1e9 / (self.steps * self.n_particles) for s in self.seconds]
         return min(values), statistics.median(values), max(values)
+
+    @property
+    def measurement_share(self) -> float:
+        """Median over the repeats of the measurements' time over the stepping's time."""
+        return statistics.median(m / (s - m) for s, m in zip(self.seconds, self.measure_seconds, strict=True))
 
     @property
     def particle_steps_per_second(self) -> float:
@@ -49,20 +61,24 @@ def time_shear(state: State, p: dict[str, Any], steps: int, repeats: int, sample
     """Time ``repeats`` x ``steps`` steps of pure shear at the peak rate of the shear ramp."""
     rate = math.pi * p["shear.strain"] / (2.0 * p["shear.duration"])  # peak d gamma/dt, 1/s
     dt = scales.time_step(p)
-    seconds = []
+    seconds, measuring = [], []
     for _ in range(repeats):
         fresh = make_state(state.x, state.y, state.vx, state.vy, state.r, state.Lx, state.Ly, p["density"])
         sim = Simulation(fresh, p)
         t = np.arange(steps + 1) * dt
         Lx = fresh.Lx * np.exp(-rate * t)
         Ly = fresh.Ly * np.exp(rate * t)
+        measured = 0.0
         started = time.perf_counter()
         for first in range(0, steps, sample_every):
             last = min(first + sample_every, steps)
             sim.follow_path(Lx[first:last + 1], Ly[first:last + 1])
+            before = time.perf_counter()
             sim.measure()
+            measured += time.perf_counter() - before
         seconds.append(time.perf_counter() - started)
-    return BenchResult(state.n, steps, tuple(seconds))
+        measuring.append(measured)
+    return BenchResult(state.n, steps, tuple(seconds), tuple(measuring))
 
 
 @dataclass(frozen=True)
@@ -112,6 +128,64 @@ def run_minimiser_benchmark(p: dict[str, Any], seed: int, increments: int) -> li
     critical = sheared_packing(p, seed, p["shear.strain"])
     return [time_minimiser(fresh, p, "small strain", increments),
             time_minimiser(critical, p, "critical state", increments)]
+
+
+@dataclass(frozen=True)
+class StartupBench:
+    """Whole-process wall times (s) of each repeat, alternated: ``python -c pass`` and, per
+    command, the process and the simulation's own ``wall_seconds`` inside it."""
+
+    bare: tuple[float, ...]
+    commands: dict[str, tuple[tuple[float, float], ...]]  # command: ((process, simulation), ...)
+
+    def startup(self, command: str) -> float:
+        """Median over the repeats of the process's wall time beyond ``python -c pass`` and
+        beyond its simulation, s."""
+        bare = statistics.median(self.bare)
+        return statistics.median(total - inside - bare for total, inside in self.commands[command])
+
+
+# A preparation that stops at its second check (a few thousand steps of 60 discs) and a
+# ramp of 770 steps: their processes are start-up and writing, almost nothing else.
+STARTUP_PREPARE = ("--seed", "3", "--set", "n_particles=60", "--set", "prepare.max_time=0.3",
+                   "--set", "prepare.pressure_tol=0.5", "--set", "prepare.shear_tol=0.9",
+                   "--set", "prepare.kinetic_tol=1000")
+STARTUP_RUN = ("--protocol", "isotropic", "--set", "isotropic.duration=0.01", "--set", "n_samples=3")
+
+
+def time_startup(repeats: int) -> StartupBench:
+    """Start-up of ``biaxial prepare`` and ``biaxial run`` as whole processes (``python -m
+    biaxial.cli``, kernels cached), alternated with ``python -c pass``, in a temporary folder."""
+    import subprocess
+    import sys
+    import tempfile
+    from pathlib import Path
+
+    from biaxial.files import read_netcdf
+
+    cli = [sys.executable, "-m", "biaxial.cli"]
+    with tempfile.TemporaryDirectory(prefix="biaxial-bench-") as folder:
+        packing, ramp = Path(folder) / "packing.nc", Path(folder) / "run.nc"
+        commands = {"prepare": [*cli, "prepare", *STARTUP_PREPARE, "--out", str(packing)],
+                    "run": [*cli, "run", *STARTUP_RUN, "--packing", str(packing), "--out", str(ramp)]}
+        outputs = {"prepare": packing, "run": ramp}
+
+        def wall(argv: list[str]) -> float:
+            started = time.perf_counter()
+            subprocess.run(argv, check=True, capture_output=True)
+            return time.perf_counter() - started
+
+        for argv in commands.values():  # the first ones load (or compile) what is not cached yet
+            wall(argv)
+        bare: list[float] = []
+        timed: dict[str, list[tuple[float, float]]] = {name: [] for name in commands}
+        for _ in range(repeats):
+            bare.append(wall([sys.executable, "-c", "pass"]))
+            for name, argv in commands.items():
+                total = wall(argv)
+                inside = float(read_netcdf(outputs[name], name, required=("wall_seconds",))[1]["wall_seconds"])
+                timed[name].append((total, inside))
+    return StartupBench(tuple(bare), {name: tuple(values) for name, values in timed.items()})
 
 
 def run_benchmark(p: dict[str, Any], seed: int, tilings: tuple[int, ...], steps: int,
