@@ -56,8 +56,6 @@ RUN_COLUMNS = (
     "ns_per_particle_step", "peak_inertial_number", "max_kinetic_to_elastic",
     "quasi_static_warning", "path", "biaxial_version", "numba_version", "created",
 )
-ENSEMBLE_COLUMNS = ("study", "seed_set", "point_id", "protocol", "n_realizations", "n_samples",
-                    "path")
 FIT_COLUMNS = (
     "study", "seed_set", "point_id", "parameter", "value", "ci_low", "ci_high", "spread",
     "unit", "n_realizations", "method", "reason", "path",

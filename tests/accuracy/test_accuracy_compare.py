@@ -15,10 +15,10 @@ from biaxial.accuracy.pareto import pareto_front
 from biaxial.accuracy.recommend import cheapest, realizations_needed
 from biaxial.accuracy.settings import QUANTITIES
 from biaxial.accuracy.statistics import fit_constant, slope
-from biaxial.errors import ParameterError
+from biaxial.fit.settings import FitSettings
 from synthetic_ensembles import TRUE_PARAMETERS, model_ensemble
 
-SETTINGS = compare.fit_settings({})
+SETTINGS = FitSettings.from_options({})
 
 
 def ensembles(parameters=TRUE_PARAMETERS, seed=0, name="", **kwargs) -> compare.Ensembles:
@@ -45,13 +45,6 @@ def correlated_pair(rho: float, n: int = 16, stiffer: float = 1.02, noise: float
         reference[protocol], point[protocol] = ds, other
     return (compare.Ensembles(point["isotropic"], point["shear"], "point"),
             compare.Ensembles(reference["isotropic"], reference["shear"], "reference"))
-
-
-def test_fit_settings_take_the_config_fit_block():
-    settings = compare.fit_settings({"bulk_window": [0.0, 0.5], "plateau_tolerance": 0.5})
-    assert settings.bulk_window == (0.0, 0.5) and settings.plateau_tolerance == 0.5
-    with pytest.raises(ParameterError, match="fit: unknown option 'plateau_width'"):
-        compare.fit_settings({"plateau_width": 0.2})
 
 
 def test_pairing_on_shared_packings_narrows_the_interval():

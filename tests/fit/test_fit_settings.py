@@ -37,6 +37,7 @@ def test_values_are_checked_and_converted():
 
 def test_from_options_refuses_an_unknown_name():
     assert FitSettings.from_options({"shear_window": 0.003}).shear_window == 0.003
+    assert FitSettings.from_options({"bulk_window": [0.0, 0.5]}).bulk_window == (0.0, 0.5)
     with pytest.raises(ParameterError, match="unknown option 'shear_windw' .*shear_window"):
         FitSettings.from_options({"shear_windw": 0.003})
 

@@ -65,8 +65,14 @@ def expand_config(config, extra_studies):
         raise WorkflowError(f"config: parameters: {exc}") from None
     try:
         found, members = biaxial_points.expand_studies(config["parameters"], studies)
-        for full in found.values():
-            biaxial_points.check_workflow_limits(full)
+        for name, ids in members.items():
+            for number, point in enumerate(ids, start=1):
+                try:
+                    biaxial_points.check_workflow_limits(found[point])
+                except ParameterError as exc:
+                    raise ParameterError(
+                        f"study {name!r}, point {number}: {exc}"
+                    ) from None
         seeds = biaxial_points.seed_list(config["seeds"])
         study_seeds = {
             name: biaxial_points.study_seeds(study, config["seeds"])

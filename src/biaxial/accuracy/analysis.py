@@ -28,6 +28,7 @@ import numpy as np
 
 from biaxial.accuracy import compare, costs, statistics
 from biaxial.accuracy.settings import QUANTITIES, peak_inertial_numbers
+from biaxial.fit.settings import FitSettings
 
 Z95 = 1.959964
 PAPER_N = 1000
@@ -107,7 +108,7 @@ def compose(first: tuple[float, float, float], second: tuple[float, float, float
 def analyse(manifest: Mapping[str, Any], n_bootstrap: int | None = None) -> StudyResults:
     """Every table of the study (see the module docstring)."""
     results = StudyResults(manifest=dict(manifest))
-    settings = compare.fit_settings(manifest.get("fit") or {})
+    settings = FitSettings.from_options(manifest.get("fit") or {})
     n_boot = int(n_bootstrap or manifest["n_bootstrap"])
     boot_seed = int(manifest["bootstrap_seed"])
     targets, fraction = manifest["targets"], manifest["interval_fraction"]

@@ -20,31 +20,19 @@ from __future__ import annotations
 import dataclasses
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from biaxial.accuracy.settings import QUANTITIES
 from biaxial.dem.box import DRIVING_STRAIN
-from biaxial.errors import FitError, ParameterError
+from biaxial.errors import FitError
 from biaxial.fit import estimators as fitting
 from biaxial.fit.estimators import FitSettings, Realizations, estimate
 
 CURVE_QUANTITIES = ("sigma_v", "tau")
 _COLUMN = {name: i for i, name in enumerate(fitting.PARAMETERS)}
-
-
-def fit_settings(options: Mapping[str, Any]) -> FitSettings:
-    """FitSettings from the config's ``fit:`` block (the options of ``biaxial fit``)."""
-    known = {f.name for f in fields(FitSettings)}
-    unknown = sorted(set(options) - known)
-    if unknown:
-        raise ParameterError(f"fit: unknown option {unknown[0]!r} (known: {', '.join(sorted(known))})")
-    values = dict(options)
-    if "bulk_window" in values:
-        values["bulk_window"] = tuple(values["bulk_window"])
-    return FitSettings(**values)
 
 
 def quantities(estimates: Mapping[str, float], S0: float = fitting.S0) -> dict[str, float]:

@@ -38,7 +38,6 @@ import numpy as np
 
 from biaxial.dem import scales
 
-JOBS_PER_REALIZATION = 3  # preparation, isotropic run, shear run
 STAGES = ("prepare", "isotropic", "shear")
 # Planning numbers measured on the 2-core development machine (README: one 1000-disc seed).
 NS_PER_PARTICLE_STEP = 58.0

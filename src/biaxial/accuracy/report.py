@@ -16,8 +16,6 @@ ACCURACY_COLUMNS = ("knob", "point", "label", "value", "method", "quantity", "re
                     "width", "width_wanted", "interval_ok", "seeds_needed", "width_unpaired",
                     "total", "total_low", "total_high", "target", "meets_target", "cost",
                     "status", "cause")
-TABLES = ("accuracy", "deviations", "totals", "cost", "statistics", "realizations", "curves",
-          "failures", "cheapest", "paper_error")
 
 
 def _pct(value: float) -> str:

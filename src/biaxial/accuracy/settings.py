@@ -51,7 +51,6 @@ DEFAULT_TARGETS = {"2B": 0.01, "2G_S0": 0.05, "s_max": 0.05, "A_max_over_2B": 0.
 # The 95 % interval of a deviation should be narrower than this fraction of the target.
 DEFAULT_INTERVAL_FRACTION = {"2B": 0.5, "2G_S0": 0.5, "s_max": 0.5, "A_max_over_2B": 1.0,
                              "beta_A": 1.0}
-REFERENCES = ("smallest", "largest", "last", "quasistatic")
 STUDY_PREFIX = "acc_"
 BASELINE_STUDY = STUDY_PREFIX + "baseline"
 QUASISTATIC_STUDY = STUDY_PREFIX + "quasistatic"
@@ -71,7 +70,7 @@ class Knob:
     name: str
     kind: str  # "rate", "parameter" or "points"
     values: tuple[Any, ...]  # inertial numbers, parameter values, or explicit point mappings
-    reference: str  # one of REFERENCES
+    reference: str  # smallest, largest, last or quasistatic (the schema's enum)
     seeds: tuple[int, ...]
     parameter: str = ""  # the swept parameter ("parameter" kind)
     fixed: dict[str, Any] = field(default_factory=dict)

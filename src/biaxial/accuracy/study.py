@@ -131,10 +131,3 @@ def read_manifest(path: str | Path) -> dict[str, Any]:
         "interval_fraction", "points", "fit", "stability"))
 
 
-def knob_axis(knob: Mapping[str, Any]) -> str:
-    """Axis label of a knob's values."""
-    if knob["kind"] == "rate":
-        return "peak inertial number I"
-    if knob["kind"] == "parameter":
-        return knob["parameter"]
-    return "point"

@@ -81,7 +81,10 @@ class FitSettings:
         if unknown:
             raise ParameterError(f"fit: unknown option {unknown[0]!r} "
                                  f"(known: {', '.join(known)})")
-        return cls(**dict(options))
+        values = dict(options)
+        if "bulk_window" in values:  # a YAML list
+            values["bulk_window"] = tuple(values["bulk_window"])
+        return cls(**values)
 
 
 def option_names() -> tuple[str, ...]:
