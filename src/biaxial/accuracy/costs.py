@@ -39,7 +39,8 @@ import numpy as np
 from biaxial.dem import scales
 
 STAGES = ("prepare", "isotropic", "shear")
-# Planning numbers measured on the 2-core development machine (README: one 1000-disc seed).
+# Planning numbers measured on the 2-core development machine (docs/engine.md, "Run times": one
+# 1000-disc seed).
 NS_PER_PARTICLE_STEP = 58.0
 SECONDS_PER_JOB = 1.5
 PREPARE_STEPS = 60_000  # a wall preparation of 1000 discs to p0 at prepare.dt_fraction 0.02
