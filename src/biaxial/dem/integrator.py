@@ -8,10 +8,11 @@ One step of length dt:
 3. forces      f = contact forces at the new positions (eq. 5)
 4. half kick   v += dt/2 (f - gamma_b v) / m
 
-The box either follows a prescribed path (``box_path`` of length n_total + 1, one value per
-step boundary: the strain-controlled protocols) or is driven by the stress-controlled walls of
-eqs. 7-8, m_w d2L_x/dt2 = -gamma_w dL_x/dt + (sigma_xx - p0) L_y (and x <-> y), integrated by
-the same velocity-Verlet scheme (the preparation).
+Each box axis either follows a prescribed path (``box_path_x/y`` of length n_total + 1, one
+value per step boundary: the strain-controlled protocols) or is driven by its stress-controlled
+wall of eqs. 7-8, m_w d2L_x/dt2 = -gamma_w dL_x/dt + (sigma_xx - target_xx) L_y (and
+x <-> y), integrated by the same velocity-Verlet scheme: both axes in the preparation
+(target p0), one axis in a mixed-control path segment (its target the held stress).
 
 The kernel returns early with ``REBUILD`` when the neighbour list might miss a contact
 (after step 2, before step 3); the caller rebuilds and calls again with ``resume`` set,
@@ -76,11 +77,13 @@ def _drift(x, y, vx, vy, dt, scale_x, scale_y, x_ref, y_ref, ref_scale_x, ref_sc
 
 
 @njit(cache=True, error_model="numpy")
-def _wall_kick(box, gamma_w, wall_mass, p0, half_dt):  # pragma: no cover - compiled
-    """Half kick of the wall velocities by eqs. 7-8."""
+def _wall_kick(box, wall_x, wall_y, gamma_w, wall_mass, target_xx, target_yy, half_dt):  # pragma: no cover - compiled
+    """Half kick of the velocities of the walls of eqs. 7-8 on the axes ``wall_x``, ``wall_y``."""
     c = half_dt / wall_mass
-    box[VLX] += c * ((box[SXX] - p0) * box[LY] - gamma_w * box[VLX])
-    box[VLY] += c * ((box[SYY] - p0) * box[LX] - gamma_w * box[VLY])
+    if wall_x:
+        box[VLX] += c * ((box[SXX] - target_xx) * box[LY] - gamma_w * box[VLX])
+    if wall_y:
+        box[VLY] += c * ((box[SYY] - target_yy) * box[LX] - gamma_w * box[VLY])
 
 
 @njit(cache=True, error_model="numpy")
@@ -101,13 +104,15 @@ def evaluate_forces(x, y, vx, vy, r, fx, fy, box, pair_start, pair_j, pair_sx, p
 def advance(x, y, vx, vy, r, inv_mass, fx, fy, box,
             pair_start, pair_j, pair_sx, pair_sy, x_ref, y_ref, Lx_ref, Ly_ref, r_max, skin,
             k, gamma_p, gamma_b, dt, n_steps, resume,
-            walls, box_path_x, box_path_y, step0, wall_mass, gamma_w, p0,
-            max_step):  # pragma: no cover - compiled
+            wall_x, wall_y, box_path_x, box_path_y, step0, wall_mass, gamma_w,
+            target_xx, target_yy, max_step):  # pragma: no cover - compiled
     """Advance up to ``n_steps`` steps; return (completed steps, status).
 
-    ``walls`` selects the stress-controlled box (eqs. 7-8) instead of the prescribed
-    ``box_path_x/y`` (indexed by the global step number ``step0 + completed``). On entry
-    ``fx, fy`` and ``box[SXX:]`` must hold the forces and stress of the current positions.
+    ``wall_x`` (``wall_y``) selects the stress-controlled wall of eqs. 7-8 with target stress
+    ``target_xx`` (``target_yy``, N/m) for that axis instead of the prescribed ``box_path_x``
+    (``box_path_y``, indexed by the global step number ``step0 + completed``; unused and
+    may be empty for a wall axis). On entry ``fx, fy`` and ``box[SXX:]`` must hold the
+    forces and stress of the current positions.
     """
     half_dt = 0.5 * dt
     done = 0
@@ -117,13 +122,9 @@ def advance(x, y, vx, vy, r, inv_mass, fx, fy, box,
         Ly = box[LY]
         if not resume:
             _kick(vx, vy, fx, fy, inv_mass, gamma_b, half_dt)
-            if walls:
-                _wall_kick(box, gamma_w, wall_mass, p0, half_dt)
-                Lx_new = Lx + dt * box[VLX]
-                Ly_new = Ly + dt * box[VLY]
-            else:
-                Lx_new = box_path_x[step0 + done + 1]
-                Ly_new = box_path_y[step0 + done + 1]
+            _wall_kick(box, wall_x, wall_y, gamma_w, wall_mass, target_xx, target_yy, half_dt)
+            Lx_new = Lx + dt * box[VLX] if wall_x else box_path_x[step0 + done + 1]
+            Ly_new = Ly + dt * box[VLY] if wall_y else box_path_y[step0 + done + 1]
             if not (0.0 < Lx_new < 1e6 and 0.0 < Ly_new < 1e6):
                 return done, UNSTABLE_BOX
             scale_x = Lx_new / Lx
@@ -132,8 +133,9 @@ def advance(x, y, vx, vy, r, inv_mass, fx, fy, box,
                                       Lx_new / Lx_ref, Ly_new / Ly_ref)
             box[LX] = Lx_new
             box[LY] = Ly_new
-            if not walls:
+            if not wall_x:
                 box[VLX] = np.log(scale_x) / dt * Lx_new
+            if not wall_y:
                 box[VLY] = np.log(scale_y) / dt * Ly_new
             if not (step_sq <= max_step_sq):
                 return done, UNSTABLE_MOTION if np.isfinite(step_sq) else UNSTABLE_NONFINITE
@@ -143,8 +145,7 @@ def advance(x, y, vx, vy, r, inv_mass, fx, fy, box,
         max_rel = evaluate_forces(x, y, vx, vy, r, fx, fy, box, pair_start, pair_j, pair_sx,
                                   pair_sy, k, gamma_p)
         _kick(vx, vy, fx, fy, inv_mass, gamma_b, half_dt)
-        if walls:
-            _wall_kick(box, gamma_w, wall_mass, p0, half_dt)
+        _wall_kick(box, wall_x, wall_y, gamma_w, wall_mass, target_xx, target_yy, half_dt)
         done += 1
         if max_rel > MAX_REL_OVERLAP:
             return done, UNSTABLE_OVERLAP

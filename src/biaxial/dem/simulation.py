@@ -67,8 +67,8 @@ class Simulation:
                                nl.pair_start, nl.pair_j, nl.pair_sx, nl.pair_sy,
                                self.k, self.gamma_p)
 
-    def _advance(self, n_steps: int, walls: bool, path_x: np.ndarray, path_y: np.ndarray,
-                 wall: tuple[float, float, float]) -> None:
+    def _advance(self, n_steps: int, wall_x: bool, wall_y: bool, path_x: np.ndarray,
+                 path_y: np.ndarray, wall: tuple[float, float, float, float]) -> None:
         done_total = 0
         resume = False
         while done_total < n_steps:
@@ -78,7 +78,7 @@ class Simulation:
                 nl.pair_start, nl.pair_j, nl.pair_sx, nl.pair_sy, nl.x_ref, nl.y_ref,
                 nl.Lx_ref, nl.Ly_ref, self.r_max, self.skin,
                 self.k, self.gamma_p, self.gamma_b, self.dt, n_steps - done_total, resume,
-                walls, path_x, path_y, done_total, wall[0], wall[1], wall[2],
+                wall_x, wall_y, path_x, path_y, done_total, wall[0], wall[1], wall[2], wall[3],
                 self.max_step)
             done_total += done
             if status == kernel.REBUILD:
@@ -108,17 +108,33 @@ class Simulation:
 
         ``Lx_path[0], Ly_path[0]`` must be the current box.
         """
-        Lx_path = np.ascontiguousarray(Lx_path, dtype=np.float64)
-        Ly_path = np.ascontiguousarray(Ly_path, dtype=np.float64)
-        if not (np.isclose(Lx_path[0], self.box[kernel.LX], rtol=1e-12)
-                and np.isclose(Ly_path[0], self.box[kernel.LY], rtol=1e-12)):
-            raise ValueError("a box path must start at the current box")
-        self._advance(len(Lx_path) - 1, False, Lx_path, Ly_path, (1.0, 0.0, 0.0))
+        self.follow_mixed_path(Lx_path, Ly_path, 1.0, 0.0, (0.0, 0.0))
+
+    def follow_mixed_path(self, Lx_path: np.ndarray | None, Ly_path: np.ndarray | None,
+                          wall_mass: float, gamma_w: float, targets: tuple[float, float]) -> None:
+        """Steps with each axis either on its prescribed path (as :meth:`follow_path`) or,
+        where the path is None, driven by its wall of eqs. 7-8 (mass kg, damping N s/m) toward
+        its entry of ``targets`` = (sigma_xx, sigma_yy), N/m. The number of steps is the
+        given path's length minus one; one path at least must be given."""
+        paths = []
+        for path, slot in ((Lx_path, kernel.LX), (Ly_path, kernel.LY)):
+            if path is not None:
+                path = np.ascontiguousarray(path, dtype=np.float64)
+                if not np.isclose(path[0], self.box[slot], rtol=1e-12):
+                    raise ValueError("a box path must start at the current box")
+            paths.append(path)
+        given = [path for path in paths if path is not None]
+        if not given:
+            raise ValueError("a mixed path needs a prescribed path on one axis at least")
+        empty = np.empty(0)
+        self._advance(len(given[0]) - 1, paths[0] is None, paths[1] is None,
+                      empty if paths[0] is None else paths[0], empty if paths[1] is None else paths[1],
+                      (wall_mass, gamma_w, targets[0], targets[1]))
 
     def run_walls(self, n_steps: int, wall_mass: float, gamma_w: float, p0: float) -> None:
-        """Take ``n_steps`` steps with the stress-controlled walls of eqs. 7-8."""
+        """Take ``n_steps`` steps with the stress-controlled walls of eqs. 7-8 on both axes."""
         empty = np.empty(0)
-        self._advance(n_steps, True, empty, empty, (wall_mass, gamma_w, p0))
+        self._advance(n_steps, True, True, empty, empty, (wall_mass, gamma_w, p0, p0))
 
     def stop_walls(self) -> None:
         """Bring the box to rest (wall velocities zero)."""
