@@ -2,8 +2,10 @@
 
 The ensemble file holds every data variable of the runs with dimensions
 (``realization``, ``sample``), coordinate ``seed`` on ``realization`` (sorted), the runs'
-``sample`` coordinates (``time`` and the driving strain), and for every data variable
-``<var>_mean`` and ``<var>_std`` over realizations.
+``sample`` coordinates (``time``, the driving strain, and ``segment`` for the paths beyond
+the fitted protocols), and for every data variable ``<var>_mean`` and ``<var>_std`` over
+realizations. Samples are stacked by index, so a non-monotonic driving strain (gamma of the
+reversal and cyclic paths) stacks as any other when the runs' coordinates agree.
 
 Statistics: the mean is the plain arithmetic mean; the standard deviation is the sample
 standard deviation (``ddof=1``), the unbiased estimator of the variance between realizations.
@@ -14,8 +16,8 @@ Per-run attributes that differ between seeds become coordinates on ``realization
 variables: the cost (``n_steps``, ``wall_seconds``, ``ns_per_particle_step``, and
 ``n_force_evaluations`` of the quasi-static loading) and the quasi-static diagnostics
 (``peak_inertial_number``, ``max_kinetic_to_elastic``, ``median_kinetic_to_elastic``, and
-``quasi_static_warning``, a string, empty for a quasi-static run). Each one is carried when
-every run has it.
+``quasi_static_warning``, a string, empty for a quasi-static run), and a stress-holding path's
+``max_held_stress_error``. Each one is carried when every run has it.
 
 Reading: :func:`load_ensemble` opens an ensemble file for the analysis and checks everything
 the fit, the figures and the predictions read (one line naming the file and the variable at
@@ -32,13 +34,13 @@ from typing import Any
 import numpy as np
 
 from biaxial import params
-from biaxial.dem.box import DRIVING_STRAIN
+from biaxial.dem.box import RUN_DRIVING_STRAIN
 from biaxial.errors import InputFileError
 from biaxial.files import open_netcdf
 
 PER_RUN_ATTRS = ("n_steps", "wall_seconds", "ns_per_particle_step", "n_force_evaluations",
                  "peak_inertial_number", "max_kinetic_to_elastic", "median_kinetic_to_elastic",
-                 "quasi_static_warning")
+                 "quasi_static_warning", "max_held_stress_error")
 # Sample coordinates of two runs agree if they differ by float rounding only (they are the
 # same prescribed ramp, recomputed from each run's own box lengths).
 COORD_RTOL = 1e-9
@@ -48,24 +50,28 @@ COORD_ATOL = 1e-12
 def _read_run(path: Path) -> Any:
     run = open_netcdf(path, "run", required=("seed", "protocol"))
     protocol = run.attrs["protocol"]
-    if protocol not in DRIVING_STRAIN:
+    if protocol not in RUN_DRIVING_STRAIN:
         raise InputFileError(f"run file {str(path)!r}: unknown protocol {protocol!r}")
-    if "sample" not in run.dims or DRIVING_STRAIN[protocol] not in run.coords:
+    if "sample" not in run.dims or RUN_DRIVING_STRAIN[protocol] not in run.coords:
         raise InputFileError(
             f"run file {str(path)!r} lacks the 'sample' dimension or its "
-            f"'{DRIVING_STRAIN[protocol]}' coordinate"
+            f"'{RUN_DRIVING_STRAIN[protocol]}' coordinate"
         )
     return run
 
 
 def _run_parameters(run: Any, path: Path) -> dict[str, Any]:
+    """The run's parameters; a file written before the path protocols existed lacks their
+    settings and ran at their defaults."""
     from biaxial.files import file_parameters
+    from biaxial.params.points import PATH_PREFIXES
 
     recorded = file_parameters(run.attrs)
     missing = [key for key in params.defaults() if key not in recorded]
-    if missing:
-        raise InputFileError(f"run file {str(path)!r} lacks parameter attribute {missing[0]!r}")
-    return recorded
+    lacking = [key for key in missing if not key.startswith(PATH_PREFIXES)]
+    if lacking:
+        raise InputFileError(f"run file {str(path)!r} lacks parameter attribute {lacking[0]!r}")
+    return {**{key: params.defaults()[key] for key in missing}, **recorded}
 
 
 def _check_consistent(runs: Sequence[Any], paths: Sequence[Path]) -> None:
@@ -195,7 +201,7 @@ def load_ensemble(path: str | Path, protocol: str) -> Any:
         raise InputFileError(
             f"{what} file {name} holds protocol {dataset.attrs['protocol']!r}, not {protocol!r}"
         )
-    driving = DRIVING_STRAIN[protocol]
+    driving = RUN_DRIVING_STRAIN[protocol]
     if driving not in dataset.coords or dataset[driving].dims != ("sample",):
         raise InputFileError(f"{what} file {name}: {driving!r} must be a coordinate on 'sample'")
     for variable in CURVES:

@@ -70,3 +70,40 @@ def test_yaml_exponents_without_a_dot_are_numbers(tmp_path):
     config.write_text("k: 2e4\nr_min: 3e-3\n")
     p = params.load(config)
     assert p["k"] == 2e4 and p["r_min"] == 3e-3
+
+
+def test_custom_segments_are_stored_as_canonical_json_whatever_their_spelling():
+    from biaxial.params import points
+
+    listed = params.validate({"custom.segments": [{"eps_xx": 0.01, "duration": 1}]})
+    written = params.validate({"custom.segments": "[{duration: 1, eps_xx: 0.01}]"})
+    assert listed["custom.segments"] == written["custom.segments"] == '[{"duration":1,"eps_xx":0.01}]'
+    assert points.point_id(listed) == points.point_id(written) != points.point_id({})
+    assert params.validate({"custom.segments": []})["custom.segments"] == ""
+    with pytest.raises(ParameterError, match="'custom.segments': expected a list of segment mappings"):
+        params.validate({"custom.segments": "{duration: 1}"})
+    with pytest.raises(ParameterError, match="'custom.segments': not valid YAML"):
+        params.validate({"custom.segments": "[{duration: 1"})
+
+
+@pytest.mark.parametrize("spec,message", [
+    ([{"duration": 0.0, "eps_xx": 0.01}], "segment 0: duration 0.0 s must be positive"),
+    ([{"duration": 1.0, "sigma_xx": 100.0, "sigma_yy": 100.0}], "segment 0: holds a stress on both axes"),
+    ([{"duration": 1.0, "eps_xx": 0.01}, {"duration": 1.0, "eps_xx": 0.01, "sigma_yy": 0.0}],
+     "segment 1: stress target sigma_yy = 0.0 N/m must be positive"),
+    ([{"duration": 1.0, "eps_xx": 0.01, "sigma_xx": 50.0}], "segment 0: axis xx both ramps"),
+    ([{"duration": 1.0, "eps_zz": 0.01}], "segment 0: unknown key 'eps_zz'"),
+    ([{"eps_xx": 0.01}], "segment 0: no duration"),
+    ([{"duration": "long"}], "segment 0: values must be numbers"),
+])
+def test_a_custom_path_no_simulation_can_follow_names_the_segment(spec, message):
+    with pytest.raises(ParameterError, match=f"'custom.segments': {message}"):
+        params.validate({"custom.segments": spec})
+
+
+@pytest.mark.parametrize("key,value", [("reversal.duration", 0.0), ("cyclic.duration", -1.0),
+                                       ("biaxial.stress_ratio", 0.0), ("biaxial.stress_ratio", -0.5),
+                                       ("cyclic.cycles", 0), ("hold.wall_mass", 0.0)])
+def test_path_preset_settings_out_of_range_name_the_key(key, value):
+    with pytest.raises(ParameterError, match=f"parameter '{key}'"):
+        params.validate({key: value})

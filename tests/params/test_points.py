@@ -20,7 +20,8 @@ def _changed(value):
 
 
 def test_point_id_changes_with_any_parameter_the_run_reads():
-    numeric = {key: value for key, value in params.defaults().items() if not isinstance(value, str)}
+    numeric = {key: value for key, value in params.defaults().items()
+               if isinstance(value, int | float) and not isinstance(value, bool)}
     for base_point in ({}, {"loading": "quasistatic"}, {"prepare.method": "minimise"}):
         base = points.point_id(base_point)
         read = {key: value for key, value in numeric.items()
@@ -37,10 +38,26 @@ def test_dynamic_wall_prepared_point_hashes_what_it_hashed_before_the_other_meth
     # the keys of those methods, so results made before them keep their ids
     full = params.validate({"dt_fraction": 0.01, "prepare.dt_fraction": 0.01})
     later = {"loading", "prepare.method", "prepare.dt_fraction"}
-    expected = {k: v for k, v in full.items() if k not in later and not k.startswith("quasistatic.")}
+    expected = {k: v for k, v in full.items() if k not in later
+                and not k.startswith(("quasistatic.", *points.PATH_PREFIXES))}
     assert points.identity(full) == expected
     assert points.point_id({"quasistatic.force_tol": 1e-9}) == points.point_id({})
     assert points.point_id({"dt_fraction": 0.01}) != points.point_id({"dt_fraction": 0.01, "prepare.dt_fraction": 0.01})
+
+
+def test_path_protocol_settings_enter_the_id_only_away_from_their_defaults():
+    """The paper's point keeps its id with the path protocols' keys in the schema; each of
+    them, set to another value, makes a new point."""
+    assert points.point_id({}) == "f05bd895c361"
+    assert points.point_id({"biaxial.stress_ratio": 1, "custom.segments": "", "cyclic.cycles": 5}) == "f05bd895c361"
+    changed = {"reversal.strain": 0.05, "reversal.duration": 0.8, "cyclic.amplitude": 0.01,
+               "cyclic.cycles": 6, "cyclic.duration": 2.0, "biaxial.strain": 0.05,
+               "biaxial.duration": 0.8, "biaxial.stress_ratio": 0.5,
+               "custom.segments": [{"duration": 1.0, "eps_xx": 0.01}],
+               "hold.wall_mass": 0.002, "hold.gamma_w": 1.0}
+    ids = {points.point_id({key: value}) for key, value in changed.items()}
+    assert len(ids) == len(changed) and "f05bd895c361" not in ids
+    assert set(changed) == {key for key in params.defaults() if key.startswith(points.PATH_PREFIXES)}
 
 
 def test_sweep_lists_form_a_cartesian_product_over_the_base():
@@ -157,7 +174,7 @@ def test_point_names_are_what_differs_from_the_study_base():
     assert sorted(points.study_point_names({}, picked, found, members["p"]).values()) == [
         "dt_fraction=2e-05", "loading=quasistatic"]
     many = params.validate({key: _changed(value) for key, value in params.defaults().items()
-                            if not isinstance(value, str) and not key.startswith("quasistatic.")})
+                            if isinstance(value, int | float) and not key.startswith("quasistatic.")})
     assert points.point_name(many, params.defaults()) == points.point_id(many)
 
 

@@ -1,4 +1,5 @@
-"""``biaxial run``: isotropic compression or pure shear of a saved packing."""
+"""``biaxial run``: a strain path (isotropic compression, pure shear, or a path beyond them) of a
+saved packing."""
 
 from __future__ import annotations
 
@@ -9,17 +10,24 @@ from typing import Any
 
 from biaxial.commands import add_out_option, add_param_options
 
+# the protocols of ``dem.box.RUN_PROTOCOLS`` (written out: no engine import at start-up)
+PROTOCOL_CHOICES = ("isotropic", "shear", "reversal", "cyclic", "biaxial", "custom")
 HELP = ("strain-controlled isotropic compression (eps_xx = eps_yy) or pure shear "
-        "(eps_xx = -eps_yy, x compressed) of a packing along a half-cosine ramp; writes a run "
+        "(eps_xx = -eps_yy, x compressed) of a packing along a half-cosine ramp, or a path of "
+        "several such segments, an axis possibly holding a stress; writes a run "
         "netCDF. The parameters the packing was prepared with (n_particles, k, p0, ...) are "
         "taken from it; --config and --set give the protocol settings, and may repeat the "
         "packing's values but not contradict them")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--protocol", required=True, choices=("isotropic", "shear"),
+    parser.add_argument("--protocol", required=True, metavar="|".join(PROTOCOL_CHOICES),
                         help="isotropic: ramp eps_v to isotropic.strain in isotropic.duration s; "
-                        "shear: ramp gamma to shear.strain in shear.duration s")
+                        "shear: ramp gamma to shear.strain in shear.duration s; reversal: shear to "
+                        "+reversal.strain and back to -reversal.strain; cyclic: cyclic.cycles "
+                        "shear cycles of amplitude cyclic.amplitude; biaxial: eps_xx to "
+                        "biaxial.strain with sigma_yy held at biaxial.stress_ratio p0; custom: the "
+                        "segments of custom.segments")
     parser.add_argument("--packing", required=True, type=Path, help="packing netCDF from 'biaxial prepare'")
     add_param_options(parser)
     add_out_option(parser, "run netCDF to write (atomically)")
@@ -61,9 +69,16 @@ def run_parameters(packing: Path, config: str | None, overrides: list[str]) -> d
 
 
 def main(args: argparse.Namespace) -> None:
-    p = run_parameters(args.packing, args.config, args.overrides)
+    from biaxial.errors import ParameterError
 
-    from biaxial.dem.box import DRIVING_STRAIN
+    if args.protocol not in PROTOCOL_CHOICES:
+        raise ParameterError(f"argument --protocol: invalid choice {args.protocol!r} (choose from "
+                             f"{', '.join(PROTOCOL_CHOICES)})")
+    p = run_parameters(args.packing, args.config, args.overrides)
+    if args.protocol == "custom" and not p["custom.segments"]:
+        raise ParameterError("parameter 'custom.segments': the custom protocol needs one segment at least")
+
+    from biaxial.dem.box import RUN_DRIVING_STRAIN
     from biaxial.dem.protocols import run_protocol
     from biaxial.dem.state import load_packing
     from biaxial.files import check_writable, provenance, write_netcdf
@@ -79,7 +94,7 @@ def main(args: argparse.Namespace) -> None:
         import sys
 
         print(f"biaxial run: warning: {ds.attrs['quasi_static_warning']}", file=sys.stderr)
-    driving = DRIVING_STRAIN[args.protocol]
+    driving = RUN_DRIVING_STRAIN[args.protocol]
     print(f"{args.protocol}: {driving} 0 -> {float(ds[driving][-1]):.4g} in {ds.attrs['n_steps']} steps, "
           f"{ds.attrs['wall_seconds']:.1f} s wall ({ds.attrs['ns_per_particle_step']:.1f} ns per particle-step); "
           f"sigma_v {float(ds.sigma_v[0]):.4g} -> {float(ds.sigma_v[-1]):.4g} N/m, "

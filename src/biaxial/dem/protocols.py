@@ -1,18 +1,28 @@
-"""The paper's protocols: stress-controlled preparation (Sec. 2.5) and the strain-controlled
-isotropic compression and pure shear (Sec. 2.3), each producing a file-ready result.
+"""The protocols: stress-controlled preparation (Sec. 2.5), the paper's strain-controlled
+isotropic compression and pure shear (Sec. 2.3) and the strain paths beyond them (reversal,
+cycles, mixed strain/stress control; ``box.preset_path``), each producing a file-ready result.
 """
 
 from __future__ import annotations
 
 import math
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from biaxial.dem import scales
-from biaxial.dem.box import DRIVING_STRAIN, PROTOCOLS, StrainPath, protocol_path
+from biaxial.dem.box import (
+    AXES,
+    PROTOCOLS,
+    RUN_DRIVING_STRAIN,
+    RUN_PROTOCOLS,
+    Segment,
+    StrainPath,
+    preset_path,
+)
 from biaxial.dem.measure import VARIABLES
 from biaxial.dem.simulation import Simulation
 from biaxial.dem.state import State, random_state
@@ -174,26 +184,64 @@ class RampSchedule:
         return cls(dt=duration / n_steps, n_steps=n_steps, sample_steps=sample_steps)
 
 
-def run_protocol(state: State, p: dict[str, Any], protocol: str) -> tuple[Any, Simulation]:
-    """Isotropic compression or pure shear of ``state``, by the method ``p["loading"]``.
+@dataclass
+class PathSchedule:
+    """Time grids of the segments of a path, one :class:`RampSchedule` each.
 
-    ``dynamic``: the half-cosine ramp in time (eq. 2 with the box on the prescribed path).
-    ``quasistatic``: the same sample strains, reached by affine increments each followed by
-    an energy minimisation (:func:`quasistatic_samples`). Returns the per-run xarray Dataset
-    (docs/formats.md: dim ``sample``, coords ``time`` and the driving strain) without the file
-    attributes, and the finished simulation.
+    Sample grid: segment k is sampled at equally spaced times, both ends included, with
+    round((n_samples - 1) T_k / T_min) intervals (T_min the shortest segment's duration), so
+    a one-segment path has ``n_samples`` samples and every segment the same sample density in
+    time; successive segments share their junction sample.
+    """
+
+    ramps: list[RampSchedule]
+    starts: np.ndarray  # start time of each segment, s
+
+    @classmethod
+    def for_path(cls, path: StrainPath, dt_max: float, n_samples: int) -> PathSchedule:
+        shortest = min(segment.duration for segment in path.segments)
+        ramps = [RampSchedule.for_ramp(segment.duration, dt_max,
+                                       round((n_samples - 1) * segment.duration / shortest) + 1)
+                 for segment in path.segments]
+        return cls(ramps=ramps, starts=path.start_times)
+
+    @property
+    def sample_times(self) -> np.ndarray:
+        """Time of every sample since the start of the path, s."""
+        return np.concatenate([start + ramp.sample_steps[(k > 0):] * ramp.dt
+                               for k, (start, ramp) in enumerate(zip(self.starts, self.ramps, strict=True))])
+
+    @property
+    def sample_segments(self) -> np.ndarray:
+        """Index of the segment each sample ends (0 for the first sample)."""
+        return np.concatenate([np.full(ramp.sample_steps.size - (k > 0), k, dtype=np.int32)
+                               for k, ramp in enumerate(self.ramps)])
+
+
+def run_protocol(state: State, p: dict[str, Any], protocol: str) -> tuple[Any, Simulation]:
+    """The path of ``protocol`` (``box.preset_path``) applied to ``state``, by the method
+    ``p["loading"]``.
+
+    ``dynamic``: the half-cosine ramps in time (eq. 2 with the box on the prescribed path,
+    a stress-holding axis on its wall). ``quasistatic``: the same sample strains, reached by
+    affine increments each followed by an energy minimisation (:func:`quasistatic_samples`).
+    Returns the per-run xarray Dataset (docs/formats.md: dim ``sample``, coords ``time`` and
+    the driving strain ``box.RUN_DRIVING_STRAIN[protocol]``; the paths beyond the fitted
+    protocols add ``segment``) without the file attributes, and the finished simulation.
     """
     import xarray as xr
 
-    if protocol not in PROTOCOLS:
-        raise ParameterError(f"unknown protocol {protocol!r} (choose from {', '.join(PROTOCOLS)})")
-    strain, duration = p[f"{protocol}.strain"], p[f"{protocol}.duration"]
-    schedule = RampSchedule.for_ramp(duration, scales.time_step(p), p["n_samples"])
-    path = protocol_path(protocol, strain, duration)
+    if protocol not in RUN_PROTOCOLS:
+        raise ParameterError(f"unknown protocol {protocol!r} (choose from {', '.join(RUN_PROTOCOLS)})")
+    try:
+        path = preset_path(protocol, p)
+    except ValueError as exc:
+        raise ParameterError(str(exc)) from None
+    schedule = PathSchedule.for_path(path, scales.time_step(p), p["n_samples"])
     Lx0, Ly0 = state.Lx, state.Ly
     started = time.perf_counter()
     samples = quasistatic_samples if p["loading"] == "quasistatic" else dynamic_samples
-    sim, records, extra, attrs = samples(state, p, protocol, schedule, path)
+    sim, records, extra, attrs = samples(state, p, schedule, path)
     wall_seconds = time.perf_counter() - started
 
     columns = {name: np.array([rec[name] for rec in records]) for name in records[0]}
@@ -201,13 +249,17 @@ def run_protocol(state: State, p: dict[str, Any], protocol: str) -> tuple[Any, S
     columns["eps_yy"] = -np.log(columns["Ly"] / Ly0)
     columns["eps_v"] = 0.5 * (columns["eps_xx"] + columns["eps_yy"])
     columns["gamma"] = 0.5 * (columns["eps_xx"] - columns["eps_yy"])
-    driving = DRIVING_STRAIN[protocol]
+    driving = RUN_DRIVING_STRAIN[protocol]
     time_meaning = ("time since the start of the ramp" if p["loading"] == "dynamic" else
                     "time at which the dynamic ramp passes this strain (the quasistatic method has no time)")
     coords = {
-        "time": ("sample", schedule.sample_steps * schedule.dt, {"units": "s", "long_name": time_meaning}),
+        "time": ("sample", schedule.sample_times, {"units": "s", "long_name": time_meaning}),
         driving: ("sample", columns[driving], {"units": VARIABLES[driving][0], "long_name": VARIABLES[driving][1]}),
     }
+    if protocol not in PROTOCOLS:
+        coords["segment"] = ("sample", schedule.sample_segments,
+                             {"units": "1", "long_name": "index of the path segment the sample ends (from 0)"})
+        attrs["n_segments"] = len(path.segments)
     data_vars = {
         name: ("sample", columns[name], {"units": unit, "long_name": long})
         for name, (unit, long) in VARIABLES.items() if name != driving
@@ -216,6 +268,8 @@ def run_protocol(state: State, p: dict[str, Any], protocol: str) -> tuple[Any, S
                                                 "long_name": MINIMISER_VARIABLES[name][1]})
                       for name, values in extra.items()})
     ds = xr.Dataset(data_vars, coords=coords)
+    if path.holds_stress:
+        attrs["max_held_stress_error"] = max_held_stress_error(path, schedule.sample_segments, columns)
     ds.attrs.update({
         "protocol": protocol,
         "loading": p["loading"],
@@ -228,28 +282,58 @@ def run_protocol(state: State, p: dict[str, Any], protocol: str) -> tuple[Any, S
     return ds, sim
 
 
+def max_held_stress_error(path: StrainPath, sample_segments: np.ndarray,
+                          columns: dict[str, np.ndarray]) -> float:
+    """The largest |sigma - target|/target of a held axis over the samples its segment ends
+    (the first sample, the packing before any hold, excluded)."""
+    errors = [0.0]
+    for k, segment in enumerate(path.segments):
+        at = np.flatnonzero(sample_segments == k)
+        at = at[at > 0]
+        for axis in AXES:
+            target = getattr(segment, f"hold_{axis}")
+            if target is not None and at.size:
+                errors.append(float(np.max(np.abs(columns[f"sigma_{axis}"][at] - target)) / target))
+    return max(errors)
+
+
 Samples = tuple[Simulation, list[dict[str, float]], dict[str, np.ndarray], dict[str, Any]]
 
 
-def dynamic_samples(state: State, p: dict[str, Any], protocol: str, schedule: RampSchedule,
+def _segment_targets(segment: Segment) -> tuple[float, float]:
+    """(sigma_xx, sigma_yy) targets of the walls of a segment, 0 for a strain-driven axis."""
+    return (segment.hold_xx or 0.0, segment.hold_yy or 0.0)
+
+
+def dynamic_samples(state: State, p: dict[str, Any], schedule: PathSchedule,
                     path: StrainPath) -> Samples:
-    """Velocity-Verlet steps with the box on ``path``; a measurement at every sample step.
+    """Velocity-Verlet steps segment by segment: each strain-driven axis on its half-cosine
+    from the box at the segment's start, each stress-holding axis on its wall of eqs. 7-8
+    (``hold.wall_mass``, ``hold.gamma_w``); a measurement at every sample step.
 
     Returns the simulation, the measurements, no extra variables, and the run attributes
-    (time step and the quasi-static diagnostics of the ramp).
+    (time step, the largest of the segments', and the quasi-static diagnostics).
     """
-    times = np.arange(schedule.n_steps + 1) * schedule.dt
-    Lx_path, Ly_path = path.box_lengths(state.Lx, state.Ly, times)
-    sim = Simulation(state, p, dt=schedule.dt)
+    L0 = (state.Lx, state.Ly)
+    sim = Simulation(state, p, dt=schedule.ramps[0].dt)
     records = [sim.measure()]
-    for first, last in zip(schedule.sample_steps[:-1], schedule.sample_steps[1:], strict=True):
-        sim.follow_path(Lx_path[first:last + 1], Ly_path[first:last + 1])
-        records.append(sim.measure())
-    peak_inertial = scales.inertial_number(path.eps_xx.peak_rate, p)
+    for segment, ramp in zip(path.segments, schedule.ramps, strict=True):
+        sim.dt = ramp.dt
+        times = np.arange(ramp.n_steps + 1) * ramp.dt
+        box_paths = []
+        for axis, L_start, L_ref in zip(AXES, (sim.state.Lx, sim.state.Ly), L0, strict=True):
+            strain = segment.ramp(axis)
+            start = -np.log(L_start / L_ref)  # the axis's strain at the segment's start
+            box_paths.append(None if strain is None else L_ref * np.exp(-(start + strain.value(times))))
+        for first, last in zip(ramp.sample_steps[:-1], ramp.sample_steps[1:], strict=True):
+            sim.follow_mixed_path(*(None if b is None else b[first:last + 1] for b in box_paths),
+                                  p["hold.wall_mass"], p["hold.gamma_w"], _segment_targets(segment))
+            records.append(sim.measure())
+    peak_inertial = scales.inertial_number(path.peak_rate, p)
     kinetic_ratio = (np.array([rec["kinetic_energy"] for rec in records])
                      / np.maximum([rec["elastic_energy"] for rec in records], 1e-300))
     attrs = {
-        "dt": schedule.dt,
+        "dt": max(ramp.dt for ramp in schedule.ramps),
         "peak_inertial_number": peak_inertial,
         "max_kinetic_to_elastic": float(kinetic_ratio.max()),
         "median_kinetic_to_elastic": float(np.median(kinetic_ratio)),
@@ -265,61 +349,67 @@ MINIMISER_VARIABLES = {
 }
 
 
-def sample_increments(driving_samples: np.ndarray, strain_step: float) -> np.ndarray:
-    """Number of affine increments between successive samples: ceil(|d strain| / strain_step),
-    at least 1 (equal increments of the driving strain, each at most ``strain_step``)."""
-    spacing = np.abs(np.diff(driving_samples))
+def sample_increments(strain_samples: Sequence[np.ndarray], strain_step: float) -> np.ndarray:
+    """Number of affine increments between successive samples: ceil(largest |d eps| of the
+    strain-driven axes / strain_step), at least 1 (equal increments, each at most
+    ``strain_step`` on every axis). ``strain_samples``: the sample strains of each driven axis."""
+    spacing = np.max([np.abs(np.diff(eps)) for eps in strain_samples], axis=0)
     return np.maximum(1, np.ceil(spacing / strain_step - 1e-9)).astype(np.int64)
 
 
-def driving_strain(protocol: str, eps_xx: Any, eps_yy: Any) -> Any:
-    """The strain a protocol ramps: eps_v = (eps_xx + eps_yy)/2 (isotropic) or
-    gamma = (eps_xx - eps_yy)/2 (shear)."""
-    return 0.5 * (eps_xx + eps_yy) if protocol == "isotropic" else 0.5 * (eps_xx - eps_yy)
-
-
-def quasistatic_samples(state: State, p: dict[str, Any], protocol: str, schedule: RampSchedule,
+def quasistatic_samples(state: State, p: dict[str, Any], schedule: PathSchedule,
                         path: StrainPath) -> Samples:
-    """Athermal quasi-static loading through the sample strains of the dynamic ramp.
+    """Athermal quasi-static loading through the sample strains of the dynamic path.
 
     The packing is first relaxed to its nearest energy minimum (the first sample). Between
-    two samples the strains eps_xx, eps_yy go in equal affine increments of at most
-    ``quasistatic.strain_step`` in the driving strain, each followed by a FIRE minimisation
-    at fixed box (``Simulation.minimise``). Returns the simulation, the measurements, the
+    two samples the strain-driven axes go in equal affine increments of at most
+    ``quasistatic.strain_step``, each followed by a FIRE minimisation at fixed box
+    (``Simulation.minimise``); a stress-holding axis then follows by :func:`hold_stress`
+    (the enthalpy minimum of that axis). Returns the simulation, the measurements, the
     per-sample minimiser variables and the run attributes.
     """
-    sample_times = schedule.sample_steps * schedule.dt
-    eps_xx, eps_yy = path.eps_xx.value(sample_times), path.eps_yy.value(sample_times)
-    driving = driving_strain(protocol, eps_xx, eps_yy)
     strain_step = p["quasistatic.strain_step"]
     force_tol, max_iterations = p["quasistatic.force_tol"], p["quasistatic.max_iterations"]
     dt_max = scales.time_step(p, "quasistatic.dt_max")
-    Lx0, Ly0 = state.Lx, state.Ly
+    L0 = (state.Lx, state.Ly)
     sim = Simulation(state, p)
     iterations, _, residual = sim.minimise(force_tol, max_iterations, dt_max,
-                                           f"the relaxation of the packing ({protocol} start)")
+                                           "the relaxation of the packing (path start)")
     records = [sim.measure()]
     sample_iterations = [iterations]
     residuals = [residual]
     per_increment = []
-    counts = sample_increments(driving, strain_step)
     increment = 0
-    for k in range(1, len(driving)):
-        done = 0
-        for fraction in np.arange(1, counts[k - 1] + 1) / counts[k - 1]:
-            increment += 1
-            exx = eps_xx[k - 1] + fraction * (eps_xx[k] - eps_xx[k - 1])
-            eyy = eps_yy[k - 1] + fraction * (eps_yy[k] - eps_yy[k - 1])
-            sim.deform_affinely(Lx0 * np.exp(-exx), Ly0 * np.exp(-eyy))
-            driven = driving_strain(protocol, exx, eyy)
-            its, _, residual = sim.minimise(
-                force_tol, max_iterations, dt_max,
-                f"increment {increment} ({DRIVING_STRAIN[protocol]} = {driven:.6g})")
-            per_increment.append(its)
-            done += its
-        records.append(sim.measure())
-        sample_iterations.append(done)
-        residuals.append(residual)
+    for segment, ramp in zip(path.segments, schedule.ramps, strict=True):
+        sample_times = ramp.sample_steps * ramp.dt
+        targets = {}  # sample strains of the strain-driven axes
+        for axis, L_start, L_ref in zip(AXES, (sim.state.Lx, sim.state.Ly), L0, strict=True):
+            strain = segment.ramp(axis)
+            if strain is not None:
+                targets[axis] = -np.log(L_start / L_ref) + strain.value(sample_times)
+        held = [(axis, getattr(segment, f"hold_{axis}")) for axis in AXES if axis not in targets]
+        counts = sample_increments(list(targets.values()), strain_step)
+        for k in range(1, sample_times.size):
+            done = 0
+            for fraction in np.arange(1, counts[k - 1] + 1) / counts[k - 1]:
+                increment += 1
+                lengths = [sim.state.Lx, sim.state.Ly]
+                for slot, axis in enumerate(AXES):
+                    if axis in targets:
+                        eps = targets[axis][k - 1] + fraction * (targets[axis][k] - targets[axis][k - 1])
+                        lengths[slot] = L0[slot] * np.exp(-eps)
+                sim.deform_affinely(lengths[0], lengths[1])
+                where = (f"increment {increment} (eps_xx = {-np.log(lengths[0] / L0[0]):.6g}, "
+                         f"eps_yy = {-np.log(lengths[1] / L0[1]):.6g})")
+                its, _, residual = sim.minimise(force_tol, max_iterations, dt_max, where)
+                for axis, target in held:
+                    more, residual = hold_stress(sim, axis, target, p, where)
+                    its += more
+                per_increment.append(its)
+                done += its
+            records.append(sim.measure())
+            sample_iterations.append(done)
+            residuals.append(residual)
     extra = {"minimiser_iterations": np.array(sample_iterations, dtype=np.int32),
              "residual_force": np.array(residuals)}
     attrs = {
@@ -335,6 +425,46 @@ def quasistatic_samples(state: State, p: dict[str, Any], protocol: str, schedule
         "quasi_static_warning": "",
     }
     return sim, records, extra, attrs
+
+
+def hold_stress(sim: Simulation, axis: str, target: float, p: dict[str, Any], where: str) -> tuple[int, float]:
+    """Bring sigma_<axis> of a minimised state to ``target`` (N/m) by moving that box axis
+    alone: the minimum of the enthalpy H = U + target L_x L_y at the other axis's fixed
+    length (dH/dL_axis = 0 is sigma_axis = target).
+
+    Newton steps on the axis's strain, d eps = (target - sigma)/K, with K the secant stiffness
+    d sigma/d eps of the last update (:func:`_secant`; the fabric stiffness C1111 or C2222 of
+    eq. 23 before there is one), each at most ``quasistatic.strain_step`` and followed by a
+    FIRE minimisation; done when |sigma - target|/target < prepare.pressure_tol. Returns (FIRE
+    iterations, residual force of the last minimisation); SimulationError after
+    ``MAX_BOX_UPDATES`` updates.
+    """
+    slot = AXES.index(axis)
+    step = p["quasistatic.strain_step"]
+    force_tol, max_iterations = p["quasistatic.force_tol"], p["quasistatic.max_iterations"]
+    dt_max = scales.time_step(p, "quasistatic.dt_max")
+    lengths = [sim.state.Lx, sim.state.Ly]
+    start = lengths[slot]
+    strain = 0.0  # the axis's strain change in this hold
+    previous = None  # (strain, sigma) of the last update
+    iterations, residual = 0, 0.0
+    for _ in range(MAX_BOX_UPDATES):
+        sigma = sim.stress[slot]
+        if abs(sigma - target) / target < p["prepare.pressure_tol"]:
+            return iterations, residual
+        affine = sim.measure()["C1111" if slot == 0 else "C2222"]
+        stiffness = _secant(previous, 0, 1, strain, sigma, affine)
+        change = step if stiffness <= 0.0 else (target - sigma) / stiffness
+        previous = (strain, sigma)
+        strain += float(np.clip(change, -step, step))
+        lengths[slot] = start * np.exp(-strain)
+        sim.deform_affinely(lengths[0], lengths[1])
+        its, _, residual = sim.minimise(force_tol, max_iterations, dt_max, f"{where}, holding sigma_{axis}")
+        iterations += its
+    raise SimulationError(
+        f"holding sigma_{axis} at {target:g} N/m failed at {where}: |sigma - target|/target = "
+        f"{abs(sim.stress[slot] - target) / target:.3g} after {MAX_BOX_UPDATES} box updates; "
+        "try a smaller quasistatic.strain_step")
 
 
 def quasi_static_warning(peak_inertial: float, median_kinetic_ratio: float) -> str:

@@ -71,6 +71,7 @@ def validate(params: Mapping[str, Any]) -> dict[str, Any]:
         raise ParameterError(f"unknown parameter {unknown[0]!r}")
     full = defaults()
     full.update(flat)
+    full["custom.segments"] = canonical_segments(full["custom.segments"])
     for key, value in full.items():
         if isinstance(value, str):  # YAML 1.1 reads 2e4 (no dot) as a string
             try:
@@ -94,6 +95,7 @@ def validate(params: Mapping[str, Any]) -> dict[str, Any]:
         raise ParameterError(
             f"parameters 'r_min' and 'r_max': r_min = {full['r_min']} must be below r_max = {full['r_max']}"
         )
+    check_paths(full)
     if full["loading"] == "quasistatic":
         spacing = max(largest_sample_spacing(full[f"{protocol}.strain"], full["n_samples"])
                       for protocol in ("isotropic", "shear"))
@@ -104,6 +106,36 @@ def validate(params: Mapping[str, Any]) -> dict[str, Any]:
                 "of every protocol, so it would bound no increment"
             )
     return full
+
+
+def canonical_segments(spec: Any) -> str:
+    """``custom.segments`` as canonical JSON (sorted keys, no spaces; "" for none), from a list
+    of mappings or its YAML/JSON text, so that a point's id does not depend on its spelling."""
+    import json
+
+    if isinstance(spec, str):
+        try:
+            spec = yaml.safe_load(spec) if spec.strip() else []
+        except yaml.YAMLError as exc:
+            raise ParameterError(f"parameter 'custom.segments': not valid YAML ({exc})") from None
+    if not isinstance(spec, list) or not all(isinstance(item, Mapping) for item in spec):
+        raise ParameterError(f"parameter 'custom.segments': expected a list of segment mappings, got {spec!r}")
+    return json.dumps(spec, sort_keys=True, separators=(",", ":")) if spec else ""
+
+
+def check_paths(full: Mapping[str, Any]) -> None:
+    """Every path protocol's path can be followed (``dem.box.preset_path``: positive
+    durations, no stress hold on both axes, positive stress targets); the custom path when
+    ``custom.segments`` lists any. ParameterError naming the key otherwise."""
+    from biaxial.dem.box import PATH_PROTOCOLS, preset_path
+
+    protocols = [*PATH_PROTOCOLS, *(["custom"] if full["custom.segments"] else [])]
+    for protocol in protocols:
+        try:
+            preset_path(protocol, full)
+        except ValueError as exc:
+            key = "custom.segments" if protocol == "custom" else f"{protocol}.*"
+            raise ParameterError(f"parameter {key!r}: {exc}") from None
 
 
 def largest_sample_spacing(amplitude: float, n_samples: int) -> float:

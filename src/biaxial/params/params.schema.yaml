@@ -96,6 +96,64 @@ properties:
     exclusiveMinimum: 0
     default: 1.6
     description: "duration T of the pure-shear half-cosine ramp, s (peak inertial number 4.9e-4 at the defaults)"
+  reversal.strain:
+    type: number
+    exclusiveMinimum: 0
+    maximum: 0.5
+    default: 0.1
+    description: "turning gamma of the reversal path: pure shear 0 -> +strain -> -strain (x compressed first)"
+  reversal.duration:
+    type: number
+    exclusiveMinimum: 0
+    default: 1.6
+    description: "duration of the reversal's half-cosine to +strain, s; the return to -strain takes twice as long at the same peak rate (peak inertial number 4.9e-4 at the defaults, the shear ramp's)"
+  cyclic.amplitude:
+    type: number
+    exclusiveMinimum: 0
+    maximum: 0.5
+    default: 0.02
+    description: "gamma amplitude of the cyclic path's pure-shear cycles 0 -> +a -> 0 -> -a -> 0"
+  cyclic.cycles:
+    type: integer
+    minimum: 1
+    maximum: 1000
+    default: 5
+    description: "number of cycles of the cyclic path"
+  cyclic.duration:
+    type: number
+    exclusiveMinimum: 0
+    default: 1.28
+    description: "duration of one cycle, s: half-cosines of a quarter cycle from 0 to +-a and of half a cycle from +-a to -+a (peak inertial number 4.9e-4 at the defaults, the shear ramp's)"
+  biaxial.strain:
+    type: number
+    exclusiveMinimum: 0
+    maximum: 0.5
+    default: 0.1
+    description: "final eps_xx of the biaxial path (x compressed along a half-cosine, the y wall holding biaxial.stress_ratio p0)"
+  biaxial.duration:
+    type: number
+    exclusiveMinimum: 0
+    default: 1.6
+    description: "duration of the biaxial path's half-cosine in eps_xx, s (peak inertial number 4.9e-4 at the defaults, the shear ramp's)"
+  biaxial.stress_ratio:
+    type: number
+    exclusiveMinimum: 0
+    default: 1.0
+    description: "sigma_yy held by the y wall in the biaxial path, in units of p0 (eqs. 7-8 on that axis alone, hold.wall_mass and hold.gamma_w; dimensionless)"
+  hold.wall_mass:
+    type: number
+    exclusiveMinimum: 0
+    default: 0.001
+    description: "mass of the wall of an axis that holds a stress in a dynamic path (eqs. 7-8), kg: box mode sqrt(C2222/m) about 2500 rad/s, below the contact frequency pi/t_c (4800 rad/s at Table 1), so any stable time step is stable for it"
+  hold.gamma_w:
+    type: number
+    minimum: 0
+    default: 3.0
+    description: "damping of that wall, N s/m: damping ratio about 0.6 (the preparation's walls: 0.65) and a lag of the held stress of about gamma_w times the strain rate, 0.3 % of p0 at the default peak rate (the preparation's 10 N s/m would lag 1 %)"
+  custom.segments:
+    type: string
+    default: ""
+    description: "segments of the custom path, in order, as a YAML/JSON list (stored as canonical JSON): each {duration (s), eps_xx, eps_yy (strain increments along a half-cosine, default 0), sigma_xx or sigma_yy (N/m: that axis's wall holds this stress instead of ramping)}; empty: no custom path"
   loading:
     type: string
     enum: [dynamic, quasistatic]

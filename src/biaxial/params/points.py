@@ -47,6 +47,7 @@ NAME_MAX = 120  # longer names (a point differing in many parameters) fall back 
 # job starts. 200000 discs at the default shear ramp are about 2.5e10 particle-steps, some
 # 20 minutes per run at 50 ns per particle-step and about 100 MB per run file.
 WORKFLOW_LIMITS = {"n_particles": 200_000}
+PATH_PREFIXES = ("reversal.", "cyclic.", "biaxial.", "custom.", "hold.")  # settings of the path protocols
 
 
 def identity(full: Mapping[str, Any]) -> dict[str, Any]:
@@ -55,11 +56,16 @@ def identity(full: Mapping[str, Any]) -> dict[str, Any]:
     Methods added after the first results leave the id of a point alone while they reproduce
     those results: ``loading`` is left out when dynamic, the minimiser's ``quasistatic.*``
     settings when nothing minimises (dynamic loading of a wall-prepared packing),
-    ``prepare.method`` when it is the walls, and
-    ``prepare.dt_fraction`` when it equals ``dt_fraction`` (one step for both, as before).
+    ``prepare.method`` when it is the walls,
+    ``prepare.dt_fraction`` when it equals ``dt_fraction`` (one step for both, as before), and
+    the settings of the paths beyond the fitted protocols (``reversal.*``, ``cyclic.*``,
+    ``biaxial.*``, ``custom.*``, ``hold.*``: :data:`PATH_PREFIXES`) each at its default.
     Everything else, defaults included, is hashed.
     """
     kept = dict(full)
+    defaults = params.defaults()
+    for key in [k for k in kept if k.startswith(PATH_PREFIXES) and kept[k] == defaults[k]]:
+        del kept[key]
     if kept["loading"] == "dynamic" and kept["prepare.method"] == "walls":
         for key in [k for k in kept if k.startswith("quasistatic.")]:
             del kept[key]

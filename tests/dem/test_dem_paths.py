@@ -1,0 +1,258 @@
+"""Strain paths of segments: composition, mixed strain/stress control, elastic return, bad
+specifications, and the fitted protocols unchanged by their re-expression as presets."""
+
+import copy
+
+import numpy as np
+import pytest
+import xarray as xr
+from helpers import cli_packing, engine_params, run_biaxial
+from test_dem_measure import triangular_lattice
+
+from biaxial import params
+from biaxial.commands import run
+from biaxial.dem import scales
+from biaxial.dem.box import (
+    PATH_PROTOCOLS,
+    PROTOCOLS,
+    RUN_PROTOCOLS,
+    Segment,
+    StrainPath,
+    preset_path,
+)
+from biaxial.dem.protocols import prepare, run_protocol
+from biaxial.dem.simulation import Simulation
+from biaxial.dem.state import make_state
+from biaxial.errors import ParameterError
+
+
+@pytest.fixture(scope="module")
+def packing_100():
+    """100 discs of Table 1 prepared by the walls from seed 3, and their parameters."""
+    p = engine_params(n_particles=100, **{"shear.strain": 0.005, "shear.duration": 0.05,
+                                          "isotropic.strain": 0.002, "isotropic.duration": 0.05,
+                                          "n_samples": 5})
+    return p, prepare(p, 3)
+
+
+# Final sigma_v, tau, the sum of sigma_xx over the samples and the step count of each fitted
+# protocol on packing_100, computed with the protocols as they were before their
+# re-expression as one-segment presets of the path machinery.
+BEFORE_PRESETS = {
+    ("dynamic", "isotropic"): (119.77947545449987, -1.5022878933491697, 545.8391772818209, 3838),
+    ("dynamic", "shear"): (97.76940170743539, 7.7966034239411925, 513.7277601492096, 3838),
+    ("quasistatic", "isotropic"): (119.79937663115348, -1.4795476552382354, 545.8566174695507, 1760),
+    ("quasistatic", "shear"): (97.62923533167013, 8.210562712532763, 513.1094528561807, 3683),
+}
+
+
+def test_the_fitted_protocols_give_the_numbers_of_before_their_re_expression_as_presets(packing_100):
+    """The preparation (walls on both axes) and both fitted protocols by both methods
+    reproduce the values pinned from the code before the path machinery, to 1e-12."""
+    p, prep = packing_100
+    assert prep.pressure == pytest.approx(100.00079821331403, rel=1e-12)
+    assert prep.n_steps == 34176
+    for (loading, protocol), (sigma_v, tau, sum_xx, n_steps) in BEFORE_PRESETS.items():
+        ds, _ = run_protocol(copy.deepcopy(prep.state), params.validate({**p, "loading": loading}), protocol)
+        assert float(ds.sigma_v[-1]) == pytest.approx(sigma_v, rel=1e-12)
+        assert float(ds.tau[-1]) == pytest.approx(tau, rel=1e-12)
+        assert float(ds.sigma_xx.sum()) == pytest.approx(sum_xx, rel=1e-12)
+        assert ds.attrs["n_steps"] == n_steps
+        assert "segment" not in ds.coords and "max_held_stress_error" not in ds.attrs
+
+
+def test_two_segments_at_the_same_peak_rate_pass_the_box_states_of_their_sum():
+    """Segments (d1, T1) and (d2, T2) in one direction with |d|/T equal: the same straight
+    line in (eps_xx, eps_yy), traversed monotonically, to the same end box, at the same peak
+    rate, in the same total time, as the one segment (d1 + d2, T1 + T2)."""
+    direction = np.array([0.01, -0.004])
+    one = StrainPath((Segment(1.0, *direction),))
+    two = StrainPath((Segment(0.3, *(0.3 * direction)), Segment(0.7, *(0.7 * direction))))
+    t = np.linspace(0.0, 1.0, 2001)
+    for path in (one, two):
+        eps_xx, eps_yy = path.strains(t)
+        np.testing.assert_allclose(eps_yy, eps_xx * direction[1] / direction[0], rtol=1e-12, atol=1e-18)
+        assert np.all(np.diff(eps_xx) >= 0.0)
+        np.testing.assert_allclose((eps_xx[-1], eps_yy[-1]), direction, rtol=1e-14)
+    assert two.peak_rate == pytest.approx(one.peak_rate, rel=1e-14)
+    np.testing.assert_allclose(two.box_lengths(0.3, 0.2, t[-1:]), one.box_lengths(0.3, 0.2, t[-1:]), rtol=1e-14)
+    # the time parameterisation differs: the two-segment path rests at the junction
+    assert two.strains(np.array([0.3]))[0][0] == pytest.approx(0.003, rel=1e-14)
+    assert one.strains(np.array([0.3]))[0][0] != pytest.approx(0.003, rel=1e-3)
+
+
+def test_two_segments_load_an_elastic_packing_to_the_state_of_their_sum(packing_100):
+    """Quasi-statically (rate-free), the two-segment path and its one-segment sum bring a
+    packing within its elastic range to the same state: same end box, same stress."""
+    p, prep = packing_100
+    q = params.validate({**p, "loading": "quasistatic", "quasistatic.strain_step": 5e-6,
+                         "quasistatic.force_tol": 1e-8})
+    one = {**q, "custom.segments": [{"duration": 0.02, "eps_xx": 2e-5, "eps_yy": -1e-5}]}
+    two = {**q, "custom.segments": [{"duration": 0.01, "eps_xx": 1e-5, "eps_yy": -5e-6},
+                                    {"duration": 0.01, "eps_xx": 1e-5, "eps_yy": -5e-6}]}
+    runs = [run_protocol(copy.deepcopy(prep.state), params.validate(r), "custom")[0] for r in (one, two)]
+    assert runs[0].sizes["sample"] == 5 and runs[1].sizes["sample"] == 9
+    for name in ("Lx", "Ly"):
+        assert float(runs[1][name][-1]) == pytest.approx(float(runs[0][name][-1]), rel=1e-14)
+    load = abs(float(runs[0].sigma_xx[-1] - runs[0].sigma_xx[0]))
+    assert load > 1e-4 * p["p0"]  # the path does load the packing
+    for name in ("sigma_xx", "sigma_yy"):
+        assert float(runs[1][name][-1]) == pytest.approx(float(runs[0][name][-1]), abs=1e-4 * load)
+
+
+def test_the_held_axis_keeps_its_stress_within_the_preparation_tolerance_quasi_statically(small_packing, small_params):
+    """Biaxial compression in x with sigma_yy held at 1.2 p0 (so the hold must first move the
+    wall): every sample within prepare.pressure_tol of the target, while eps_xx follows its
+    ramp, y expands and sigma_xx rises."""
+    q = params.validate({**small_params, "loading": "quasistatic", "biaxial.strain": 0.01,
+                         "biaxial.duration": 0.16, "biaxial.stress_ratio": 1.2, "n_samples": 11})
+    ds, _ = run_protocol(copy.deepcopy(small_packing.state), q, "biaxial")
+    target = 1.2 * q["p0"]
+    held = np.abs(ds.sigma_yy.values[1:] - target) / target
+    assert held.max() < q["prepare.pressure_tol"]
+    assert ds.attrs["max_held_stress_error"] == pytest.approx(held.max(), rel=1e-12)
+    assert float(ds.eps_xx[-1]) == pytest.approx(0.01, rel=1e-12)
+    assert float(ds.eps_yy[1]) > 0.0  # compressed in y at first to raise sigma_yy to 1.2 p0
+    assert float(ds.eps_yy[-1]) < float(ds.eps_yy[1])  # then y expands as x is compressed
+    assert float(ds.sigma_xx[-1]) > max(target, float(ds.sigma_xx[1]))
+    assert ds.segment.values.tolist() == [0] * 11
+
+
+# Largest |sigma_yy - target|/target of the dynamic hold at the default peak rate (peak
+# inertial number 4.9e-4) on small_packing (N = 200, eps_xx 0.02 in 0.32 s): measured 0.0037
+# (0.028 at ten times the rate; 0.019 with the preparation's wall_mass and gamma_w).
+DYNAMIC_HOLD_BOUND = 0.006
+
+
+def test_the_held_axis_keeps_its_stress_within_a_bound_dynamically(small_packing, small_params):
+    """The y wall of eqs. 7-8 (hold.wall_mass, hold.gamma_w) holds sigma_yy at p0 within
+    DYNAMIC_HOLD_BOUND at the shear ramp's peak rate; a ten times faster ramp strays further
+    (the error is mostly the wall's viscous lag, hold.gamma_w times the strain rate)."""
+    q = params.validate({**small_params, "biaxial.strain": 0.02, "biaxial.duration": 0.32, "n_samples": 21})
+    ds, _ = run_protocol(copy.deepcopy(small_packing.state), q, "biaxial")
+    assert ds.attrs["peak_inertial_number"] == pytest.approx(4.9e-4, rel=0.05)
+    error = np.abs(ds.sigma_yy.values[1:] - q["p0"]) / q["p0"]
+    assert error.max() < DYNAMIC_HOLD_BOUND
+    assert ds.attrs["max_held_stress_error"] == pytest.approx(error.max(), rel=1e-12)
+    assert float(ds.eps_yy[-1]) < -0.005  # y gave way: eps_yy = 0 would have sigma_yy rise
+    fast, _ = run_protocol(copy.deepcopy(small_packing.state), {**q, "biaxial.duration": 0.032}, "biaxial")
+    assert fast.attrs["max_held_stress_error"] > error.max()
+
+
+@pytest.fixture(scope="module")
+def elastic_crystal():
+    """120 nearly equal discs (radii within 0.5 %) on a triangular lattice, every contact
+    overlapping by about 2 % of the radius, relaxed to its energy minimum: an elastic solid
+    whose response is not affine (the radii differ)."""
+    p = engine_params()
+    radius = 5e-3
+    x, y, Lx, Ly = triangular_lattice(10, 12, radius, 2 * radius - 2e-4)
+    n = x.size
+    r = radius * (1 + 0.005 * np.random.default_rng(1).uniform(-1, 1, n))
+    q = params.validate({**p, "n_particles": n, "r_min": 0.99 * radius, "r_max": 1.01 * radius,
+                         "cyclic.amplitude": 1e-3, "cyclic.cycles": 1, "cyclic.duration": 0.2,
+                         "n_samples": 11, "quasistatic.force_tol": 1e-9, "quasistatic.strain_step": 1e-4})
+    sim = Simulation(make_state(x, y, np.zeros(n), np.zeros(n), r, Lx, Ly, q["density"]), q)
+    sim.minimise(1e-9, 100000, scales.time_step(q, "quasistatic.dt_max"), "the crystal")
+    return q, sim.state
+
+
+@pytest.mark.parametrize("loading,displacement_bound,stress_rtol", [("quasistatic", 1e-8, 1e-9),
+                                                                     ("dynamic", 1e-7, 1e-8)])
+def test_an_elastic_crystal_sheared_forth_and_back_returns_to_its_start(elastic_crystal, loading,
+                                                                       displacement_bound, stress_rtol):
+    """One pure-shear cycle 0 -> +1e-3 -> -1e-3 -> 0: positions (over the radius) and stress
+    return to the start; measured 3e-10 (quasistatic) and 5e-9 (dynamic, the damped lag)."""
+    q, start = elastic_crystal
+    ds, sim = run_protocol(copy.deepcopy(start), params.validate({**q, "loading": loading}), "cyclic")
+    assert float(ds.gamma.max()) == pytest.approx(1e-3, rel=1e-9)
+    assert float(ds.gamma.min()) == pytest.approx(-1e-3, rel=1e-9)
+    assert float(ds.tau.max()) > 1e-3 * float(ds.sigma_v[0])  # the cycle does load the crystal
+    assert ds.n_contacts.values.min() == 3 * start.n  # no contact opens: elastic
+    a, b = start.in_label_order(), sim.state.in_label_order()
+    dx = np.mod(b["x"] - a["x"] + 0.5 * start.Lx, start.Lx) - 0.5 * start.Lx
+    dy = np.mod(b["y"] - a["y"] + 0.5 * start.Ly, start.Ly) - 0.5 * start.Ly
+    assert np.max(np.hypot(dx, dy)) < displacement_bound * q["r_min"]
+    for name in ("sigma_xx", "sigma_yy"):
+        assert float(ds[name][-1]) == pytest.approx(float(ds[name][0]), rel=stress_rtol)
+    if loading == "quasistatic":
+        assert int(ds.minimiser_iterations[1:].sum()) > 0  # not affine: the discs relaxed
+
+
+def test_path_presets_sample_each_segment_at_the_same_density_in_time():
+    p = params.validate({"n_samples": 11})
+    reversal = preset_path("reversal", p)
+    assert [s.duration for s in reversal.segments] == [1.6, 3.2]
+    cyclic = preset_path("cyclic", p)
+    assert len(cyclic.segments) == 2 * p["cyclic.cycles"] + 1
+    assert cyclic.peak_rate == pytest.approx(reversal.peak_rate, rel=1e-12)
+    assert cyclic.peak_rate == pytest.approx(preset_path("shear", p).peak_rate, rel=1e-12)
+    assert preset_path("biaxial", p).segments[0].hold_yy == p["p0"]
+    assert set(PATH_PROTOCOLS).isdisjoint(PROTOCOLS)
+    assert run.PROTOCOL_CHOICES == RUN_PROTOCOLS  # the command's list, written out for start-up
+
+
+def test_runs_of_a_reversal_stack_into_an_ensemble_with_a_non_monotonic_gamma(tmp_path):
+    options = ["--set", "n_particles=64", "--set", "reversal.strain=0.004", "--set",
+               "reversal.duration=0.02", "--set", "n_samples=5"]
+    runs = []
+    for seed in (2, 1):
+        folder = tmp_path / f"packing{seed}"
+        folder.mkdir()
+        packing, _ = cli_packing(folder, seed, options)
+        runs.append(tmp_path / f"seed{seed}.nc")
+        result = run_biaxial("run", "--protocol", "reversal", "--packing", packing, *options, "--out", runs[-1])
+        assert result.returncode == 0, result.stderr
+    out = tmp_path / "ensemble_reversal.nc"
+    result = run_biaxial("gather", *runs, "--out", out)
+    assert result.returncode == 0, result.stderr
+    with xr.open_dataset(out) as ens:
+        gamma = ens.gamma.values
+        assert ens.seed.values.tolist() == [1, 2]
+        assert gamma.argmax() == 4 and gamma[-1] == pytest.approx(-0.004, rel=1e-9)
+        assert ens.segment.values.tolist() == [0] * 5 + [1] * 8
+        assert ens.tau.dims == ("realization", "sample") and ens.tau_mean.size == 13
+        assert ens.attrs["protocol"] == "reversal"
+
+
+BAD_SPECS = {
+    "zero duration": (["--set", "reversal.duration=0"], "'reversal.duration'"),
+    "zero duration of a custom segment": (
+        ["--protocol", "custom", "--set", "custom.segments=[{duration: 0, eps_xx: 0.01}]"], "'custom.segments'"),
+    "both axes hold": (
+        ["--protocol", "custom", "--set",
+         "custom.segments=[{duration: 0.1, eps_xx: 0.01, sigma_xx: 100, sigma_yy: 100}]"],
+        "holds a stress on both axes"),
+    "unknown preset": (["--protocol", "spiral"], "invalid choice 'spiral'"),
+    "stress target 0": (["--protocol", "biaxial", "--set", "biaxial.stress_ratio=0"], "'biaxial.stress_ratio'"),
+    "negative stress target": (
+        ["--protocol", "custom", "--set", "custom.segments=[{duration: 0.1, eps_xx: 0.01, sigma_yy: -5}]"],
+        "'custom.segments'"),
+}
+
+
+@pytest.fixture(scope="module")
+def cli_packing_64(tmp_path_factory):
+    out, _ = cli_packing(tmp_path_factory.mktemp("paths"), 5, ["--set", "n_particles=64"])
+    return out
+
+
+@pytest.mark.parametrize("case", BAD_SPECS)
+def test_a_bad_path_spec_exits_2_in_one_line_and_writes_nothing(cli_packing_64, tmp_path, case):
+    options, expected = BAD_SPECS[case]
+    if "--protocol" not in options:
+        options = ["--protocol", "reversal", *options]
+    out = tmp_path / "run.nc"
+    result = run_biaxial("run", "--packing", cli_packing_64, *options, "--out", out)
+    assert result.returncode == 2
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and expected in lines[0], result.stderr
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_path_no_simulation_can_follow_is_refused_when_the_parameters_are_validated():
+    with pytest.raises(ParameterError, match="custom.segments.*segment 1: axis yy both ramps"):
+        params.validate({"custom.segments": [{"duration": 1.0, "eps_xx": 0.01},
+                                             {"duration": 1.0, "eps_yy": 0.01, "sigma_yy": 100.0}]})
+    with pytest.raises(ValueError, match="one segment at least"):
+        StrainPath(())
