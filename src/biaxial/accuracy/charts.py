@@ -37,10 +37,19 @@ def _figure(n_panels: int, width: float = 3.3, height: float = 3.0) -> tuple[Any
     return fig, axes
 
 
+def _short_number(value: float) -> str:
+    """A tick value in at most four characters where possible: 0.05, 2, 3e-4, 1.5e-3."""
+    if value == 0 or 1e-2 <= abs(value) < 1e4:
+        return f"{value:.3g}"
+    mantissa, exponent = f"{value:.1e}".split("e")
+    return f"{mantissa.rstrip('0').rstrip('.')}e{int(exponent)}"
+
+
 def _log_ticks(axis: Any, low: float, high: float, numticks: int = 4) -> None:
-    """Labelled ticks of a log axis spanning [low, high] that cannot overlap: decades (at most
-    ``numticks``) when it spans two decades or more, else 1-2-5 (or 1..9) mantissas printed
-    plainly; no minor labels."""
+    """Labelled ticks of a log axis spanning [low, high] that cannot overlap on a narrow
+    panel: decades (at most ``numticks``) when it spans two decades or more, 1-3 mantissas
+    from one decade, 1-2-5 from 0.7 decades, 1-2-3-5-7 from 0.3, else 1..9; short labels (3e-4);
+    no minor labels."""
     from matplotlib.ticker import (
         FuncFormatter,
         LogFormatterSciNotation,
@@ -53,9 +62,11 @@ def _log_ticks(axis: Any, low: float, high: float, numticks: int = 4) -> None:
         axis.set_major_locator(LogLocator(base=10.0, numticks=numticks))
         axis.set_major_formatter(LogFormatterSciNotation(base=10.0))
     else:
-        subs = (1.0, 2.0, 5.0) if span >= 0.7 else (1.0, 1.5, 2.0, 3.0, 4.0, 5.0, 6.0, 8.0)
+        subs = ((1.0, 3.0) if span >= 1.0 else (1.0, 2.0, 5.0) if span >= 0.7
+                else (1.0, 2.0, 3.0, 5.0, 7.0) if span >= 0.3
+                else (1.0, 1.5, 2.0, 3.0, 4.0, 5.0, 6.0, 8.0))
         axis.set_major_locator(LogLocator(base=10.0, subs=subs, numticks=12))
-        axis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:.3g}"))
+        axis.set_major_formatter(FuncFormatter(lambda v, _: _short_number(v)))
     axis.set_minor_locator(LogLocator(base=10.0, subs=np.arange(2, 10) * 0.1, numticks=12))
     axis.set_minor_formatter(NullFormatter())
 
