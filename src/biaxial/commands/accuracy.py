@@ -115,15 +115,10 @@ def run_report(args: argparse.Namespace) -> None:
 
 
 def run_plan(args: argparse.Namespace) -> None:
-    import yaml
-
     from biaxial.accuracy import plan, settings, study
-    from biaxial.errors import InputFileError
+    from biaxial.files import read_yaml_mapping
 
-    try:
-        config = yaml.safe_load(args.config.read_text())
-    except (OSError, yaml.YAMLError) as exc:
-        raise InputFileError(f"config {str(args.config)!r} cannot be read ({exc})") from None
+    config = read_yaml_mapping(args.config, "config")
     manifest = study.build_manifest(settings.from_config(config), config.get("fit") or {})
     cost = plan.study_cost(manifest)
     for row in plan.seeds_table(manifest):
