@@ -51,7 +51,7 @@ from typing import Any
 import numpy as np
 import xarray as xr
 
-from biaxial.dem.box import PROTOCOLS
+from biaxial.dem.box import PATH_PROTOCOLS, PROTOCOLS
 from biaxial.ensemble import strain_path
 from biaxial.errors import InputFileError
 from biaxial.files import open_netcdf
@@ -62,7 +62,6 @@ from biaxial.model.predict import (
     not_predicted,
 )
 
-PATH_PROTOCOLS = ("reversal", "cyclic", "biaxial")
 STRAIN_CONTROLLED = ("reversal", "cyclic")
 # What each protocol's ensemble must hold (on ('realization', 'sample'), or on 'sample' for a
 # coordinate such as the driving strain).
