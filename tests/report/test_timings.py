@@ -58,13 +58,15 @@ def test_job_kinds_follow_the_benchmark_paths():
 def test_rows_sum_cpu_and_wall_per_kind_and_long_jobs_take_their_own_wall_seconds(results):
     rows = {row["job kind"]: row for row in timing_rows(read_jobs(results))}
     assert list(rows) == ["warmup", "prepare", "isotropic", "shear", "gather", "fit", "total"]
-    # long jobs: the simulation's own 38.5 s plus the 1.5 s outside it; 98 + 2
-    assert rows["prepare"]["CPU s"] == pytest.approx(2.5 + 40.0)
+    # the long preparation: its own 38.5 s plus the start-up the short one measures
+    # (2.5 - 1.9 s CPU); the long shear run, with no short one: 98 s plus its 2 s outside
+    assert rows["prepare"]["CPU s"] == pytest.approx(2.5 + 38.5 + 0.6)
     assert rows["prepare"]["CPU from output files"] == 1
     assert rows["shear"]["CPU s"] == pytest.approx(100.0)
+    assert rows["shear"]["CPU from output files"] == 1
     assert rows["isotropic"]["CPU s"] == pytest.approx(2.25)
     assert rows["prepare"]["wall s"] == pytest.approx(43.0)
-    total = 18.0 + 42.5 + 2.25 + 100.0 + 1.0 + 1.75
+    total = 18.0 + 41.6 + 2.25 + 100.0 + 1.0 + 1.75
     assert rows["total"]["CPU s"] == pytest.approx(total)
     assert rows["total"]["jobs"] == 7
     assert rows["shear"]["CPU share"] == f"{100.0 / total:.1%}"
@@ -72,6 +74,12 @@ def test_rows_sum_cpu_and_wall_per_kind_and_long_jobs_take_their_own_wall_second
     assert rows["shear"]["ns per particle-step"] == pytest.approx(98.0 * 1e9 / 1.2e8)
     assert rows["prepare"]["ns per particle-step"] == pytest.approx(40.4 * 1e9 / 1.3e8)
     assert rows["gather"]["particle-steps"] is None
+
+
+def test_a_long_job_without_an_output_file_keeps_its_sampled_cpu_time(results):
+    benchmark(results / "benchmarks/point1/seeds-1-2/figures.tsv", 50.0, 31.0)
+    rows = {row["job kind"]: row for row in timing_rows(read_jobs(results))}
+    assert rows["figures"]["CPU s"] == 31.0 and rows["figures"]["CPU from output files"] == 0
 
 
 def test_markdown_table_and_command(results):

@@ -10,17 +10,18 @@ Snakemake samples ``cpu_time`` every 0.5 s during a job's first 30 s and every 3
 that, so a long job's CPU time misses its end (``biaxial.accuracy.costs.measured_cpu``
 counts it only up to ``RELIABLE_BENCHMARK_S`` of wall). The preparations and runs record
 their own exact ``wall_seconds`` of simulation (single-threaded, so CPU-bound) and
-``n_steps`` in their output files; for a long one the CPU time is that ``wall_seconds`` plus
-the job's wall time outside the simulation (start-up and writing), and the row counts it
-as taken from the output files.
+``n_steps`` in their output files; a long one's CPU time is its ``wall_seconds`` plus the
+start-up its kind's fully sampled jobs measure (:func:`estimate_long_jobs`), and the row
+counts it as taken from the output files.
 """
 
 from __future__ import annotations
 
 import math
 import re
+import statistics
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -42,11 +43,12 @@ class Job:
     """One benchmarked job: its kind, CPU and wall seconds, and for a simulation its steps."""
 
     kind: str
-    cpu_seconds: float
+    cpu_seconds: float  # NaN until estimated, for a job longer than Snakemake samples fully
+    sampled_cpu_seconds: float  # the benchmark's cpu_time, whatever the job's length
     wall_seconds: float
-    from_output: bool  # CPU seconds taken from the output file's own wall_seconds
     particle_steps: float  # n_steps x particles of a simulation, else 0
     simulation_seconds: float  # the simulation's own wall_seconds, else 0
+    from_output: bool = False  # CPU seconds estimated from the output file's wall_seconds
 
 
 def job_kind(relative: Path) -> str:
@@ -94,23 +96,37 @@ def read_job(results: Path, path: Path) -> Job | None:
             attrs = {}
         if "wall_seconds" in attrs and "n_steps" in attrs:
             simulation = attrs
-    from_output = False
-    if math.isnan(cpu):
-        if simulation:
-            inside = float(simulation["wall_seconds"])
-            cpu = inside + max(0.0, wall - inside)
-            from_output = True
-        else:  # no exact record: the sampled CPU time, a lower bound
-            cpu = bench["cpu_time"]
     particles = float(simulation.get("n_particles", 0)) if simulation else 0.0
-    return Job(kind=kind, cpu_seconds=cpu, wall_seconds=wall, from_output=from_output,
+    return Job(kind=kind, cpu_seconds=cpu, sampled_cpu_seconds=bench["cpu_time"], wall_seconds=wall,
                particle_steps=float(simulation.get("n_steps", 0)) * particles,
                simulation_seconds=float(simulation.get("wall_seconds", 0.0)))
 
 
+def estimate_long_jobs(jobs: Sequence[Job]) -> list[Job]:
+    """``jobs`` with the CPU time of each long one estimated: a simulation's own
+    ``wall_seconds`` plus the start-up of its kind (the median, over the kind's fully sampled
+    jobs, of their CPU time beyond their simulation; without one, the job's own wall time
+    beyond its simulation); other long jobs keep their sampled CPU time, a lower bound."""
+    startup: dict[str, list[float]] = {}
+    for job in jobs:
+        if not math.isnan(job.cpu_seconds) and job.simulation_seconds > 0:
+            startup.setdefault(job.kind, []).append(job.cpu_seconds - job.simulation_seconds)
+    estimated = []
+    for job in jobs:
+        if not math.isnan(job.cpu_seconds):
+            estimated.append(job)
+        elif job.simulation_seconds > 0:
+            outside = (statistics.median(startup[job.kind]) if job.kind in startup
+                       else max(0.0, job.wall_seconds - job.simulation_seconds))
+            estimated.append(replace(job, cpu_seconds=job.simulation_seconds + outside, from_output=True))
+        else:
+            estimated.append(replace(job, cpu_seconds=job.sampled_cpu_seconds))
+    return estimated
+
+
 def read_jobs(results: str | Path) -> list[Job]:
-    """Every job with a benchmark file under ``results/benchmarks``; InputFileError when
-    there is none."""
+    """Every job with a benchmark file under ``results/benchmarks``, long ones estimated
+    (:func:`estimate_long_jobs`); InputFileError when there is none."""
     results = Path(results)
     folder = results / BENCHMARKS
     paths = sorted(folder.rglob("*.tsv")) if folder.is_dir() else []
@@ -118,7 +134,7 @@ def read_jobs(results: str | Path) -> list[Job]:
     if not jobs:
         raise InputFileError(f"no Snakemake benchmark files under {str(folder)!r} "
                              "(run the workflow first)")
-    return jobs
+    return estimate_long_jobs(jobs)
 
 
 def _order(kind: str) -> tuple[int, str]:
