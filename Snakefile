@@ -6,7 +6,7 @@
 #   snakemake --report results/report.html               # figures and tables, with captions
 #
 # DAG: prepare(packing, seed) -> run(point, protocol, seed) -> gather(point, seed set,
-# protocol) -> fit -> predict -> figures; per study its tables, index and named points; one
+# protocol) -> fit -> predict -> figures (and, with `paths:`, the model on those paths); per study its tables, index and named points; one
 # database over all. Every job calls the `biaxial` command; the config is validated (and every
 # study point expanded and checked) before any job starts. Layout: docs/workflow.md.
 
@@ -32,7 +32,7 @@ wildcard_constraints:
     point="[0-9a-f]{12}",
     prep="[0-9a-f]{12}",
     seed=r"\d+",
-    protocol="|".join(PROTOCOLS),
+    protocol="|".join([*PROTOCOLS, *PATH_PROTOCOLS]),
     seedset=r"seeds-(\d+-\d+|[0-9a-f]{8})",
     study="[A-Za-z][A-Za-z0-9_-]*",
     name=rf"{biaxial_points.BASE_NAME}|[^/]+=[^/]+|[0-9a-f]{{12}}",
@@ -54,6 +54,7 @@ include: "workflow/rules/simulate.smk"
 include: "workflow/rules/gather.smk"
 include: "workflow/rules/fit.smk"
 include: "workflow/rules/predict.smk"
+include: "workflow/rules/paths.smk"
 include: "workflow/rules/figures.smk"
 include: "workflow/rules/studies.smk"
 include: "workflow/rules/database.smk"
@@ -64,4 +65,5 @@ rule all:
     input:
         DATABASE,
         [figure_outputs(p, s) for p, s in ENSEMBLE_SETS],
+        [paths_outputs(p, s) for p, s in ENSEMBLE_SETS],
         [study_targets(study) for study in STUDIES],

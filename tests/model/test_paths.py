@@ -140,8 +140,7 @@ def test_paths_command_writes_tables_and_figures(path_files, tmp_path, capsys, m
         assert (tmp_path / "out" / "figures" / f"paths_{protocol}.pdf").stat().st_size > 0
 
 
-@pytest.mark.parametrize("case", ["shear ensemble", "unidentified fit", "same protocol twice",
-                                  "no bootstrap"])
+@pytest.mark.parametrize("case", ["shear ensemble", "same protocol twice", "no bootstrap"])
 def test_paths_command_refuses_bad_input_with_one_line(case, path_files, tmp_path, capsys,
                                                        monkeypatch):
     directory, files = path_files
@@ -152,9 +151,6 @@ def test_paths_command_refuses_bad_input_with_one_line(case, path_files, tmp_pat
         write_netcdf(model_ensemble("shear", n_realizations=2), tmp_path / "shear.nc")
         ensembles.append(tmp_path / "shear.nc")
         expected = "holds protocol 'shear', one the model is fitted to"
-    elif case == "unidentified fit":
-        unidentify(record, "s_max")
-        expected = "the model needs s_max (unidentified: no plateau of tau/sigma_v)"
     elif case == "same protocol twice":
         ensembles.append(files[0])
         expected = "hold the same protocol 'reversal'"
@@ -170,3 +166,24 @@ def test_paths_command_refuses_bad_input_with_one_line(case, path_files, tmp_pat
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and expected in err[0], err
     assert not (tmp_path / "out").exists()
+
+
+def test_an_unidentified_fit_gives_the_ensembles_alone_and_says_why(path_files, tmp_path, capsys,
+                                                                   monkeypatch):
+    """As `biaxial predict`: one point's unfittable parameter stops nothing else."""
+    directory, files = path_files
+    record = fit_record()
+    unidentify(record, "s_max")
+    write_fit(record, tmp_path / "fit.json")
+    argv = ["paths", "--fit", str(tmp_path / "fit.json"), "--outdir", str(tmp_path / "out"),
+            "--dpi", "50"]
+    for path in files:
+        argv += ["--ensemble", str(path)]
+    assert run_cli(monkeypatch, argv) == 0
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == ["biaxial paths: warning: not predicted: the model needs s_max "
+                   "(unidentified: no plateau of tau/sigma_v)"]
+    assert (tmp_path / "out" / "paths_error.csv").read_text().splitlines()[1:] == []
+    assert "no prediction: the model needs s_max" in (tmp_path / "out" / "paths_error.md").read_text()
+    for protocol in PATHS:
+        assert imread(tmp_path / "out" / "figures" / f"paths_{protocol}.png").shape[1] > 100

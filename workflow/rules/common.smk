@@ -7,6 +7,7 @@ from snakemake.exceptions import WorkflowError
 from snakemake.utils import validate
 
 from biaxial import params as biaxial_params
+from biaxial.dem.box import PATH_PROTOCOLS
 from biaxial.params import points as biaxial_points
 from biaxial.errors import ParameterError
 
@@ -95,6 +96,8 @@ POINTS, STUDIES, SEEDS, STUDY_SEEDS, POINT_NAMES = expand_config(
     config, ACCURACY_STUDIES
 )
 PROTOCOLS = biaxial_points.PROTOCOLS
+# The paths beyond the fitted protocols that the config asks for, in their canonical order.
+PATHS = [path for path in PATH_PROTOCOLS if path in config.get("paths", [])]
 FIGURES = (
     "fig3_isotropic",
     "fig4_shear",
@@ -203,6 +206,23 @@ def ensembles_of(point, seedset=None):
     }
 
 
+def paths_outputs(point, seedset):
+    """The model on the config's paths for a point and seed set (`biaxial paths`): error,
+    least-model and Phi tables (CSV, Markdown) and a figure per path (PNG, PDF); none without
+    paths."""
+    if not PATHS:
+        return []
+    base = f"results/points/{point}/{seedset}/paths"
+    tables = [
+        f"{base}/{name}.{ext}"
+        for name in ("paths_error", "least_model", "phi_verdict")
+        for ext in ("csv", "md")
+    ]
+    return tables + [
+        f"{base}/figures/paths_{p}.{ext}" for p in PATHS for ext in ("png", "pdf")
+    ]
+
+
 def figure_outputs(point, seedset):
     """Figures 3-7 (PNG, PDF) and Tables 1-2 (Markdown, CSV) of a point and seed set."""
     base = f"results/points/{point}/{seedset}"
@@ -265,7 +285,7 @@ def manifest_content():
     """studies.yaml: protocols, seed sets, the points of each packing and, per study, its
     seed set and named points."""
     return {
-        "protocols": list(PROTOCOLS),
+        "protocols": [*PROTOCOLS, *PATHS],
         "seed_sets": {label: list(seeds) for label, seeds in sorted(SEED_SETS.items())},
         "packings": {prep: PREPARATION_POINTS[prep] for prep in sorted(PREPARATIONS)},
         "studies": {

@@ -8,12 +8,12 @@ rule database:
             runs_of(p, protocol, STUDY_SEEDS[study])
             for study in STUDIES
             for p in STUDIES[study]
-            for protocol in PROTOCOLS
+            for protocol in [*PROTOCOLS, *PATHS]
         ],
         ensembles=[
-            ensembles_of(p, s)[protocol]
+            ENSEMBLE.format(point=p, seedset=s, protocol=protocol)
             for p, s in ENSEMBLE_SETS
-            for protocol in PROTOCOLS
+            for protocol in [*PROTOCOLS, *PATHS]
         ],
         fits=[FIT.format(point=p, seedset=s) for p, s in ENSEMBLE_SETS],
         params=[PARAMS_FILE.format(point=p) for p in POINTS],

@@ -1,9 +1,9 @@
 # Schema of the workflow config (config/config.yaml, config/smoke.yaml), checked with
 # snakemake.utils.validate before any job runs. Run parameters are not repeated here: the
 # Snakefile (workflow/rules/common.smk) checks the `parameters:` block, and every point of
-# every study after the sweep is expanded, against the installed package's own parameter
-# schema (src/biaxial/params/params.schema.yaml: the single source of truth for names, types,
-# ranges and defaults), again with snakemake.utils.validate.
+# every study after the sweep is expanded, once each, against the installed package's own
+# parameter schema (src/biaxial/params/params.schema.yaml: the single source of truth for
+# names, types, ranges and defaults) with `biaxial.params.validate`.
 $schema: "https://json-schema.org/draft/2020-12/schema"
 title: biaxial workflow config
 type: object
@@ -40,6 +40,12 @@ properties:
       plateau_tolerance: {type: number, exclusiveMinimum: 0}
       n_bootstrap: {type: integer, minimum: 1}
       bootstrap_seed: {type: integer, minimum: 0}
+  paths:
+    description: "strain paths beyond the fitted two, run for every point of every study with the study's seeds, gathered and predicted by the model fitted on isotropic compression and pure shear (`biaxial paths`); none by default"
+    type: array
+    uniqueItems: true
+    items: {enum: [reversal, cyclic, biaxial]}
+    default: []
   accuracy:
     description: "the accuracy study (workflow/rules/accuracy.smk); its keys are checked by biaxial.accuracy.settings"
     type: object

@@ -13,7 +13,8 @@ HELP = ("predict reversal, cyclic and biaxial ensembles with the model fitted on
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--fit", metavar="FIT.json", type=Path, required=True,
-                        help="fit record from biaxial fit (every model parameter identified)")
+                        help="fit record from biaxial fit; if it leaves a model parameter "
+                        "unidentified, the figures show the ensembles alone and the tables say why")
     parser.add_argument("--ensemble", metavar="ENSEMBLE.nc", type=Path, action="append",
                         required=True, dest="ensembles",
                         help="an ensemble of protocol reversal, cyclic or biaxial from biaxial "
@@ -42,18 +43,18 @@ def main(args: argparse.Namespace) -> None:
         ERROR_COLUMNS,
         LEAST_COLUMNS,
         VERDICT_COLUMNS,
-        check_fit,
         error_rows,
         least_model,
         load_path_ensemble,
         phi_verdict,
         predict_path,
     )
+    from biaxial.model.predict import missing_parameters, not_predicted
     from biaxial.report.paths import draw_paths, save_all
     from biaxial.report.tables import write_table
 
     record = read_fit(args.fit)
-    check_fit(record, args.fit)
+    missing = missing_parameters(record)
     ensembles, sources = {}, {}
     for path in args.ensembles:
         ensemble = load_path_ensemble(path)
@@ -62,18 +63,21 @@ def main(args: argparse.Namespace) -> None:
             raise InputFileError(f"ensemble files {str(sources[protocol])!r} and {str(path)!r} "
                                  f"hold the same protocol {protocol!r}")
         ensembles[protocol], sources[protocol] = ensemble, path
-    predictions = {protocol: predict_path(record, ensemble, substeps=args.substeps)
-                   for protocol, ensemble in ensembles.items()}
-    errors = [row for protocol, ensemble in ensembles.items()
+    predictions = {} if missing else {
+        protocol: predict_path(record, ensemble, substeps=args.substeps)
+        for protocol, ensemble in ensembles.items()}
+    errors = [row for protocol, ensemble in ensembles.items() if protocol in predictions
               for row in error_rows(ensemble, predictions[protocol])]
     least = least_model(errors)
-    verdicts = [row for protocol, ensemble in ensembles.items()
+    verdicts = [row for protocol, ensemble in ensembles.items() if protocol in predictions
                 for row in phi_verdict(ensemble, predictions[protocol], args.n_bootstrap,
                                        args.bootstrap_seed)]
     figures = draw_paths(ensembles, predictions)
 
     fitted = ("model fitted on isotropic compression and monotonic pure shear "
               f"({args.fit.name}); the reductions switch terms off and are not refitted")
+    if missing:
+        fitted = f"no prediction: {not_predicted(missing)}"
     paths = list(write_table(ERROR_COLUMNS, errors, args.outdir / "paths_error.md",
                              title="RMS error of the model variants from the ensemble mean on "
                              f"paths the model was not fitted to: in the quantity's unit, in p0 "
@@ -88,6 +92,12 @@ def main(args: argparse.Namespace) -> None:
                          f"interval over realizations (seed {args.bootstrap_seed}); 'all': "
                          "RMS over the quantities of the error in ensemble stds")
     paths += save_all(figures, args.outdir / "figures", args.dpi)
+    if missing:
+        import sys
+
+        print(f"biaxial paths: {len(paths)} files in {args.outdir}: no prediction")
+        print(f"biaxial paths: warning: not predicted: {not_predicted(missing)}", file=sys.stderr)
+        return
     summary = "; ".join(
         f"{row['path']}: least model {row['least_model'] or 'none'}, "
         + next(v["verdict"] for v in verdicts if v["path"] == row["path"] and v["quantity"] == "all")

@@ -57,9 +57,7 @@ from biaxial.errors import InputFileError
 from biaxial.files import open_netcdf
 from biaxial.model.equations import ModelParameters, Phi, integrate, integrate_mixed
 from biaxial.model.predict import (
-    missing_parameters,
     model_parameters,
-    not_predicted,
 )
 
 STRAIN_CONTROLLED = ("reversal", "cyclic")
@@ -139,13 +137,6 @@ def load_path_ensemble(path: str | Path) -> xr.Dataset:
     return dataset
 
 
-def check_fit(fit_record: Mapping[str, Any], path: str | Path) -> None:
-    """InputFileError naming the fit file if it leaves a parameter of the model unidentified."""
-    missing = missing_parameters(fit_record)
-    if missing:
-        raise InputFileError(f"fit file {str(path)!r}: {not_predicted(missing)}")
-
-
 def realizations(ensemble: xr.Dataset, quantity: str) -> np.ndarray:
     """Values of ``quantity`` per realization and sample (a coordinate on 'sample' repeated)."""
     if quantity == "deviator":
@@ -173,7 +164,7 @@ def predict_path(fit_record: Mapping[str, Any], ensemble: xr.Dataset,
     Returns variables ``eps_xx``, ``eps_yy``, ``eps_v``, ``gamma`` (1), ``sigma_xx``,
     ``sigma_yy``, ``sigma_v``, ``tau``, ``deviator`` = sigma_xx - sigma_yy, ``A`` (N/m), ``S``
     and ``anisotropy`` = A/2B (1) on (``variant``, ``sample``). The fit record must identify
-    every model parameter (:func:`check_fit`).
+    every model parameter (``biaxial.model.predict.missing_parameters`` is empty).
     """
     protocol = ensemble.attrs["protocol"]
     A0 = float(fit_record["parameters"]["A0"]["value"])

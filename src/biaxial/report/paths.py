@@ -52,10 +52,13 @@ def _band(ax: Axes, x: np.ndarray, ensemble: xr.Dataset, quantity: str) -> None:
                                       dims=("realization", "sample")))
 
 
-def _model(ax: Axes, prediction: xr.Dataset, x: str, y: str) -> None:
+def _model(ax: Axes, prediction: xr.Dataset | None, x: str, y: str) -> None:
     """Every variant's y against x; the axes limited to the data and the full model (with a
     margin of a tenth), so that a reduction far off the data leaves its panel instead of
-    squeezing the data."""
+    squeezing the data. Nothing without a prediction (a fit that leaves the model's
+    parameters unidentified)."""
+    if prediction is None:
+        return
     framed = [line.get_xydata() for line in ax.get_lines()]
     for variant in prediction["variant"].values:
         run = prediction.sel(variant=variant)
@@ -69,7 +72,7 @@ def _model(ax: Axes, prediction: xr.Dataset, x: str, y: str) -> None:
     ax.set_ylim(low[1] - margin[1], high[1] + margin[1])
 
 
-def strain_controlled_figure(ensemble: xr.Dataset, prediction: xr.Dataset) -> Figure:
+def strain_controlled_figure(ensemble: xr.Dataset, prediction: xr.Dataset | None) -> Figure:
     """Reversal or cyclic path: tau vs sigma_v, tau vs gamma, A/2B vs gamma."""
     figure, (stress, shear, anisotropy) = column_figure(3, 5.6, sharex=False)
     sigma_v = realizations(ensemble, "sigma_v")
@@ -96,7 +99,7 @@ def strain_controlled_figure(ensemble: xr.Dataset, prediction: xr.Dataset) -> Fi
     return figure
 
 
-def biaxial_figure(ensemble: xr.Dataset, prediction: xr.Dataset) -> Figure:
+def biaxial_figure(ensemble: xr.Dataset, prediction: xr.Dataset | None) -> Figure:
     """Biaxial path: sigma_xx - sigma_yy and eps_v against eps_xx."""
     figure, (deviator, volume) = column_figure(2, 3.6)
     eps_xx = realizations(ensemble, "eps_xx").mean(axis=0)
@@ -113,14 +116,15 @@ def biaxial_figure(ensemble: xr.Dataset, prediction: xr.Dataset) -> Figure:
 
 def draw_paths(ensembles: Mapping[str, xr.Dataset], predictions: Mapping[str, xr.Dataset]
                ) -> dict[str, Figure]:
-    """The figure of each path, by file stem (``figure_name``)."""
+    """The figure of each path, by file stem (``figure_name``); a path without a prediction
+    shows the DEM ensemble alone."""
     import matplotlib
 
     figures = {}
     with matplotlib.rc_context(STYLE):
         for protocol, ensemble in ensembles.items():
             draw = strain_controlled_figure if protocol in STRAIN_CONTROLLED else biaxial_figure
-            figures[figure_name(protocol)] = draw(ensemble, predictions[protocol])
+            figures[figure_name(protocol)] = draw(ensemble, predictions.get(protocol))
     return figures
 
 
