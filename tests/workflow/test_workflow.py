@@ -428,3 +428,10 @@ def test_conda_environment_holds_the_package_dependencies():
     uses = {line.strip() for path in rules for line in path.read_text().splitlines()
             if "envs/" in line}
     assert uses == {'"../envs/biaxial.yaml"'}
+
+
+@pytest.mark.parametrize("config", sorted((REPO / "config").glob("*.yaml")), ids=lambda p: p.name)
+def test_every_shipped_config_makes_a_dag(tmp_path, config):
+    result = snakemake(tmp_path, "-n", configfile=config)
+    assert result.returncode == 0, result.stderr[-2000:]
+    assert job_counts(result.stdout)["prepare"] >= 1
