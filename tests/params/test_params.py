@@ -78,7 +78,8 @@ def test_custom_segments_are_stored_as_canonical_json_whatever_their_spelling():
     listed = params.validate({"custom.segments": [{"eps_xx": 0.01, "duration": 1}]})
     written = params.validate({"custom.segments": "[{duration: 1, eps_xx: 0.01}]"})
     assert listed["custom.segments"] == written["custom.segments"] == '[{"duration":1,"eps_xx":0.01}]'
-    assert points.point_id(listed) == points.point_id(written) != points.point_id({})
+    assert len({points.point_id(params.validate(v)) for v in (listed, written)}) == 1
+    assert points.point_id(params.validate(listed)) != points.point_id(params.defaults())
     assert params.validate({"custom.segments": []})["custom.segments"] == ""
     with pytest.raises(ParameterError, match="'custom.segments': expected a list of segment mappings"):
         params.validate({"custom.segments": "{duration: 1}"})

@@ -7,11 +7,20 @@ from biaxial.errors import ParameterError
 from biaxial.params import points
 
 
+def point_id(values):
+    """The id of a parameter set as the workflow makes it: validated once, then hashed."""
+    return points.point_id(params.validate(values))
+
+
+def preparation_id(values):
+    return points.preparation_id(params.validate(values))
+
+
 def test_point_id_is_stable_under_spelling_of_the_same_parameters():
-    a = points.point_id({})
-    assert a == points.point_id({"k": 10000})  # the default, written as an integer
-    assert a == points.point_id(params.defaults())
-    assert a == points.point_id({"isotropic": {"strain": params.defaults()["isotropic.strain"]}})
+    a = point_id({})
+    assert a == point_id({"k": 10000})  # the default, written as an integer
+    assert a == point_id(params.defaults())
+    assert a == point_id({"isotropic": {"strain": params.defaults()["isotropic.strain"]}})
     assert len(a) == points.ID_LENGTH and int(a, 16) >= 0
 
 
@@ -23,14 +32,14 @@ def test_point_id_changes_with_any_parameter_the_run_reads():
     numeric = {key: value for key, value in params.defaults().items()
                if isinstance(value, int | float) and not isinstance(value, bool)}
     for base_point in ({}, {"loading": "quasistatic"}, {"prepare.method": "minimise"}):
-        base = points.point_id(base_point)
+        base = point_id(base_point)
         read = {key: value for key, value in numeric.items()
                 if not key.startswith("quasistatic.") or base_point}
-        changed = {points.point_id({**base_point, key: _changed(value)}) for key, value in read.items()}
+        changed = {point_id({**base_point, key: _changed(value)}) for key, value in read.items()}
         assert base not in changed
         assert len(changed) == len(read)
-    assert len({points.point_id({}), points.point_id({"loading": "quasistatic"}),
-                points.point_id({"prepare.method": "minimise"})}) == 3
+    assert len({point_id({}), point_id({"loading": "quasistatic"}),
+                point_id({"prepare.method": "minimise"})}) == 3
 
 
 def test_dynamic_wall_prepared_point_hashes_what_it_hashed_before_the_other_methods():
@@ -41,21 +50,21 @@ def test_dynamic_wall_prepared_point_hashes_what_it_hashed_before_the_other_meth
     expected = {k: v for k, v in full.items() if k not in later
                 and not k.startswith(("quasistatic.", *points.PATH_PREFIXES))}
     assert points.identity(full) == expected
-    assert points.point_id({"quasistatic.force_tol": 1e-9}) == points.point_id({})
-    assert points.point_id({"dt_fraction": 0.01}) != points.point_id({"dt_fraction": 0.01, "prepare.dt_fraction": 0.01})
+    assert point_id({"quasistatic.force_tol": 1e-9}) == point_id({})
+    assert point_id({"dt_fraction": 0.01}) != point_id({"dt_fraction": 0.01, "prepare.dt_fraction": 0.01})
 
 
 def test_path_protocol_settings_enter_the_id_only_away_from_their_defaults():
     """The paper's point keeps its id with the path protocols' keys in the schema; each of
     them, set to another value, makes a new point."""
-    assert points.point_id({}) == "f05bd895c361"
-    assert points.point_id({"biaxial.stress_ratio": 1, "custom.segments": "", "cyclic.cycles": 5}) == "f05bd895c361"
+    assert point_id({}) == "f05bd895c361"
+    assert point_id({"biaxial.stress_ratio": 1, "custom.segments": "", "cyclic.cycles": 5}) == "f05bd895c361"
     changed = {"reversal.strain": 0.05, "reversal.duration": 0.8, "cyclic.amplitude": 0.01,
                "cyclic.cycles": 6, "cyclic.duration": 2.0, "biaxial.strain": 0.05,
                "biaxial.duration": 0.8, "biaxial.stress_ratio": 0.5,
                "custom.segments": [{"duration": 1.0, "eps_xx": 0.01}],
                "hold.wall_mass": 0.002, "hold.gamma_w": 1.0}
-    ids = {points.point_id({key: value}) for key, value in changed.items()}
+    ids = {point_id({key: value}) for key, value in changed.items()}
     assert len(ids) == len(changed) and "f05bd895c361" not in ids
     assert set(changed) == {key for key in params.defaults() if key.startswith(points.PATH_PREFIXES)}
 
@@ -111,13 +120,13 @@ PROTOCOL_ONLY = {"shear.duration": 0.8, "isotropic.duration": 0.1, "shear.strain
 
 
 def test_preparation_id_is_shared_by_protocol_only_changes():
-    base = points.preparation_id({})
+    base = preparation_id({})
     for key, value in PROTOCOL_ONLY.items():
         start = {"loading": "quasistatic"} if key.startswith("quasistatic.") else {}
-        assert points.point_id({**start, key: value}) != points.point_id(start)  # another point
-        assert points.preparation_id({**start, key: value}) == base, key  # the same packing
-    assert points.preparation_id(PROTOCOL_ONLY) == base
-    assert points.preparation_id({"k": 10000}) == base  # spelled differently, same set
+        assert point_id({**start, key: value}) != point_id(start)  # another point
+        assert preparation_id({**start, key: value}) == base, key  # the same packing
+    assert preparation_id(PROTOCOL_ONLY) == base
+    assert preparation_id({"k": 10000}) == base  # spelled differently, same set
     assert len(base) == points.ID_LENGTH and int(base, 16) >= 0
 
 
@@ -126,12 +135,12 @@ def test_preparation_id_changes_with_every_preparation_parameter():
         full = params.validate({"prepare.method": method})
         read = {key: value for key, value in params.preparation_parameters(full).items()
                 if not isinstance(value, str)}
-        base = points.preparation_id(full)
-        changed = {points.preparation_id({**full, key: _changed(value)}) for key, value in read.items()}
+        base = preparation_id(full)
+        changed = {preparation_id({**full, key: _changed(value)}) for key, value in read.items()}
         assert base not in changed and len(changed) == len(read)
-    assert points.preparation_id({"prepare.method": "minimise"}) != points.preparation_id({})
+    assert preparation_id({"prepare.method": "minimise"}) != preparation_id({})
     # ramps at another time step share the packing; its own step does not
-    assert points.preparation_id({"prepare.dt_fraction": 0.01}) != points.preparation_id({})
+    assert preparation_id({"prepare.dt_fraction": 0.01}) != preparation_id({})
 
 
 def test_seed_set_id_labels_ranges_and_hashes_other_lists():
@@ -175,7 +184,7 @@ def test_point_names_are_what_differs_from_the_study_base():
         "dt_fraction=2e-05", "loading=quasistatic"]
     many = params.validate({key: _changed(value) for key, value in params.defaults().items()
                             if isinstance(value, int | float) and not key.startswith("quasistatic.")})
-    assert points.point_name(many, params.defaults()) == points.point_id(many)
+    assert points.point_name(many, params.defaults()) == point_id(many)
 
 
 def test_workflow_limits_name_the_key_and_the_bound():

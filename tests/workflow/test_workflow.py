@@ -147,7 +147,7 @@ def test_smoke_makes_every_output(smoke):
     assert elapsed < 120
     pid, values = smoke_point()
     point, ensemble_dir, packings = smoke_dirs(workdir)
-    assert points.point_id(params.read_config(point / "params.yaml")) == pid
+    assert points.point_id(params.validate(params.read_config(point / "params.yaml"))) == pid
     assert params.validate(params.read_config(point / "params.yaml")) == values
     prep = packings.name
     assert params.read_config(packings / "params.yaml") == params.preparation_parameters(values)

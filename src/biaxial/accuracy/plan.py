@@ -60,8 +60,6 @@ def seeds_for_width(q: str, wanted: float, n_particles: int, shared_packings: bo
 def study_cost(manifest: Mapping[str, Any]) -> dict[str, Any]:
     """Estimated CPU seconds of the study's jobs, each counted once (see the module
     docstring): total, per study, and the number of jobs."""
-    from biaxial.accuracy.study import packing_group
-
     prepared: set[tuple[str, int]] = set()
     ran: set[tuple[str, int]] = set()
     per_study: dict[str, float] = {}
@@ -75,8 +73,7 @@ def study_cost(manifest: Mapping[str, Any]) -> dict[str, Any]:
     for study, ids, seeds in [*others, *knob_studies]:
         spent = 0.0
         for pid in ids:
-            p = entries[pid]["parameters"]
-            group = packing_group(p)
+            p, group = entries[pid]["parameters"], entries[pid]["packing_group"]
             for seed in seeds:
                 if (group, seed) not in prepared:
                     prepared.add((group, seed))
@@ -93,18 +90,16 @@ def study_cost(manifest: Mapping[str, Any]) -> dict[str, Any]:
 def seeds_table(manifest: Mapping[str, Any]) -> list[dict[str, Any]]:
     """Per knob and quantity: the seeds planned, the interval width they give (pilot numbers)
     against the width wanted, and the seeds that width would take."""
-    from biaxial.accuracy.study import packing_group
-
     entries = manifest["points"]
     rows = []
     for knob in manifest["knobs"]:
-        reference = entries[knob["reference"]]["parameters"]
-        others = [entries[e["point"]]["parameters"] for e in knob["points"]
-                  if e["point"] != knob["reference"]]
-        shared = all(packing_group(p) == packing_group(reference) for p in others)
-        across = any(p["loading"] != reference["loading"] for p in others)
+        reference = entries[knob["reference"]]
+        others = [entries[e["point"]] for e in knob["points"] if e["point"] != knob["reference"]]
+        shared = all(e["packing_group"] == reference["packing_group"] for e in others)
+        across = any(e["parameters"]["loading"] != reference["parameters"]["loading"]
+                     for e in others)
         correlation = PILOT_CORRELATION_ACROSS_METHODS if across else PILOT_CORRELATION
-        n_particles = min([reference["n_particles"], *(p["n_particles"] for p in others)])
+        n_particles = min(e["parameters"]["n_particles"] for e in [reference, *others])
         n = len(knob["seeds"])
         for q in QUANTITIES:
             wanted = manifest["interval_fraction"][q] * manifest["targets"][q]

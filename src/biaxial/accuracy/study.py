@@ -40,8 +40,9 @@ FILE_KINDS = ("isotropic", "shear", "packing", "bench_isotropic", "bench_shear",
 
 
 def packing_group(p: Mapping[str, Any]) -> str:
-    """Points with the same preparation parameters share packings: this names the group."""
-    return points.point_id({**params.defaults(), **params.preparation_parameters(p)})
+    """Points with the same preparation parameters share packings: the group is the packing id
+    of the validated set ``p``."""
+    return points.preparation_id(p)
 
 
 def _reference(rule: str, parameter: str, ids: Sequence[str], full: Mapping[str, Mapping[str, Any]],

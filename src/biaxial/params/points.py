@@ -78,14 +78,12 @@ def identity(full: Mapping[str, Any]) -> dict[str, Any]:
     return kept
 
 
-def point_id(parameters: Mapping[str, Any]) -> str:
-    """Stable id of a parameter set: the first 12 hex digits of the SHA-256 of the canonical
-    JSON of its :func:`identity`.
-
-    The set is validated (and completed with defaults) first, so ``k: 10000`` and
-    ``k: 10000.0`` and an omitted ``k`` at its default all give the same id.
+def point_id(full: Mapping[str, Any]) -> str:
+    """Stable id of a validated parameter set (``params.validate``, which completes it with
+    the defaults and normalises its numbers, so ``k: 10000``, ``k: 10000.0`` and an omitted
+    ``k`` at its default give the same id): the first 12 hex digits of the SHA-256 of the
+    canonical JSON of its :func:`identity`. Each point is validated once, where it is made.
     """
-    full = params.validate(parameters)
     canonical = json.dumps(identity(full), sort_keys=True, separators=(",", ":"))
     return hashlib.sha256(canonical.encode()).hexdigest()[:ID_LENGTH]
 
@@ -95,15 +93,15 @@ def _short_hash(value: Any, length: int) -> str:
     return hashlib.sha256(canonical.encode()).hexdigest()[:length]
 
 
-def preparation_id(parameters: Mapping[str, Any]) -> str:
+def preparation_id(full: Mapping[str, Any]) -> str:
     """Stable id of a packing: the first 12 hex digits of the SHA-256 of the canonical JSON of
-    :func:`biaxial.params.preparation_parameters` of the (validated) set.
+    :func:`biaxial.params.preparation_parameters` of a validated set.
 
     Two points with the same preparation id share their packing files; a change of a
     protocol parameter (ramp strain or duration, ``dt_fraction`` of the ramps, ``loading``,
     ``n_samples``, ``quasistatic.*`` of a wall preparation) leaves it alone.
     """
-    return _short_hash(params.preparation_parameters(params.validate(parameters)), ID_LENGTH)
+    return _short_hash(params.preparation_parameters(full), ID_LENGTH)
 
 
 def check_workflow_limits(full: Mapping[str, Any]) -> None:
