@@ -77,9 +77,12 @@ def path_ensemble(
             "sigma_xx": sigma_v + tau, "sigma_yy": sigma_v - tau, "sigma_v": sigma_v, "tau": tau,
             "B": np.full(shape, parameters.B), "G": np.full(shape, parameters.G),
             "A": 2.0 * parameters.B * anisotropy, "anisotropy": anisotropy}
+    driving_name = "eps_xx" if protocol == "biaxial" else "gamma"  # a coordinate, as gathered
     variables = {}
     for name, values in data.items():
         values = np.array(values)
+        if name == driving_name:
+            continue
         variables[name] = (("realization", "sample"), values)
         variables[f"{name}_mean"] = ("sample", values.mean(axis=0))
         variables[f"{name}_std"] = ("sample", values.std(axis=0, ddof=1) if n_realizations > 1
@@ -87,7 +90,8 @@ def path_ensemble(
     attrs.update(protocol=protocol, n_realizations=n_realizations, std_ddof=1)
     return xr.Dataset(variables, coords={
         "seed": ("realization", np.arange(1, n_realizations + 1)),
-        "time": ("sample", np.linspace(0.0, 1.0, shape[1]))}, attrs=attrs)
+        "time": ("sample", np.linspace(0.0, 1.0, shape[1])),
+        driving_name: ("sample", np.array(data[driving_name])[0])}, attrs=attrs)
 
 
 def variant_parameters(variant_name: str, base: ModelParameters = TRUE_PARAMETERS

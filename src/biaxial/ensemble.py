@@ -189,22 +189,27 @@ def gather(paths: Sequence[str | Path], out: str | Path) -> Any:
 CURVES = ("eps_v", "gamma", "sigma_v", "tau", "A", "anisotropy")
 
 
-def load_ensemble(path: str | Path, protocol: str) -> Any:
-    """Open an ensemble file of ``protocol`` and check everything the analysis reads.
+def load_ensemble(path: str | Path, protocol: str | None = None,
+                  variables: Sequence[str] = CURVES) -> Any:
+    """Open an ensemble file of ``protocol`` (any protocol of ``biaxial run`` when None: the
+    file's own, in ``attrs["protocol"]``) and check that ``variables`` are there, on
+    (``realization``, ``sample``) or, for the driving strain, as the coordinate on ``sample``,
+    and finite.
 
     Raises :class:`InputFileError` with one line naming the file and the variable at fault.
     """
-    what = f"{protocol} ensemble"
-    dataset = open_netcdf(path, what, required=(*CURVES, "p0", "protocol"))
+    what = f"{protocol} ensemble" if protocol else "ensemble"
+    dataset = open_netcdf(path, what, required=(*variables, "p0", "protocol"))
     name = repr(str(path))
-    if dataset.attrs["protocol"] != protocol:
-        raise InputFileError(
-            f"{what} file {name} holds protocol {dataset.attrs['protocol']!r}, not {protocol!r}"
-        )
-    driving = RUN_DRIVING_STRAIN[protocol]
+    found = dataset.attrs["protocol"]
+    if protocol is not None and found != protocol:
+        raise InputFileError(f"{what} file {name} holds protocol {found!r}, not {protocol!r}")
+    if found not in RUN_DRIVING_STRAIN:
+        raise InputFileError(f"{what} file {name} holds the unknown protocol {found!r}")
+    driving = RUN_DRIVING_STRAIN[found]
     if driving not in dataset.coords or dataset[driving].dims != ("sample",):
         raise InputFileError(f"{what} file {name}: {driving!r} must be a coordinate on 'sample'")
-    for variable in CURVES:
+    for variable in variables:
         if variable == driving:
             continue
         if dataset[variable].dims != ("realization", "sample"):
@@ -212,7 +217,7 @@ def load_ensemble(path: str | Path, protocol: str) -> Any:
                 f"{what} file {name}: variable {variable!r} has dimensions "
                 f"{dataset[variable].dims}, expected ('realization', 'sample')"
             )
-    for variable in CURVES:
+    for variable in variables:
         if not np.all(np.isfinite(dataset[variable].values)):
             raise InputFileError(f"{what} file {name}: variable {variable!r} has non-finite values")
     if dataset.sizes["sample"] < 2 or dataset.sizes["realization"] < 1:

@@ -100,7 +100,7 @@ def test_biaxial_prediction_holds_sigma_yy_at_the_target_along_the_mean_eps_xx(r
     held = ensemble.attrs["p0"] * (1.0 if ratio is None else ratio)
     np.testing.assert_allclose(prediction["sigma_yy"].values, held, rtol=1e-12)
     np.testing.assert_allclose(prediction["eps_xx"].values[0],
-                               ensemble["eps_xx"].mean("realization").values)
+                               ensemble["eps_xx"].values)  # the driving coordinate
     assert list(prediction["variant"].values) == list(VARIANT_NAMES)
 
 

@@ -54,7 +54,7 @@ def test_biaxial_figure_plots_deviator_and_eps_v_against_eps_xx(drawn):
     expected = (ensemble["sigma_xx"] - ensemble["sigma_yy"]).mean("realization").values
     np.testing.assert_allclose(lines(deviator)["mean"].get_ydata(), expected)
     np.testing.assert_allclose(lines(volume)["mean"].get_xdata(),
-                               ensemble["eps_xx"].mean("realization").values)
+                               ensemble["eps_xx"].values)  # the driving coordinate
     full = lines(volume)[VARIANT_LINES["full_phi_S"]["label"]]
     np.testing.assert_allclose(full.get_ydata(),
                                predictions["biaxial"]["eps_v"].sel(variant="full_phi_S"))

@@ -52,9 +52,8 @@ import numpy as np
 import xarray as xr
 
 from biaxial.dem.box import PATH_PROTOCOLS, PROTOCOLS
-from biaxial.ensemble import strain_path
+from biaxial.ensemble import load_ensemble, strain_path
 from biaxial.errors import InputFileError
-from biaxial.files import open_netcdf
 from biaxial.model.equations import ModelParameters, Phi, integrate, integrate_mixed
 from biaxial.model.predict import (
     model_parameters,
@@ -116,24 +115,14 @@ def load_path_ensemble(path: str | Path) -> xr.Dataset:
     model was fitted to (isotropic, shear) or of an unknown one, a missing, misshaped or
     non-finite variable, fewer than 2 samples.
     """
-    what = "path ensemble"
-    dataset = open_netcdf(path, what, required=(*PATH_VARIABLES, "p0", "protocol"))
-    name = repr(str(path))
-    protocol = dataset.attrs["protocol"]
+    dataset = load_ensemble(path, variables=PATH_VARIABLES)
+    protocol, name = dataset.attrs["protocol"], repr(str(path))
     if protocol in PROTOCOLS:
-        raise InputFileError(f"{what} file {name} holds protocol {protocol!r}, one the model is "
-                             f"fitted to; give a {', '.join(PATH_PROTOCOLS)} ensemble")
+        raise InputFileError(f"path ensemble file {name} holds protocol {protocol!r}, one the "
+                             f"model is fitted to; give a {', '.join(PATH_PROTOCOLS)} ensemble")
     if protocol not in PATH_PROTOCOLS:
-        raise InputFileError(f"{what} file {name} holds protocol {protocol!r}, not one of "
-                             f"{', '.join(PATH_PROTOCOLS)}")
-    for variable in PATH_VARIABLES:
-        if dataset[variable].dims not in (("realization", "sample"), ("sample",)):
-            raise InputFileError(f"{what} file {name}: variable {variable!r} has dimensions "
-                                 f"{dataset[variable].dims}, expected ('realization', 'sample')")
-        if not np.all(np.isfinite(dataset[variable].values)):
-            raise InputFileError(f"{what} file {name}: variable {variable!r} has non-finite values")
-    if dataset.sizes["sample"] < 2 or dataset.sizes.get("realization", 0) < 1:
-        raise InputFileError(f"{what} file {name} needs >= 1 realization and >= 2 samples")
+        raise InputFileError(f"path ensemble file {name} holds protocol {protocol!r}, not one "
+                             f"of {', '.join(PATH_PROTOCOLS)}")
     return dataset
 
 
