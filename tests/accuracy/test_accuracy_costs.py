@@ -7,9 +7,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from snakemake.benchmark import BENCHMARK_INTERVAL_SHORT
 
 from biaxial import params
 from biaxial.accuracy.costs import (
+    SAMPLING_S,
     calibrate,
     estimated_seconds,
     estimated_steps,
@@ -29,7 +31,8 @@ def test_benchmark_files_are_read_and_missing_ones_are_none(tmp_path):
                     "\tcpu_time\n3.5\t0:00:03\t200\t300\t150\t160\t0\t1\t40.0\t2.25\n")
     assert read_benchmark(path) == {"s": 3.5, "cpu_time": 2.25}
     assert read_benchmark(tmp_path / "absent.tsv") is None
-    assert measured_cpu(read_benchmark(path)) == 2.25
+    assert measured_cpu(read_benchmark(path)) == 2.25 + SAMPLING_S / 2  # the interval's middle
+    assert SAMPLING_S == BENCHMARK_INTERVAL_SHORT  # Snakemake's own
     # Snakemake samples every 30 s after the first 15 s: a longer job's cpu_time misses its end
     assert math.isnan(measured_cpu({"s": 23.4, "cpu_time": 6.4}))
     assert math.isnan(measured_cpu(None))

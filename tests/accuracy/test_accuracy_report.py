@@ -12,6 +12,7 @@ import pytest
 
 from biaxial import params
 from biaxial.accuracy import database, settings, study
+from biaxial.accuracy.costs import SAMPLING_S
 from biaxial.accuracy.stability import LIMIT_COLUMNS, PROBE_COLUMNS
 from biaxial.accuracy.tablefiles import read_rows
 from biaxial.files import write_netcdf, write_text
@@ -97,10 +98,12 @@ def test_report_finds_the_known_errors_and_writes_everything(tmp_path, monkeypat
     assert math.isnan(totals[(quasistatic, "2B")]["upper"])
     assert totals[(quasistatic, "2B")]["meets_target"] is False
     cost = {r["point"]: r for r in read_rows(out / "cost.csv")}
+    # three jobs, each measured as its last CPU sample plus half a sampling interval
     expected = cpu(STEPS["prepare"]) + cpu(STEPS["isotropic"]) + cpu(STEPS["shear"])
-    assert cost[baseline]["per_realization_s"] == pytest.approx(expected)
+    assert cost[baseline]["per_realization_s"] == pytest.approx(expected + 1.5 * SAMPLING_S)
     assert cost[quasistatic]["per_realization_s"] == pytest.approx(
-        cpu(STEPS["prepare"]) + cpu(3 * STEPS["isotropic"]) + cpu(3 * STEPS["shear"]))
+        cpu(STEPS["prepare"]) + cpu(3 * STEPS["isotropic"]) + cpu(3 * STEPS["shear"])
+        + 1.5 * SAMPLING_S)
     assert cost[baseline]["ns_per_particle_step"] == pytest.approx(50.0, rel=1e-6)
     cheapest = {r["target"]: r for r in read_rows(out / "cheapest.csv")}
     # the fast ramp misses s_max but is the cheapest for 2B; every target: the paper's ramp

@@ -7,11 +7,15 @@ from pathlib import Path
 import pytest
 import xarray as xr
 
+from biaxial.accuracy.costs import SAMPLING_S
 from biaxial.errors import InputFileError
 from biaxial.files import write_netcdf
 from biaxial.report.timings import job_kind, read_jobs, timing_rows, timings_markdown
 
 HEADER = "s\th:m:s\tmax_rss\tmax_vms\tmax_uss\tmax_pss\tio_in\tio_out\tmean_load\tcpu_time\n"
+
+
+H = SAMPLING_S / 2  # half of Snakemake's sampling interval
 
 
 def benchmark(path: Path, wall: float, cpu: float) -> None:
@@ -58,15 +62,18 @@ def test_job_kinds_follow_the_benchmark_paths():
 def test_rows_sum_cpu_and_wall_per_kind_and_long_jobs_take_their_own_wall_seconds(results):
     rows = {row["job kind"]: row for row in timing_rows(read_jobs(results))}
     assert list(rows) == ["warmup", "prepare", "isotropic", "shear", "gather", "fit", "total"]
-    # the long preparation: its own 38.5 s plus the start-up the short one measures
-    # (2.5 - 1.9 s CPU); the long shear run, with no short one: 98 s plus its 2 s outside
-    assert rows["prepare"]["CPU s"] == pytest.approx(2.5 + 38.5 + 0.6)
+    # a short job's CPU time is its last sample plus half a sampling interval (H); the long
+    # preparation: its own 38.5 s plus the start-up the short one measures (2.5 + H - 1.9 s
+    # CPU); the long shear run, with no short one: 98 s plus its 2 s outside; the long warm-up
+    # (no output file) keeps its sampled 18 s
+    startup = 2.5 + H - 1.9
+    assert rows["prepare"]["CPU s"] == pytest.approx(2.5 + H + 38.5 + startup)
     assert rows["prepare"]["CPU from output files"] == 1
     assert rows["shear"]["CPU s"] == pytest.approx(100.0)
     assert rows["shear"]["CPU from output files"] == 1
-    assert rows["isotropic"]["CPU s"] == pytest.approx(2.25)
+    assert rows["isotropic"]["CPU s"] == pytest.approx(2.25 + H)
     assert rows["prepare"]["wall s"] == pytest.approx(43.0)
-    total = 18.0 + 41.6 + 2.25 + 100.0 + 1.0 + 1.75
+    total = 18.0 + (2.5 + H + 38.5 + startup) + (2.25 + H) + 100.0 + (1.0 + H) + (1.75 + H)
     assert rows["total"]["CPU s"] == pytest.approx(total)
     assert rows["total"]["jobs"] == 7
     assert rows["shear"]["CPU share"] == f"{100.0 / total:.1%}"

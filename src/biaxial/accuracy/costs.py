@@ -10,8 +10,9 @@ calibrates
 
     CPU seconds of one job = a x particle-steps + b
 
-by least squares over all its jobs of a kind (a: s per particle-step, b: the fixed cost of a
-job: Python start-up, imports, loading the cached kernels), the kinds being preparations,
+by least squares over the per-point means of its jobs of a kind (a: s per particle-step, b: the
+fixed cost of a job: Python start-up, imports, loading the cached kernels; a job's CPU time is
+its last sample plus half the sampling interval, :func:`measured_cpu`), the kinds being preparations,
 dynamic runs and quasi-static runs (a force evaluation of the minimiser costs less than a
 time step); a kind with too few jobs takes the calibration of all jobs. Without benchmark files the engine's
 own ``wall_seconds`` are used instead (then b holds only the first measurement). A
@@ -52,6 +53,10 @@ PREPARE_STEPS = 60_000  # a wall preparation of 1000 discs to p0 at prepare.dt_f
 QUASISTATIC_EVALUATIONS = {"isotropic": 300.0, "shear": 590.0}  # per increment, force_tol 1e-5
 QUASISTATIC_NS_PER_EVALUATION = 60.0
 RELIABLE_BENCHMARK_S = 14.5
+# Snakemake's sampling interval of a job's first seconds (snakemake.benchmark's
+# BENCHMARK_INTERVAL_SHORT): ``cpu_time`` is that of the last sample, so a job's CPU time lies
+# between it and it plus one interval's worth.
+SAMPLING_S = 0.5
 
 
 def read_benchmark(path: str | Path) -> dict[str, float] | None:
@@ -74,11 +79,14 @@ def read_benchmark(path: str | Path) -> dict[str, float] | None:
 
 
 def measured_cpu(bench: Mapping[str, float] | None) -> float:
-    """The CPU seconds of a benchmark record, NaN when absent or when the job ran longer than
-    ``RELIABLE_BENCHMARK_S`` (Snakemake's sampling then misses the end of it)."""
+    """The CPU seconds of a benchmark record: its last sample plus half a sampling interval
+    (the middle of the interval [cpu_time, cpu_time + SAMPLING_S] the job's CPU time lies in,
+    unbiased for a job that ends anywhere between two samples; a one-second job's cpu_time
+    alone is half a second short of it at worst). NaN when absent or when the job ran longer
+    than ``RELIABLE_BENCHMARK_S`` (Snakemake's sampling then misses the end of it)."""
     if bench is None or not bench["s"] <= RELIABLE_BENCHMARK_S:
         return math.nan
-    return bench["cpu_time"]
+    return bench["cpu_time"] + 0.5 * SAMPLING_S
 
 
 def calibrate(work: Sequence[float], seconds: Sequence[float]) -> tuple[float, float]:
@@ -122,6 +130,21 @@ def jobs(entries: Mapping[str, Mapping[str, Any]], loaded: Mapping[str, Any]
     return rows
 
 
+def _point_means(rows: Sequence[Mapping[str, Any]], key: str) -> list[dict[str, Any]]:
+    """The jobs of each point and stage as one row: mean particle-steps and mean ``key``.
+
+    The calibration fits these means: a job's CPU time is sampled in steps of SAMPLING_S, and
+    within one point the steps of its seeds vary while their sampled times barely do, which
+    would flatten the slope of a fit over single jobs (and push its job cost below 0)."""
+    groups: dict[tuple[str, str], list[Mapping[str, Any]]] = {}
+    for row in rows:
+        groups.setdefault((row["point"], row["stage"]), []).append(row)
+    return [{"point": point, "stage": stage, "kind": group[0]["kind"],
+             "particle_steps": float(np.mean([r["particle_steps"] for r in group])),
+             key: float(np.mean([r[key] for r in group]))}
+            for (point, stage), group in groups.items()]
+
+
 def study_costs(entries: Mapping[str, Mapping[str, Any]], loaded: Mapping[str, Any]
                 ) -> tuple[list[dict[str, Any]], dict[str, float]]:
     """Cost rows per point (CPU s per stage and per realization, measured and modelled) and
@@ -133,6 +156,7 @@ def study_costs(entries: Mapping[str, Mapping[str, Any]], loaded: Mapping[str, A
                        else "quasistatic" if quasistatic else "dynamic")
     measured = [r for r in rows if math.isfinite(r["cpu_s"]) and r["cpu_s"] > 0]
     key, used = ("cpu_s", measured) if len(measured) >= 2 else ("wall_s", rows)
+    used = _point_means(used, key)
     source = "benchmark cpu_time" if key == "cpu_s" else "engine wall_seconds"
     rate, per_job = calibrate([r["particle_steps"] for r in used], [r[key] for r in used])
     by_kind = {}
