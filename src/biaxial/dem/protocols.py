@@ -300,6 +300,18 @@ def max_held_stress_error(path: StrainPath, sample_segments: np.ndarray,
 Samples = tuple[Simulation, list[dict[str, float]], dict[str, np.ndarray], dict[str, Any]]
 
 
+def _segment_strains(segment: Segment, state: State, L0: tuple[float, float],
+                     times: np.ndarray) -> dict[str, np.ndarray]:
+    """True strain -ln(L/L0) of each strain-driven axis of ``segment`` at ``times`` since its
+    start (its ramp added to the axis's strain at the segment's start); held axes absent."""
+    strains = {}
+    for axis, L_start, L_ref in zip(AXES, (state.Lx, state.Ly), L0, strict=True):
+        ramp = segment.ramp(axis)
+        if ramp is not None:
+            strains[axis] = -np.log(L_start / L_ref) + ramp.value(times)
+    return strains
+
+
 def _segment_targets(segment: Segment) -> tuple[float, float]:
     """(sigma_xx, sigma_yy) targets of the walls of a segment, 0 for a strain-driven axis."""
     return (segment.hold_xx or 0.0, segment.hold_yy or 0.0)
@@ -319,12 +331,9 @@ def dynamic_samples(state: State, p: dict[str, Any], schedule: PathSchedule,
     records = [sim.measure()]
     for segment, ramp in zip(path.segments, schedule.ramps, strict=True):
         sim.dt = ramp.dt
-        times = np.arange(ramp.n_steps + 1) * ramp.dt
-        box_paths = []
-        for axis, L_start, L_ref in zip(AXES, (sim.state.Lx, sim.state.Ly), L0, strict=True):
-            strain = segment.ramp(axis)
-            start = -np.log(L_start / L_ref)  # the axis's strain at the segment's start
-            box_paths.append(None if strain is None else L_ref * np.exp(-(start + strain.value(times))))
+        strains = _segment_strains(segment, sim.state, L0, np.arange(ramp.n_steps + 1) * ramp.dt)
+        box_paths = [L_ref * np.exp(-strains[axis]) if axis in strains else None
+                     for axis, L_ref in zip(AXES, L0, strict=True)]
         for first, last in zip(ramp.sample_steps[:-1], ramp.sample_steps[1:], strict=True):
             sim.follow_mixed_path(*(None if b is None else b[first:last + 1] for b in box_paths),
                                   p["hold.wall_mass"], p["hold.gamma_w"], _segment_targets(segment))
@@ -382,11 +391,7 @@ def quasistatic_samples(state: State, p: dict[str, Any], schedule: PathSchedule,
     increment = 0
     for segment, ramp in zip(path.segments, schedule.ramps, strict=True):
         sample_times = ramp.sample_steps * ramp.dt
-        targets = {}  # sample strains of the strain-driven axes
-        for axis, L_start, L_ref in zip(AXES, (sim.state.Lx, sim.state.Ly), L0, strict=True):
-            strain = segment.ramp(axis)
-            if strain is not None:
-                targets[axis] = -np.log(L_start / L_ref) + strain.value(sample_times)
+        targets = _segment_strains(segment, sim.state, L0, sample_times)  # the driven axes
         held = [(axis, getattr(segment, f"hold_{axis}")) for axis in AXES if axis not in targets]
         counts = sample_increments(list(targets.values()), strain_step)
         for k in range(1, sample_times.size):
