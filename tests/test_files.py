@@ -14,6 +14,7 @@ import xarray as xr
 from biaxial import cli, files
 from biaxial.errors import InputFileError, OutputFileError
 from filesystems import FULL, READ_ONLY, mounted_tmpfs
+from netcdf_layouts import netcdf_layout
 from runfiles import write_run
 
 
@@ -232,3 +233,59 @@ def test_a_malformed_parameters_attribute_is_named(tmp_path):
     xr.Dataset(attrs={"parameters": "{k: 1"}).to_netcdf(tmp_path / "bad.nc")
     with pytest.raises(InputFileError, match=r"run file .*bad.nc.*'parameters' is not a JSON mapping"):
         files.open_netcdf(tmp_path / "bad.nc", "run")
+
+
+def synthetic_columns(layout: str) -> files.Columns:
+    """Columns on ``sample`` (5 long): float and integer data variables (one too wide for 32
+    bits), with auxiliary coordinates (``aux``: a float time and an integer index, as a run),
+    a dimension coordinate (``dim``: as a packing) or both."""
+    rng = np.random.default_rng(7)
+    coords = {}
+    if layout in ("dim", "both"):
+        coords["sample"] = (np.arange(5, dtype=np.int32), {"units": "1", "long_name": "label"})
+    if layout in ("aux", "both"):
+        coords["time"] = (np.linspace(0.0, 0.4, 5), {"units": "s", "long_name": "time"})
+        coords["segment"] = (np.array([0, 0, 1, 1, 1], dtype=np.int32), {"units": "1", "long_name": "index"})
+    variables = {"stress": (rng.normal(size=5), {"units": "N/m", "long_name": "a stress"}),
+                 "count": (rng.integers(0, 100, 5), {"units": "1", "long_name": "a count"}),
+                 "wide": (np.array([0, 1, 2, 3, 2**40]), {"units": "1", "long_name": "beyond 32 bits"})}
+    attrs = {"k": 5000.0, "shear.duration": 0.8, "seed": 3, "protocol": "shear", "big": 2**40}
+    return files.Columns(dim="sample", coords=coords, variables=variables, attrs=attrs)
+
+
+@pytest.mark.parametrize("layout", ["aux", "dim", "both"])
+def test_columns_are_written_as_xarray_writes_their_dataset(tmp_path, layout):
+    """netCDF4 alone writes what xarray writes of ``to_dataset()`` through ``cf_dataset``: the
+    same variables in the same order, dtypes, storage, attributes (``_FillValue`` on float
+    data variables only, the sorted auxiliary coordinates in ``coordinates``), values, global
+    attributes; xarray reads both back alike."""
+    content = synthetic_columns(layout)
+    files.write_netcdf(content, tmp_path / "columns.nc", title="columns")
+    files.write_netcdf(content.to_dataset(), tmp_path / "xarray.nc", title="columns")
+    written = netcdf_layout(tmp_path / "columns.nc")
+    assert written == netcdf_layout(tmp_path / "xarray.nc")
+    names = [variable[0] for variable in written["variables"]]
+    coordinates = {variable[0]: dict(variable[5]).get("coordinates") for variable in written["variables"]}
+    if layout == "aux":
+        assert names == ["stress", "count", "wide", "time", "segment"]
+        assert coordinates["stress"] == coordinates["wide"] == "'segment time'"
+    if layout == "dim":
+        assert names == ["sample", "stress", "count", "wide"] and set(coordinates.values()) == {None}
+    with xr.open_dataset(tmp_path / "columns.nc") as a, xr.open_dataset(tmp_path / "xarray.nc") as b:
+        assert set(a.coords) == set(content.coords)
+        xr.testing.assert_identical(a.drop_attrs(deep=False), b.drop_attrs(deep=False))
+    content.to_dataset().to_netcdf(tmp_path / "plain.nc")  # xarray without the CF encoding
+    assert netcdf_layout(tmp_path / "plain.nc")["variables"] != written["variables"]
+
+
+def test_columns_give_their_values_by_name_and_refuse_ragged_or_doubled_names():
+    content = synthetic_columns("both")
+    assert len(content) == 5 and content.auxiliary == ["segment", "time"]
+    assert content["time"] is content.coords["time"][0]
+    assert content["stress"] is content.variables["stress"][0]
+    with pytest.raises(ValueError, match="1-D of one length"):
+        files.Columns(dim="s", coords={"t": (np.arange(4.0), {})},
+                      variables={"a": (np.ones(5), {})})
+    with pytest.raises(ValueError, match="both a coordinate and a data variable"):
+        files.Columns(dim="s", coords={"a": (np.arange(5.0), {})},
+                      variables={"a": (np.ones(5), {})})

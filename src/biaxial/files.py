@@ -128,17 +128,63 @@ class Columns:
     """The content of a netCDF file of one dimension, written by :func:`write_netcdf` with
     netCDF4 alone (no xarray import: the engine's start-up), laid out as xarray writes it.
 
-    ``dim`` is the dimension and its coordinate variable (values ``coordinate``, attributes
-    ``coordinate_attrs``); ``variables`` maps each data variable's name to its values on
-    ``dim`` and its attributes; ``attrs`` are the global attributes (flat, dotted names
-    allowed: :func:`encode_attrs` encodes them).
+    ``coords`` and ``variables`` map each coordinate's and data variable's name to its values
+    on ``dim`` and its attributes. A coordinate named ``dim`` is the dimension coordinate; the
+    others are auxiliary coordinates, listed (sorted) in every data variable's
+    ``coordinates`` attribute. ``attrs`` are the global attributes (flat, dotted names
+    allowed: :func:`encode_attrs` encodes them). :meth:`to_dataset` gives the equivalent
+    xarray Dataset.
     """
 
     dim: str
-    coordinate: np.ndarray
-    coordinate_attrs: Mapping[str, str]
+    coords: Mapping[str, tuple[np.ndarray, Mapping[str, str]]]
     variables: Mapping[str, tuple[np.ndarray, Mapping[str, str]]]
     attrs: Mapping[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        shapes = {name: np.shape(values) for name, (values, _) in self.in_file_order()}
+        if len(set(shapes.values())) != 1 or len(next(iter(shapes.values()))) != 1:
+            raise ValueError(f"the columns on {self.dim!r} must be 1-D of one length: {shapes}")
+        if set(self.coords) & set(self.variables):
+            raise ValueError("names both a coordinate and a data variable: "
+                             f"{sorted(set(self.coords) & set(self.variables))}")
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        """The values of the coordinate or data variable ``name``."""
+        if name in self.coords:
+            return self.coords[name][0]
+        return self.variables[name][0]
+
+    def __len__(self) -> int:
+        """The length of ``dim``."""
+        return len(next(self.in_file_order())[1][0])
+
+    @property
+    def auxiliary(self) -> list[str]:
+        """The auxiliary coordinates' names, sorted (a data variable's ``coordinates``)."""
+        return sorted(name for name in self.coords if name != self.dim)
+
+    def in_file_order(self) -> Iterator[tuple[str, tuple[np.ndarray, Mapping[str, str]]]]:
+        """Every column in file order: the dimension coordinate, the data variables, the
+        auxiliary coordinates."""
+        if self.dim in self.coords:
+            yield self.dim, self.coords[self.dim]
+        yield from self.variables.items()
+        yield from ((name, column) for name, column in self.coords.items() if name != self.dim)
+
+    def to_dataset(self) -> Any:
+        """The equivalent xarray Dataset: the same variables in the same order, their values
+        and attributes as held, the global attributes not encoded."""
+        import xarray as xr
+
+        dataset = xr.Dataset(attrs=dict(self.attrs))
+        for name, (values, variable_attrs) in self.in_file_order():
+            variable = xr.Variable(self.dim, values, dict(variable_attrs))
+            if name in self.coords:
+                dataset = dataset.assign_coords({name: variable})
+            else:
+                dataset[name] = variable
+        return dataset
 
 
 def write_netcdf(dataset: Any, path: str | Path, title: str | None = None) -> None:
@@ -166,9 +212,10 @@ def write_netcdf(dataset: Any, path: str | Path, title: str | None = None) -> No
 
 
 def _write_columns(content: Columns, attrs: Mapping[str, Any], path: Path) -> None:
-    """``content`` as a netCDF4 file: the coordinate without ``_FillValue``, float data
-    variables with a NaN ``_FillValue`` (as xarray writes them), integers as 32-bit where
-    they fit."""
+    """``content`` as a netCDF4 file, as xarray through :func:`cf_dataset` writes it:
+    coordinates without ``_FillValue``, float data variables with a NaN ``_FillValue``, the
+    auxiliary coordinates in each data variable's ``coordinates`` attribute, integers as
+    32-bit where they fit."""
     import netCDF4
 
     def narrow(values: np.ndarray) -> np.ndarray:
@@ -177,15 +224,15 @@ def _write_columns(content: Columns, attrs: Mapping[str, Any], path: Path) -> No
             return values.astype(np.int32)
         return values
 
+    auxiliary = " ".join(content.auxiliary)
     with netCDF4.Dataset(path, "w", format="NETCDF4") as nc:
-        nc.createDimension(content.dim, len(content.coordinate))
-        for name, values, variable_attrs in [
-                (content.dim, content.coordinate, content.coordinate_attrs),
-                *((name, values, meta) for name, (values, meta) in content.variables.items())]:
+        nc.createDimension(content.dim, len(content))
+        for name, (values, variable_attrs) in content.in_file_order():
             values = narrow(values)
-            fill = np.nan if values.dtype.kind == "f" and name != content.dim else None
+            data = name in content.variables
+            fill = np.nan if values.dtype.kind == "f" and data else None
             variable = nc.createVariable(name, values.dtype, (content.dim,), fill_value=fill)
-            variable.setncatts(dict(variable_attrs))
+            variable.setncatts({**variable_attrs, **({"coordinates": auxiliary} if data and auxiliary else {})})
             variable[:] = values
         nc.setncatts(dict(attrs))
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import copy
+from dataclasses import replace
 
 import pytest
 
@@ -47,11 +48,11 @@ def _ensembles(tmp_path, p, state, duration):
     q = params.validate({**p, "isotropic.duration": duration, "shear.duration": 10 * duration})
     runs, paths = {}, {}
     for protocol in ("isotropic", "shear"):
-        ds, _ = run_protocol(copy.deepcopy(state), q, protocol)
-        ds.attrs.update({**q, "seed": 2})
+        run, _ = run_protocol(copy.deepcopy(state), q, protocol)
+        run = replace(run, attrs={**run.attrs, **q, "seed": 2})
         paths[protocol] = tmp_path / f"{protocol}_{duration}.nc"
-        write_netcdf(ds, paths[protocol])
-        runs[protocol] = ds
+        write_netcdf(run, paths[protocol])
+        runs[protocol] = run
     return q, runs, Ensembles(stack([paths["isotropic"]]), stack([paths["shear"]]))
 
 

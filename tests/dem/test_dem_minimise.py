@@ -144,7 +144,8 @@ def brute_force_residual(state, k):
 def test_every_sample_of_a_quasistatic_run_is_in_force_balance(small_packing, small_params):
     q = params.validate({**small_params, "loading": "quasistatic", "shear.strain": 0.02,
                          "n_samples": 11, "quasistatic.strain_step": 5e-4, "quasistatic.force_tol": 1e-6})
-    ds, sim = run_protocol(copy_state(small_packing.state, q["density"]), q, "shear")
+    run, sim = run_protocol(copy_state(small_packing.state, q["density"]), q, "shear")
+    ds = run.to_dataset()
     assert ds.sizes["sample"] == 11
     assert (ds.residual_force < q["quasistatic.force_tol"]).all()
     assert (ds.minimiser_iterations[1:] > 0).all()
@@ -157,9 +158,10 @@ def test_every_sample_of_a_quasistatic_run_is_in_force_balance(small_packing, sm
 
 def test_quasistatic_run_passes_the_sample_strains_of_the_dynamic_ramp(small_packing, small_params):
     base = {**small_params, "shear.strain": 0.004, "shear.duration": 0.064, "n_samples": 9}
-    dynamic, _ = run_protocol(copy_state(small_packing.state, base["density"]), params.validate(base), "shear")
-    quasi, _ = run_protocol(copy_state(small_packing.state, base["density"]),
-                            params.validate({**base, "loading": "quasistatic"}), "shear")
+    dynamic = run_protocol(copy_state(small_packing.state, base["density"]), params.validate(base),
+                           "shear")[0].to_dataset()
+    quasi = run_protocol(copy_state(small_packing.state, base["density"]),
+                         params.validate({**base, "loading": "quasistatic"}), "shear")[0].to_dataset()
     np.testing.assert_allclose(quasi.gamma, dynamic.gamma, rtol=1e-12, atol=1e-15)
     np.testing.assert_allclose(quasi.time, dynamic.time, rtol=1e-12)
     np.testing.assert_allclose(quasi.eps_v, 0.0, atol=1e-14)
@@ -178,7 +180,7 @@ def test_triangular_lattice_under_quasistatic_shear_has_the_analytic_stress_and_
     q = params.validate({**p, "n_particles": n, "r_min": 0.9 * radius, "r_max": 1.1 * radius,
                          "loading": "quasistatic", "shear.strain": gamma, "n_samples": 5,
                          "quasistatic.strain_step": 2e-4})
-    ds, _ = run_protocol(state, q, "shear")
+    ds = run_protocol(state, q, "shear")[0].to_dataset()
     bonds = np.array([[np.cos(a), np.sin(a)] for a in (0.0, np.pi / 3, 2 * np.pi / 3)]) * spacing
     bonds = bonds * np.array([np.exp(-gamma), np.exp(gamma)])  # x compressed, y extended
     length = np.hypot(bonds[:, 0], bonds[:, 1])

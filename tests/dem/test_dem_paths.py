@@ -53,7 +53,8 @@ def test_the_fitted_protocols_give_the_numbers_of_before_their_re_expression_as_
     assert prep.pressure == pytest.approx(100.00079821331403, rel=1e-12)
     assert prep.n_steps == 34176
     for (loading, protocol), (sigma_v, tau, sum_xx, n_steps) in BEFORE_PRESETS.items():
-        ds, _ = run_protocol(copy.deepcopy(prep.state), params.validate({**p, "loading": loading}), protocol)
+        run, _ = run_protocol(copy.deepcopy(prep.state), params.validate({**p, "loading": loading}), protocol)
+        ds = run.to_dataset()
         assert float(ds.sigma_v[-1]) == pytest.approx(sigma_v, rel=1e-12)
         assert float(ds.tau[-1]) == pytest.approx(tau, rel=1e-12)
         assert float(ds.sigma_xx.sum()) == pytest.approx(sum_xx, rel=1e-12)
@@ -90,7 +91,8 @@ def test_two_segments_load_an_elastic_packing_to_the_state_of_their_sum(packing_
     one = {**q, "custom.segments": [{"duration": 0.02, "eps_xx": 2e-5, "eps_yy": -1e-5}]}
     two = {**q, "custom.segments": [{"duration": 0.01, "eps_xx": 1e-5, "eps_yy": -5e-6},
                                     {"duration": 0.01, "eps_xx": 1e-5, "eps_yy": -5e-6}]}
-    runs = [run_protocol(copy.deepcopy(prep.state), params.validate(r), "custom")[0] for r in (one, two)]
+    runs = [run_protocol(copy.deepcopy(prep.state), params.validate(r), "custom")[0].to_dataset()
+            for r in (one, two)]
     assert runs[0].sizes["sample"] == 5 and runs[1].sizes["sample"] == 9
     for name in ("Lx", "Ly"):
         assert float(runs[1][name][-1]) == pytest.approx(float(runs[0][name][-1]), rel=1e-14)
@@ -106,7 +108,7 @@ def test_the_held_axis_keeps_its_stress_within_the_preparation_tolerance_quasi_s
     ramp, y expands and sigma_xx rises."""
     q = params.validate({**small_params, "loading": "quasistatic", "biaxial.strain": 0.01,
                          "biaxial.duration": 0.16, "biaxial.stress_ratio": 1.2, "n_samples": 11})
-    ds, _ = run_protocol(copy.deepcopy(small_packing.state), q, "biaxial")
+    ds = run_protocol(copy.deepcopy(small_packing.state), q, "biaxial")[0].to_dataset()
     target = 1.2 * q["p0"]
     held = np.abs(ds.sigma_yy.values[1:] - target) / target
     assert held.max() < q["prepare.pressure_tol"]
@@ -129,13 +131,14 @@ def test_the_held_axis_keeps_its_stress_within_a_bound_dynamically(small_packing
     DYNAMIC_HOLD_BOUND at the shear ramp's peak rate; a ten times faster ramp strays further
     (the error is mostly the wall's viscous lag, hold.gamma_w times the strain rate)."""
     q = params.validate({**small_params, "biaxial.strain": 0.02, "biaxial.duration": 0.32, "n_samples": 21})
-    ds, _ = run_protocol(copy.deepcopy(small_packing.state), q, "biaxial")
+    ds = run_protocol(copy.deepcopy(small_packing.state), q, "biaxial")[0].to_dataset()
     assert ds.attrs["peak_inertial_number"] == pytest.approx(4.9e-4, rel=0.05)
     error = np.abs(ds.sigma_yy.values[1:] - q["p0"]) / q["p0"]
     assert error.max() < DYNAMIC_HOLD_BOUND
     assert ds.attrs["max_held_stress_error"] == pytest.approx(error.max(), rel=1e-12)
     assert float(ds.eps_yy[-1]) < -0.005  # y gave way: eps_yy = 0 would have sigma_yy rise
-    fast, _ = run_protocol(copy.deepcopy(small_packing.state), {**q, "biaxial.duration": 0.032}, "biaxial")
+    fast = run_protocol(copy.deepcopy(small_packing.state), {**q, "biaxial.duration": 0.032},
+                        "biaxial")[0].to_dataset()
     assert fast.attrs["max_held_stress_error"] > error.max()
 
 
@@ -164,7 +167,8 @@ def test_an_elastic_crystal_sheared_forth_and_back_returns_to_its_start(elastic_
     """One pure-shear cycle 0 -> +1e-3 -> -1e-3 -> 0: positions (over the radius) and stress
     return to the start; measured 3e-10 (quasistatic) and 5e-9 (dynamic, the damped lag)."""
     q, start = elastic_crystal
-    ds, sim = run_protocol(copy.deepcopy(start), params.validate({**q, "loading": loading}), "cyclic")
+    run, sim = run_protocol(copy.deepcopy(start), params.validate({**q, "loading": loading}), "cyclic")
+    ds = run.to_dataset()
     assert float(ds.gamma.max()) == pytest.approx(1e-3, rel=1e-9)
     assert float(ds.gamma.min()) == pytest.approx(-1e-3, rel=1e-9)
     assert float(ds.tau.max()) > 1e-3 * float(ds.sigma_v[0])  # the cycle does load the crystal

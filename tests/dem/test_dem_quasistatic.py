@@ -44,7 +44,8 @@ def test_small_strain_moduli_agree_with_a_slow_dynamic_ramp():
             for loading in ("dynamic", "quasistatic"):
                 q = {**p, "loading": loading,
                      f"{protocol}.duration": duration_at_inertial_number(p, protocol, 1e-5)}
-                runs[loading], _ = run_protocol(fresh(packing, p["density"]), params.validate(q), protocol)
+                run, _ = run_protocol(fresh(packing, p["density"]), params.validate(q), protocol)
+                runs[loading] = run.to_dataset()
             driving = "eps_v" if protocol == "isotropic" else "gamma"
             stress = "sigma_v" if protocol == "isotropic" else "tau"
             quasi = runs["quasistatic"][stress].values
@@ -61,7 +62,7 @@ def ensemble_curves(packings, q):
     """Per-seed tau/sigma_v and A/2B (realization x sample) of quasistatic shear runs."""
     ratio, anisotropy = [], []
     for state in packings:
-        run, _ = run_protocol(fresh(state, q["density"]), q, "shear")
+        run = run_protocol(fresh(state, q["density"]), q, "shear")[0].to_dataset()
         ratio.append(run.tau.values / run.sigma_v.values)
         anisotropy.append(run.anisotropy.values)
     return np.array(ratio), np.array(anisotropy)

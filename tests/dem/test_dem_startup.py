@@ -1,13 +1,20 @@
 """Start-up of the engine's commands: what a `biaxial prepare` or `biaxial run` process imports,
 and numba's target initialised without scipy.linalg."""
 
+import copy
 import subprocess
 import sys
+from dataclasses import replace
 
 import pytest
+import xarray as xr
 
+from biaxial import params
+from biaxial.dem.box import RUN_DRIVING_STRAIN
+from biaxial.dem.protocols import run_protocol
 from biaxial.dem.state import make_state, packing_dataset
 from biaxial.files import write_netcdf
+from netcdf_layouts import netcdf_layout
 
 HEAVY = ("scipy.linalg", "scipy.optimize", "scipy.stats", "matplotlib")
 
@@ -38,12 +45,20 @@ def test_prepare_imports_neither_xarray_nor_scipy_linalg_nor_matplotlib(tmp_path
         assert heavy not in loaded, heavy
 
 
-def test_run_imports_neither_scipy_linalg_nor_matplotlib(tmp_path, packing_file):
-    loaded = loaded_modules(["run", "--protocol", "isotropic", "--packing", str(packing_file),
-                             "--set", "isotropic.duration=0.01", "--set", "n_samples=3",
-                             "--out", "r.nc"], tmp_path)
-    assert "numba" in loaded
-    for heavy in HEAVY:
+RUNS = {  # a tiny run of each kind: dynamic, quasi-static, a path with segments, a held stress
+    "isotropic": ["--set", "isotropic.duration=0.01"],
+    "reversal": ["--set", "loading=quasistatic", "--set", "reversal.strain=0.0004"],
+    "biaxial": ["--set", "biaxial.duration=0.01", "--set", "biaxial.strain=0.001"],
+}
+
+
+@pytest.mark.parametrize("protocol", RUNS)
+def test_run_imports_neither_xarray_nor_scipy_linalg_nor_matplotlib(tmp_path, packing_file, protocol):
+    loaded = loaded_modules(["run", "--protocol", protocol, "--packing", str(packing_file),
+                             *RUNS[protocol], "--set", "n_samples=3", "--out", "r.nc"], tmp_path)
+    assert "numba" in loaded and "netCDF4" in loaded
+    assert (tmp_path / "r.nc").is_file()
+    for heavy in (*HEAVY, "xarray", "pandas"):
         assert heavy not in loaded, heavy
 
 
@@ -76,3 +91,23 @@ def test_a_packing_file_round_trips_without_xarray(tmp_path, small_packing, smal
     copy = make_state(state.x, state.y, state.vx, state.vy, state.r, state.Lx, state.Ly,
                       small_params["density"])
     assert (copy.inv_mass == state.inv_mass).all()
+
+
+@pytest.mark.parametrize("protocol,loading", [("isotropic", "dynamic"), ("shear", "quasistatic"),
+                                              ("reversal", "dynamic"), ("biaxial", "quasistatic")])
+def test_a_run_file_is_what_xarray_writes_of_the_run(tmp_path, small_packing, small_params,
+                                                     protocol, loading):
+    """A run's columns, written with netCDF4 alone, and their xarray Dataset written by xarray
+    through ``files.cf_dataset`` are the same file but for the history: variables and their
+    order, dtypes, attributes (``_FillValue``, ``coordinates``), values, global attributes."""
+    q = params.validate({**small_params, "loading": loading, "n_samples": 5,
+                         f"{protocol}.duration": 0.01, f"{protocol}.strain": 4e-4})
+    run, _ = run_protocol(copy.deepcopy(small_packing.state), q, protocol)
+    run = replace(run, attrs={**run.attrs, **q, "seed": 11})
+    write_netcdf(run, tmp_path / "columns.nc", title="a run")
+    write_netcdf(run.to_dataset(), tmp_path / "xarray.nc", title="a run")
+    assert netcdf_layout(tmp_path / "columns.nc") == netcdf_layout(tmp_path / "xarray.nc")
+    expected = {"time", RUN_DRIVING_STRAIN[protocol]} | ({"segment"} if protocol in ("reversal", "biaxial") else set())
+    with xr.open_dataset(tmp_path / "columns.nc") as ds:
+        assert set(ds.coords) == expected and ds.sizes == {"sample": len(run)}
+        assert ds.sigma_v.encoding["coordinates"] == " ".join(sorted(expected))

@@ -83,9 +83,9 @@ def dense_stress(state: Any, p: Mapping[str, Any], settings: StabilitySettings
     t_c = scales.time_step({**p, "dt_fraction": 1.0})
     q = params.validate({**p, "n_samples": 2, "isotropic.strain": settings.strain,
                          "isotropic.duration": settings.contact_times * t_c})
-    ds, _ = run_protocol(copy.deepcopy(state), q, "isotropic")
-    ratio = float(ds.kinetic_energy[-1]) / max(float(ds.elastic_energy[-1]), 1e-300)
-    return float(ds.sigma_v[0]), float(ds.sigma_v[-1]), float(ds.tau[-1]), ratio
+    run, _ = run_protocol(copy.deepcopy(state), q, "isotropic")
+    ratio = float(run["kinetic_energy"][-1]) / max(float(run["elastic_energy"][-1]), 1e-300)
+    return float(run["sigma_v"][0]), float(run["sigma_v"][-1]), float(run["tau"][-1]), ratio
 
 
 def dense_prober(state: Any, p: Mapping[str, Any], settings: StabilitySettings, damping: str,
@@ -195,8 +195,8 @@ def quasistatic_stress(state: Any, p: Mapping[str, Any], strain: float
     from biaxial.dem.protocols import run_protocol
 
     q = params.validate({**p, "loading": "quasistatic", "n_samples": 2, "shear.strain": strain})
-    ds, _ = run_protocol(copy.deepcopy(state), q, "shear")
-    return float(ds.sigma_v[-1]), float(ds.tau[-1]), float(ds.attrs.get("n_steps", math.nan))
+    run, _ = run_protocol(copy.deepcopy(state), q, "shear")
+    return float(run["sigma_v"][-1]), float(run["tau"][-1]), float(run.attrs.get("n_steps", math.nan))
 
 
 def minimiser_prober(state: Any, p: Mapping[str, Any], key: str, reference_value: float,

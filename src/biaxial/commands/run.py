@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import argparse
 import math
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -47,9 +48,9 @@ def run_parameters(packing: Path, config: str | None, overrides: list[str]) -> d
     and both values."""
     from biaxial import params
     from biaxial.errors import InputFileError, ParameterError
-    from biaxial.files import file_parameters, open_netcdf
+    from biaxial.files import file_parameters, read_netcdf
 
-    recorded = file_parameters(open_netcdf(packing, "packing").attrs)
+    recorded = file_parameters(read_netcdf(packing, "packing")[1])
     try:
         as_prepared = params.validate(recorded)
     except ParameterError as exc:
@@ -85,17 +86,19 @@ def main(args: argparse.Namespace) -> None:
 
     state, packing_attrs = load_packing(args.packing, p)
     check_writable(args.out)  # before the simulation, not after it
-    ds, _ = run_protocol(state, p, args.protocol)
-    ds.attrs.update({**p, "seed": int(packing_attrs.get("seed", -1)), **provenance(),
-                     "packing": args.packing.name})
-    write_netcdf(ds, args.out, title=f"biaxial {args.protocol} run of {state.n} discs, seed "
-                 f"{ds.attrs['seed']} ({p['loading']} loading)")
-    if ds.attrs["quasi_static_warning"]:
+    run, _ = run_protocol(state, p, args.protocol)
+    attrs = {**run.attrs, **p, "seed": int(packing_attrs.get("seed", -1)), **provenance(),
+             "packing": args.packing.name}
+    run = replace(run, attrs=attrs)
+    write_netcdf(run, args.out, title=f"biaxial {args.protocol} run of {state.n} discs, seed "
+                 f"{attrs['seed']} ({p['loading']} loading)")
+    if attrs["quasi_static_warning"]:
         import sys
 
-        print(f"biaxial run: warning: {ds.attrs['quasi_static_warning']}", file=sys.stderr)
+        print(f"biaxial run: warning: {attrs['quasi_static_warning']}", file=sys.stderr)
     driving = RUN_DRIVING_STRAIN[args.protocol]
-    print(f"{args.protocol}: {driving} 0 -> {float(ds[driving][-1]):.4g} in {ds.attrs['n_steps']} steps, "
-          f"{ds.attrs['wall_seconds']:.1f} s wall ({ds.attrs['ns_per_particle_step']:.1f} ns per particle-step); "
-          f"sigma_v {float(ds.sigma_v[0]):.4g} -> {float(ds.sigma_v[-1]):.4g} N/m, "
-          f"tau {float(ds.tau[0]):.3g} -> {float(ds.tau[-1]):.3g} N/m -> {args.out}")
+    sigma_v, tau = run["sigma_v"], run["tau"]
+    print(f"{args.protocol}: {driving} 0 -> {float(run[driving][-1]):.4g} in {attrs['n_steps']} steps, "
+          f"{attrs['wall_seconds']:.1f} s wall ({attrs['ns_per_particle_step']:.1f} ns per particle-step); "
+          f"sigma_v {float(sigma_v[0]):.4g} -> {float(sigma_v[-1]):.4g} N/m, "
+          f"tau {float(tau[0]):.3g} -> {float(tau[-1]):.3g} N/m -> {args.out}")

@@ -27,6 +27,7 @@ from biaxial.dem.measure import VARIABLES
 from biaxial.dem.simulation import Simulation
 from biaxial.dem.state import State, random_state
 from biaxial.errors import ParameterError, SimulationError
+from biaxial.files import Columns
 
 CONSECUTIVE_CHECKS = 2  # the stop criteria must hold at this many successive checks
 # Beyond these a ramp is flagged as not quasi-static (attribute ``quasi_static_warning``):
@@ -218,19 +219,19 @@ class PathSchedule:
                                for k, ramp in enumerate(self.ramps)])
 
 
-def run_protocol(state: State, p: dict[str, Any], protocol: str) -> tuple[Any, Simulation]:
+def run_protocol(state: State, p: dict[str, Any], protocol: str) -> tuple[Columns, Simulation]:
     """The path of ``protocol`` (``box.preset_path``) applied to ``state``, by the method
     ``p["loading"]``.
 
     ``dynamic``: the half-cosine ramps in time (eq. 2 with the box on the prescribed path,
     a stress-holding axis on its wall). ``quasistatic``: the same sample strains, reached by
     affine increments each followed by an energy minimisation (:func:`quasistatic_samples`).
-    Returns the per-run xarray Dataset (docs/formats.md: dim ``sample``, coords ``time`` and
-    the driving strain ``box.RUN_DRIVING_STRAIN[protocol]``; the paths beyond the fitted
-    protocols add ``segment``) without the file attributes, and the finished simulation.
+    Returns the run file's content as :class:`~biaxial.files.Columns` (docs/formats.md: dim
+    ``sample``, auxiliary coordinates ``time`` and the driving strain
+    ``box.RUN_DRIVING_STRAIN[protocol]``, the paths beyond the fitted protocols add
+    ``segment``; ``to_dataset()`` gives it as an xarray Dataset) with the run's attributes
+    but not the file's (parameters, provenance), and the finished simulation.
     """
-    import xarray as xr
-
     if protocol not in RUN_PROTOCOLS:
         raise ParameterError(f"unknown protocol {protocol!r} (choose from {', '.join(RUN_PROTOCOLS)})")
     try:
@@ -253,24 +254,21 @@ def run_protocol(state: State, p: dict[str, Any], protocol: str) -> tuple[Any, S
     time_meaning = ("time since the start of the ramp" if p["loading"] == "dynamic" else
                     "time at which the dynamic ramp passes this strain (the quasistatic method has no time)")
     coords = {
-        "time": ("sample", schedule.sample_times, {"units": "s", "long_name": time_meaning}),
-        driving: ("sample", columns[driving], {"units": VARIABLES[driving][0], "long_name": VARIABLES[driving][1]}),
+        "time": (schedule.sample_times, {"units": "s", "long_name": time_meaning}),
+        driving: (columns[driving], {"units": VARIABLES[driving][0], "long_name": VARIABLES[driving][1]}),
     }
     if protocol not in PROTOCOLS:
-        coords["segment"] = ("sample", schedule.sample_segments,
+        coords["segment"] = (schedule.sample_segments,
                              {"units": "1", "long_name": "index of the path segment the sample ends (from 0)"})
         attrs["n_segments"] = len(path.segments)
-    data_vars = {
-        name: ("sample", columns[name], {"units": unit, "long_name": long})
-        for name, (unit, long) in VARIABLES.items() if name != driving
-    }
-    data_vars.update({name: ("sample", values, {"units": MINIMISER_VARIABLES[name][0],
-                                                "long_name": MINIMISER_VARIABLES[name][1]})
+    variables = {name: (columns[name], {"units": unit, "long_name": long})
+                 for name, (unit, long) in VARIABLES.items() if name != driving}
+    variables.update({name: (values, {"units": MINIMISER_VARIABLES[name][0],
+                                      "long_name": MINIMISER_VARIABLES[name][1]})
                       for name, values in extra.items()})
-    ds = xr.Dataset(data_vars, coords=coords)
     if path.holds_stress:
         attrs["max_held_stress_error"] = max_held_stress_error(path, schedule.sample_segments, columns)
-    ds.attrs.update({
+    run_attrs = {
         "protocol": protocol,
         "loading": p["loading"],
         **attrs,
@@ -278,8 +276,8 @@ def run_protocol(state: State, p: dict[str, Any], protocol: str) -> tuple[Any, S
         "n_neighbour_builds": sim.neighbours.n_builds,
         "wall_seconds": wall_seconds,
         "ns_per_particle_step": wall_seconds * 1e9 / (sim.n_steps * state.n),
-    })
-    return ds, sim
+    }
+    return Columns(dim="sample", coords=coords, variables=variables, attrs=run_attrs), sim
 
 
 def max_held_stress_error(path: StrainPath, sample_segments: np.ndarray,

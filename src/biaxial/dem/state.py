@@ -172,8 +172,9 @@ def packing_dataset(state: State, attrs: dict[str, Any]) -> Columns:
     """The packing netCDF content: per-particle arrays on ``particle``, box in attributes."""
     arrays = state.in_label_order()
     return Columns(
-        dim="particle", coordinate=np.arange(state.n, dtype=np.int32),
-        coordinate_attrs={"units": "1", "long_name": "particle label"},
+        dim="particle",
+        coords={"particle": (np.arange(state.n, dtype=np.int32),
+                             {"units": "1", "long_name": "particle label"})},
         variables={name: (arrays[name], {"units": unit, "long_name": long})
                    for name, (unit, long) in PACKING_VARIABLES.items()},
         attrs={**attrs, "Lx": state.Lx, "Ly": state.Ly})
