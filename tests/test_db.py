@@ -80,8 +80,8 @@ def database(tmp_path):
 
 def test_build_counts_rows_per_study(database):
     out, members, counts = database
-    assert counts == {"studies": 3, "seed_sets": 1, "points": 2, "runs": 12, "ensembles": 6, "fits": 21,
-                      "accuracy": 0}
+    assert counts == {"studies": 3, "seed_sets": 1, "points": 2, "packings": 4, "runs": 12,
+                      "ensembles": 6, "fits": 21, "accuracy": 0}
     con = sqlite3.connect(out)
     assert con.execute("SELECT COUNT(*) FROM runs WHERE status = 'ok'").fetchone()[0] == 12
     row = con.execute("SELECT n_particles, n_steps, wall_seconds, ns_per_particle_step, seed FROM runs "
@@ -251,3 +251,42 @@ def test_the_accuracy_study_results_answer_which_settings_meet_a_target(tmp_path
                           "ORDER BY cost").fetchall()
     assert meeting == [("strain_step", 4e-4), ("rate", 1e-3)]
     assert con.execute("SELECT ci_low FROM accuracy LIMIT 1").fetchone() == (None,)
+
+
+def test_packings_table_holds_what_each_preparation_reached(tmp_path):
+    import numpy as np
+
+    from biaxial.dem.state import State, packing_dataset
+    from biaxial.files import write_netcdf
+    from biaxial.params.points import preparation_id
+
+    root = tmp_path / "results"
+    manifest, members = make_results(root, seeds=(1, 2, 3))
+    point_values = {pid: yaml.safe_load((root / "points" / pid / "params.yaml").read_text())
+                  for pid in members["stiff"]}
+    prep = {pid: preparation_id(values) for pid, values in point_values.items()}
+    base = members["base"][0]
+    rng = np.random.default_rng(4)
+    expected_area = {}
+    for seed in (1, 2):  # seed 3 of the base packings is missing
+        radii = rng.uniform(3.7e-3, 7.4e-3, 50)
+        state = State(x=rng.uniform(0, 0.1, 50), y=rng.uniform(0, 0.1, 50), vx=np.zeros(50),
+                      vy=np.zeros(50), r=radii, inv_mass=np.ones(50), Lx=0.1 + 0.01 * seed, Ly=0.1)
+        attrs = {**point_values[base], "seed": seed, "n_steps": 1000 * seed, "time": 0.5,
+                 "wall_seconds": 2.0, "ns_per_particle_step": 40.0, "pressure": 100.0 + seed,
+                 "tau": -0.01 * seed, "coordination": 4.4, "coordination_nonrattler": 4.5,
+                 "rattler_fraction": 0.02}
+        write_netcdf(packing_dataset(state, attrs), root / "packings" / prep[base] / f"seed{seed}.nc")
+        expected_area[seed] = float(np.pi * np.sum(radii**2) / (state.Lx * state.Ly))
+    counts = db.build(manifest, root / "experiments.sqlite")
+    assert counts["packings"] == 2 * 3  # two preparations (k differs), three seeds each
+    with sqlite3.connect(root / "experiments.sqlite") as con:
+        rows = con.execute("SELECT seed, status, n_steps, pressure, tau, area_fraction, prepare_method "
+                           "FROM packings WHERE packing_id = ? ORDER BY seed", (prep[base],)).fetchall()
+        joined = con.execute("SELECT COUNT(*) FROM packings JOIN points USING (packing_id) "
+                             "WHERE points.k = 10000.0 AND status = 'ok'").fetchone()[0]
+    assert [r[:5] for r in rows] == [(1, "ok", 1000, 101.0, -0.01), (2, "ok", 2000, 102.0, -0.02),
+                                     (3, "missing", None, None, None)]
+    assert [r[5] for r in rows[:2]] == pytest.approx([expected_area[1], expected_area[2]], rel=1e-12)
+    assert rows[0][6] == "walls" and rows[2][5] is None
+    assert joined == 2

@@ -20,6 +20,13 @@ says which points each study holds, under which names, and with which seed set. 
   ``loading`` and ``prepare_method`` from the run's attributes ``loading`` and
   ``prepare.method`` (``dynamic`` and ``walls`` for files that predate them);
   ``quasi_static_warning`` is the run's own (empty when quasi-static).
+- ``packings``  (packing_id, seed, status, prepare_method, n_particles, n_steps, time,
+  wall_seconds, ns_per_particle_step, pressure, tau, coordination, coordination_nonrattler,
+  rattler_fraction, area_fraction, path, biaxial_version, created): one row per packing the
+  studies' points start from (``packings/<packing_id>/seed<k>.nc``), with what the
+  preparation reached: pressure and tau (N/m), the coordination with and without rattlers,
+  the rattler fraction and the area fraction pi sum r^2 / (Lx Ly); ``n_steps`` and ``time``
+  (simulated s) are the preparation's steps (force evaluations of the minimising one, time 0).
 - ``ensembles`` (study, seed_set, point_id, protocol, n_realizations, n_samples, path).
 - ``fits``      (study, seed_set, point_id, parameter, value, ci_low, ci_high, spread, unit,
   n_realizations, method, reason, path): one row per fitted model parameter (``B``, ``G``,
@@ -39,14 +46,17 @@ from __future__ import annotations
 
 import datetime as dt
 import json
+import math
 import sqlite3
 from collections.abc import Iterable, Sequence
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from biaxial import params
 from biaxial.errors import InputFileError, ParameterError
-from biaxial.files import decode_attrs, file_parameters, read_yaml_mapping
+from biaxial.files import decode_attrs, file_parameters, read_netcdf, read_yaml_mapping
 
 DEFAULT_PATH = Path("results/experiments.sqlite")
 
@@ -55,6 +65,12 @@ RUN_COLUMNS = (
     "loading", "prepare_method", "n_particles", "n_steps", "wall_seconds",
     "ns_per_particle_step", "peak_inertial_number", "max_kinetic_to_elastic",
     "quasi_static_warning", "path", "biaxial_version", "numba_version", "created",
+)
+PACKING_COLUMNS = (
+    "packing_id", "seed", "status", "prepare_method", "n_particles", "n_steps", "time",
+    "wall_seconds", "ns_per_particle_step", "pressure", "tau", "coordination",
+    "coordination_nonrattler", "rattler_fraction", "area_fraction", "path", "biaxial_version",
+    "created",
 )
 FIT_COLUMNS = (
     "study", "seed_set", "point_id", "parameter", "value", "ci_low", "ci_high", "spread",
@@ -74,6 +90,12 @@ CREATE TABLE runs (
     wall_seconds REAL, ns_per_particle_step REAL, peak_inertial_number REAL,
     max_kinetic_to_elastic REAL, quasi_static_warning TEXT, path TEXT NOT NULL,
     biaxial_version TEXT, numba_version TEXT, created TEXT, PRIMARY KEY (study, run_id));
+CREATE TABLE packings (
+    packing_id TEXT NOT NULL, seed INTEGER NOT NULL, status TEXT NOT NULL, prepare_method TEXT,
+    n_particles INTEGER, n_steps INTEGER, time REAL, wall_seconds REAL,
+    ns_per_particle_step REAL, pressure REAL, tau REAL, coordination REAL,
+    coordination_nonrattler REAL, rattler_fraction REAL, area_fraction REAL,
+    path TEXT NOT NULL, biaxial_version TEXT, created TEXT, PRIMARY KEY (packing_id, seed));
 CREATE TABLE ensembles (
     study TEXT NOT NULL, seed_set TEXT NOT NULL, point_id TEXT NOT NULL, protocol TEXT NOT NULL,
     n_realizations INTEGER, n_samples INTEGER, path TEXT NOT NULL,
@@ -150,6 +172,26 @@ def _run_row(study: str, seed_set: str, point: str, protocol: str, seed: int,
     return tuple(row[c] for c in RUN_COLUMNS)
 
 
+def _packing_row(packing: str, seed: int, path: Path) -> tuple:
+    row: dict[str, Any] = dict.fromkeys(PACKING_COLUMNS)
+    row.update(packing_id=packing, seed=seed, path=str(path), status="missing")
+    if path.is_file():
+        try:
+            arrays, attrs = read_netcdf(path, "packing", variables=("r",), required=("Lx", "Ly"))
+        except InputFileError:
+            row["status"] = "unreadable"
+        else:
+            radii = arrays["r"]
+            row.update(
+                {key: _plain(attrs.get(key)) for key in PACKING_COLUMNS if key in attrs},
+                status="ok", packing_id=packing, seed=seed,
+                prepare_method=attrs.get("prepare.method", RUN_METHOD_DEFAULTS["prepare.method"]),
+                area_fraction=float(math.pi * np.sum(radii**2) / (attrs["Lx"] * attrs["Ly"])),
+                created=_created(path),
+            )
+    return tuple(row[c] for c in PACKING_COLUMNS)
+
+
 def _fit_rows(study: str, seed_set: str, point: str, path: Path) -> list[tuple]:
     try:
         fit = json.loads(path.read_text())
@@ -177,7 +219,7 @@ def _point_parameters(point_dir: Path) -> dict[str, Any] | None:
 def build(manifest_path: str | Path, out: str | Path) -> dict[str, int]:
     """Rebuild the database at ``out`` from the files under the manifest's directory.
 
-    Layout under that directory: ``points/<id>/params.yaml``,
+    Layout under that directory: ``points/<id>/params.yaml``, ``packings/<packing_id>/seed<k>.nc``,
     ``points/<id>/runs/<protocol>/seed<k>.nc`` (shared by every seed set) and, per seed set,
     ``points/<id>/<seed_set>/ensemble_<protocol>.nc`` and ``fit.json``. Returns the number
     of rows of each table.
@@ -207,10 +249,13 @@ def build(manifest_path: str | Path, out: str | Path) -> dict[str, int]:
                         f"parameters TEXT, path TEXT, {columns})")
             insert(con, "seed_sets", [(label, len(seeds), json.dumps([int(s) for s in seeds]))
                                       for label, seeds in manifest["seed_sets"].items()])
+            packing_seeds: dict[str, set[int]] = {}
+            point_packing: dict[str, str | None] = {}
             for point in sorted({p for entry in studies.values() for p in entry["points"].values()}):
                 point_dir = root / "points" / point
                 values = _point_parameters(point_dir)
-                row = [point, preparation_id(values) if values else None,
+                point_packing[point] = preparation_id(values) if values else None
+                row = [point, point_packing[point],
                        json.dumps(values, sort_keys=True) if values else None, str(point_dir)]
                 row += [values[key] if values else None for key in keys]
                 insert(con, "points", [row])
@@ -219,6 +264,8 @@ def build(manifest_path: str | Path, out: str | Path) -> dict[str, int]:
                 seeds = manifest["seed_sets"][seed_set]
                 for name, point in entry["points"].items():
                     point_dir = root / "points" / point
+                    if point_packing[point] is not None:
+                        packing_seeds.setdefault(point_packing[point], set()).update(seeds)
                     insert(con, "studies", [(study, point, name, seed_set)])
                     insert(con, "runs", [
                         _run_row(study, seed_set, point, protocol, seed,
@@ -234,12 +281,15 @@ def build(manifest_path: str | Path, out: str | Path) -> dict[str, int]:
                     fit = point_dir / seed_set / "fit.json"
                     if fit.is_file():
                         insert(con, "fits", _fit_rows(study, seed_set, point, fit))
+            insert(con, "packings", [
+                _packing_row(packing, int(seed), root / "packings" / packing / f"seed{seed}.nc")
+                for packing in sorted(packing_seeds) for seed in sorted(packing_seeds[packing])])
             con.execute(accuracy_table.CREATE)
             insert(con, "accuracy", accuracy_table.rows(root / "accuracy")[1])
             con.commit()
             counts = {table: con.execute(f"SELECT COUNT(*) FROM {table}").fetchone()[0]
-                      for table in ("studies", "seed_sets", "points", "runs", "ensembles", "fits",
-                                    "accuracy")}
+                      for table in ("studies", "seed_sets", "points", "packings", "runs",
+                                    "ensembles", "fits", "accuracy")}
         finally:
             con.close()
     return counts

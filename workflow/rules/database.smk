@@ -4,6 +4,11 @@
 rule database:
     input:
         manifest=MANIFEST,
+        packings=[
+            packings_of(p, STUDY_SEEDS[study])
+            for study in STUDIES
+            for p in STUDIES[study]
+        ],
         runs=[
             runs_of(p, protocol, STUDY_SEEDS[study])
             for study in STUDIES
