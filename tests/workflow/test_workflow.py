@@ -385,7 +385,11 @@ def test_killed_workflow_resumes_without_redoing_finished_jobs(tmp_path):
                   if line.strip().startswith("results/")} if "Incomplete files:" in report else set()
     finished = {path: mtime for path, mtime in present.items() if path not in incomplete}
     assert finished, "no job had been recorded as finished before the kill"
-    resumed = subprocess.run([*cmd, "--rerun-incomplete"], cwd=tmp_path, capture_output=True, text=True, timeout=300)
+    # resumed through the local profile: its --rerun-incomplete, and its greedy scheduler among
+    # a random subsample of the ready jobs must still finish the whole DAG
+    profile = REPO / "workflow" / "profiles" / "default"
+    resumed = subprocess.run([*cmd, "--workflow-profile", str(profile)], cwd=tmp_path,
+                             capture_output=True, text=True, timeout=300)
     assert resumed.returncode == 0, resumed.stderr[-3000:]
     assert {path: path.stat().st_mtime_ns for path in finished} == finished
     with xr.open_dataset(point / seed_set / "ensemble_shear.nc") as ens:
