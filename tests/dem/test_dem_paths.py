@@ -31,8 +31,7 @@ def packing_100():
     """100 discs of Table 1 prepared by the walls from seed 3, and their parameters."""
     p = engine_params(n_particles=100, **{"shear.strain": 0.005, "shear.duration": 0.05,
                                           "isotropic.strain": 0.002, "isotropic.duration": 0.05,
-                                          "n_samples": 5,
-                                          "prepare.kinetic_tol": 1e-8})  # as the values were pinned
+                                          "n_samples": 5})
     return p, prepare(p, 3)
 
 

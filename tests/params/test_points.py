@@ -57,15 +57,15 @@ def test_dynamic_wall_prepared_point_hashes_what_it_hashed_before_the_other_meth
 def test_path_protocol_settings_enter_the_id_only_away_from_their_defaults():
     """The paper's point keeps its id with the path protocols' keys in the schema; each of
     them, set to another value, makes a new point."""
-    assert point_id({}) == "9ced70ea6acd"
-    assert point_id({"biaxial.stress_ratio": 1, "custom.segments": "", "cyclic.cycles": 5}) == "9ced70ea6acd"
+    assert point_id({}) == "f05bd895c361"
+    assert point_id({"biaxial.stress_ratio": 1, "custom.segments": "", "cyclic.cycles": 5}) == "f05bd895c361"
     changed = {"reversal.strain": 0.05, "reversal.duration": 0.8, "cyclic.amplitude": 0.01,
                "cyclic.cycles": 6, "cyclic.duration": 2.0, "biaxial.strain": 0.05,
                "biaxial.duration": 0.8, "biaxial.stress_ratio": 0.5,
                "custom.segments": [{"duration": 1.0, "eps_xx": 0.01}],
                "hold.wall_mass": 0.002, "hold.gamma_w": 1.0}
     ids = {point_id({key: value}) for key, value in changed.items()}
-    assert len(ids) == len(changed) and "9ced70ea6acd" not in ids
+    assert len(ids) == len(changed) and "f05bd895c361" not in ids
     assert set(changed) == {key for key in params.defaults() if key.startswith(points.PATH_PREFIXES)}
 
 

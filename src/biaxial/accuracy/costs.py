@@ -44,7 +44,7 @@ STAGES = ("prepare", "isotropic", "shear")
 # 1000-disc seed).
 NS_PER_PARTICLE_STEP = 58.0
 SECONDS_PER_JOB = 1.5
-PREPARE_STEPS = 44_000  # a wall preparation of 1000 discs to p0 at the default tolerances and step (measured)
+PREPARE_STEPS = 60_000  # a wall preparation of 1000 discs to p0 at prepare.dt_fraction 0.02
 # The minimiser on 1000-disc packings (docs/quasistatic.md; measured): at its converged
 # defaults (strain_step 2e-4, force_tol 1e-5) the shear ramp takes 348113 force evaluations
 # (590 per increment) in 10.1 CPU s against the dynamic ramp's 122791 steps in 4.5 CPU s, the

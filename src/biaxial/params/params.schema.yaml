@@ -210,8 +210,8 @@ properties:
   prepare.kinetic_tol:
     type: number
     exclusiveMinimum: 0
-    default: 1.0e-6
-    description: "... and the kinetic energy per particle over p0*r_mean^2 is below this (1e-6: the kinetic energy about 1e-4 of the elastic one; a tighter tolerance adds relaxation steps, not structure)"
+    default: 1.0e-8
+    description: "... and the kinetic energy per particle over p0*r_mean^2 is below this"
   prepare.check_interval:
     type: number
     exclusiveMinimum: 0
