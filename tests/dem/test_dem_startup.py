@@ -1,5 +1,5 @@
 """Start-up of the engine's commands: what a `biaxial prepare` or `biaxial run` process imports,
-and numba's target initialised without scipy.linalg."""
+cached kernels loaded with numba's runtime only, and numba's BLAS check without scipy.linalg."""
 
 import copy
 import subprocess
@@ -74,6 +74,33 @@ def test_numba_target_starts_without_scipy_linalg_and_leaves_it_importable():
                          check=True).stdout.split("\n")
     assert out[0] == "False [0.25, 0.75] [0.5, 0.75]"
     assert out[1] == "5.0"
+
+
+# modules that only the full refresh of numba's CPU target imports: its compiler registries
+REFRESH_ONLY = ("numba.cpython.cmathimpl", "numba.np.npyimpl", "numba.misc.cffiimpl")
+
+
+def test_cached_kernels_load_without_the_compiler_registries_and_compiling_still_works():
+    """A process that loads cached kernels does not refresh numba's target; a function
+    compiled after them in the same process refreshes it and computes what numpy does."""
+    code = ("import cmath, sys, numpy as np\n"
+            "from numba import njit\n"
+            "from biaxial.dem.neighbours import wrap_positions\n"
+            f"refresh_only = {REFRESH_ONLY!r}\n"
+            "x, y = np.array([1.25, -0.25]), np.array([0.5, 2.75])\n"
+            "wrap_positions(x, y, 1.0, 2.0)\n"
+            "print(sum(name in sys.modules for name in refresh_only), x.tolist(), y.tolist())\n"
+            "@njit\n"
+            "def compiled_here(a):\n"
+            "    return np.sum(np.abs(a)) + cmath.sqrt(-4.0 * a[1]).imag\n"
+            "a = np.array([-1.5, 4.0, 0.25])\n"
+            "print(compiled_here(a) == np.sum(np.abs(a)) + cmath.sqrt(-16.0).imag,\n"
+            "      all(name in sys.modules for name in refresh_only))\n")
+    for _ in range(2):  # the first process may compile wrap_positions into the cache
+        out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                             check=True).stdout.split("\n")
+    assert out[0] == "0 [0.25, 0.75] [0.5, 0.75]"
+    assert out[1] == "True True"
 
 
 def test_a_packing_file_round_trips_without_xarray(tmp_path, small_packing, small_params):

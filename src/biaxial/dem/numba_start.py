@@ -1,39 +1,51 @@
-"""Start-up of the numba kernels: numba's CPU target initialised without importing scipy.linalg.
+"""Start-up of the numba kernels: cached kernels load without numba's compiler registries.
 
-The first call of any numba function in a process, even one loaded from the on-disk cache,
-initialises numba's CPU target: it loads every typing and lowering registry. One of them
-(``numba.np.arraymath``) checks for a BLAS by importing ``scipy.linalg``, which costs about
-0.25 s per process (a third of a whole ``biaxial run`` start-up), for no kernel of the engine:
-none calls ``np.dot`` or ``np.linalg``. :func:`initialise_target` runs that initialisation
-once with ``scipy.linalg`` unimportable, so numba notes "no BLAS" (``np.dot`` of 1-D arrays
-in kernels compiled later in the process would take numba's plain loop; ``np.linalg``
-functions still import scipy when compiled), then makes scipy.linalg importable again. In a
-process that has already imported scipy.linalg it does nothing beyond the initialisation.
+Loading a kernel from numba's on-disk cache (``numba.core.caching.Cache.load_overload``)
+first refreshes the whole CPU target: it imports and installs every typing and lowering
+registry, about 0.25 s per process, although a cached kernel is machine code that needs
+only numba's runtime (NRT). :func:`initialise_target` makes the cache load initialise just
+that runtime; compiling a function (a cache miss, a new kernel) refreshes the target in
+numba's compiler pipeline as before (``numba.core.compiler.CompilerBase``), so nothing is
+lost but the refresh's time.
+
+One of the registries, ``numba.np.arraymath``, also checks for a BLAS by importing
+``scipy.linalg`` (another 0.25 s), for no kernel of the engine: none calls ``np.dot`` or
+``np.linalg``. Cached kernels that use numpy's array functions import that module when
+they load, so :func:`initialise_target` imports it once with ``scipy.linalg`` unimportable:
+numba notes "no BLAS" (``np.dot`` of 1-D arrays in kernels compiled later in the process
+would take numba's plain loop; ``np.linalg`` functions still import scipy when compiled).
+``scipy.linalg`` is importable again afterwards. In a process that has already imported it,
+only the cache load changes.
 """
 
 from __future__ import annotations
 
+import importlib
 import sys
 
-from numba import njit
+from numba.core.caching import Cache
+from numba.core.runtime import rtsys
 
 BLOCKED = "scipy.linalg"
+BLAS_CHECK = "numba.np.arraymath"
 
 
-@njit(cache=True)
-def _first_kernel() -> int:  # pragma: no cover - compiled
-    """The cheapest cached kernel: its first call initialises numba's CPU target."""
-    return 0
+def _load_overload_with_runtime_only(self: Cache, sig, target_context):
+    """``Cache.load_overload`` without the target's full refresh: only the runtime it needs."""
+    rtsys.initialize(target_context)
+    with self._guard_against_spurious_io_errors():
+        return self._load_overload(sig, target_context)
 
 
 def initialise_target() -> None:
-    """Initialise numba's CPU target (idempotent) without importing scipy.linalg."""
-    if BLOCKED in sys.modules:
-        _first_kernel()
+    """Cached kernels load with numba's runtime only; the BLAS check runs without scipy.linalg
+    (idempotent)."""
+    Cache.load_overload = _load_overload_with_runtime_only
+    if BLAS_CHECK in sys.modules or BLOCKED in sys.modules:
         return
     sys.modules[BLOCKED] = None  # type: ignore[assignment]  # makes `import scipy.linalg` fail
     try:
-        _first_kernel()
+        importlib.import_module(BLAS_CHECK)
     finally:
         if sys.modules.get(BLOCKED, 0) is None:
             del sys.modules[BLOCKED]

@@ -22,7 +22,7 @@ from biaxial.dem.numba_start import initialise_target
 from biaxial.errors import InputFileError, SimulationError
 from biaxial.files import Columns
 
-initialise_target()  # before any kernel's first call: numba's start-up without scipy.linalg
+initialise_target()  # before any kernel loads: cached kernels load with numba's runtime only
 
 PARTICLE_KEYS = ("n_particles", "r_min", "r_max", "density")
 
