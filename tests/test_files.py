@@ -37,6 +37,22 @@ def test_atomic_write_gives_the_umask_mode(tmp_path):
     assert stat.S_IMODE((tmp_path / "out.txt").stat().st_mode) == 0o644
 
 
+def test_yaml_parser_gives_what_the_pure_python_safe_loader_gives():
+    """Every YAML file the package and the workflow read, parsed by ``parse_yaml`` (libyaml where
+    PyYAML has it) and by PyYAML's pure-Python safe loader, holds the same objects; invalid
+    YAML raises the same error class."""
+    import yaml
+
+    root = Path(__file__).resolve().parents[1]
+    texts = [path.read_text() for folder in ("src/biaxial", "config", "workflow")
+             for path in sorted((root / folder).rglob("*.yaml"))]
+    assert len(texts) >= 5
+    for text in texts:
+        assert files.parse_yaml(text) == yaml.load(text, Loader=yaml.SafeLoader)
+    with pytest.raises(yaml.YAMLError):
+        files.parse_yaml("key: [unclosed")
+
+
 def test_yaml_mapping_reader_names_the_file_and_the_missing_key(tmp_path):
     good = tmp_path / "good.yaml"
     good.write_text("a: 1\nb: 2\n")

@@ -37,11 +37,10 @@ from functools import cache
 from importlib import resources
 from typing import Any
 
-import yaml
-
 from biaxial import params
 from biaxial.dem import scales
 from biaxial.errors import ParameterError
+from biaxial.files import parse_yaml
 
 QUANTITIES = ("2B", "2G_S0", "s_max", "A_max_over_2B", "beta_A")
 QUANTITY_LABELS = {"2B": "2B", "2G_S0": "2G·S0", "s_max": "s_max", "A_max_over_2B": "A_max/2B",
@@ -60,7 +59,7 @@ SCHEMA_RESOURCE = "accuracy.schema.yaml"
 @cache
 def schema() -> dict[str, Any]:
     """The JSON schema of the ``accuracy:`` block."""
-    return yaml.safe_load(resources.files("biaxial.accuracy").joinpath(SCHEMA_RESOURCE).read_text())
+    return parse_yaml(resources.files("biaxial.accuracy").joinpath(SCHEMA_RESOURCE).read_text())
 
 
 @dataclass(frozen=True)

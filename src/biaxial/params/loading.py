@@ -18,6 +18,7 @@ from typing import Any
 import yaml
 
 from biaxial.errors import ParameterError
+from biaxial.files import parse_yaml
 
 SCHEMA_RESOURCE = "params.schema.yaml"
 
@@ -26,7 +27,7 @@ SCHEMA_RESOURCE = "params.schema.yaml"
 def schema() -> dict[str, Any]:
     """The JSON schema of the run parameters (see ``params.schema.yaml`` (beside this module))."""
     text = resources.files("biaxial.params").joinpath(SCHEMA_RESOURCE).read_text()
-    return yaml.safe_load(text)
+    return parse_yaml(text)
 
 
 def schema_path() -> Path:
@@ -115,7 +116,7 @@ def canonical_segments(spec: Any) -> str:
 
     if isinstance(spec, str):
         try:
-            spec = yaml.safe_load(spec) if spec.strip() else []
+            spec = parse_yaml(spec) if spec.strip() else []
         except yaml.YAMLError as exc:
             raise ParameterError(f"parameter 'custom.segments': not valid YAML ({exc})") from None
     if not isinstance(spec, list) or not all(isinstance(item, Mapping) for item in spec):
@@ -175,7 +176,7 @@ def parse_value(text: str) -> Any:
         except ValueError:
             pass
     try:
-        return yaml.safe_load(text)
+        return parse_yaml(text)
     except yaml.YAMLError as exc:
         raise ParameterError(f"cannot parse value {text!r}: {exc}") from None
 
@@ -199,7 +200,7 @@ def read_config(path: str | Path) -> dict[str, Any]:
     """
     path = Path(path)
     try:
-        content = yaml.safe_load(path.read_text())
+        content = parse_yaml(path.read_text())
     except OSError as exc:
         raise ParameterError(f"cannot read config file {str(path)!r}: {exc.strerror}") from None
     except yaml.YAMLError as exc:
