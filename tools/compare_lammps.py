@@ -396,7 +396,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                          args.write / INPUT_NAME: input_script(case)})
             print(f"wrote {args.write / DATA_NAME} and {args.write / INPUT_NAME}")
             return 0
-        lmp = find_program(args.lmp, "install LAMMPS with 'pip install lammps' (or name it with --lmp)")
+        lmp = find_program(args.lmp, "install LAMMPS with 'pip install lammps' (with its MPI "
+                           "library: pip install \"lammps[mpi]\"), or name it with --lmp")
         biaxial = find_program("biaxial", "install the package with 'pip install -e .'")
         compare(args.packing, args.overrides, args.repeats, lmp, biaxial)
     except BiaxialError as exc:
