@@ -273,16 +273,16 @@ class Timing:
 def timed(argv: Sequence[str], cwd: Path, env: dict[str, str]) -> Timing:
     """Run ``argv`` in ``cwd`` to completion; its wall time and the CPU time of it and its
     children. RuntimeError naming the command and its last error line when it fails."""
-    started = time.perf_counter()
-    process = subprocess.Popen(list(argv), cwd=cwd, env=env, stdout=subprocess.DEVNULL,
-                               stderr=subprocess.PIPE)
-    stderr = process.stderr.read().decode(errors="replace")
-    _, status, usage = os.wait4(process.pid, 0)
-    wall = time.perf_counter() - started
-    process.returncode = os.waitstatus_to_exitcode(status)
-    if process.returncode != 0:
-        last = (stderr.strip().splitlines() or ["(no message)"])[-1]
-        raise RuntimeError(f"{argv[0]} exited with code {process.returncode}: {last}")
+    with tempfile.TemporaryFile() as stderr:
+        started = time.perf_counter()
+        pid = subprocess.Popen(list(argv), cwd=cwd, env=env, stdout=subprocess.DEVNULL, stderr=stderr).pid
+        _, status, usage = os.wait4(pid, 0)
+        wall = time.perf_counter() - started
+        code = os.waitstatus_to_exitcode(status)
+        if code != 0:
+            stderr.seek(0)
+            last = (stderr.read().decode(errors="replace").strip().splitlines() or ["(no message)"])[-1]
+            raise RuntimeError(f"{argv[0]} exited with code {code}: {last}")
     return Timing(wall=wall, cpu=usage.ru_utime + usage.ru_stime)
 
 

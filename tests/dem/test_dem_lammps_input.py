@@ -235,6 +235,15 @@ def test_missing_lmp_is_named_in_one_line(packing_file, capsys):
     assert "'lmp-that-is-not-installed' not found" in err and "pip install lammps" in err
 
 
+def test_a_timed_process_reports_its_cpu_time_and_its_failure(tmp_path):
+    busy = tool.timed([sys.executable, "-c", "sum(range(3_000_000))"], tmp_path, tool.single_thread_env())
+    idle = tool.timed([sys.executable, "-c", "import time; time.sleep(0.3)"], tmp_path, tool.single_thread_env())
+    assert busy.cpu > 0.02 and idle.wall >= 0.3 and idle.cpu < idle.wall - 0.2
+    with pytest.raises(RuntimeError, match=r"exited with code 3: the last line$"):
+        tool.timed([sys.executable, "-c", "import sys; print('first', file=sys.stderr); "
+                    "print('the last line', file=sys.stderr); sys.exit(3)"], tmp_path, tool.single_thread_env())
+
+
 def test_quasistatic_loading_is_refused(packing_file, tmp_path, capsys):
     code = tool.main([str(packing_file), "--set", "loading=quasistatic", "--write", str(tmp_path / "w")])
     assert code == 2 and "'loading'" in capsys.readouterr().err
