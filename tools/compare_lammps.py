@@ -95,12 +95,6 @@ class ShearCase:
     p: dict[str, Any]  # the run's validated parameters
     ramp: RampSchedule  # dt (s), n_steps, sample_steps
 
-    @property
-    def box_path(self) -> tuple[np.ndarray, np.ndarray]:
-        """The engine's box lengths Lx, Ly (m) after each step 0..n_steps."""
-        times = np.arange(self.ramp.n_steps + 1) * self.ramp.dt
-        return preset_path("shear", self.p).box_lengths(self.state.Lx, self.state.Ly, times)
-
 
 def shear_case(packing: Path, overrides: Sequence[str] = ()) -> ShearCase:
     """The packing's state, the run's parameters (the packing's, then ``overrides``

@@ -20,6 +20,7 @@ import numpy as np
 import pytest
 
 from biaxial.dem import scales
+from biaxial.dem.box import preset_path
 from biaxial.dem.protocols import RampSchedule, run_protocol
 from biaxial.dem.state import load_packing, packing_dataset
 from biaxial.files import write_netcdf
@@ -266,7 +267,9 @@ def test_lammps_follows_the_engines_stress_on_a_short_ramp(case, packing_file, t
     assert np.array_equal(lammps["step"], case.ramp.sample_steps)
     state, _ = load_packing(packing_file, case.p)
     run, _ = run_protocol(state, case.p, "shear")
-    Lx, Ly = case.box_path  # after step 0 the thermo writes the box fix deform set for the next step
+    # the engine's box after each step; after step 0 the thermo writes the box of the next step
+    Lx, Ly = preset_path("shear", case.p).box_lengths(case.state.Lx, case.state.Ly,
+                                                      np.arange(case.ramp.n_steps + 1) * case.ramp.dt)
     following = np.minimum(case.ramp.sample_steps + 1, case.ramp.n_steps)
     following[0] = 0
     np.testing.assert_allclose([lammps["Lx"], lammps["Ly"]], [Lx[following], Ly[following]], rtol=1e-15)
