@@ -50,7 +50,7 @@ What LAMMPS does not reproduce exactly:
   the affine motion included; the engine when a contact could be missed, the affine motion
   taken out (both miss no contact).
 
-Errors are one line: a missing ``lmp`` names it and says ``pip install lammps``.
+Errors are one line: a missing ``lmp`` names it and says ``pip install "lammps[mpi]"``.
 """
 
 from __future__ import annotations
