@@ -379,17 +379,18 @@ def test_killed_workflow_resumes_without_redoing_finished_jobs(tmp_path):
     subprocess.run([*cmd, "--unlock"], cwd=tmp_path, capture_output=True, check=True)
     # Jobs killed after their file was renamed into place but before Snakemake recorded them
     # are 'incomplete' for Snakemake and redone; every job it had recorded must stay as it is.
-    dry = subprocess.run([*cmd, "-n"], cwd=tmp_path, capture_output=True, text=True)
+    # (a dry run without the workflow profile lists them: the profile would rerun them)
+    dry = subprocess.run([*cmd, "-n", "--workflow-profile", "none"], cwd=tmp_path,
+                         capture_output=True, text=True)
     report = dry.stdout + dry.stderr
     incomplete = {tmp_path / line.strip() for line in report[report.find("Incomplete files:"):].splitlines()[1:]
                   if line.strip().startswith("results/")} if "Incomplete files:" in report else set()
     finished = {path: mtime for path, mtime in present.items() if path not in incomplete}
     assert finished, "no job had been recorded as finished before the kill"
-    # resumed through the local profile: its --rerun-incomplete, and its greedy scheduler among
-    # a random subsample of the ready jobs must still finish the whole DAG
-    profile = REPO / "workflow" / "profiles" / "default"
-    resumed = subprocess.run([*cmd, "--workflow-profile", str(profile)], cwd=tmp_path,
-                             capture_output=True, text=True, timeout=300)
+    # resumed by the same command: Snakemake reads the local profile (profiles/default beside
+    # the Snakefile) on its own; its --rerun-incomplete, and its greedy scheduler among a
+    # random subsample of the ready jobs must still finish the whole DAG
+    resumed = subprocess.run(cmd, cwd=tmp_path, capture_output=True, text=True, timeout=300)
     assert resumed.returncode == 0, resumed.stderr[-3000:]
     assert {path: path.stat().st_mtime_ns for path in finished} == finished
     with xr.open_dataset(point / seed_set / "ensemble_shear.nc") as ens:
