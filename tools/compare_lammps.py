@@ -169,6 +169,11 @@ def sample_formulas(case: ShearCase) -> dict[str, str]:
     }
 
 
+def write_case(case: ShearCase, folder: Path, title: str) -> None:
+    """The data file and the input script of ``case`` in ``folder`` (atomic writes)."""
+    write_texts({folder / DATA_NAME: data_file(case, title), folder / INPUT_NAME: input_script(case)})
+
+
 def input_script(case: ShearCase, data_name: str = DATA_NAME) -> str:
     """The LAMMPS input script of the shear ramp of ``case`` (see the module docstring)."""
     p = case.p
@@ -308,15 +313,17 @@ def stepping_seconds(side: str, work: Path) -> float:
     return float(loop[1])
 
 
-def compare(packing: Path, overrides: Sequence[str], repeats: int, lmp: str, biaxial: str) -> None:
+def compare(packing: Path, overrides: Sequence[str], repeats: int, lmp: str) -> None:
     """Time ``repeats`` alternated rounds of both processes (the order swapped every round)
-    and compare the stress paths of the last round."""
+    and compare the stress paths of the last round. The engine runs as ``python -m
+    biaxial.cli`` of this interpreter, so the install timed is the one this tool imports (a
+    ``biaxial`` on PATH may belong to another environment)."""
     case = shear_case(packing, overrides)
     env = single_thread_env()
     sets = [arg for item in overrides for arg in ("--set", item)]
     commands = {
-        "biaxial": [biaxial, "run", "--protocol", "shear", "--packing", str(packing.resolve()),
-                    *sets, "--out", "run.nc"],
+        "biaxial": [sys.executable, "-m", "biaxial.cli", "run", "--protocol", "shear",
+                    "--packing", str(packing.resolve()), *sets, "--out", "run.nc"],
         "lammps": [lmp, "-in", INPUT_NAME, "-log", LOG_NAME, "-screen", "none", "-nocite"],
     }
     outputs = {"biaxial": "run.nc", "lammps": LOG_NAME}
@@ -324,8 +331,7 @@ def compare(packing: Path, overrides: Sequence[str], repeats: int, lmp: str, bia
     stepping: dict[str, list[float]] = {"biaxial": [], "lammps": []}
     with tempfile.TemporaryDirectory(prefix="compare-lammps-") as folder:
         work = Path(folder)
-        write_texts({work / DATA_NAME: data_file(case, f"biaxial packing {packing.name}"),
-                     work / INPUT_NAME: input_script(case)})
+        write_case(case, work, f"biaxial packing {packing.name}")
         for round_ in range(repeats):
             for side in ("biaxial", "lammps") if round_ % 2 == 0 else ("lammps", "biaxial"):
                 (work / outputs[side]).unlink(missing_ok=True)
@@ -386,14 +392,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         if args.write is not None:
             case = shear_case(args.packing, args.overrides)
             args.write.mkdir(parents=True, exist_ok=True)
-            write_texts({args.write / DATA_NAME: data_file(case, f"biaxial packing {args.packing.name}"),
-                         args.write / INPUT_NAME: input_script(case)})
+            write_case(case, args.write, f"biaxial packing {args.packing.name}")
             print(f"wrote {args.write / DATA_NAME} and {args.write / INPUT_NAME}")
             return 0
         lmp = find_program(args.lmp, "install LAMMPS with 'pip install lammps' (with its MPI "
                            "library: pip install \"lammps[mpi]\"), or name it with --lmp")
-        biaxial = find_program("biaxial", "install the package with 'pip install -e .'")
-        compare(args.packing, args.overrides, args.repeats, lmp, biaxial)
+        compare(args.packing, args.overrides, args.repeats, lmp)
     except BiaxialError as exc:
         print(f"compare_lammps: error: {' '.join(str(exc).split())}", file=sys.stderr)
         return exc.exit_code

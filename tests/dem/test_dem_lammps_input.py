@@ -259,8 +259,7 @@ def test_lammps_follows_the_engines_stress_on_a_short_ramp(case, packing_file, t
     within 8.4e-4 and tau within 2.8e-3 of its largest value over the ramp, both within 2e-5
     over the initial slope's window (|gamma| <= 2e-3); the bounds hold these with a margin
     that a 3D mass or the box one step behind (fix deform without the shift) exceed."""
-    tool.write_texts({tmp_path / tool.DATA_NAME: tool.data_file(case, "test"),
-                      tmp_path / tool.INPUT_NAME: tool.input_script(case)})
+    tool.write_case(case, tmp_path, "test")
     subprocess.run(["lmp", "-in", tool.INPUT_NAME, "-log", tool.LOG_NAME, "-screen", "none"],
                    cwd=tmp_path, check=True, env=tool.single_thread_env(), timeout=60)
     lammps = tool.lammps_samples((tmp_path / tool.LOG_NAME).read_text())
