@@ -138,3 +138,30 @@ def test_a_run_file_is_what_xarray_writes_of_the_run(tmp_path, small_packing, sm
     with xr.open_dataset(tmp_path / "columns.nc") as ds:
         assert set(ds.coords) == expected and ds.sizes == {"sample": len(run)}
         assert ds.sigma_v.encoding["coordinates"] == " ".join(sorted(expected))
+
+
+def test_numba_keeps_its_cache_loader_where_it_reads_otherwise_than_the_known_one(monkeypatch):
+    """Only a ``Cache.load_overload`` of the known shape is replaced; a changed one stays numba's."""
+    from numba.core.caching import Cache
+
+    from biaxial.dem import numba_start
+
+    def as_numba_has_it(self, sig, target_context):
+        target_context.refresh()
+        with self._guard_against_spurious_io_errors():
+            return self._load_overload(sig, target_context)
+
+    def changed(self, sig, target_context):
+        target_context.refresh()
+        with self._guard_against_spurious_io_errors():
+            return self._load_overload_from(sig, target_context, self._index)
+
+    assert numba_start.is_known_load_overload(as_numba_has_it)
+    assert not numba_start.is_known_load_overload(changed)
+    assert not numba_start.is_known_load_overload(numba_start._load_overload_with_runtime_only)
+    monkeypatch.setattr(Cache, "load_overload", changed)
+    numba_start.initialise_target()
+    assert Cache.load_overload is changed
+    monkeypatch.setattr(Cache, "load_overload", as_numba_has_it)
+    numba_start.initialise_target()
+    assert Cache.load_overload is numba_start._load_overload_with_runtime_only
