@@ -245,10 +245,29 @@ def test_string_labels_of_a_dimension_are_an_auxiliary_coordinate_and_come_back(
     assert back.a.sel(phi="S").shape == (3,)
 
 
-def test_a_malformed_parameters_attribute_is_named(tmp_path):
+READERS = {"xarray": lambda path, required: files.open_netcdf(path, "run", required=required),
+           "netCDF4": lambda path, required: files.read_netcdf(path, "run", required=required)}
+
+
+@pytest.mark.parametrize("reader", READERS)
+def test_a_malformed_parameters_attribute_is_named(tmp_path, reader):
     xr.Dataset(attrs={"parameters": "{k: 1"}).to_netcdf(tmp_path / "bad.nc")
     with pytest.raises(InputFileError, match=r"run file .*bad.nc.*'parameters' is not a JSON mapping"):
-        files.open_netcdf(tmp_path / "bad.nc", "run")
+        READERS[reader](tmp_path / "bad.nc", ())
+
+
+@pytest.mark.parametrize("reader", READERS)
+def test_both_netcdf_readers_name_a_missing_unreadable_or_incomplete_file(tmp_path, reader):
+    read = READERS[reader]
+    with pytest.raises(InputFileError, match=r"^run file '.*none.nc' does not exist$"):
+        read(tmp_path / "none.nc", ())
+    (tmp_path / "text.nc").write_text("not netCDF")
+    with pytest.raises(InputFileError, match=r"^run file '.*text.nc' is not a readable netCDF file \("):
+        read(tmp_path / "text.nc", ())
+    files.write_netcdf(dotted_dataset(), tmp_path / "run.nc")
+    with pytest.raises(InputFileError, match=r"^run file '.*run.nc' lacks sigma_v, strain$"):
+        read(tmp_path / "run.nc", ("k", "sigma_v", "n_contacts", "strain"))
+    assert read(tmp_path / "run.nc", ("k",)) is not None
 
 
 def synthetic_columns(layout: str) -> files.Columns:

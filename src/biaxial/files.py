@@ -365,6 +365,31 @@ def write_texts(texts: Mapping[str | Path, str]) -> None:
             temporaries[Path(path)].write_text(text)
 
 
+@contextlib.contextmanager
+def _reading_netcdf(path: Path, what: str) -> Iterator[None]:
+    """Around a netCDF reader: the file must exist, and any failure of the reader becomes an
+    :class:`InputFileError` naming the file and the cause."""
+    if not path.is_file():
+        raise InputFileError(f"{what} file {str(path)!r} does not exist")
+    try:
+        yield
+    except Exception as exc:  # netCDF4/h5 raise many types for a malformed file
+        raise InputFileError(f"{what} file {str(path)!r} is not a readable netCDF file ({exc})") from None
+
+
+def _decoded_netcdf_attrs(attrs: dict[str, Any], path: Path, what: str) -> dict[str, Any]:
+    """:func:`decode_attrs` of a netCDF file's global attributes, its errors naming the file."""
+    try:
+        return decode_attrs(attrs)
+    except InputFileError as exc:
+        raise InputFileError(f"{what} file {str(path)!r}: {exc}") from None
+
+
+def _check_netcdf_holds(missing: list[str], path: Path, what: str) -> None:
+    if missing:
+        raise InputFileError(f"{what} file {str(path)!r} lacks {', '.join(missing)}")
+
+
 def open_netcdf(path: str | Path, what: str, required: tuple[str, ...] = ()) -> Any:
     """Load a netCDF file fully into memory, its attributes decoded (:func:`decode_attrs`:
     dotted parameter names as attributes), checking that it holds ``required`` variables or
@@ -375,26 +400,17 @@ def open_netcdf(path: str | Path, what: str, required: tuple[str, ...] = ()) -> 
     import xarray as xr
 
     path = Path(path)
-    if not path.is_file():
-        raise InputFileError(f"{what} file {str(path)!r} does not exist")
-    try:
-        with xr.open_dataset(path) as ds:
-            dataset = ds.load()
-    except Exception as exc:  # netCDF4/h5 raise many types for a malformed file
-        raise InputFileError(f"{what} file {str(path)!r} is not a readable netCDF file ({exc})") from None
-    try:
-        dataset.attrs = decode_attrs(dataset.attrs)
-    except InputFileError as exc:
-        raise InputFileError(f"{what} file {str(path)!r}: {exc}") from None
+    with _reading_netcdf(path, what), xr.open_dataset(path) as ds:
+        dataset = ds.load()
+    dataset.attrs = _decoded_netcdf_attrs(dataset.attrs, path, what)
     for dim in list(dataset.dims):
         label = f"{dim}{LABEL_SUFFIX}"
         if dim not in dataset.variables and label in dataset.coords and dataset[label].dims == (dim,):
             dataset = dataset.rename_vars({label: dim})
             if dim not in dataset.indexes:
                 dataset = dataset.set_xindex(dim)
-    missing = [name for name in required if name not in dataset.variables and name not in dataset.attrs]
-    if missing:
-        raise InputFileError(f"{what} file {str(path)!r} lacks {', '.join(missing)}")
+    _check_netcdf_holds([name for name in required
+                         if name not in dataset.variables and name not in dataset.attrs], path, what)
     return dataset
 
 
@@ -410,24 +426,14 @@ def read_netcdf(path: str | Path, what: str, variables: tuple[str, ...] = (),
     import netCDF4
 
     path = Path(path)
-    if not path.is_file():
-        raise InputFileError(f"{what} file {str(path)!r} does not exist")
-    try:
-        with netCDF4.Dataset(path) as nc:
-            nc.set_auto_mask(False)
-            attrs = {name: nc.getncattr(name) for name in nc.ncattrs()}
-            names = set(nc.variables)
-            arrays = {name: np.asarray(nc.variables[name][...]) for name in variables if name in names}
-    except Exception as exc:  # netCDF4/h5 raise many types for a malformed file
-        raise InputFileError(f"{what} file {str(path)!r} is not a readable netCDF file ({exc})") from None
-    try:
-        attrs = decode_attrs(attrs)
-    except InputFileError as exc:
-        raise InputFileError(f"{what} file {str(path)!r}: {exc}") from None
-    missing = [name for name in dict.fromkeys((*variables, *required))
-               if name not in names and name not in attrs]
-    if missing:
-        raise InputFileError(f"{what} file {str(path)!r} lacks {', '.join(missing)}")
+    with _reading_netcdf(path, what), netCDF4.Dataset(path) as nc:
+        nc.set_auto_mask(False)
+        attrs = {name: nc.getncattr(name) for name in nc.ncattrs()}
+        names = set(nc.variables)
+        arrays = {name: np.asarray(nc.variables[name][...]) for name in variables if name in names}
+    attrs = _decoded_netcdf_attrs(attrs, path, what)
+    _check_netcdf_holds([name for name in dict.fromkeys((*variables, *required))
+                         if name not in names and name not in attrs], path, what)
     return arrays, attrs
 
 
