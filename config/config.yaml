@@ -40,12 +40,12 @@ seeds: 100
 studies:
   paper: {}
   # The rate-free limit of the paper point (energy minimisation after each strain increment;
-  # about 1.7x the CPU of a dynamic realization, on the paper's packings): see
+  # about 2x the CPU of a dynamic realization, on the paper's packings): see
   # docs/quasistatic.md, and config/quasistatic.yaml for the 20-seed comparison.
   # quasistatic: {seeds: 20, loading: quasistatic}
   # minimised: {seeds: 20, prepare.method: minimise}           # packings by energy minimisation
   # The cheapest settings the accuracy study found for a target (docs/accuracy.md): 2B to 1 %
-  # and 2G S0 to 5 % in about 420 and 560 CPU s, 2.4 and 1.8 times cheaper than the paper.
+  # and 2G S0 to 5 % in about 400 and 540 CPU s, 2.0 and 1.5 times cheaper than the paper.
   # cheapest_2B: {seeds: 29, loading: quasistatic, quasistatic.strain_step: 4.0e-4}
   # cheapest_2G: {seeds: 39, loading: quasistatic, quasistatic.strain_step: 4.0e-4}
   # explore: {seeds: 8, wall_mass: [0.002, 0.05]}            # 8 seeds, beside the 100 of paper
