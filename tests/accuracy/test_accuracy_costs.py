@@ -55,8 +55,10 @@ def test_steps_of_the_papers_realization():
     halved = estimated_steps(params.validate({"dt_fraction": 0.01}), 60_000)
     assert halved["shear"] == pytest.approx(2 * steps["shear"], rel=1e-4)
     assert halved["prepare"] == steps["prepare"]  # the preparation keeps its own step
-    # 1000 discs at 58 ns per particle-step + 1.5 s per job: about 9 s for the shear ramp
-    assert estimated_seconds(p, ("shear",)) == pytest.approx(58e-9 * 1000 * steps["shear"] + 1.5)
+    # 1000 discs at 26 ns per particle-step + 0.95 s per job: about 4.1 s for the shear ramp,
+    # which the full accuracy study measured at 4.0 CPU s (20 seeds)
+    assert estimated_seconds(p, ("shear",)) == pytest.approx(26e-9 * 1000 * steps["shear"] + 0.95)
+    assert 3.6 < estimated_seconds(p, ("shear",)) < 4.4
 
 
 def test_quasistatic_increments_follow_the_sample_strains():

@@ -40,18 +40,19 @@ import numpy as np
 from biaxial.dem import scales
 
 STAGES = ("prepare", "isotropic", "shear")
-# Planning numbers measured on the 2-core development machine (docs/engine.md, "Run times": one
-# 1000-disc seed).
-NS_PER_PARTICLE_STEP = 58.0
-SECONDS_PER_JOB = 1.5
+# Planning numbers measured on the 2-core development machine: the full accuracy study's own
+# calibration over all its jobs (config/accuracy.yaml; docs/accuracy.md, "Budget and seeds").
+NS_PER_PARTICLE_STEP = 26.0
+SECONDS_PER_JOB = 0.95
 PREPARE_STEPS = 60_000  # a wall preparation of 1000 discs to p0 at prepare.dt_fraction 0.02
 # The minimiser on 1000-disc packings (docs/quasistatic.md; measured): at its converged
 # defaults (strain_step 2e-4, force_tol 1e-5) the shear ramp takes 348113 force evaluations
 # (590 per increment) in 10.1 CPU s against the dynamic ramp's 122791 steps in 4.5 CPU s, the
-# isotropic ramp about 300 per increment; a force evaluation costs about one dynamic step, and
+# isotropic ramp about 300 per increment; a force evaluation costs about one dynamic step (the
+# full accuracy study's quasi-static isotropic ramps: 2.4 CPU s for 56 k evaluations), and
 # each tenfold tighter tolerance about 20 % more evaluations (1e-4 / 1e-6: 704865).
 QUASISTATIC_EVALUATIONS = {"isotropic": 300.0, "shear": 590.0}  # per increment, force_tol 1e-5
-QUASISTATIC_NS_PER_EVALUATION = 60.0
+QUASISTATIC_NS_PER_EVALUATION = 26.0
 RELIABLE_BENCHMARK_S = 14.5
 # Snakemake's sampling interval of a job's first seconds (snakemake.benchmark's
 # BENCHMARK_INTERVAL_SHORT): ``cpu_time`` is that of the last sample, so a job's CPU time lies
