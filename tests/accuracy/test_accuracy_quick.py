@@ -99,7 +99,7 @@ def test_cost_model_against_the_measured_benchmark_files(quick):
     assert statistics.median(errors) < 0.15
     assert sum(error < 0.4 for error in errors) >= 0.9 * len(errors)
     # the plan (the planning rates: the full study's calibration) against what the jobs took
-    # (1.2 on an idle machine: the 200-disc jobs' start-up is planned at 0.95 s)
+    # (1.2 measured on an idle machine)
     planned = plan.study_cost(manifest)["total_s"]
     assert 0.8 < planned / sum(jobs.values()) < 3.0
 
