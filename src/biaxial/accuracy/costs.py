@@ -50,7 +50,8 @@ PREPARE_STEPS = 60_000  # a wall preparation of 1000 discs to p0 at prepare.dt_f
 # (590 per increment) in 10.1 CPU s against the dynamic ramp's 122791 steps in 4.5 CPU s, the
 # isotropic ramp about 300 per increment; a force evaluation costs about one dynamic step (the
 # full accuracy study's quasi-static isotropic ramps: 2.4 CPU s for 56 k evaluations), and
-# each tenfold tighter tolerance about 20 % more evaluations (1e-4 / 1e-6: 704865).
+# each tenfold tighter tolerance about 20 % more evaluations (the full study's means: 290 k at
+# force_tol 1e-4, 368 k at 1e-5, 458 k at 1e-6; strain step 1e-4 with force_tol 1e-6: 704865).
 QUASISTATIC_EVALUATIONS = {"isotropic": 300.0, "shear": 590.0}  # per increment, force_tol 1e-5
 QUASISTATIC_NS_PER_EVALUATION = 26.0
 RELIABLE_BENCHMARK_S = 14.5
