@@ -21,7 +21,7 @@ import numpy as np
 from numba import njit
 
 
-@njit(cache=True, error_model="numpy", fastmath={"contract", "arcp", "nsz"})
+@njit(cache=True, nogil=True, error_model="numpy", fastmath={"contract", "arcp", "nsz"})
 def contact_forces(x, y, vx, vy, r, pair_start, pair_j, pair_sx, pair_sy,
                    Lx, Ly, rate_x, rate_y, k, gamma_p, fx, fy):  # pragma: no cover - compiled
     """Fill ``fx, fy`` (N) with contact forces; return (S_xx, S_yy, S_xy, max_rel_overlap).

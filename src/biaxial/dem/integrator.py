@@ -49,7 +49,7 @@ BOX_SLOTS = 7
 MAX_REL_OVERLAP = 0.5
 
 
-@njit(cache=True, error_model="numpy", fastmath={"contract", "arcp", "nsz"})
+@njit(cache=True, nogil=True, error_model="numpy", fastmath={"contract", "arcp", "nsz"})
 def _kick(vx, vy, fx, fy, inv_mass, gamma_b, half_dt):  # pragma: no cover - compiled
     for i in range(vx.shape[0]):
         c = half_dt * inv_mass[i]
@@ -57,7 +57,7 @@ def _kick(vx, vy, fx, fy, inv_mass, gamma_b, half_dt):  # pragma: no cover - com
         vy[i] += c * (fy[i] - gamma_b * vy[i])
 
 
-@njit(cache=True, error_model="numpy", fastmath={"contract", "arcp", "nsz"})
+@njit(cache=True, nogil=True, error_model="numpy", fastmath={"contract", "arcp", "nsz"})
 def _drift(x, y, vx, vy, dt, scale_x, scale_y, x_ref, y_ref, ref_scale_x, ref_scale_y):  # pragma: no cover
     """Move, map affinely; return (max squared displacement since the list build, max squared step)."""
     max_disp_sq = 0.0
@@ -76,7 +76,7 @@ def _drift(x, y, vx, vy, dt, scale_x, scale_y, x_ref, y_ref, ref_scale_x, ref_sc
     return max_disp_sq, max_step_sq
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def _wall_kick(box, wall_x, wall_y, gamma_w, wall_mass, target_xx, target_yy, half_dt):  # pragma: no cover - compiled
     """Half kick of the velocities of the walls of eqs. 7-8 on the axes ``wall_x``, ``wall_y``."""
     c = half_dt / wall_mass
@@ -86,7 +86,7 @@ def _wall_kick(box, wall_x, wall_y, gamma_w, wall_mass, target_xx, target_yy, ha
         box[VLY] += c * ((box[SYY] - target_yy) * box[LX] - gamma_w * box[VLY])
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def evaluate_forces(x, y, vx, vy, r, fx, fy, box, pair_start, pair_j, pair_sx, pair_sy, k, gamma_p):  # pragma: no cover
     """Forces and stress of the current state into ``fx, fy, box[SXX:]``; returns max overlap ratio."""
     Lx = box[LX]
@@ -100,7 +100,7 @@ def evaluate_forces(x, y, vx, vy, r, fx, fy, box, pair_start, pair_j, pair_sx, p
     return max_rel
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def advance(x, y, vx, vy, r, inv_mass, fx, fy, box,
             pair_start, pair_j, pair_sx, pair_sy, x_ref, y_ref, Lx_ref, Ly_ref, r_max, skin,
             k, gamma_p, gamma_b, dt, n_steps, resume,

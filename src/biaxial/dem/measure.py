@@ -53,7 +53,7 @@ VARIABLES = {
 }
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def _rattlers(contact_i, contact_j, n_c, n):  # pragma: no cover - compiled
     """Rattler mask: discs with fewer than 3 contacts, removed iteratively together with their
     contacts until every remaining disc has at least 3."""
@@ -98,7 +98,7 @@ def _rattlers(contact_i, contact_j, n_c, n):  # pragma: no cover - compiled
     return rattler
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def _contact_list(x, y, r, pair_start, pair_j, pair_sx, pair_sy, Lx, Ly):  # pragma: no cover
     """The pairs of the list that touch: (contact_i, contact_j, branch_x, branch_y, number of
     contacts); the branch vector l = x_j - x_i (m) of each contact, with its periodic image."""
@@ -124,7 +124,7 @@ def _contact_list(x, y, r, pair_start, pair_j, pair_sx, pair_sy, Lx, Ly):  # pra
     return contact_i, contact_j, branch_x, branch_y, n_c
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def raw_sums(x, y, vx, vy, r, inv_mass, pair_start, pair_j, pair_sx, pair_sy, Lx, Ly, k):  # pragma: no cover
     """Contact sums of a state (see ``RAW`` for their order); not divided by the area.
 
@@ -203,7 +203,7 @@ def derived(raw: np.ndarray, Lx: float, Ly: float, n_particles: int) -> dict[str
     return out
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def force_balance(x, y, r, fx, fy, pair_start, pair_j, pair_sx, pair_sy, Lx, Ly, k):  # pragma: no cover
     """(largest net force on a non-rattler disc, mean contact force k Delta), N.
 

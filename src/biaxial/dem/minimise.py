@@ -67,7 +67,7 @@ def fire_state(dt_start: float) -> np.ndarray:
     return state
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def fire_iterate(x, y, vx, vy, r, fx, fy, box, pair_start, pair_j, pair_sx, pair_sy,
                  x_ref, y_ref, Lx_ref, Ly_ref, r_max, skin, k, inv_mass, dt_start, dt_max,
                  force_limit, max_iterations, max_move, fire):  # pragma: no cover - compiled

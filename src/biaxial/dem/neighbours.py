@@ -25,7 +25,7 @@ from biaxial.dem.state import State
 from biaxial.errors import SimulationError
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def wrap_positions(x, y, Lx, Ly):  # pragma: no cover - compiled
     """Map positions into [0, L) in place."""
     for i in range(x.shape[0]):
@@ -37,7 +37,7 @@ def wrap_positions(x, y, Lx, Ly):  # pragma: no cover - compiled
             y[i] -= Ly
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def cell_order(x, y, Lx, Ly, n_cells_x, n_cells_y):  # pragma: no cover - compiled
     """Counting sort of particles by cell (row-major); returns (order, cell_start).
 
@@ -64,7 +64,7 @@ def cell_order(x, y, Lx, Ly, n_cells_x, n_cells_y):  # pragma: no cover - compil
     return order, cell_start
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def _periodic_cell(c, n_cells):  # pragma: no cover - compiled
     """Cell index c wrapped into [0, n_cells) and the image shift (-1, 0 or 1) it implies."""
     if c < 0:
@@ -74,7 +74,7 @@ def _periodic_cell(c, n_cells):  # pragma: no cover - compiled
     return c, 0.0
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def _scan_cells(x, y, r, Lx, Ly, skin, n_cells_x, n_cells_y, cell_start,
                 count_only, pair_start, pair_j, pair_sx, pair_sy):  # pragma: no cover
     """One pass over the 3x3 cell neighbourhoods (particles already sorted by cell).
@@ -109,7 +109,7 @@ def _scan_cells(x, y, r, Lx, Ly, skin, n_cells_x, n_cells_y, cell_start,
                     pair_start[i + 1] = slot
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def build_cell_list_pairs(x, y, r, Lx, Ly, skin, n_cells_x, n_cells_y, cell_start):  # pragma: no cover
     """Half Verlet list (CSR) from a cell list; particles must be sorted by cell."""
     n = x.shape[0]
@@ -129,7 +129,7 @@ def build_cell_list_pairs(x, y, r, Lx, Ly, skin, n_cells_x, n_cells_y, cell_star
     return pair_start, pair_j, pair_sx, pair_sy
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def build_all_pairs(x, y, r, Lx, Ly, skin):  # pragma: no cover - compiled
     """Half Verlet list by checking all pairs (minimum image): for boxes under 3 cells wide."""
     n = x.shape[0]
@@ -161,7 +161,7 @@ def build_all_pairs(x, y, r, Lx, Ly, skin):  # pragma: no cover - compiled
     return pair_start, pair_j, pair_sx, pair_sy
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def needs_rebuild(max_disp_sq, Lx, Ly, Lx_ref, Ly_ref, r_max, skin):  # pragma: no cover
     """True when a contact could be missing from the list (see the module docstring)."""
     s_min = min(Lx / Lx_ref, Ly / Ly_ref)

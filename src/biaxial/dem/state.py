@@ -73,7 +73,7 @@ def make_state(x, y, vx, vy, r, Lx: float, Ly: float, density: float) -> State:
     return State(*arrays, inv_mass=inv_mass, Lx=float(Lx), Ly=float(Ly))
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def _place_without_overlap(r, L, rng_uniform, max_tries):  # pragma: no cover - compiled
     """Random sequential placement of discs (largest first) in a periodic square box L.
 
