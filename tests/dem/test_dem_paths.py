@@ -1,7 +1,8 @@
 """Strain paths of segments: composition, mixed strain/stress control, elastic return, bad
-specifications, and the fitted protocols unchanged by their re-expression as presets."""
+specifications, and the fitted protocols as the paper's ramps written out."""
 
 import copy
+import math
 
 import numpy as np
 import pytest
@@ -13,6 +14,7 @@ from biaxial import params
 from biaxial.commands import run
 from biaxial.dem import scales
 from biaxial.dem.box import (
+    DRIVING_STRAIN,
     PATH_PROTOCOLS,
     PROTOCOLS,
     RUN_PROTOCOLS,
@@ -35,31 +37,83 @@ def packing_100():
     return p, prepare(p, 3)
 
 
-# Final sigma_v, tau, the sum of sigma_xx over the samples and the step count of each fitted
-# protocol on packing_100, computed with the protocols as they were before their
-# re-expression as one-segment presets of the path machinery.
-BEFORE_PRESETS = {
-    ("dynamic", "isotropic"): (119.77947545449987, -1.5022878933491697, 545.8391772818209, 3838),
-    ("dynamic", "shear"): (97.76940170743539, 7.7966034239411925, 513.7277601492096, 3838),
-    ("quasistatic", "isotropic"): (119.79937663115348, -1.4795476552382354, 545.8566174695507, 1760),
-    ("quasistatic", "shear"): (97.62923533167013, 8.210562712532763, 513.1094528561807, 3683),
-}
+def paper_ramp(state, p, protocol):
+    """A fitted protocol written out from its definition (Sec. 2.3) with the engine's own
+    primitives, independently of the path machinery: eps(t) = strain (1 - cos(pi t/T))/2,
+    held after T, on eps_xx = eps_yy (isotropic) or eps_xx = -eps_yy (pure shear), the box at
+    L0 exp(-eps); ``n_samples`` samples equally spaced in ceil(T/dt) steps of dt = T/steps.
+    Dynamic: velocity-Verlet steps along that box path. Quasi-static: the relaxed packing,
+    then between two samples equal affine increments of at most quasistatic.strain_step, each
+    minimised. Returns the samples' (sigma_xx, sigma_yy, Lx, Ly) and the steps (evaluations)."""
+    strain, duration = p[f"{protocol}.strain"], p[f"{protocol}.duration"]
+    sign = 1.0 if protocol == "isotropic" else -1.0
+    n_steps = math.ceil(duration / scales.time_step(p) - 1e-9)
+    dt = duration / n_steps
+    sample_steps = np.rint(np.linspace(0, n_steps, p["n_samples"])).astype(np.int64)
+    Lx0, Ly0 = state.Lx, state.Ly
+
+    def eps(t):
+        return strain * 0.5 * (1.0 - np.cos(np.pi * np.clip(t / duration, 0.0, 1.0)))
+
+    def sample(sim):
+        sigma_xx, sigma_yy, _ = sim.stress
+        return sigma_xx, sigma_yy, sim.state.Lx, sim.state.Ly
+
+    if p["loading"] == "dynamic":
+        sim = Simulation(state, p, dt=dt)
+        ramp = eps(np.arange(n_steps + 1) * dt)
+        Lx, Ly = Lx0 * np.exp(-ramp), Ly0 * np.exp(-(sign * ramp))
+        samples = [sample(sim)]
+        for first, last in zip(sample_steps[:-1], sample_steps[1:], strict=True):
+            sim.follow_path(Lx[first:last + 1], Ly[first:last + 1])
+            samples.append(sample(sim))
+        return np.array(samples), sim.n_steps
+    force_tol, max_iterations = p["quasistatic.force_tol"], p["quasistatic.max_iterations"]
+    dt_max = scales.time_step(p, "quasistatic.dt_max")
+    sim = Simulation(state, p)
+    sim.minimise(force_tol, max_iterations, dt_max, "the start")
+    samples = [sample(sim)]
+    targets = eps(sample_steps * dt)
+    for before, after in zip(targets[:-1], targets[1:], strict=True):
+        count = max(1, math.ceil(abs(after - before) / p["quasistatic.strain_step"] - 1e-9))
+        for fraction in np.arange(1, count + 1) / count:
+            step = before + fraction * (after - before)
+            sim.deform_affinely(Lx0 * np.exp(-step), Ly0 * np.exp(-(sign * step)))
+            sim.minimise(force_tol, max_iterations, dt_max, "an increment")
+        samples.append(sample(sim))
+    return np.array(samples), sim.n_steps
 
 
-def test_the_fitted_protocols_give_the_numbers_of_before_their_re_expression_as_presets(packing_100):
-    """The preparation (walls on both axes) and both fitted protocols by both methods
-    reproduce the values pinned from the code before the path machinery, to 1e-12."""
+@pytest.mark.parametrize("loading", ["dynamic", "quasistatic"])
+@pytest.mark.parametrize("protocol", PROTOCOLS)
+def test_the_fitted_protocols_are_the_papers_ramps_written_out(packing_100, protocol, loading):
+    """Each fitted protocol by each method, run through its one-segment preset of the path
+    machinery, gives the samples of the ramp written out from its definition (paper_ramp):
+    the same box at every sample, the same stresses, the same step or evaluation count. Both
+    run in this process on copies of one packing, the same steps on the same numbers, so on
+    any machine they agree to rounding (the stresses are summed in another order by the
+    measurement than by the force loop)."""
     p, prep = packing_100
-    assert prep.pressure == pytest.approx(100.00079821331403, rel=1e-12)
-    assert prep.n_steps == 34176
-    for (loading, protocol), (sigma_v, tau, sum_xx, n_steps) in BEFORE_PRESETS.items():
-        run, _ = run_protocol(copy.deepcopy(prep.state), params.validate({**p, "loading": loading}), protocol)
-        ds = run.to_dataset()
-        assert float(ds.sigma_v[-1]) == pytest.approx(sigma_v, rel=1e-12)
-        assert float(ds.tau[-1]) == pytest.approx(tau, rel=1e-12)
-        assert float(ds.sigma_xx.sum()) == pytest.approx(sum_xx, rel=1e-12)
-        assert ds.attrs["n_steps"] == n_steps
-        assert "segment" not in ds.coords and "max_held_stress_error" not in ds.attrs
+    q = params.validate({**p, "loading": loading})
+    run, _ = run_protocol(copy.deepcopy(prep.state), q, protocol)
+    ds = run.to_dataset()
+    expected, n_steps = paper_ramp(copy.deepcopy(prep.state), q, protocol)
+    found = np.column_stack([ds[name].values for name in ("sigma_xx", "sigma_yy", "Lx", "Ly")])
+    np.testing.assert_allclose(found[:, 2:], expected[:, 2:], rtol=1e-14)
+    np.testing.assert_allclose(found[:, :2], expected[:, :2], rtol=1e-12)
+    assert ds.attrs["n_steps"] == n_steps
+    assert "segment" not in ds.coords and "max_held_stress_error" not in ds.attrs
+    assert abs(float(ds[DRIVING_STRAIN[protocol]][-1])) > 0.0  # the ramp did strain the box
+
+
+def test_the_preparation_by_the_walls_stops_at_p0_on_a_check(packing_100):
+    """Walls on both axes (eqs. 7-8) bring packing_100 to p0 within prepare.pressure_tol and
+    stop at a check, every prepare.check_interval."""
+    p, prep = packing_100
+    assert abs(prep.pressure - p["p0"]) / p["p0"] < p["prepare.pressure_tol"]
+    assert abs(prep.tau) < p["prepare.shear_tol"] * prep.pressure
+    check_steps = round(p["prepare.check_interval"] / scales.time_step(p, "prepare.dt_fraction"))
+    assert prep.n_steps > 0 and prep.n_steps % check_steps == 0
 
 
 def test_two_segments_at_the_same_peak_rate_pass_the_box_states_of_their_sum():
