@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import math
 from pathlib import Path
 
@@ -10,8 +11,12 @@ import pytest
 from snakemake.benchmark import BENCHMARK_INTERVAL_SHORT
 
 from biaxial import params
+from biaxial.accuracy import plan
 from biaxial.accuracy.costs import (
+    QUASISTATIC_EVALUATIONS,
     SAMPLING_S,
+    STAGES,
+    PlanningRates,
     calibrate,
     estimated_seconds,
     estimated_steps,
@@ -20,7 +25,9 @@ from biaxial.accuracy.costs import (
     read_benchmark,
 )
 from biaxial.dem import scales
+from biaxial.files import read_yaml_mapping
 from cli_runner import run_cli
+from planning import STUDY_RATES, rates_file
 
 REPO = Path(__file__).resolve().parents[2]
 
@@ -51,14 +58,26 @@ def test_steps_of_the_papers_realization():
     steps = estimated_steps(p, prepare_steps=60_000)
     assert steps["isotropic"] == math.ceil(0.32 / dt - 1e-9)
     assert steps["shear"] == math.ceil(1.6 / dt - 1e-9)
-    assert steps["shear"] == pytest.approx(122_800, rel=0.01)  # the README's measured run
     halved = estimated_steps(params.validate({"dt_fraction": 0.01}), 60_000)
     assert halved["shear"] == pytest.approx(2 * steps["shear"], rel=1e-4)
     assert halved["prepare"] == steps["prepare"]  # the preparation keeps its own step
-    # 1000 discs at 26 ns per particle-step + 0.95 s per job: about 4.1 s for the shear ramp,
-    # which the full accuracy study measured at 4.0 CPU s (20 seeds)
-    assert estimated_seconds(p, ("shear",)) == pytest.approx(26e-9 * 1000 * steps["shear"] + 0.95)
-    assert 3.6 < estimated_seconds(p, ("shear",)) < 4.4
+
+
+RATES = PlanningRates(ns_per_particle_step=30.0, ns_per_evaluation=45.0, seconds_per_job=0.8)
+
+
+def test_estimated_seconds_are_the_rates_times_the_work_plus_a_fixed_cost_per_job():
+    dynamic = params.defaults()
+    quasistatic = params.validate({"loading": "quasistatic"})
+    for p in (dynamic, quasistatic):
+        steps = estimated_steps(p)
+        # the preparation and the dynamic ramps at the step's rate, the minimiser at its own
+        ramp_rate = 45.0 if p["loading"] == "quasistatic" else 30.0
+        for stage, rate in (("prepare", 30.0), ("isotropic", ramp_rate), ("shear", ramp_rate)):
+            assert estimated_seconds(p, RATES, (stage,)) == pytest.approx(
+                rate * 1e-9 * 1000 * steps[stage] + 0.8, rel=1e-12)
+        assert estimated_seconds(p, RATES) == pytest.approx(
+            sum(estimated_seconds(p, RATES, (stage,)) for stage in STAGES), rel=1e-12)
 
 
 def test_quasistatic_increments_follow_the_sample_strains():
@@ -69,21 +88,87 @@ def test_quasistatic_increments_follow_the_sample_strains():
     assert 1000 <= quasistatic_increments(p, "shear") <= 1000 + 200
     coarse = params.validate({**p, "quasistatic.strain_step": 4e-4})
     assert quasistatic_increments(coarse, "shear") < 0.4 * quasistatic_increments(p, "shear")
-    # the minimiser at its defaults (2e-4, 1e-5) measured 2.25 x the dynamic shear ramp's CPU
-    # time and 3.03 x its steps; planned in between, at the dynamic method's planning rate
+    # at force_tol 1e-5 each increment plans QUASISTATIC_EVALUATIONS force evaluations, each
+    # tenfold tighter tolerance 20 % more
     default = params.validate({"loading": "quasistatic"})
-    ratio = (estimated_seconds(default, ("shear",))
-             / estimated_seconds(params.defaults(), ("shear",)))
-    assert 2.2 < ratio < 3.1
+    assert estimated_steps(default)["shear"] == pytest.approx(
+        quasistatic_increments(default, "shear") * QUASISTATIC_EVALUATIONS["shear"], rel=1e-12)
     tight = params.validate({"loading": "quasistatic", "quasistatic.force_tol": 1e-6})
-    assert estimated_steps(tight)["shear"] > estimated_steps(default)["shear"]
+    assert estimated_steps(tight)["shear"] == pytest.approx(
+        1.2 * estimated_steps(default)["shear"], rel=1e-12)
 
 
-def test_plan_command_prints_seeds_and_budget(monkeypatch, capsys):
-    code = run_cli(monkeypatch, ["accuracy", "plan", "--config",
-                                 str(REPO / "config" / "accuracy.yaml")])
+def test_plan_command_prints_seeds_and_the_budget_at_the_given_rates(monkeypatch, capsys,
+                                                                      tmp_path):
+    config = REPO / "config" / "accuracy.yaml"
+    code = run_cli(monkeypatch, ["accuracy", "plan", "--config", str(config), "--rates",
+                                 str(rates_file(tmp_path / "rates.json")), "--measured",
+                                 str(tmp_path / "absent.csv")])
     assert code == 0
     out = capsys.readouterr().out
     assert "rate" in out and "seeds would reach it" in out
     total = float(out.split("about ")[1].split(" CPU s")[0])
-    assert 2000 < total < 7000
+    expected = plan.study_cost(manifest_of(config), STUDY_RATES)["total_s"]
+    assert total == round(expected)
+    assert "planning rates: 26 ns per particle-step" in out and "measured given" in out
+    assert "no measured jobs of this study" in out
+
+
+def manifest_of(config: Path) -> dict:
+    from biaxial.accuracy import settings, study
+
+    loaded = read_yaml_mapping(config, "config")
+    return study.build_manifest(settings.from_config(loaded), loaded.get("fit") or {})
+
+
+def test_plan_accuracy_compares_the_measured_jobs_with_their_plan():
+    manifest = manifest_of(REPO / "config" / "accuracy-quick.yaml")
+    first, second = list(manifest["points"])[:2]
+    rows = [{"point": first, "n_realizations": 4, "prepare_s": 2.0, "isotropic_s": 1.0,
+             "shear_s": math.nan},  # one shear job not measured: that stage is left out
+            {"point": second, "n_realizations": 3, "prepare_s": math.nan,
+             "isotropic_s": math.nan, "shear_s": 5.0},
+            {"point": "not-in-this-study", "n_realizations": 9, "prepare_s": 1.0,
+             "isotropic_s": 1.0, "shear_s": 1.0}]
+    found = plan.plan_accuracy(manifest, rows, RATES)
+
+    def planned(point, stage):
+        return estimated_seconds(manifest["points"][point]["parameters"], RATES, (stage,))
+
+    assert found["n_jobs"] == 4 + 4 + 3
+    assert found["measured_s"] == pytest.approx(4 * 2.0 + 4 * 1.0 + 3 * 5.0)
+    assert found["planned_s"] == pytest.approx(4 * planned(first, "prepare")
+                                               + 4 * planned(first, "isotropic")
+                                               + 3 * planned(second, "shear"))
+    assert found["planned_over_measured"] == pytest.approx(found["planned_s"] / found["measured_s"])
+    assert plan.plan_accuracy(manifest, rows[2:], RATES) is None
+    assert "planned / measured" in plan.accuracy_text(found)
+
+
+def test_the_rates_are_measured_once_per_machine_and_then_read(monkeypatch, tmp_path):
+    measured = []
+
+    def bench():
+        measured.append(RATES)
+        return RATES
+
+    monkeypatch.setattr(plan, "measure_rates", bench)
+    path = tmp_path / "cache" / "rates.json"
+    rates, source = plan.machine_rates(path)
+    assert rates == RATES and len(measured) == 1 and "measured now" in source
+    rates, source = plan.machine_rates(path)  # read back, not measured
+    assert rates == RATES and len(measured) == 1 and str(path) in source
+    monkeypatch.setattr(plan, "machine_key", lambda: "another host | another CPU")
+    plan.machine_rates(path)  # another machine: measured, beside the first one's entry
+    assert len(measured) == 2 and len(json.loads(path.read_text())) == 2
+    plan.machine_rates(path, recalibrate=True)
+    assert len(measured) == 3
+    path.write_text("{not json")  # a broken cache is measured anew and rewritten
+    assert plan.machine_rates(path)[0] == RATES and len(measured) == 4
+    assert json.loads(path.read_text())["another host | another CPU"]["seconds_per_job"] == 0.8
+
+
+def test_the_default_rates_file_is_in_the_user_cache(monkeypatch, tmp_path):
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
+    assert plan.default_rates_file() == tmp_path / "biaxial" / "planning-rates.json"
+    assert plan.machine_key().count(" | ") == 3

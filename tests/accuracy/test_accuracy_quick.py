@@ -1,10 +1,13 @@
 """The reduced accuracy study end to end: `snakemake accuracy` with config/accuracy-quick.yaml
-(dynamic and quasi-static points on shared packings), then its report, pairing, cost model
-against the measured benchmark files, and the database rows."""
+(dynamic and quasi-static points on shared packings), then its report, pairing, cost table,
+the planning rates it calibrated on this machine, and the database rows."""
 
 from __future__ import annotations
 
+import dataclasses
+import json
 import math
+import os
 import statistics
 import subprocess
 import sys
@@ -15,7 +18,7 @@ import pytest
 import xarray as xr
 
 from biaxial.accuracy import database, plan
-from biaxial.accuracy.costs import SAMPLING_S, measured_cpu, read_benchmark
+from biaxial.accuracy.costs import STAGES, PlanningRates
 from biaxial.accuracy.study import read_manifest
 from biaxial.accuracy.tablefiles import read_rows
 
@@ -24,11 +27,15 @@ REPO = Path(__file__).resolve().parents[2]
 
 @pytest.fixture(scope="module")
 def quick(tmp_path_factory) -> Path:
+    """The study run in a folder of its own, with a user cache of its own: the report
+    calibrates the planning rates of this machine there (plan.machine_rates)."""
     workdir = tmp_path_factory.mktemp("accuracy-quick")
     cmd = [sys.executable, "-m", "snakemake", "accuracy", "--cores", "2", "-s",
            str(REPO / "Snakefile"), "-d", str(workdir), "--configfile",
            str(REPO / "config" / "accuracy-quick.yaml")]
-    result = subprocess.run(cmd, capture_output=True, text=True, timeout=1500, cwd=workdir)
+    env = {**os.environ, "XDG_CACHE_HOME": str(workdir / "cache")}
+    result = subprocess.run(cmd, capture_output=True, text=True, timeout=1500, cwd=workdir,
+                            env=env)
     assert result.returncode == 0, result.stderr[-3000:]
     return workdir / "results" / "accuracy"
 
@@ -69,39 +76,33 @@ def test_pairing_on_shared_packings_narrows_the_small_strain_intervals(quick):
     assert statistics.median(ratios) < 0.5
 
 
-def test_cost_model_against_the_measured_benchmark_files(quick):
+def test_cost_table_and_the_machines_planning_rates(quick):
+    """Every point's cost per realization is its measured one where every job was measured
+    and the calibrated model's otherwise; the report calibrated this machine's planning
+    rates (a short engine bench) and cached them, and the plan at those rates is compared
+    with the measured jobs (a figure the report prints, not a bound: it is this machine's)."""
     manifest = read_manifest(quick / "study.yaml")
-    workdir = quick.parents[1]
-    cost = {r["point"]: r for r in read_rows(quick / "cost.csv")}
-    errors = []
-    jobs: dict[str, float] = {}  # every job once (shared packings), measured or modelled
-    for pid, entry in manifest["points"].items():
-        for stage in ("prepare", "isotropic", "shear"):
-            model = cost[pid][f"{stage}_model_s"]
-            measured = []
-            for path in entry["files"][f"bench_{stage}"]:
-                cpu = measured_cpu(read_benchmark(workdir / path))
-                if math.isfinite(cpu):
-                    measured.append(cpu)
-                jobs[path] = cpu if math.isfinite(cpu) else model
-            if measured:
-                # Snakemake records the CPU time of its last sample, one sample every
-                # SAMPLING_S: a job's true CPU time lies within SAMPLING_S / 2 of measured_cpu
-                # (the middle of that interval), which is half of a one-second job. The model's
-                # error is its distance from that interval of the mean over seeds.
-                middle = statistics.mean(measured)
-                low, high = middle - SAMPLING_S / 2, middle + SAMPLING_S / 2
-                errors.append(max(low - model, model - high, 0.0) / low)
-    assert len(errors) >= len(manifest["points"])  # most stages were measured
-    # The reduced study's jobs last 0.5-2.5 s, sampled in steps of 0.5 s on a shared machine:
-    # the typical stage is modelled to 15 %, nine in ten to 40 % (a stray slow job can put
-    # one or two stages beyond that).
-    assert statistics.median(errors) < 0.15
-    assert sum(error < 0.4 for error in errors) >= 0.9 * len(errors)
-    # the plan (the planning rates: the full study's calibration) against what the jobs took
-    # (1.2 measured on an idle machine)
-    planned = plan.study_cost(manifest)["total_s"]
-    assert 0.8 < planned / sum(jobs.values()) < 3.0
+    cost = read_rows(quick / "cost.csv")
+    assert {r["point"] for r in cost} == set(manifest["points"])
+    measured = 0
+    for row in cost:
+        stages = [row[f"{stage}_s"] for stage in STAGES]
+        measured += sum(math.isfinite(s) for s in stages)
+        assert row["model_per_realization_s"] == pytest.approx(
+            sum(row[f"{stage}_model_s"] for stage in STAGES), rel=1e-9)
+        assert row["model_per_realization_s"] > 0
+        complete = all(math.isfinite(s) for s in stages)
+        assert row["per_realization_s"] == pytest.approx(
+            row["measured_per_realization_s"] if complete else row["model_per_realization_s"])
+    assert measured >= len(manifest["points"])  # most stages were measured
+    (entry,) = json.loads((quick.parents[1] / "cache" / "biaxial" / "planning-rates.json")
+                          .read_text()).values()
+    rates = PlanningRates(**{k: v for k, v in entry.items() if k != "measured"})
+    assert all(math.isfinite(v) and v > 0 for v in dataclasses.astuple(rates))
+    found = plan.plan_accuracy(manifest, cost, rates)
+    assert found["n_jobs"] >= len(manifest["points"]) and found["measured_s"] > 0
+    log = quick.parents[1] / "results" / "logs" / "accuracy" / "report.log"
+    assert plan.accuracy_text(found) in log.read_text()
 
 
 def test_database_rows_of_the_quick_study(quick):

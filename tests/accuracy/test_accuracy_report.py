@@ -11,13 +11,14 @@ import sqlite3
 import pytest
 
 from biaxial import params
-from biaxial.accuracy import database, settings, study
+from biaxial.accuracy import database, plan, settings, study
 from biaxial.accuracy.costs import SAMPLING_S
 from biaxial.accuracy.stability import LIMIT_COLUMNS, PROBE_COLUMNS
 from biaxial.accuracy.tablefiles import read_rows
 from biaxial.files import write_netcdf, write_text
 from biaxial.report.tables import write_csv
 from cli_runner import run_cli
+from planning import STUDY_RATES, rates_file
 from synthetic_ensembles import TRUE_PARAMETERS, model_ensemble
 
 SEEDS = [1, 2, 3, 4, 5, 6]
@@ -56,7 +57,7 @@ def write_point(files, p, parameters, quasistatic, fast=False):
         write_text(f"s\tcpu_time\n9\t{cpu(STEPS['prepare'])}\n", files["bench_prepare"][i])
 
 
-def test_report_finds_the_known_errors_and_writes_everything(tmp_path, monkeypatch):
+def test_report_finds_the_known_errors_and_writes_everything(tmp_path, monkeypatch, capsys):
     def namer(kind, point, seed):
         return str(tmp_path / "files" / point / kind / f"seed{seed}")
 
@@ -83,8 +84,14 @@ def test_report_finds_the_known_errors_and_writes_everything(tmp_path, monkeypat
               tmp_path / "accuracy" / "stability_limits.csv")
     out = tmp_path / "accuracy"
     code = run_cli(monkeypatch, ["accuracy", "report", "--manifest", str(manifest_path),
-                                 "--stability", str(probes), "--outdir", str(out)])
+                                 "--stability", str(probes), "--outdir", str(out), "--rates",
+                                 str(rates_file(tmp_path / "rates.json"))])
     assert code == 0
+    # the plan at the given rates against the jobs' known CPU time: every job measured but
+    # the quasi-static shear runs (16.5 s, beyond costs.RELIABLE_BENCHMARK_S)
+    found = plan.plan_accuracy(manifest, read_rows(out / "cost.csv"), STUDY_RATES)
+    assert found["n_jobs"] == (3 * len(manifest["points"]) - 1) * len(SEEDS)
+    assert plan.accuracy_text(found) in capsys.readouterr().out
     paper = {r["quantity"]: r for r in read_rows(out / "paper_error.csv")}
     assert paper["2B"]["deviation"] == pytest.approx(0.004, abs=1e-3)
     assert paper["2B"]["within_target"] is True and paper["2B"]["resolved"] is True

@@ -13,6 +13,7 @@ from biaxial import params
 from biaxial.accuracy import plan, settings, study
 from biaxial.errors import ParameterError
 from biaxial.params import points
+from planning import STUDY_RATES
 
 REPO = Path(__file__).resolve().parents[2]
 FULL = REPO / "config" / "accuracy.yaml"
@@ -77,8 +78,10 @@ def test_full_study_runs_at_the_papers_scale_and_spans_the_ranges():
 
 @pytest.mark.parametrize("path, budget, rest", [(FULL, BUDGET_CPU_S, 600.0),
                                                 (QUICK, 2 * 150.0, 30.0)], ids=["full", "quick"])
-def test_planned_cpu_time_is_within_budget(path, budget, rest):
-    cost = plan.study_cost(manifest_of(load(path)))
+def test_planned_cpu_time_is_within_budget_at_the_full_studys_rates(path, budget, rest):
+    """The configs are sized for their budget at the rates the full study calibrated (the
+    planner's arithmetic on given rates: what another machine takes, it prints)."""
+    cost = plan.study_cost(manifest_of(load(path)), STUDY_RATES)
     # the jobs, leaving ``rest`` for the stability maps and the report
     assert 0.3 * budget < cost["total_s"] < budget - rest
 

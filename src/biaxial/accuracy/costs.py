@@ -24,7 +24,8 @@ workflow, but each point's cost per realization counts one (what a user of that 
 Estimates before a run (:func:`estimated_seconds`) count ``ceil(T/dt)`` steps per dynamic
 ramp and, for the quasi-static method, its affine increments (each sample interval of the
 half-cosine ramp cut into pieces of at most ``strain_step``) of ``QUASISTATIC_EVALUATIONS``
-force evaluations each, at ``QUASISTATIC_NS_PER_EVALUATION``.
+force evaluations each, at the :class:`PlanningRates` of the machine that runs them
+(``biaxial.accuracy.plan.machine_rates`` measures them there).
 """
 
 from __future__ import annotations
@@ -32,6 +33,7 @@ from __future__ import annotations
 import csv
 import math
 from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -40,20 +42,12 @@ import numpy as np
 from biaxial.dem import scales
 
 STAGES = ("prepare", "isotropic", "shear")
-# Planning numbers measured on the 2-core development machine: the full accuracy study's own
-# calibration over all its jobs (config/accuracy.yaml; docs/accuracy.md, "Budget and seeds").
-NS_PER_PARTICLE_STEP = 26.0
-SECONDS_PER_JOB = 0.95
 PREPARE_STEPS = 60_000  # a wall preparation of 1000 discs to p0 at prepare.dt_fraction 0.02
-# The minimiser on 1000-disc packings (docs/quasistatic.md; measured): at its converged
-# defaults (strain_step 2e-4, force_tol 1e-5) the shear ramp takes 348113 force evaluations
-# (590 per increment) in 10.1 CPU s against the dynamic ramp's 122791 steps in 4.5 CPU s, the
-# isotropic ramp about 300 per increment; a force evaluation costs about one dynamic step (the
-# full accuracy study's quasi-static isotropic ramps: 2.4 CPU s for 56 k evaluations), and
-# each tenfold tighter tolerance about 20 % more evaluations (the full study's means: 290 k at
-# force_tol 1e-4, 368 k at 1e-5, 458 k at 1e-6; strain step 1e-4 with force_tol 1e-6: 704865).
+# The minimiser on 1000-disc packings (docs/quasistatic.md): at its converged defaults
+# (strain_step 2e-4, force_tol 1e-5) about 590 force evaluations per increment of the shear
+# ramp and 300 of the isotropic ramp, and each tenfold tighter tolerance about 20 % more
+# (the full accuracy study's means; docs/accuracy.md, "Budget and seeds").
 QUASISTATIC_EVALUATIONS = {"isotropic": 300.0, "shear": 590.0}  # per increment, force_tol 1e-5
-QUASISTATIC_NS_PER_EVALUATION = 26.0
 RELIABLE_BENCHMARK_S = 14.5
 # Snakemake's sampling interval of a job's first seconds (snakemake.benchmark's
 # BENCHMARK_INTERVAL_SHORT): ``cpu_time`` is that of the last sample, so a job's CPU time lies
@@ -218,15 +212,27 @@ def quasistatic_increments(p: Mapping[str, Any], protocol: str) -> int:
     return int(np.sum(np.ceil(np.diff(samples) / p["quasistatic.strain_step"] - 1e-9)))
 
 
-def estimated_seconds(p: Mapping[str, Any], stages: Sequence[str] = STAGES,
-                      ns_per_particle_step: float = NS_PER_PARTICLE_STEP,
-                      seconds_per_job: float = SECONDS_PER_JOB,
+@dataclass(frozen=True)
+class PlanningRates:
+    """CPU cost of a job on one machine: ``ns_per_particle_step`` (a dynamic time step of one
+    disc, ns; preparations and dynamic ramps), ``ns_per_evaluation`` (a force evaluation of
+    the minimiser per disc, ns; quasi-static ramps) and ``seconds_per_job`` (the fixed CPU
+    seconds of a job: interpreter, imports, cached kernels, files)."""
+
+    ns_per_particle_step: float
+    ns_per_evaluation: float
+    seconds_per_job: float
+
+
+def estimated_seconds(p: Mapping[str, Any], rates: PlanningRates,
+                      stages: Sequence[str] = STAGES,
                       prepare_steps: float = PREPARE_STEPS) -> float:
-    """Estimated CPU seconds of the jobs ``stages`` of one realization of ``p``."""
+    """Estimated CPU seconds of the jobs ``stages`` of one realization of ``p`` at ``rates``:
+    per job, rate x n_particles x steps (:func:`estimated_steps`) + ``seconds_per_job``."""
     steps = estimated_steps(p, prepare_steps)
     total = 0.0
     for stage in stages:
-        rate = (QUASISTATIC_NS_PER_EVALUATION if stage != "prepare"
-                and p["loading"] == "quasistatic" else ns_per_particle_step)
-        total += rate * 1e-9 * p["n_particles"] * steps[stage] + seconds_per_job
+        rate = (rates.ns_per_evaluation if stage != "prepare"
+                and p["loading"] == "quasistatic" else rates.ns_per_particle_step)
+        total += rate * 1e-9 * p["n_particles"] * steps[stage] + rates.seconds_per_job
     return total

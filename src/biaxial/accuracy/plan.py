@@ -21,16 +21,31 @@ of every deviation itself and says, where the study's seeds fall short, how many
 
 The cost of a study counts every job once: one preparation per packing group and seed (points
 with the same preparation parameters share packings) and one run per point, protocol and seed,
-each ``costs.estimated_seconds``.
+each ``costs.estimated_seconds`` at the planning rates of the machine that plans it.
+
+The planning rates are calibrated where the plan is made (:func:`machine_rates`): a short
+engine bench (:func:`measure_rates`: ``biaxial.dem.bench`` on a tiled 1000-disc packing for
+the time step and the minimiser's force evaluation, and the CPU time of small ``biaxial run``
+processes for a job's fixed cost), cached per machine (host, CPU, biaxial and numba versions)
+in the user's cache folder. How well they plan is measured, not assumed:
+:func:`plan_accuracy` compares the plan with the CPU seconds a study's jobs took.
 """
 
 from __future__ import annotations
 
+import json
 import math
-from collections.abc import Mapping
+import os
+import platform
+import statistics
+from collections.abc import Mapping, Sequence
+from dataclasses import asdict, fields
+from datetime import datetime, timezone
+from pathlib import Path
 from typing import Any
 
 from biaxial.accuracy import costs
+from biaxial.accuracy.costs import PlanningRates
 from biaxial.accuracy.settings import QUANTITIES
 
 Z95 = 1.959964
@@ -57,9 +72,9 @@ def seeds_for_width(q: str, wanted: float, n_particles: int, shared_packings: bo
     return max(2, math.ceil((one / wanted) ** 2))
 
 
-def study_cost(manifest: Mapping[str, Any]) -> dict[str, Any]:
-    """Estimated CPU seconds of the study's jobs, each counted once (see the module
-    docstring): total, per study, and the number of jobs."""
+def study_cost(manifest: Mapping[str, Any], rates: PlanningRates) -> dict[str, Any]:
+    """Estimated CPU seconds of the study's jobs at ``rates``, each job counted once (see the
+    module docstring): total, per study, and the number of jobs."""
     prepared: set[tuple[str, int]] = set()
     ran: set[tuple[str, int]] = set()
     per_study: dict[str, float] = {}
@@ -77,10 +92,10 @@ def study_cost(manifest: Mapping[str, Any]) -> dict[str, Any]:
             for seed in seeds:
                 if (group, seed) not in prepared:
                     prepared.add((group, seed))
-                    spent += costs.estimated_seconds(p, ("prepare",))
+                    spent += costs.estimated_seconds(p, rates, ("prepare",))
                 if (pid, seed) not in ran:
                     ran.add((pid, seed))
-                    spent += costs.estimated_seconds(p, ("isotropic", "shear"))
+                    spent += costs.estimated_seconds(p, rates, ("isotropic", "shear"))
         per_study[study] = spent
         total += spent
     return {"total_s": total, "per_study_s": per_study, "n_preparations": len(prepared),
@@ -110,3 +125,156 @@ def seeds_table(manifest: Mapping[str, Any]) -> list[dict[str, Any]]:
                          "seeds_needed": seeds_for_width(q, wanted, n_particles, shared,
                                                          correlation=correlation)})
     return rows
+
+
+def plan_accuracy(manifest: Mapping[str, Any], cost_rows: Sequence[Mapping[str, Any]],
+                  rates: PlanningRates) -> dict[str, float] | None:
+    """The plan at ``rates`` against the CPU seconds the study's jobs took: over every point of
+    ``manifest`` and stage whose jobs were all measured in ``cost_rows`` (rows of the accuracy
+    report's cost table: ``point``, ``n_realizations``, ``<stage>_s`` the mean measured CPU s of
+    a job, NaN when not every job was measured), the planned and the measured CPU seconds of
+    those jobs (a shared preparation counted with each of its points, in both). None when no
+    stage of the manifest's points was measured."""
+    planned = measured = 0.0
+    n_jobs = 0
+    for row in cost_rows:
+        entry = manifest["points"].get(row["point"])
+        if entry is None:
+            continue
+        n = int(row["n_realizations"])
+        for stage in costs.STAGES:
+            mean = float(row[f"{stage}_s"])
+            if math.isfinite(mean):
+                planned += n * costs.estimated_seconds(entry["parameters"], rates, (stage,))
+                measured += n * mean
+                n_jobs += n
+    if not n_jobs:
+        return None
+    return {"n_jobs": n_jobs, "planned_s": planned, "measured_s": measured,
+            "planned_over_measured": planned / measured}
+
+
+BENCH_PARTICLES = 250  # the bench's packing, tiled 2 x 2 to the paper's 1000 discs
+BENCH_STEPS = 2000  # time steps per repeat of the dynamic bench
+BENCH_INCREMENTS = 4  # quasi-static shear increments of the minimiser bench
+
+
+def measure_rates(repeats: int = 3, seed: int = 1) -> PlanningRates:
+    """This machine's planning rates, measured now (a few seconds on one core): the median
+    ns per particle-step of ``repeats`` x ``BENCH_STEPS`` pure-shear steps and the ns per disc
+    and force evaluation of ``BENCH_INCREMENTS`` minimised shear increments, both at the
+    default parameters on a 1000-disc packing (``BENCH_PARTICLES`` discs prepared from
+    ``seed``, tiled), and the median CPU seconds of ``repeats`` ``biaxial run`` processes of
+    a ramp of a few hundred particle-steps (a job's fixed cost)."""
+    from biaxial import params
+    from biaxial.dem import bench
+    from biaxial.dem.protocols import prepare
+    from biaxial.dem.state import tile
+
+    p = params.validate({"n_particles": BENCH_PARTICLES})
+    dynamic = bench.run_benchmark(p, seed, (2,), BENCH_STEPS, repeats)[0]
+    packing = tile(prepare(p, seed).state, 2, 2, p["density"])
+    minimiser = bench.time_minimiser(packing, {**p, "n_particles": packing.n}, "small strain",
+                                     BENCH_INCREMENTS)
+    return PlanningRates(ns_per_particle_step=dynamic.ns_per_particle_step[1],
+                         ns_per_evaluation=minimiser.ns_per_particle_iteration,
+                         seconds_per_job=job_seconds(repeats))
+
+
+def job_seconds(repeats: int) -> float:
+    """Median CPU seconds (user + system, ``resource.getrusage`` of the children) of
+    ``repeats`` ``biaxial run`` processes of ``bench.STARTUP_RUN`` on a packing of
+    ``bench.STARTUP_PREPARE``, after one that loads (or compiles) the cached kernels: a job's
+    fixed cost, its ramp of a few hundred particle-steps included."""
+    import resource
+    import subprocess
+    import sys
+    import tempfile
+
+    from biaxial.dem import bench
+
+    cli = [sys.executable, "-m", "biaxial.cli"]
+    with tempfile.TemporaryDirectory(prefix="biaxial-rates-") as folder:
+        packing = Path(folder) / "packing.nc"
+        subprocess.run([*cli, "prepare", *bench.STARTUP_PREPARE, "--out", str(packing)],
+                       check=True, capture_output=True)
+        run = [*cli, "run", *bench.STARTUP_RUN, "--packing", str(packing), "--out",
+               str(Path(folder) / "run.nc")]
+        used = []
+        for _ in range(repeats + 1):
+            before = resource.getrusage(resource.RUSAGE_CHILDREN)
+            subprocess.run(run, check=True, capture_output=True)
+            after = resource.getrusage(resource.RUSAGE_CHILDREN)
+            used.append(after.ru_utime + after.ru_stime - before.ru_utime - before.ru_stime)
+    return statistics.median(used[1:])
+
+
+def machine_key() -> str:
+    """What the planning rates depend on: host, CPU model, biaxial and numba versions."""
+    from importlib.metadata import version
+
+    from biaxial import __version__
+
+    cpu = platform.processor() or platform.machine()
+    cpuinfo = Path("/proc/cpuinfo")
+    if cpuinfo.is_file():
+        names = [line.split(":", 1)[1].strip() for line in cpuinfo.read_text().splitlines()
+                 if line.startswith("model name")]
+        cpu = names[0] if names else cpu
+    return f"{platform.node()} | {cpu} | biaxial {__version__} | numba {version('numba')}"
+
+
+def default_rates_file() -> Path:
+    """The per-machine cache of planning rates: ``$XDG_CACHE_HOME/biaxial/planning-rates.json``
+    (``~/.cache`` without XDG_CACHE_HOME)."""
+    base = os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache"
+    return Path(base) / "biaxial" / "planning-rates.json"
+
+
+def machine_rates(path: Path | None = None, recalibrate: bool = False
+                  ) -> tuple[PlanningRates, str]:
+    """This machine's planning rates and where they come from: the entry of
+    :func:`machine_key` in the rates file ``path`` (:func:`default_rates_file` by default),
+    or, when it has none (or ``recalibrate``), :func:`measure_rates`, then written there
+    beside the other machines' entries. A file that does not parse as rates is measured anew
+    and rewritten (it is a cache)."""
+    from biaxial.files import write_text
+
+    path = default_rates_file() if path is None else Path(path)
+    key = machine_key()
+    try:
+        table = json.loads(path.read_text())
+        table = table if isinstance(table, dict) else {}
+    except (OSError, ValueError):
+        table = {}
+    names = [f.name for f in fields(PlanningRates)]
+    entry = table.get(key)
+    if not recalibrate and isinstance(entry, dict):
+        try:
+            rates = PlanningRates(**{name: float(entry[name]) for name in names})
+        except (KeyError, TypeError, ValueError):
+            rates = None
+        if rates is not None and all(math.isfinite(v) and v > 0 for v in asdict(rates).values()):
+            return rates, f"{path}, measured {entry.get('measured', 'at an unknown date')}"
+    rates = measure_rates()
+    measured = datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
+    table[key] = {**asdict(rates), "measured": measured}
+    path.parent.mkdir(parents=True, exist_ok=True)
+    write_text(json.dumps(table, indent=1, sort_keys=True) + "\n", path)
+    return rates, f"measured now on this machine, written to {path}"
+
+
+def rates_text(rates: PlanningRates) -> str:
+    """The rates in one phrase."""
+    return (f"{rates.ns_per_particle_step:.3g} ns per particle-step, "
+            f"{rates.ns_per_evaluation:.3g} ns per disc and minimiser evaluation, "
+            f"{rates.seconds_per_job:.3g} CPU s per job")
+
+
+def accuracy_text(found: Mapping[str, float] | None) -> str:
+    """The plan against the measured jobs (:func:`plan_accuracy`) in one phrase."""
+    if found is None:
+        return "no measured jobs of this study to compare the plan with"
+    return (f"planned {found['planned_s']:.0f} CPU s for the {found['n_jobs']} measured jobs, "
+            f"which took {found['measured_s']:.0f} (planned / measured "
+            f"{found['planned_over_measured']:.2f})")

@@ -25,6 +25,16 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     report.add_argument("--outdir", type=Path, required=True, help="results/accuracy")
     plan = actions.add_parser("plan", help="seeds per knob and CPU time of a config's study")
     plan.add_argument("--config", type=Path, required=True, help="a workflow config")
+    plan.add_argument("--measured", type=Path, default=Path("results/accuracy/cost.csv"),
+                      help="the cost table of a study run (the plan is compared with the jobs "
+                           "it measured, where it has them; default %(default)s)")
+    plan.add_argument("--recalibrate", action="store_true",
+                      help="measure this machine's planning rates anew")
+    for action in (report, plan):
+        action.add_argument("--rates", type=Path, default=None,
+                            help="planning rates per machine (JSON; default "
+                                 "$XDG_CACHE_HOME/biaxial/planning-rates.json), measured "
+                                 "by a short engine bench where this machine has none")
 
 
 def limits_path(probes: Path, suffix: str = "") -> Path:
@@ -70,7 +80,7 @@ def run_stability(args: argparse.Namespace) -> None:
 
 
 def run_report(args: argparse.Namespace) -> None:
-    from biaxial.accuracy import charts, recommend, report
+    from biaxial.accuracy import charts, plan, recommend, report
     from biaxial.accuracy.analysis import analyse, rate_thresholds
     from biaxial.accuracy.study import read_manifest
     from biaxial.accuracy.tablefiles import read_rows
@@ -111,16 +121,21 @@ def run_report(args: argparse.Namespace) -> None:
                f"{overall['point']}, {overall['seeds']} seeds, {overall['speed_up']:.3g} x "
                "faster than the paper's" if overall.get("method")
                else "no tested setting meets every target")
-    print(f"biaxial accuracy report: {out / 'REPORT.md'}; {verdict}")
+    rates, _ = plan.machine_rates(args.rates)
+    planned = plan.accuracy_text(plan.plan_accuracy(manifest, results.cost, rates))
+    print(f"biaxial accuracy report: {out / 'REPORT.md'}; {verdict}; the plan at this "
+          f"machine's rates: {planned}")
 
 
 def run_plan(args: argparse.Namespace) -> None:
     from biaxial.accuracy import plan, settings, study
+    from biaxial.accuracy.tablefiles import read_rows
     from biaxial.files import read_yaml_mapping
 
     config = read_yaml_mapping(args.config, "config")
     manifest = study.build_manifest(settings.from_config(config), config.get("fit") or {})
-    cost = plan.study_cost(manifest)
+    rates, source = plan.machine_rates(args.rates, args.recalibrate)
+    cost = plan.study_cost(manifest, rates)
     for row in plan.seeds_table(manifest):
         print(f"{row['knob']:>14} {row['quantity']:>14}: {row['seeds']:3d} seeds, interval "
               f"{100 * row['width']:.2g} % (wanted {100 * row['width_wanted']:.2g} %), "
@@ -129,3 +144,6 @@ def run_plan(args: argparse.Namespace) -> None:
     print(f"biaxial accuracy plan: {args.config}: {len(manifest['points'])} points, "
           f"{cost['n_preparations']} preparations and {cost['n_runs']} runs, about "
           f"{cost['total_s']:.0f} CPU s ({parts}; without the report and the stability maps)")
+    print(f"planning rates: {plan.rates_text(rates)} ({source})")
+    measured = read_rows(args.measured) if args.measured.is_file() else []
+    print(f"against {args.measured}: {plan.accuracy_text(plan.plan_accuracy(manifest, measured, rates))}")
