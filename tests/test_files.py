@@ -60,13 +60,80 @@ def test_yaml_mapping_reader_names_the_file_and_the_missing_key(tmp_path):
     with pytest.raises(InputFileError, match=r"thing .*good.yaml' lacks 'c'"):
         files.read_yaml_mapping(good, "thing", ("a", "c"))
     broken = tmp_path / "broken.yaml"
-    broken.write_text("a: [1\n")
-    with pytest.raises(InputFileError, match="cannot read thing"):
+    broken.write_text("a: 1\nb: [1\n")
+    with pytest.raises(InputFileError, match=r"^thing '.*broken.yaml' is not valid YAML: line 3, column 1: "):
         files.read_yaml_mapping(broken, "thing")
+    with pytest.raises(InputFileError, match=r"^cannot read thing '.*none.yaml': No such file"):
+        files.read_yaml_mapping(tmp_path / "none.yaml", "thing")
     listed = tmp_path / "list.yaml"
     listed.write_text("- 1\n")
     with pytest.raises(InputFileError, match="does not hold a mapping"):
         files.read_yaml_mapping(listed, "thing")
+
+
+@pytest.mark.parametrize(("text", "line", "key", "first"), [
+    ("a: 1\nb: 2\na: 3\n", 3, "a", 1),
+    ("studies:\n  tiny: {}\n  other: {k: 1}\n  tiny: {k: 2}\n", 4, "tiny", 2),
+    ("parameters: {n_particles: 10, k: 1, n_particles: 20}\n", 1, "n_particles", 1),
+    ("- {x: 1}\n- {y: 1, y: 2}\n", 2, "y", 2),
+])
+def test_a_key_given_twice_is_refused_naming_the_key_and_both_lines(text, line, key, first):
+    import yaml
+
+    with pytest.raises(yaml.YAMLError) as caught:
+        files.parse_yaml(text)
+    message = files.yaml_error(caught.value)
+    assert message.startswith(f"line {line}, column ")
+    assert message.endswith(f"duplicate key {key!r} (first given on line {first})")
+
+
+def test_keys_that_differ_and_merged_keys_overridden_are_not_duplicates():
+    text = "base: &b {k: 1, p0: 2}\npoint:\n  <<: *b\n  k: 3\nother: {k: 1}\n"
+    assert files.parse_yaml(text) == {"base": {"k": 1, "p0": 2}, "point": {"k": 3, "p0": 2},
+                                      "other": {"k": 1}}
+
+
+def test_config_files_name_the_file_and_the_line_of_a_duplicate_key_or_a_syntax_error(tmp_path):
+    from biaxial import params
+    from biaxial.errors import ParameterError
+
+    twice = tmp_path / "twice.yaml"
+    twice.write_text("n_particles: 100\nk: 5000\nn_particles: 200\n")
+    with pytest.raises(ParameterError, match=r"^config file '.*twice.yaml' is not valid YAML: line 3, "
+                                             r"column 1: duplicate key 'n_particles' \(first given on line 1\)$"):
+        params.read_config(twice)
+    broken = tmp_path / "broken.yaml"
+    broken.write_text("k: 5000\nshear:\n  strain: 0.1\n strain: 0.2\n")
+    with pytest.raises(ParameterError, match=r"^config file '.*broken.yaml' is not valid YAML: line 4, column 2: "):
+        params.read_config(broken)
+
+
+def test_an_existing_folder_as_the_output_is_refused_before_any_work(tmp_path):
+    (tmp_path / "existdir").mkdir()
+    with pytest.raises(OutputFileError, match=r"^cannot write '.*existdir': it is a folder$"):
+        files.check_writable(tmp_path / "existdir")
+    files.check_writable(tmp_path / "new" / "file.nc")
+    assert list((tmp_path / "new").iterdir()) == []
+
+
+@pytest.mark.parametrize(("path", "kind"), [
+    ("folder", "is a folder, not a file"),
+    ("/dev/null", "is not a regular file"),
+    ("none.nc", "does not exist"),
+])
+def test_an_input_that_is_not_a_file_is_named_for_what_it_is(tmp_path, path, kind):
+    (tmp_path / "folder").mkdir()
+    with pytest.raises(InputFileError, match=f"^packing file '.*{path}' {kind}"):
+        files.read_netcdf(tmp_path / path, "packing", ("x",))
+
+
+def test_an_unreadable_run_is_one_line_without_the_reader_backends_advice(tmp_path):
+    (tmp_path / "garbage.nc").write_bytes(b"\x89HDF but not really" * 10)
+    with pytest.raises(InputFileError) as caught:
+        files.open_netcdf(tmp_path / "garbage.nc", "run")
+    message = str(caught.value)
+    assert "\n" not in message and "engine" not in message and "https" not in message
+    assert message.startswith(f"run file {str(tmp_path / 'garbage.nc')!r} is not a readable netCDF file (")
 
 
 # --- output failures: a full disk, an unwritable folder, a read-only file system -------------

@@ -118,9 +118,13 @@ def _umask() -> int:
 
 def check_writable(path: str | Path) -> None:
     """Make sure ``path`` can be written before expensive work starts: its folder exists (is
-    created) and a temporary file can be made in it; OutputFileError otherwise."""
+    created), ``path`` itself is not a folder, and a temporary file can be made in it;
+    OutputFileError otherwise."""
+    path = Path(path)
+    if path.is_dir():
+        raise OutputFileError(f"cannot write {str(path)!r}: it is a folder")
     with contextlib.suppress(OSError):
-        _temporary(Path(path)).unlink()
+        _temporary(path).unlink()
 
 
 @dataclass(frozen=True)
@@ -369,12 +373,27 @@ def write_texts(texts: Mapping[str | Path, str]) -> None:
 def _reading_netcdf(path: Path, what: str) -> Iterator[None]:
     """Around a netCDF reader: the file must exist, and any failure of the reader becomes an
     :class:`InputFileError` naming the file and the cause."""
-    if not path.is_file():
-        raise InputFileError(f"{what} file {str(path)!r} does not exist")
+    check_input_file(path, what)
     try:
         yield
     except Exception as exc:  # netCDF4/h5 raise many types for a malformed file
-        raise InputFileError(f"{what} file {str(path)!r} is not a readable netCDF file ({exc})") from None
+        cause = (exc.strerror or str(exc)) if isinstance(exc, OSError) else str(exc)
+        cause = " ".join(cause.split())
+        raise InputFileError(f"{what} file {str(path)!r} is not a readable netCDF file ({cause})") from None
+
+
+def check_input_file(path: Path, what: str) -> None:
+    """``path`` is a regular file; InputFileError saying what it is otherwise (missing, a
+    folder, a device such as /dev/null)."""
+    if path.is_file():
+        return
+    if not path.exists():
+        kind = "does not exist"
+    elif path.is_dir():
+        kind = "is a folder, not a file"
+    else:
+        kind = "is not a regular file (a device, a pipe or a socket)"
+    raise InputFileError(f"{what} file {str(path)!r} {kind}")
 
 
 def _decoded_netcdf_attrs(attrs: dict[str, Any], path: Path, what: str) -> dict[str, Any]:
@@ -400,7 +419,7 @@ def open_netcdf(path: str | Path, what: str, required: tuple[str, ...] = ()) -> 
     import xarray as xr
 
     path = Path(path)
-    with _reading_netcdf(path, what), xr.open_dataset(path) as ds:
+    with _reading_netcdf(path, what), xr.open_dataset(path, engine="netcdf4") as ds:
         dataset = ds.load()
     dataset.attrs = _decoded_netcdf_attrs(dataset.attrs, path, what)
     for dim in list(dataset.dims):
@@ -440,22 +459,65 @@ def read_netcdf(path: str | Path, what: str, variables: tuple[str, ...] = (),
 def parse_yaml(text: str) -> Any:
     """YAML text as Python objects, by PyYAML's safe loader on libyaml where PyYAML has it: the
     same objects as ``yaml.safe_load``, about 15 times faster (the parameter schema, read by
-    every job, takes 1 ms instead of 18). Raises ``yaml.YAMLError`` on invalid YAML."""
+    every job, takes 1 ms instead of 18), except that a key given twice in one mapping is an
+    error instead of the last value silently winning. Raises ``yaml.YAMLError`` on invalid
+    YAML and on a duplicate key (:func:`yaml_error` words it as one line)."""
     import yaml
 
-    return yaml.load(text, Loader=getattr(yaml, "CSafeLoader", yaml.SafeLoader))
+    return yaml.load(text, Loader=_yaml_loader())
+
+
+@cache
+def _yaml_loader() -> type:
+    """PyYAML's safe loader (libyaml's where PyYAML has it) refusing duplicate mapping keys."""
+    import yaml
+
+    base = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+
+    class UniqueKeyLoader(base):  # type: ignore[misc, valid-type]
+        def construct_mapping(self, node: Any, deep: bool = False) -> dict[Any, Any]:
+            first: dict[Any, Any] = {}
+            for key_node, _ in node.value:
+                if key_node.tag == "tag:yaml.org,2002:merge":
+                    continue  # '<<' merges another mapping; its keys may be overridden
+                key = self.construct_object(key_node, deep=True)
+                try:
+                    earlier = first.setdefault(key, key_node.start_mark)
+                except TypeError:  # an unhashable key: the base constructor reports it
+                    continue
+                if earlier is not key_node.start_mark:
+                    raise yaml.constructor.ConstructorError(
+                        None, None, f"duplicate key {key!r} (first given on line {earlier.line + 1})",
+                        key_node.start_mark)
+            return super().construct_mapping(node, deep=deep)
+
+    return UniqueKeyLoader
+
+
+def yaml_error(exc: Exception) -> str:
+    """A ``yaml.YAMLError`` as one line: 'line L, column C: problem' where PyYAML marks the
+    place, else its message on one line."""
+    mark = getattr(exc, "problem_mark", None)
+    problem = getattr(exc, "problem", None)
+    if mark is None or problem is None:
+        return " ".join(str(exc).split())
+    context = getattr(exc, "context", None)
+    where = f"line {mark.line + 1}, column {mark.column + 1}"
+    return f"{where}: {problem}" + (f" ({context})" if context else "")
 
 
 def read_yaml_mapping(path: str | Path, what: str, required: tuple[str, ...] = ()) -> dict[str, Any]:
     """A YAML file holding a mapping with the ``required`` keys; InputFileError naming the
-    file and the cause otherwise."""
+    file and the cause (for invalid YAML or a duplicate key: the line) otherwise."""
     import yaml
 
     path = Path(path)
     try:
         content = parse_yaml(path.read_text())
-    except (OSError, yaml.YAMLError) as exc:
-        raise InputFileError(f"cannot read {what} {str(path)!r}: {exc}") from None
+    except OSError as exc:
+        raise InputFileError(f"cannot read {what} {str(path)!r}: {exc.strerror or exc}") from None
+    except yaml.YAMLError as exc:
+        raise InputFileError(f"{what} {str(path)!r} is not valid YAML: {yaml_error(exc)}") from None
     if not isinstance(content, dict):
         raise InputFileError(f"{what} {str(path)!r} does not hold a mapping")
     missing = [key for key in required if key not in content]

@@ -124,7 +124,7 @@ def test_bad_quasistatic_input_exits_2_with_one_line_naming_the_key(packing, tmp
         (["run", "--protocol", "shear", "--packing", packing, "--set", "loading=quasistatic",
           "--set", "quasistatic.strain_step=0"], "quasistatic.strain_step"),
         (["run", "--protocol", "shear", "--packing", packing, "--set", "loading=quasistatic",
-          "--set", "quasistatic.strain_step=0.01"], "quasistatic.strain_step"),
+          "--set", "quasistatic.strain_step=1e-9"], "quasistatic.strain_step"),
         (["run", "--protocol", "shear", "--packing", packing, "--set", "quasistatic.force_tol=0"],
          "quasistatic.force_tol"),
         (["run", "--protocol", "shear", "--packing", packing, "--set", "quasistatic.max_iterations=0"],

@@ -185,10 +185,3 @@ def test_point_names_are_what_differs_from_the_study_base():
     many = params.validate({key: _changed(value) for key, value in params.defaults().items()
                             if isinstance(value, int | float) and not key.startswith("quasistatic.")})
     assert points.point_name(many, params.defaults()) == point_id(many)
-
-
-def test_workflow_limits_name_the_key_and_the_bound():
-    bound = points.WORKFLOW_LIMITS["n_particles"]
-    points.check_workflow_limits(params.validate({"n_particles": bound}))
-    with pytest.raises(ParameterError, match=f"'n_particles': {bound + 1} is above the workflow's bound of {bound}"):
-        points.check_workflow_limits(params.validate({"n_particles": bound + 1}))

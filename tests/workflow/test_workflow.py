@@ -88,7 +88,7 @@ def job_outputs(output: str) -> list[str]:
     ({"studies": {"smoke": {"k": [1000.0, -5.0]}}}, "study 'smoke', point 2: parameter 'k': -5.0"),
     ({"studies": {"smoke": {"k": [1000.0], "points": [{"p0": 5.0}]}}}, "study 'smoke': a study lists explicit 'points'"),
     ({"sweeps": {}}, "'sweeps' was unexpected"),
-    ({"parameters": {"n_particles": 200001}}, "point 1: parameter 'n_particles': 200001 is above the workflow's bound of 200000"),
+    ({"parameters": {"n_particles": 200001}}, "parameters: parameter 'n_particles': 200001 is greater than the maximum of 200000"),
     ({"studies": {"smoke": {}, "big": {"n_particles": [300, 250000]}}}, "study 'big', point 2: parameter 'n_particles'"),
     ({"studies": {"smoke": {"seeds": [1, 1]}}}, "instance['studies']['smoke']['seeds']"),
     ({"studies": {"smoke": {"seeds": 0}}}, "instance['studies']['smoke']['seeds']"),

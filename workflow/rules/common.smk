@@ -9,7 +9,8 @@ from snakemake.utils import validate
 from biaxial import params as biaxial_params
 from biaxial.dem.box import PATH_PROTOCOLS
 from biaxial.params import points as biaxial_points
-from biaxial.errors import ParameterError
+from biaxial.errors import InputFileError, ParameterError
+from biaxial.files import read_yaml_mapping
 
 
 def validation_summary(exc):
@@ -22,6 +23,17 @@ def validation_summary(exc):
         if l.startswith("On instance")
     ]
     return "; ".join(keep) or str(exc)
+
+
+def check_config_files(paths):
+    """Every config file Snakemake read, read again by the project's YAML loader, which
+    refuses a key given twice in a mapping (Snakemake's keeps the last one silently): a
+    one-line error naming the file, the line and the key."""
+    for path in paths:
+        try:
+            read_yaml_mapping(path, "config file")
+        except InputFileError as exc:
+            raise WorkflowError(f"config: {exc}") from None
 
 
 def validate_config(config):
@@ -65,20 +77,17 @@ def expand_config(config, extra_studies):
     except ParameterError as exc:
         raise WorkflowError(f"config: parameters: {exc}") from None
     try:
-        found, members = biaxial_points.expand_studies(config["parameters"], studies)
-        for name, ids in members.items():
-            for number, point in enumerate(ids, start=1):
-                try:
-                    biaxial_points.check_workflow_limits(found[point])
-                except ParameterError as exc:
-                    raise ParameterError(
-                        f"study {name!r}, point {number}: {exc}"
-                    ) from None
         seeds = biaxial_points.seed_list(config["seeds"])
-        study_seeds = {
-            name: biaxial_points.study_seeds(study, config["seeds"])
-            for name, study in studies.items()
-        }
+        study_seeds = {}
+        for name, study in studies.items():
+            try:
+                study_seeds[name] = biaxial_points.study_seeds(study, config["seeds"])
+            except ParameterError as exc:
+                raise ParameterError(f"study {name!r}: {exc}") from None
+        found, members = biaxial_points.expand_studies(config["parameters"], studies)
+        biaxial_points.check_workflow_size(
+            found, members, study_seeds, config.get("paths", [])
+        )
     except ParameterError as exc:
         raise WorkflowError(f"config: {exc}") from None
     names = {
@@ -90,6 +99,7 @@ def expand_config(config, extra_studies):
     return found, members, seeds, study_seeds, names
 
 
+check_config_files(workflow.configfiles)
 validate_config(config)
 ACCURACY_SETTINGS, ACCURACY_STUDIES = accuracy_studies(config)
 POINTS, STUDIES, SEEDS, STUDY_SEEDS, POINT_NAMES = expand_config(

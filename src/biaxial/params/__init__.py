@@ -10,7 +10,6 @@ from biaxial.params.loading import (
     defaults,
     describe,
     flatten,
-    largest_sample_spacing,
     load,
     parse_overrides,
     parse_value,
@@ -21,6 +20,6 @@ from biaxial.params.loading import (
     validate,
 )
 
-__all__ = ["defaults", "describe", "flatten", "largest_sample_spacing", "load", "parse_overrides",
+__all__ = ["defaults", "describe", "flatten", "load", "parse_overrides",
            "parse_value", "preparation_parameters", "read_config", "schema", "schema_path",
            "validate"]

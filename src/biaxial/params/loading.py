@@ -18,7 +18,7 @@ from typing import Any
 import yaml
 
 from biaxial.errors import ParameterError
-from biaxial.files import parse_yaml
+from biaxial.files import parse_yaml, yaml_error
 
 SCHEMA_RESOURCE = "params.schema.yaml"
 
@@ -97,15 +97,9 @@ def validate(params: Mapping[str, Any]) -> dict[str, Any]:
             f"parameters 'r_min' and 'r_max': r_min = {full['r_min']} must be below r_max = {full['r_max']}"
         )
     check_paths(full)
-    if full["loading"] == "quasistatic":
-        spacing = max(largest_sample_spacing(full[f"{protocol}.strain"], full["n_samples"])
-                      for protocol in ("isotropic", "shear"))
-        if full["quasistatic.strain_step"] > spacing:
-            raise ParameterError(
-                f"parameter 'quasistatic.strain_step': {full['quasistatic.strain_step']:g} is larger "
-                f"than the largest spacing {spacing:.3g} of the {full['n_samples']} sample strains "
-                "of every protocol, so it would bound no increment"
-            )
+    from biaxial.params.limits import check_parameter_set
+
+    check_parameter_set(full)
     return full
 
 
@@ -118,7 +112,7 @@ def canonical_segments(spec: Any) -> str:
         try:
             spec = parse_yaml(spec) if spec.strip() else []
         except yaml.YAMLError as exc:
-            raise ParameterError(f"parameter 'custom.segments': not valid YAML ({exc})") from None
+            raise ParameterError(f"parameter 'custom.segments': not valid YAML ({yaml_error(exc)})") from None
     if not isinstance(spec, list) or not all(isinstance(item, Mapping) for item in spec):
         raise ParameterError(f"parameter 'custom.segments': expected a list of segment mappings, got {spec!r}")
     return json.dumps(spec, sort_keys=True, separators=(",", ":")) if spec else ""
@@ -137,14 +131,6 @@ def check_paths(full: Mapping[str, Any]) -> None:
         except ValueError as exc:
             key = "custom.segments" if protocol == "custom" else f"{protocol}.*"
             raise ParameterError(f"parameter {key!r}: {exc}") from None
-
-
-def largest_sample_spacing(amplitude: float, n_samples: int) -> float:
-    """Largest strain between two successive samples of a half-cosine ramp of ``amplitude``
-    sampled at ``n_samples`` equally spaced times (the middle of the ramp)."""
-    intervals = n_samples - 1
-    return max(0.5 * amplitude * (math.cos(math.pi * i / intervals) - math.cos(math.pi * (i + 1) / intervals))
-               for i in range(intervals))
 
 
 # What `biaxial prepare` reads, whatever the method; the method adds its own settings.
@@ -178,7 +164,7 @@ def parse_value(text: str) -> Any:
     try:
         return parse_yaml(text)
     except yaml.YAMLError as exc:
-        raise ParameterError(f"cannot parse value {text!r}: {exc}") from None
+        raise ParameterError(f"cannot parse value {text!r}: {yaml_error(exc)}") from None
 
 
 def parse_overrides(items: Iterable[str]) -> dict[str, Any]:
@@ -204,7 +190,7 @@ def read_config(path: str | Path) -> dict[str, Any]:
     except OSError as exc:
         raise ParameterError(f"cannot read config file {str(path)!r}: {exc.strerror}") from None
     except yaml.YAMLError as exc:
-        raise ParameterError(f"config file {str(path)!r} is not valid YAML: {exc}") from None
+        raise ParameterError(f"config file {str(path)!r} is not valid YAML: {yaml_error(exc)}") from None
     if content is None:
         return {}
     if not isinstance(content, Mapping):

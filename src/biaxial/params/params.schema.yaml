@@ -10,6 +10,7 @@ properties:
   n_particles:
     type: integer
     minimum: 2
+    maximum: 200000
     default: 1000
     description: "number of discs (paper: 1000)"
   r_min:
@@ -72,6 +73,7 @@ properties:
   n_samples:
     type: integer
     minimum: 2
+    maximum: 1000000
     default: 201
     description: "number of measurement points along a ramp, equally spaced in time, both ends included"
   isotropic.strain:
@@ -163,7 +165,7 @@ properties:
     type: number
     exclusiveMinimum: 0
     default: 2.0e-4
-    description: "largest affine increment of the driving strain between two energy minimisations (loading: quasistatic); at most the largest spacing of the sample strains"
+    description: "largest affine increment of the driving strain between two energy minimisations (loading: quasistatic); where a sample interval is smaller, that interval is one increment"
   quasistatic.force_tol:
     type: number
     exclusiveMinimum: 0
@@ -172,6 +174,7 @@ properties:
   quasistatic.max_iterations:
     type: integer
     minimum: 1
+    maximum: 1000000
     default: 100000
     description: "FIRE iterations allowed for one minimisation before it fails"
   quasistatic.dt_max:

@@ -32,21 +32,19 @@ from __future__ import annotations
 import hashlib
 import itertools
 import json
+import math
 from collections.abc import Mapping, Sequence
 from typing import Any
 
 from biaxial import params
 from biaxial.dem.box import PROTOCOLS  # noqa: F401 (points.PROTOCOLS is the workflow's list)
 from biaxial.errors import ParameterError
+from biaxial.params import limits
 
 ID_LENGTH = 12
 SEED_HASH_LENGTH = 8
 BASE_NAME = "base"
 NAME_MAX = 120  # longer names (a point differing in many parameters) fall back to the id
-# Bounds of the workflow (not of the engine): a study point beyond them is refused before any
-# job starts. 200000 discs at the default shear ramp are about 2.5e10 particle-steps, some
-# 20 minutes per run at 50 ns per particle-step and about 100 MB per run file.
-WORKFLOW_LIMITS = {"n_particles": 200_000}
 PATH_PREFIXES = ("reversal.", "cyclic.", "biaxial.", "custom.", "hold.")  # settings of the path protocols
 
 
@@ -104,23 +102,18 @@ def preparation_id(full: Mapping[str, Any]) -> str:
     return _short_hash(params.preparation_parameters(full), ID_LENGTH)
 
 
-def check_workflow_limits(full: Mapping[str, Any]) -> None:
-    """Refuse a parameter set beyond :data:`WORKFLOW_LIMITS` (ParameterError naming the key)."""
-    for key, bound in WORKFLOW_LIMITS.items():
-        if full[key] > bound:
-            raise ParameterError(
-                f"parameter {key!r}: {full[key]} is above the workflow's bound of {bound}")
-
-
 def seed_list(seeds: int | Sequence[int]) -> list[int]:
-    """The config's ``seeds``: a count n means seeds 1..n, a list is taken as given (sorted)."""
+    """The config's ``seeds``: a count n means seeds 1..n, a list is taken as given (sorted);
+    at most ``limits.MAX_SEEDS`` of them (checked before the list is made)."""
     if isinstance(seeds, bool):
         raise ParameterError(f"seeds: expected a count or a list of integers, got {seeds!r}")
     if isinstance(seeds, int):
         if seeds < 1:
             raise ParameterError(f"seeds: a count must be at least 1, got {seeds}")
+        limits.check_seed_count(seeds)
         return list(range(1, seeds + 1))
     values = list(seeds)
+    limits.check_seed_count(len(values))
     if not values or any(isinstance(s, bool) or not isinstance(s, int) or s < 0 for s in values):
         raise ParameterError(f"seeds: expected non-negative integers, got {values!r}")
     if len(set(values)) != len(values):
@@ -164,8 +157,11 @@ def _split(study: Mapping[str, Any] | None) -> tuple[list[Any] | None, dict[str,
 
 
 def study_points(base: Mapping[str, Any], study: Mapping[str, Any] | None) -> list[dict[str, Any]]:
-    """The flat, unvalidated parameter sets of one study (see the module docstring)."""
+    """The flat, unvalidated parameter sets of one study (see the module docstring); at most
+    ``limits.MAX_STUDY_POINTS`` of them (checked before they are made)."""
     explicit, fixed, swept = _split(study)
+    limits.check_study_size(len(explicit) if explicit is not None
+                            else math.prod(len(values) for values in swept.values()))
     combos = [dict(zip(swept, values, strict=True)) for values in itertools.product(*swept.values())]
     if explicit is not None:
         combos = [params.flatten(point) for point in explicit]
@@ -239,3 +235,25 @@ def expand_studies(
                 ids.append(pid)
         members[name] = ids
     return points, members
+
+
+def check_workflow_size(points: Mapping[str, Mapping[str, Any]], members: Mapping[str, Sequence[str]],
+                        seeds: Mapping[str, Sequence[int]], paths: Sequence[str] = ()) -> None:
+    """Refuse a workflow config that asks for more than the bounds of ``params.limits``: more
+    distinct (point, seed) pairs than ``limits.MAX_REALIZATIONS`` (``members``: each study's
+    point ids, ``seeds``: each study's seeds), or a point (``points``: by id) whose ``paths``
+    beyond the fitted two exceed ``limits.check_path``. ParameterError naming the key."""
+    seed_sets = {name: frozenset(seeds[name]) for name in members}
+    studies_of: dict[str, list[str]] = {}
+    for name, ids in members.items():
+        for point in ids:
+            studies_of.setdefault(point, []).append(name)
+    limits.check_realizations(sum(len(frozenset().union(*(seed_sets[name] for name in names)))
+                                  for names in studies_of.values()))
+    for point, names in studies_of.items():
+        for path in paths:
+            try:
+                limits.check_path(points[point], path)
+            except ParameterError as exc:
+                number = list(members[names[0]]).index(point) + 1
+                raise ParameterError(f"study {names[0]!r}, point {number}: {exc}") from None
