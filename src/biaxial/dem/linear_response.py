@@ -1,0 +1,237 @@
+"""Linear response: the rate-free small-strain moduli of a packing at force balance, from one
+sparse factorisation of the Hessian (no dynamics, no strain path).
+
+At a minimum of U (``hessian``) at fixed box, an infinitesimal box strain deps moves the discs
+affinely plus the non-affine displacement du that keeps the forces balanced,
+H du = -Xi deps. The stress of eq. 22 then changes by (compression positive, true strain
+eps = -ln(L/L0) as the run files, tensor components, symmetric strain)
+
+    d sigma_ij / d eps_kl = C_ijkl + delta_kl sigma_ij - (delta_ik sigma_lj + sigma_ik delta_lj)_(kl)
+    C_ijkl = C_ijkl^affine - [Xi_ij^T H^+ Xi_kl] / (Lx Ly),
+
+with C^affine the fabric stiffness of eq. 23 (k/(Lx Ly) sum_c R d n_i n_j n_k n_l, exactly as
+``measure`` reports it in the run files) and (...)_(kl) symmetrised in k, l. The first two
+prestress terms come from the area Lx Ly and the branch vectors changing with the strain.
+From C (affine or relaxed) the moduli of eq. 14 follow as the ramps define them:
+
+- 2B = d sigma_v / d eps_v = (C1111 + C2222 + 2 C1122)/2 (eq. 15: the prestress terms cancel);
+- 2G = d tau / d gamma = (C1111 + C2222 - 2 C1122)/2 - 2 sigma_v (eq. 17 less the prestress);
+- A = d tau / d eps_v = (C1111 - C2222)/2 (eq. 16; d sigma_v / d gamma is A - 2 tau);
+- anisotropy = A / 2B (eq. 24, which equals it when C1212 = C1122, as for eq. 23).
+
+The simple-shear modulus d sigma_xy / d(2 eps_xy) is C1212 - sigma_v; the box of the
+protocols never drives eps_xy, so C1212, C1112 and C2212 are for completeness.
+
+Rattlers (discs with fewer than 3 contacts, removed iteratively: ``measure._rattlers``) carry
+no load at force balance and move freely: their contacts are left out of the Hessian, and
+their share of eq. 23 is relaxed in full (it belongs to the non-affine relaxation, C^affine -
+C). The two translations are removed by holding one backbone disc in place (the response
+is translation-invariant).
+
+The relaxation: the engine's FIRE minimiser (``Simulation.minimise``) to ``RELAX_FORCE_TOL``
+times the mean contact force, then Newton steps on the backbone's Hessian. scipy.sparse
+assembles, scipy.sparse.linalg.splu factorises.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Any
+
+import numpy as np
+import scipy.sparse.linalg
+
+from biaxial.dem import hessian as second
+from biaxial.dem import scales
+from biaxial.dem.measure import RAW, _contact_list, _rattlers, raw_sums
+from biaxial.dem.simulation import UNJAMMED_FORCE, Simulation
+from biaxial.dem.state import State
+from biaxial.errors import SimulationError
+
+RELAX_FORCE_TOL = 1e-8  # the minimiser's tolerance (largest net force over mean contact force)
+NEWTON_FORCE_TOL = 1e-12  # Newton steps stop below this residual ...
+MAX_NEWTON_STEPS = 8  # ... after this many, or when a step no longer halves the residual
+SOLVE_TOL = 1e-8  # relative residual of the response solves above which the backbone is floppy
+
+# tensor component: (strain index of ``hessian.STRAINS`` for ij, for kl; raw sum of eq. 23)
+TENSOR = {
+    "C1111": (0, 0, "K1111"),
+    "C2222": (1, 1, "K2222"),
+    "C1122": (0, 1, "K1122"),
+    "C1212": (2, 2, "K1122"),  # eq. 23 is symmetric in all four indices
+    "C1112": (0, 2, "K1112"),
+    "C2212": (1, 2, "K2212"),
+}
+
+# name: (units, long_name) of the variables of a moduli file (each C and modulus also with
+# an ``_affine`` twin, see ``VARIABLES``)
+_RELAXED = {
+    "C1111": ("N/m", "stiffness C1111, affine (eq. 23) minus the non-affine relaxation"),
+    "C2222": ("N/m", "stiffness C2222, affine (eq. 23) minus the non-affine relaxation"),
+    "C1122": ("N/m", "stiffness C1122, affine (eq. 23) minus the non-affine relaxation"),
+    "C1212": ("N/m", "stiffness C1212, affine (eq. 23) minus the non-affine relaxation"),
+    "C1112": ("N/m", "stiffness C1112, affine (eq. 23) minus the non-affine relaxation"),
+    "C2212": ("N/m", "stiffness C2212, affine (eq. 23) minus the non-affine relaxation"),
+    "B": ("N/m", "bulk modulus, 2B = d sigma_v / d eps_v (eq. 15)"),
+    "G": ("N/m", "shear modulus, 2G = d tau / d gamma (eq. 17 less the prestress sigma_v)"),
+    "A": ("N/m", "anisotropy, A = d tau / d eps_v (eq. 16)"),
+    "anisotropy": ("1", "normalised anisotropy A/2B (eq. 24)"),
+}
+VARIABLES = {
+    **_RELAXED,
+    **{f"{name}_affine": (units, long.replace("affine (eq. 23) minus the non-affine relaxation",
+                                              "affine (eq. 23)") + ", affine motion")
+       for name, (units, long) in _RELAXED.items()},
+    "sigma_xx": ("N/m", "stress xx of the relaxed packing, eq. 22, compression positive"),
+    "sigma_yy": ("N/m", "stress yy of the relaxed packing, eq. 22, compression positive"),
+    "sigma_xy": ("N/m", "stress xy of the relaxed packing, eq. 22"),
+    "sigma_v": ("N/m", "volumetric stress (sigma_xx + sigma_yy)/2 of the relaxed packing"),
+    "tau": ("N/m", "deviatoric stress (sigma_xx - sigma_yy)/2 of the relaxed packing"),
+    "n_contacts": ("1", "number of contacts of the relaxed packing"),
+    "n_rattlers": ("1", "rattlers (fewer than 3 contacts, removed iteratively), left out of the Hessian"),
+    "residual_force": ("1", "largest net force on a non-rattler disc over the mean contact force, after the relaxation"),
+    "solve_residual": ("1", "largest |H du + Xi| of the three response solves over the norm of the contacts' terms of Xi"),
+    "minimiser_iterations": ("1", "FIRE iterations of the relaxation"),
+    "newton_steps": ("1", "Newton steps of the relaxation after the minimiser"),
+}
+
+
+def moduli(C: dict[str, float], sigma_v: float) -> dict[str, float]:
+    """B, G, A (N/m) and A/2B of a stiffness tensor ``C`` (N/m) at the stress ``sigma_v``
+    (N/m), as the derivatives of the stress under true strain (see the module's docstring)."""
+    B = (C["C1111"] + C["C2222"] + 2.0 * C["C1122"]) / 4.0
+    G = (C["C1111"] + C["C2222"] - 2.0 * C["C1122"]) / 4.0 - sigma_v
+    A = (C["C1111"] - C["C2222"]) / 2.0
+    return {"B": B, "G": G, "A": A, "anisotropy": A / (2.0 * B)}
+
+
+def _backbone_pairs(nl: Any, rattler: np.ndarray) -> tuple[np.ndarray, ...]:
+    """The half pair list of ``nl`` without the pairs that touch a rattler."""
+    owner = np.repeat(np.arange(rattler.size), np.diff(nl.pair_start))
+    keep = ~rattler[owner] & ~rattler[nl.pair_j]
+    start = np.concatenate([[0], np.cumsum(np.bincount(owner[keep], minlength=rattler.size))])
+    return start.astype(np.int64), nl.pair_j[keep], nl.pair_sx[keep], nl.pair_sy[keep]
+
+
+class _Backbone:
+    """The Hessian of the backbone at the current positions, factorised with one disc held."""
+
+    def __init__(self, sim: Simulation, pairs: tuple[np.ndarray, ...], free: np.ndarray):
+        s = sim.state
+        self.contacts = second.contact_derivatives(s.x, s.y, s.r, *pairs, s.Lx, s.Ly, sim.k)
+        contact_i, contact_j, block, _ = self.contacts
+        self.matrix = second.hessian(contact_i, contact_j, block, s.n)
+        self.free = free
+        try:
+            self.lu = scipy.sparse.linalg.splu(self.matrix[free][:, free].tocsc())
+        except RuntimeError as exc:  # SuperLU: "Factor is exactly singular"
+            raise SimulationError(f"the Hessian of the packing's backbone is singular ({exc}): "
+                                  "the packing is not rigid") from None
+
+    def solve(self, rhs: np.ndarray) -> np.ndarray:
+        """H du = rhs on the backbone, the held disc not moving (rhs and du of length 2n)."""
+        du = np.zeros_like(rhs)
+        du[self.free] = self.lu.solve(np.ascontiguousarray(rhs[self.free]))
+        return du
+
+
+def linear_response(state: State, p: dict[str, Any]) -> dict[str, float]:
+    """The relaxed and affine stiffness tensors and moduli of ``state`` (modified: relaxed to
+    force balance) at the parameters ``p`` (k, p0, radii, ``quasistatic.max_iterations`` and
+    ``quasistatic.dt_max`` for the minimiser). Returns the values of ``VARIABLES`` as plain
+    numbers, plus ``n_steps`` (the minimiser's force evaluations), ``wall_seconds`` and
+    ``cpu_seconds`` (the whole calculation).
+
+    Raises SimulationError for an unjammed packing (no contacts, or a mean contact force
+    below ``simulation.UNJAMMED_FORCE`` p0 d_mean), one without a rigid backbone, or a
+    relaxation that fails.
+    """
+    started, cpu_started = time.perf_counter(), time.process_time()
+    sim = Simulation(state, p)
+    iterations, _, _ = sim.minimise(RELAX_FORCE_TOL, p["quasistatic.max_iterations"],
+                                    scales.time_step(p, "quasistatic.dt_max"),
+                                    "the relaxation of the packing before its linear response")
+    s, nl = sim.state, sim.neighbours
+    largest, mean_force = sim.force_balance()
+    floor = UNJAMMED_FORCE * p["p0"] * scales.mean_diameter(p)
+    if mean_force < floor:
+        raise SimulationError(
+            f"the packing is unjammed (mean contact force {mean_force:.3g} N below the floor "
+            f"{floor:.3g} N after relaxation): it has no small-strain moduli")
+    contact_i, contact_j, _, _, n_c = _contact_list(s.x, s.y, s.r, nl.pair_start, nl.pair_j,
+                                                     nl.pair_sx, nl.pair_sy, s.Lx, s.Ly)
+    rattler = _rattlers(contact_i, contact_j, n_c, s.n)
+    if rattler.all():
+        raise SimulationError("every disc of the packing is a rattler (fewer than 3 contacts): "
+                              "it has no rigid backbone")
+    held = int(np.flatnonzero(~rattler)[0])
+    free = np.repeat(~rattler, 2)
+    free[2 * held:2 * held + 2] = False
+    pairs = _backbone_pairs(nl, rattler)
+
+    residual = largest / mean_force
+    newton_steps = 0
+    while residual > NEWTON_FORCE_TOL and newton_steps < MAX_NEWTON_STEPS:
+        step = _Backbone(sim, pairs, free).solve(np.column_stack([sim.fx, sim.fy]).ravel())
+        if np.abs(step).max() > 0.01 * p["r_min"]:
+            raise SimulationError("a Newton step of the relaxation moved a disc by more than "
+                                  "0.01 r_min: the packing's minimum is not stable")
+        x_old, y_old = s.x.copy(), s.y.copy()
+        s.x += step[0::2]
+        s.y += step[1::2]
+        sim.evaluate_forces()
+        largest, mean_force = sim.force_balance()
+        if largest / mean_force > 0.5 * residual:  # no longer converging: keep the better state
+            if largest / mean_force > residual:
+                s.x[:], s.y[:] = x_old, y_old
+                sim.evaluate_forces()
+            else:
+                residual = largest / mean_force
+            break
+        residual = largest / mean_force
+        newton_steps += 1
+
+    backbone = _Backbone(sim, pairs, free)
+    contact_i, contact_j, _, mixed = backbone.contacts
+    xi = second.mixed_derivatives(contact_i, contact_j, mixed, s.n)
+    du = backbone.solve(-xi)
+    misfit = backbone.matrix @ du + xi
+    scale = np.sqrt(2.0 * np.sum(mixed**2, axis=(0, 2)))  # |Xi| had no contact cancelled
+    solve_residual = float(np.max(np.linalg.norm(misfit, axis=0) / scale))
+    if not solve_residual < SOLVE_TOL:
+        raise SimulationError(f"the response solve left a relative residual {solve_residual:.3g}: "
+                              "the packing's backbone is not rigid")
+    relaxation = -(xi.T @ du)  # Xi^T H^+ Xi (N m), symmetric
+
+    measured = sim.measure()
+    area = s.Lx * s.Ly
+    backbone_sums = dict(zip(RAW, raw_sums(s.x, s.y, s.vx, s.vy, s.r, s.inv_mass, *pairs,
+                                           s.Lx, s.Ly, sim.k), strict=True))
+    affine = {name: measured[name] for name in TENSOR}
+    relaxed = {name: (backbone_sums[raw] - relaxation[a, b]) / area for name, (a, b, raw) in TENSOR.items()}
+    out = {**relaxed, **moduli(relaxed, measured["sigma_v"])}
+    out.update({f"{name}_affine": value
+                for name, value in {**affine, **moduli(affine, measured["sigma_v"])}.items()})
+    out.update({name: measured[name] for name in ("sigma_xx", "sigma_yy", "sigma_xy", "sigma_v", "tau")})
+    out.update({"n_contacts": int(measured["n_contacts"]), "n_rattlers": int(rattler.sum()),
+                "residual_force": float(residual), "solve_residual": solve_residual,
+                "minimiser_iterations": int(iterations), "newton_steps": newton_steps,
+                "n_steps": sim.n_steps, "wall_seconds": time.perf_counter() - started,
+                "cpu_seconds": time.process_time() - cpu_started})
+    return {name: float(value) if isinstance(value, np.floating) else value for name, value in out.items()}
+
+
+def write_moduli(result: dict[str, Any], attrs: dict[str, Any], path: Any, title: str) -> None:
+    """The moduli file (netCDF, CF-1.8, written atomically): the scalar variables of
+    ``VARIABLES`` from ``result`` (:func:`linear_response`), the global attributes ``attrs``
+    (the run's parameters and provenance) with the calculation's ``n_steps``,
+    ``wall_seconds`` and ``cpu_seconds``."""
+    import xarray as xr
+
+    from biaxial.files import write_netcdf
+
+    dataset = xr.Dataset(
+        {name: xr.Variable((), result[name], {"units": units, "long_name": long})
+         for name, (units, long) in VARIABLES.items()},
+        attrs={**attrs, **{key: result[key] for key in ("n_steps", "wall_seconds", "cpu_seconds")}})
+    write_netcdf(dataset, path, title=title)
