@@ -16,7 +16,7 @@ from collections.abc import Sequence
 from biaxial import __version__
 from biaxial.errors import BiaxialError
 
-COMMANDS = ("prepare", "run", "gather", "fit", "predict", "figures", "db", "bench", "tables", "accuracy", "paths", "timings")
+COMMANDS = ("prepare", "run", "gather", "fit", "predict", "figures", "db", "bench", "tables", "accuracy", "paths", "timings", "moduli")
 
 
 def build_parser(command: str | None = None) -> argparse.ArgumentParser:
