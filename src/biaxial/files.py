@@ -24,6 +24,7 @@ import shlex
 import subprocess
 import sys
 import tempfile
+import threading
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
 from functools import cache
@@ -41,6 +42,10 @@ PARAMETERS_ATTR = "parameters"  # JSON mapping of the parameters by their flat d
 _CF_NAME = re.compile(r"[A-Za-z][A-Za-z0-9_]*\Z")  # CF 1.8, section 2.3
 _INT32 = np.iinfo(np.int32)
 LABEL_SUFFIX = "_label"  # string labels of a dimension: an auxiliary coordinate <dim>_label
+# netCDF4 releases the GIL around the netCDF and HDF5 libraries, which are not thread-safe:
+# every netCDF read and write of a process holds this lock (simulations in threads of one
+# process, biaxial.commands.inprocess).
+NETCDF_LOCK = threading.RLock()
 
 
 @contextlib.contextmanager
@@ -203,7 +208,7 @@ def write_netcdf(dataset: Any, path: str | Path, title: str | None = None) -> No
     title = title or dataset.attrs.get("title") or f"biaxial {path.stem}"
     if not isinstance(dataset, Columns):
         dataset = cf_dataset(dataset, title)
-    with atomic_path(path) as tmp:
+    with atomic_path(path) as tmp, NETCDF_LOCK:
         try:
             if isinstance(dataset, Columns):
                 _write_columns(dataset, encode_attrs(dataset.attrs, title), tmp)
@@ -419,7 +424,7 @@ def open_netcdf(path: str | Path, what: str, required: tuple[str, ...] = ()) -> 
     import xarray as xr
 
     path = Path(path)
-    with _reading_netcdf(path, what), xr.open_dataset(path, engine="netcdf4") as ds:
+    with _reading_netcdf(path, what), NETCDF_LOCK, xr.open_dataset(path, engine="netcdf4") as ds:
         dataset = ds.load()
     dataset.attrs = _decoded_netcdf_attrs(dataset.attrs, path, what)
     for dim in list(dataset.dims):
@@ -445,7 +450,7 @@ def read_netcdf(path: str | Path, what: str, variables: tuple[str, ...] = (),
     import netCDF4
 
     path = Path(path)
-    with _reading_netcdf(path, what), netCDF4.Dataset(path) as nc:
+    with _reading_netcdf(path, what), NETCDF_LOCK, netCDF4.Dataset(path) as nc:
         nc.set_auto_mask(False)
         attrs = {name: nc.getncattr(name) for name in nc.ncattrs()}
         names = set(nc.variables)

@@ -168,6 +168,20 @@ def on_failure(stage, which):
     )
 
 
+# The warm-up's simulations: a few steps of 32 discs, for the kernels' sake only.
+WARMUP_SMALL = ["--set", "n_particles=32", "--set", "n_samples=3"]
+
+
+def run_biaxial(commands, log, stage, which):
+    """Run: each `biaxial` command of ``commands`` (argument lists) in this job's thread of the
+    Snakemake process, its output to ``log``; if one fails, raise with the stage, which point,
+    packing or seed, the exit code, the log and the log's last lines (docs/workflow.md, "How
+    jobs run")."""
+    from biaxial.commands.inprocess import run_commands
+
+    run_commands(commands, log, f"{stage} failed for {which}")
+
+
 def point_values(point):
     """The parameter set of a point of the config (a clear error for an unknown id)."""
     if point not in POINTS:

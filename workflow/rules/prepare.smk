@@ -14,21 +14,48 @@ rule warmup:
         shear=WARM,
     log:
         "results/logs/warmup.log",
-    benchmark:
-        "results/benchmarks/warmup.tsv"
-    conda:
-        "../envs/biaxial.yaml"
     params:
-        small="--set n_particles=32 --set n_samples=3",
-    shell:
-        "(biaxial prepare --seed 1 {params.small} --out {output.packing}"
-        " && biaxial run --protocol isotropic --packing {output.packing} {params.small}"
-        " --set isotropic.duration=0.005 --out {output.isotropic}"
-        " && biaxial run --protocol shear --packing {output.packing} {params.small}"
-        " --set shear.duration=0.005 --out {output.shear}"
-        " && biaxial run --protocol shear --packing {output.packing} {params.small}"
-        " --set loading=quasistatic --out {output.quasistatic}) > {log} 2>&1"
-        " || {{ rc=$?; echo 'warm-up failed (exit '$rc'); log: {log}' >&2; tail -n 3 {log} >&2; exit $rc; }}"
+        commands=lambda wc, output: [
+            ["prepare", "--seed", "1", *WARMUP_SMALL, "--out", output.packing],
+            [
+                "run",
+                "--protocol",
+                "isotropic",
+                "--packing",
+                output.packing,
+                *WARMUP_SMALL,
+                "--set",
+                "isotropic.duration=0.005",
+                "--out",
+                output.isotropic,
+            ],
+            [
+                "run",
+                "--protocol",
+                "shear",
+                "--packing",
+                output.packing,
+                *WARMUP_SMALL,
+                "--set",
+                "shear.duration=0.005",
+                "--out",
+                output.shear,
+            ],
+            [
+                "run",
+                "--protocol",
+                "shear",
+                "--packing",
+                output.packing,
+                *WARMUP_SMALL,
+                "--set",
+                "loading=quasistatic",
+                "--out",
+                output.quasistatic,
+            ],
+        ],
+    run:
+        run_biaxial(params.commands, log[0], "warm-up", "the numba kernels")
 
 
 rule prepare:
@@ -41,11 +68,20 @@ rule prepare:
         PACKING,
     log:
         "results/logs/packings/{prep}/seed{seed}.log",
-    benchmark:
-        "results/benchmarks/packings/{prep}/seed{seed}.tsv"
-    conda:
-        "../envs/biaxial.yaml"
-    shell:
-        "biaxial prepare --seed {wildcards.seed} --config {input.params} --out {output}"
-        " > {log} 2>&1"
-        + on_failure("prepare", "packing {wildcards.prep}, seed {wildcards.seed}")
+    params:
+        command=lambda wc, input, output: [
+            "prepare",
+            "--seed",
+            wc.seed,
+            "--config",
+            input.params,
+            "--out",
+            output[0],
+        ],
+    run:
+        run_biaxial(
+            [params.command],
+            log[0],
+            "prepare",
+            f"packing {wildcards.prep}, seed {wildcards.seed}",
+        )

@@ -11,14 +11,22 @@ rule run:
         RUN,
     log:
         "results/logs/{point}/run/{protocol}/seed{seed}.log",
-    benchmark:
-        "results/benchmarks/{point}/run/{protocol}/seed{seed}.tsv"
-    conda:
-        "../envs/biaxial.yaml"
-    shell:
-        "biaxial run --protocol {wildcards.protocol} --packing {input.packing}"
-        " --config {input.params} --out {output} > {log} 2>&1"
-        + on_failure(
-            "run {wildcards.protocol}",
-            "point {wildcards.point}, seed {wildcards.seed}",
+    params:
+        command=lambda wc, input, output: [
+            "run",
+            "--protocol",
+            wc.protocol,
+            "--packing",
+            input.packing[0],
+            "--config",
+            input.params,
+            "--out",
+            output[0],
+        ],
+    run:
+        run_biaxial(
+            [params.command],
+            log[0],
+            f"run {wildcards.protocol}",
+            f"point {wildcards.point}, seed {wildcards.seed}",
         )

@@ -31,7 +31,7 @@ def main(args: argparse.Namespace) -> None:
     prep = protocols.prepare(p, args.seed)
     m = prep.measurement
     attrs = {**p, "seed": args.seed, **provenance(), "n_steps": prep.n_steps,
-             "time": prep.time, "wall_seconds": prep.wall_seconds,
+             "time": prep.time, "wall_seconds": prep.wall_seconds, "cpu_seconds": prep.cpu_seconds,
              "ns_per_particle_step": prep.wall_seconds * 1e9 / (prep.n_steps * prep.state.n),
              "pressure": prep.pressure, "tau": prep.tau,
              "coordination": m["coordination"],

@@ -43,6 +43,7 @@ class Preparation:
     time: float  # simulated s (0 for the minimising preparation)
     n_steps: int  # time steps, or force evaluations of the minimiser
     wall_seconds: float
+    cpu_seconds: float  # of the calling thread (time.thread_time)
     pressure: float  # N/m
     tau: float  # N/m
     measurement: dict[str, float]
@@ -65,7 +66,7 @@ def prepare_with_walls(p: dict[str, Any], seed: int) -> Preparation:
     energy per particle < prepare.kinetic_tol * p0 r_mean^2. Raises SimulationError when
     this is not reached within prepare.max_time s.
     """
-    started = time.perf_counter()
+    started, cpu_started = time.perf_counter(), time.thread_time()
     sim = Simulation(random_state(p, seed), p, dt=scales.time_step(p, "prepare.dt_fraction"))
     p0 = p["p0"]
     r_mean = 0.5 * (p["r_min"] + p["r_max"])
@@ -99,7 +100,8 @@ def prepare_with_walls(p: dict[str, Any], seed: int) -> Preparation:
     sim.stop_walls()
     return Preparation(
         state=sim.state, time=sim.time, n_steps=sim.n_steps,
-        wall_seconds=time.perf_counter() - started, pressure=pressure, tau=tau,
+        wall_seconds=time.perf_counter() - started,
+        cpu_seconds=time.thread_time() - cpu_started, pressure=pressure, tau=tau,
         measurement=sim.measure(),
     )
 
@@ -120,7 +122,7 @@ def prepare_by_minimisation(p: dict[str, Any], seed: int) -> Preparation:
     Stops when |p - p0|/p0 < prepare.pressure_tol and |tau|/p < prepare.shear_tol at a
     converged force balance; raises SimulationError after ``MAX_BOX_UPDATES``.
     """
-    started = time.perf_counter()
+    started, cpu_started = time.perf_counter(), time.thread_time()
     sim = Simulation(random_state(p, seed), p)
     p0 = p["p0"]
     dt_max = scales.time_step(p, "quasistatic.dt_max")
@@ -135,7 +137,8 @@ def prepare_by_minimisation(p: dict[str, Any], seed: int) -> Preparation:
         if (abs(pressure - p0) / p0 < p["prepare.pressure_tol"]
                 and abs(tau) < p["prepare.shear_tol"] * pressure):
             return Preparation(state=sim.state, time=0.0, n_steps=sim.n_steps,
-                               wall_seconds=time.perf_counter() - started, pressure=pressure,
+                               wall_seconds=time.perf_counter() - started,
+                               cpu_seconds=time.thread_time() - cpu_started, pressure=pressure,
                                tau=tau, measurement=sim.measure())
         moduli = sim.measure()
         stiff_v = _secant(previous, 0, 2, eps_v, pressure, 2.0 * moduli["B"])
@@ -240,10 +243,10 @@ def run_protocol(state: State, p: dict[str, Any], protocol: str) -> tuple[Column
         raise ParameterError(str(exc)) from None
     schedule = PathSchedule.for_path(path, scales.time_step(p), p["n_samples"])
     Lx0, Ly0 = state.Lx, state.Ly
-    started = time.perf_counter()
+    started, cpu_started = time.perf_counter(), time.thread_time()
     samples = quasistatic_samples if p["loading"] == "quasistatic" else dynamic_samples
     sim, records, extra, attrs = samples(state, p, schedule, path)
-    wall_seconds = time.perf_counter() - started
+    wall_seconds, cpu_seconds = time.perf_counter() - started, time.thread_time() - cpu_started
 
     columns = {name: np.array([rec[name] for rec in records]) for name in records[0]}
     columns["eps_xx"] = -np.log(columns["Lx"] / Lx0)
@@ -275,6 +278,7 @@ def run_protocol(state: State, p: dict[str, Any], protocol: str) -> tuple[Column
         "n_steps": sim.n_steps,
         "n_neighbour_builds": sim.neighbours.n_builds,
         "wall_seconds": wall_seconds,
+        "cpu_seconds": cpu_seconds,
         "ns_per_particle_step": wall_seconds * 1e9 / (sim.n_steps * state.n),
     }
     return Columns(dim="sample", coords=coords, variables=variables, attrs=run_attrs), sim

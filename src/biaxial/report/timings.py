@@ -1,27 +1,30 @@
 """Where a workflow's time went: jobs, CPU and wall seconds per kind of job.
 
-Every rule of the workflow leaves a Snakemake benchmark file under ``results/benchmarks/``
-(``s``: wall seconds, ``cpu_time``: CPU seconds of the whole job). Its path names the kind of
-job (:func:`job_kind`): ``warmup.tsv``, ``packings/<prep>/seed<n>.tsv`` (prepare),
-``<point>/run/<protocol>/seed<n>.tsv`` (isotropic, shear), ``<point>/<seed set>/gather/<protocol>.tsv``
-(gather), ``<point>/<seed set>/fit.tsv`` and the like (the file's stem), ``accuracy/<stem>.tsv``.
+The simulations (preparations, runs) run in threads of the Snakemake process and record
+their own ``cpu_seconds`` (the CPU time of their thread), ``wall_seconds``, ``n_steps`` and
+``n_particles`` in their output files: ``packings/<prep>/seed<n>.nc`` (prepare) and
+``points/<point>/runs/<protocol>/seed<n>.nc`` (the protocol). Every other rule leaves a
+Snakemake benchmark file under ``results/benchmarks/`` (``s``: wall seconds, ``cpu_time``:
+CPU seconds of the whole job) whose path names the kind of job (:func:`job_kind`):
+``warmup.tsv``, ``<point>/<seed set>/gather/<protocol>.tsv`` (gather),
+``<point>/<seed set>/fit.tsv`` and the like (the file's stem), ``accuracy/<stem>.tsv``.
 
 Snakemake samples ``cpu_time`` every 0.5 s during a job's first 30 s and every 30 s after
 that, so a long job's CPU time misses its end (``biaxial.accuracy.costs.measured_cpu``
-counts it only up to ``RELIABLE_BENCHMARK_S`` of wall). The preparations and runs record
-their own exact ``wall_seconds`` of simulation (single-threaded, so CPU-bound) and
-``n_steps`` in their output files; a long one's CPU time is its ``wall_seconds`` plus the
-start-up its kind's fully sampled jobs measure (:func:`estimate_long_jobs`), and the row
-counts it as taken from the output files.
+counts it only up to ``RELIABLE_BENCHMARK_S`` of wall): such a job keeps its sampled CPU
+time, a lower bound.
+
+The overhead ratio (:func:`overhead_ratio`) compares a workflow's CPU with its physics: the
+particle-steps of its simulations at the engine's own speed (``biaxial bench``'s ns per
+particle-step).
 """
 
 from __future__ import annotations
 
 import math
 import re
-import statistics
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -36,19 +39,20 @@ KIND_ORDER = ("warmup", "params", "prepare", "isotropic", "shear", "gather", "fi
 COLUMNS = ("job kind", "jobs", "CPU s", "wall s", "CPU share", "CPU from output files",
            "particle-steps", "ns per particle-step")
 _SEED = re.compile(r"seed\d+\Z")
+# under results: the warm-up's (its kernels' compilation; no particle-steps of a study),
+# the packings, the runs
+SIMULATION_OUTPUTS = ("warmup/*.nc", "packings/*/seed*.nc", "points/*/runs/*/seed*.nc")
 
 
 @dataclass(frozen=True)
 class Job:
-    """One benchmarked job: its kind, CPU and wall seconds, and for a simulation its steps."""
+    """One job: its kind, CPU and wall seconds, and for a simulation its particle-steps."""
 
     kind: str
-    cpu_seconds: float  # NaN until estimated, for a job longer than Snakemake samples fully
-    sampled_cpu_seconds: float  # the benchmark's cpu_time, whatever the job's length
+    cpu_seconds: float
     wall_seconds: float
-    particle_steps: float  # n_steps x particles of a simulation, else 0
-    simulation_seconds: float  # the simulation's own wall_seconds, else 0
-    from_output: bool = False  # CPU seconds estimated from the output file's wall_seconds
+    particle_steps: float = 0.0  # n_steps x particles of a simulation, else 0
+    from_output: bool = False  # CPU seconds from the simulation's output file
 
 
 def job_kind(relative: Path) -> str:
@@ -57,8 +61,6 @@ def job_kind(relative: Path) -> str:
     stem = parts[-1]
     if parts[0] == "accuracy":
         return f"accuracy {stem}"
-    if _SEED.match(stem) and len(parts) >= 2:
-        return "prepare" if parts[0] == "packings" else parts[-2]
     if len(parts) >= 2 and parts[-2] == "gather":
         return "gather"
     if stem == "manifest":
@@ -66,75 +68,82 @@ def job_kind(relative: Path) -> str:
     return stem
 
 
-def output_file(results: Path, relative: Path) -> Path | None:
-    """The packing or run file a preparation's or run's benchmark belongs to; None for
-    other jobs."""
-    parts = relative.with_suffix("").parts
-    if not _SEED.match(parts[-1]):
-        return None
-    if parts[0] == "packings" and len(parts) == 3:
-        return results / "packings" / parts[1] / f"{parts[2]}.nc"
-    if len(parts) == 4 and parts[1] == "run":
-        return results / "points" / parts[0] / "runs" / parts[2] / f"{parts[3]}.nc"
-    return None
-
-
-def read_job(results: Path, path: Path) -> Job | None:
-    """The job of one benchmark file (None when the file holds no record)."""
+def read_benchmark_job(results: Path, path: Path) -> Job | None:
+    """The job of one benchmark file (None when the file holds no record); a job longer than
+    Snakemake samples fully keeps its sampled CPU time."""
     bench = read_benchmark(path)
     if bench is None:
         return None
-    relative = path.relative_to(results / BENCHMARKS)
-    kind = job_kind(relative)
-    cpu, wall = measured_cpu(bench), bench["s"]
-    output = output_file(results, relative)
-    simulation = {}
-    if output is not None and output.is_file():
-        try:
-            _, attrs = read_netcdf(output, "simulation output", required=("wall_seconds", "n_steps"))
-        except InputFileError:
-            attrs = {}
-        if "wall_seconds" in attrs and "n_steps" in attrs:
-            simulation = attrs
-    particles = float(simulation.get("n_particles", 0)) if simulation else 0.0
-    return Job(kind=kind, cpu_seconds=cpu, sampled_cpu_seconds=bench["cpu_time"], wall_seconds=wall,
-               particle_steps=float(simulation.get("n_steps", 0)) * particles,
-               simulation_seconds=float(simulation.get("wall_seconds", 0.0)))
+    cpu = measured_cpu(bench)
+    return Job(kind=job_kind(path.relative_to(results / BENCHMARKS)),
+               cpu_seconds=bench["cpu_time"] if math.isnan(cpu) else cpu, wall_seconds=bench["s"])
 
 
-def estimate_long_jobs(jobs: Sequence[Job]) -> list[Job]:
-    """``jobs`` with the CPU time of each long one estimated: a simulation's own
-    ``wall_seconds`` plus the start-up of its kind (the median, over the kind's fully sampled
-    jobs, of their CPU time beyond their simulation; without one, the job's own wall time
-    beyond its simulation); other long jobs keep their sampled CPU time, a lower bound."""
-    startup: dict[str, list[float]] = {}
-    for job in jobs:
-        if not math.isnan(job.cpu_seconds) and job.simulation_seconds > 0:
-            startup.setdefault(job.kind, []).append(job.cpu_seconds - job.simulation_seconds)
-    estimated = []
-    for job in jobs:
-        if not math.isnan(job.cpu_seconds):
-            estimated.append(job)
-        elif job.simulation_seconds > 0:
-            outside = (statistics.median(startup[job.kind]) if job.kind in startup
-                       else max(0.0, job.wall_seconds - job.simulation_seconds))
-            estimated.append(replace(job, cpu_seconds=job.simulation_seconds + outside, from_output=True))
-        else:
-            estimated.append(replace(job, cpu_seconds=job.sampled_cpu_seconds))
-    return estimated
+def read_simulation_job(results: Path, path: Path) -> Job | None:
+    """The simulation that wrote a warm-up, packing or run file: its ``cpu_seconds`` (a file
+    written before they were recorded: its ``wall_seconds``, a single-threaded simulation
+    being CPU-bound), ``wall_seconds`` and particle-steps (none for the warm-up's); None for
+    an unreadable file or one without them (a failure record)."""
+    relative = path.relative_to(results).parts
+    kind = {"warmup": "warmup", "packings": "prepare"}.get(relative[0], relative[-2])
+    try:
+        _, attrs = read_netcdf(path, "simulation output", required=("wall_seconds", "n_steps", "n_particles"))
+    except InputFileError:
+        return None
+    wall = float(attrs["wall_seconds"])
+    return Job(kind=kind, cpu_seconds=float(attrs.get("cpu_seconds", wall)), wall_seconds=wall,
+               particle_steps=0.0 if kind == "warmup" else float(attrs["n_steps"]) * float(attrs["n_particles"]),
+               from_output=True)
 
 
 def read_jobs(results: str | Path) -> list[Job]:
-    """Every job with a benchmark file under ``results/benchmarks``, long ones estimated
-    (:func:`estimate_long_jobs`); InputFileError when there is none."""
+    """Every simulation with an output file and every job with a benchmark file under
+    ``results`` (a simulation's benchmark file, left by a workflow that benchmarked them, is
+    not counted twice); InputFileError when there is neither."""
     results = Path(results)
+    outputs = sorted(path for pattern in SIMULATION_OUTPUTS for path in results.glob(pattern))
+    jobs = [job for job in (read_simulation_job(results, path) for path in outputs) if job is not None]
     folder = results / BENCHMARKS
-    paths = sorted(folder.rglob("*.tsv")) if folder.is_dir() else []
-    jobs = [job for job in (read_job(results, path) for path in paths) if job is not None]
+    for path in sorted(folder.rglob("*.tsv")) if folder.is_dir() else []:
+        if not _SEED.match(path.stem):
+            job = read_benchmark_job(results, path)
+            if job is not None:
+                jobs.append(job)
     if not jobs:
-        raise InputFileError(f"no Snakemake benchmark files under {str(folder)!r} "
-                             "(run the workflow first)")
-    return estimate_long_jobs(jobs)
+        raise InputFileError(f"no simulation output or Snakemake benchmark files under "
+                             f"{str(results)!r} (run the workflow first)")
+    return jobs
+
+
+@dataclass(frozen=True)
+class Overhead:
+    """A workflow's CPU against its physics: ``particle_steps`` at ``bench_ns`` ns each."""
+
+    cpu_seconds: float
+    particle_steps: float
+    bench_ns: float
+
+    @property
+    def physics_seconds(self) -> float:
+        return self.particle_steps * self.bench_ns * 1e-9
+
+    @property
+    def ratio(self) -> float:
+        return self.cpu_seconds / self.physics_seconds
+
+
+def overhead_ratio(jobs: Sequence[Job], bench_ns: float, workflow_cpu: float | None = None) -> Overhead:
+    """The overhead of a workflow: its CPU seconds (``workflow_cpu``, e.g. the whole process
+    tree's from ``/usr/bin/time``; else the sum over ``jobs``) over its simulations'
+    particle-steps at ``bench_ns`` ns per particle-step."""
+    from biaxial.errors import ParameterError
+
+    steps = sum(job.particle_steps for job in jobs)
+    if not bench_ns > 0 or steps <= 0:
+        raise ParameterError("the overhead ratio needs --bench-ns > 0 and at least one simulation "
+                             "output with its n_steps")
+    cpu = sum(job.cpu_seconds for job in jobs) if workflow_cpu is None else workflow_cpu
+    return Overhead(cpu_seconds=cpu, particle_steps=steps, bench_ns=bench_ns)
 
 
 def _order(kind: str) -> tuple[int, str]:
@@ -144,8 +153,8 @@ def _order(kind: str) -> tuple[int, str]:
 def timing_rows(jobs: Sequence[Job]) -> list[dict[str, Any]]:
     """One row per job kind (``COLUMNS``) and a total row: jobs, CPU s, wall s (sums over
     the jobs), share of the total CPU, how many CPU times come from the output files, the
-    simulations' steps (particle-steps) and their ns per particle-step (their own
-    wall_seconds over their particle-steps)."""
+    simulations' steps (particle-steps) and their ns per particle-step (their CPU seconds
+    over their particle-steps)."""
     total_cpu = sum(job.cpu_seconds for job in jobs)
     groups: dict[str, list[Job]] = {}
     for job in jobs:
@@ -158,7 +167,7 @@ def timing_rows(jobs: Sequence[Job]) -> list[dict[str, Any]]:
 def _row(kind: str, jobs: Sequence[Job], total_cpu: float) -> dict[str, Any]:
     cpu = sum(job.cpu_seconds for job in jobs)
     particle_steps = sum(job.particle_steps for job in jobs)
-    inside = sum(job.simulation_seconds for job in jobs)
+    inside = sum(job.cpu_seconds for job in jobs if job.particle_steps)
     return {
         "job kind": kind,
         "jobs": len(jobs),

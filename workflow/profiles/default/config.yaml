@@ -6,6 +6,10 @@ rerun-incomplete: true
 keep-going: true          # other seeds go on when one fails; the failure is reported at the end
 show-failed-logs: true
 latency-wait: 5
+# The simulation rules (warmup, prepare, run) are `run:` rules: in threads of this Snakemake
+# process, which has imported the package and loaded the numba kernels once, instead of one
+# new `biaxial` process per job (docs/workflow.md, "How jobs run").
+force-use-threads: true
 # Snakemake's own process re-examines every ready job at each scheduling round, and its default
 # ILP scheduler starts a solver process for it. With these two settings it picks greedily among
 # 10 ready jobs drawn at random: on the paper's DAG (311 jobs), Snakemake with its job shells
