@@ -239,7 +239,11 @@ def test_missing_lmp_is_named_in_one_line(packing_file, capsys):
 def test_a_timed_process_reports_its_cpu_time_and_its_failure(tmp_path):
     busy = tool.timed([sys.executable, "-c", "sum(range(3_000_000))"], tmp_path, tool.single_thread_env())
     idle = tool.timed([sys.executable, "-c", "import time; time.sleep(0.3)"], tmp_path, tool.single_thread_env())
-    assert busy.cpu > 0.02 and idle.wall >= 0.3 and idle.cpu < idle.wall - 0.2
+    # by construction on any machine, idle or busy: both start an interpreter, the busy one
+    # adds a loop's CPU time; a one-thread process that sleeps 0.3 s has 0.3 s of wall time
+    # in which it uses no CPU
+    assert busy.cpu > idle.cpu > 0.0
+    assert idle.wall >= 0.3 and idle.cpu < idle.wall - 0.25
     with pytest.raises(RuntimeError, match=r"exited with code 3: the last line$"):
         tool.timed([sys.executable, "-c", "import sys; print('first', file=sys.stderr); "
                     "print('the last line', file=sys.stderr); sys.exit(3)"], tmp_path, tool.single_thread_env())
