@@ -5,6 +5,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 import yaml
 
@@ -25,13 +26,13 @@ def one_error_line(capsys, command: str) -> str:
 @pytest.fixture
 def no_simulation(monkeypatch):
     """Any preparation or run fails the test: the checks must come first."""
-    from biaxial.dem import protocols, state
+    from biaxial.dem import protocols
 
     def not_reached(*args, **kwargs):
         raise AssertionError("a simulation started before the input was checked")
 
-    for module, name in ((protocols, "prepare"), (protocols, "run_protocol"), (state, "random_state")):
-        monkeypatch.setattr(module, name, not_reached)
+    for name in ("prepare", "run_protocol"):
+        monkeypatch.setattr(protocols, name, not_reached)
 
 
 def test_a_hundred_million_discs_exit_2_in_one_line_before_anything_is_allocated(tmp_path, monkeypatch,
@@ -105,3 +106,95 @@ def test_a_study_given_twice_in_the_workflow_config_is_named_with_its_lines(tmp_
     line = config_line(dry_run(tmp_path, path))
     assert line.startswith(f"config: config file '{path}' is not valid YAML: line {first + 2}, column 3: ")
     assert line.endswith(f"duplicate key 'tiny' (first given on line {first})")
+
+
+# --- degenerate packings ---------------------------------------------------------------------
+
+
+def brute_force_centre_inside(x, y, r, Lx, Ly) -> int:
+    """Pairs whose centre distance (minimum image) is below the larger radius, all pairs tried."""
+    dx = x[:, None] - x[None, :]
+    dy = y[:, None] - y[None, :]
+    dx -= Lx * np.rint(dx / Lx)
+    dy -= Ly * np.rint(dy / Ly)
+    inside = np.hypot(dx, dy) < np.maximum(r[:, None], r[None, :])
+    return int(np.triu(inside, 1).sum())
+
+
+def dilute_state(n: int, seed: int):
+    from biaxial import params
+    from biaxial.dem.state import random_state
+
+    return random_state(params.validate({"n_particles": n, "prepare.packing_fraction": 0.4}), seed)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_discs_piled_up_are_found_as_a_brute_force_search_finds_them(seed):
+    from biaxial.dem.state import make_state, piled_up_discs
+
+    state = dilute_state(300, seed)
+    rng = np.random.default_rng(seed)
+    x, y = state.x.copy(), state.y.copy()
+    planted = rng.integers(0, 4)  # some pairs moved onto one another, some across the box edge
+    for k in range(planted):
+        i, j = 2 * k, 2 * k + 1
+        x[i] = rng.choice([0.001, state.Lx - 0.001, rng.uniform(0, state.Lx)]) if k % 2 else x[i]
+        x[j] = np.mod(x[i] + rng.uniform(-0.5, 0.5) * state.r[j], state.Lx)
+        y[j] = y[i]
+    moved = make_state(x, y, state.vx, state.vy, state.r, state.Lx, state.Ly, 20.0)
+    expected = brute_force_centre_inside(x, y, state.r, state.Lx, state.Ly)
+    assert (expected > 0) == (planted > 0)
+    found = piled_up_discs(moved)
+    assert (found is None) == (expected == 0)
+    if found is not None:
+        assert found.endswith(f"{expected} such pairs")
+
+
+def write_packing(path: Path, x, y, r, Lx, Ly):
+    from biaxial import params
+    from biaxial.dem.state import make_state, packing_dataset
+    from biaxial.files import write_netcdf
+
+    p = params.validate({"n_particles": len(x)})
+    zeros = np.zeros(len(x))
+    with np.errstate(invalid="ignore", divide="ignore"):  # the zero box of one case
+        write_netcdf(packing_dataset(make_state(x, y, zeros, zeros, r, Lx, Ly, p["density"]),
+                                     {**p, "seed": 1}), path)
+    return p
+
+
+@pytest.mark.parametrize("case", ["one point", "heavy overlap", "nan", "zero radius", "zero box"])
+def test_a_degenerate_packing_is_refused_when_read_before_any_run(tmp_path, monkeypatch, capsys,
+                                                                   no_simulation, case):
+    state = dilute_state(200, 1)
+    x, y, r, Lx = state.x.copy(), state.y.copy(), state.r.copy(), state.Lx
+    if case == "one point":
+        x[:], y[:] = 0.01, 0.01
+    elif case == "heavy overlap":
+        x[1], y[1] = x[0] + 0.2 * r[0], y[0]
+    elif case == "nan":
+        x[5] = np.nan
+    elif case == "zero radius":
+        r[3] = 0.0
+    else:
+        Lx = 0.0
+    path = tmp_path / "packing.nc"
+    write_packing(path, x, y, r, Lx, state.Ly)
+    code = run_cli(monkeypatch, ["run", "--protocol", "shear", "--packing", str(path),
+                                 "--set", "n_particles=200", "--out", str(tmp_path / "run.nc")])
+    assert code == InputFileError.exit_code
+    line = one_error_line(capsys, "run")
+    expected = {"one point": "discs piled up", "heavy overlap": "the centre of one inside the other",
+                "nan": "non-finite", "zero radius": "non-positive radii", "zero box": "non-positive box"}[case]
+    assert f"packing file '{path}'" in line and expected in line
+    assert not (tmp_path / "run.nc").exists()
+
+
+def test_a_packing_of_discs_that_only_touch_is_read():
+    from biaxial.dem.state import make_state, piled_up_discs
+
+    state = dilute_state(200, 2)
+    x, y = state.x.copy(), state.y.copy()
+    x[1], y[1] = x[0] + 1.01 * max(state.r[0], state.r[1]), y[0]  # overlapping, centres outside
+    assert brute_force_centre_inside(x, y, state.r, state.Lx, state.Ly) == 0
+    assert piled_up_discs(make_state(x, y, state.vx, state.vy, state.r, state.Lx, state.Ly, 20.0)) is None

@@ -181,7 +181,9 @@ def packing_dataset(state: State, attrs: dict[str, Any]) -> Columns:
 
 
 def load_packing(path: str | Path, p: dict[str, Any]) -> tuple[State, dict[str, Any]]:
-    """Read a packing file; check it is well-formed and matches the particle parameters.
+    """Read a packing file; check it is well-formed (1-D arrays of one length, finite values,
+    positive radii and box, no discs piled on one another: :func:`piled_up_discs`) and
+    matches the particle parameters.
 
     Returns the state and the file's attributes. Raises :class:`InputFileError` naming the
     file and the cause.
@@ -210,4 +212,46 @@ def load_packing(path: str | Path, p: dict[str, Any]) -> tuple[State, dict[str, 
     if n != p["n_particles"]:
         raise InputFileError(f"packing file {name!r} holds {n} particles, n_particles = {p['n_particles']}")
     state = make_state(arrays["x"], arrays["y"], arrays["vx"], arrays["vy"], arrays["r"], Lx, Ly, p["density"])
+    piled = piled_up_discs(state)
+    if piled is not None:
+        raise InputFileError(f"packing file {name!r} is not a packing: {piled}")
     return state, attrs
+
+
+def piled_up_discs(state: State) -> str | None:
+    """Why ``state`` is no packing a preparation makes, or None: a disc's centre inside
+    another disc (centre distance, minimum image, below the larger radius: an overlap of more
+    than the smaller radius; discs all at one point are the extreme case). Particles in label
+    order are named by their labels.
+
+    First the discs are binned into cells of side at least 2 r_max: where no centre lies
+    inside another disc, centres are at least r_min apart, so a cell of a x b holds at most
+    (a + r_min)(b + r_min) / (pi r_min^2 / 4) of them (discs of radius r_min/2 around the
+    centres do not overlap); a fuller cell is refused at once, so the pair search after it
+    (the engine's neighbour list without skin) is never quadratic.
+    """
+    from biaxial.dem.neighbours import NeighbourList
+
+    r_min, r_max = float(state.r.min()), float(state.r.max())
+    cells_x, cells_y = max(1, int(state.Lx / (2 * r_max))), max(1, int(state.Ly / (2 * r_max)))
+    a, b = state.Lx / cells_x, state.Ly / cells_y
+    cx = np.minimum((np.mod(state.x, state.Lx) / a).astype(np.int64), cells_x - 1)
+    cy = np.minimum((np.mod(state.y, state.Ly) / b).astype(np.int64), cells_y - 1)
+    fullest = int(np.bincount(cy * cells_x + cx).max())
+    if fullest > (a + r_min) * (b + r_min) / (math.pi * r_min**2 / 4):
+        return f"{fullest} disc centres lie within one {a:.3g} m x {b:.3g} m cell (discs piled up)"
+    copy = make_state(state.x, state.y, state.vx, state.vy, state.r, state.Lx, state.Ly, 1.0)
+    copy.ids = state.ids.copy()
+    pairs = NeighbourList(0.0, r_max)
+    pairs.rebuild(copy)
+    i = np.repeat(np.arange(copy.n), np.diff(pairs.pair_start))
+    j = pairs.pair_j
+    distance = np.hypot(copy.x[j] + pairs.pair_sx * copy.Lx - copy.x[i],
+                        copy.y[j] + pairs.pair_sy * copy.Ly - copy.y[i])
+    inside = np.flatnonzero(distance < np.maximum(copy.r[i], copy.r[j]))
+    if inside.size == 0:
+        return None
+    k = inside[np.argmin(distance[inside] / np.maximum(copy.r[i], copy.r[j])[inside])]
+    first, second = sorted((int(copy.ids[i[k]]), int(copy.ids[j[k]])))
+    return (f"discs {first} and {second} are {distance[k]:.3g} m apart, the centre of one inside the "
+            f"other (radii {copy.r[i[k]]:.3g} and {copy.r[j[k]]:.3g} m); {inside.size} such pairs")
