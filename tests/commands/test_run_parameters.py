@@ -1,6 +1,5 @@
 """`biaxial run` takes the preparation parameters from its packing (no simulation here)."""
 
-import numpy as np
 import pytest
 
 from biaxial import params
@@ -13,14 +12,12 @@ from filesystems import READ_ONLY, mounted_tmpfs
 
 @pytest.fixture
 def packing(tmp_path):
-    """A packing file as `biaxial prepare` writes it, prepared with 200 discs and k = 5000."""
-    from biaxial.dem.state import make_state, packing_dataset
+    """A packing file as `biaxial prepare` writes it, prepared with 200 discs and k = 5000 (its
+    discs the preparation's random start, which does not overlap)."""
+    from biaxial.dem.state import packing_dataset, random_state
 
     prepared = params.validate({"n_particles": 200, "k": 5000.0, "shear.duration": 3.0})
-    rng = np.random.default_rng(0)
-    radii = rng.uniform(prepared["r_min"], prepared["r_max"], 200)
-    state = make_state(rng.uniform(0, 0.3, 200), rng.uniform(0, 0.3, 200), np.zeros(200),
-                       np.zeros(200), radii, 0.3, 0.3, prepared["density"])
+    state = random_state(prepared, 0)
     path = tmp_path / "packing.nc"
     write_netcdf(packing_dataset(state, {**prepared, "seed": 4, "pressure": 100.0}), path)
     return path
