@@ -1,6 +1,6 @@
 """``biaxial accuracy report`` end to end on a synthetic study of known errors: run files made
-from the model plus noise shared by the points (shared packings), benchmark files of known
-cost, the report's tables, charts and database rows."""
+from the model plus noise shared by the points (shared packings), each recording a known CPU
+time, the report's tables, charts and database rows."""
 
 from __future__ import annotations
 
@@ -12,7 +12,6 @@ import pytest
 
 from biaxial import params
 from biaxial.accuracy import database, plan, settings, study
-from biaxial.accuracy.costs import SAMPLING_S
 from biaxial.accuracy.stability import LIMIT_COLUMNS, PROBE_COLUMNS
 from biaxial.accuracy.tablefiles import read_rows
 from biaxial.files import write_netcdf, write_text
@@ -45,16 +44,14 @@ def write_point(files, p, parameters, quasistatic, fast=False):
             run = ensemble.isel(realization=i).drop_vars("seed")
             run = run[[v for v in run.data_vars if not v.endswith(("_mean", "_std"))]]
             run.attrs = {**p, "seed": seed, "protocol": protocol, "n_steps": steps,
-                         "wall_seconds": 1.0}
+                         "wall_seconds": 1.0, "cpu_seconds": cpu(steps)}
             write_netcdf(run, files[protocol][i])
-            write_text(f"s\tcpu_time\n{cpu(steps) + 0.3}\t{cpu(steps)}\n",
-                       files[f"bench_{protocol}"][i])
     for i, _ in enumerate(SEEDS):
         import xarray as xr
 
         write_netcdf(xr.Dataset(attrs={"n_steps": STEPS["prepare"], "wall_seconds": 1.0,
-                                       "time": 0.5}), files["packing"][i])
-        write_text(f"s\tcpu_time\n9\t{cpu(STEPS['prepare'])}\n", files["bench_prepare"][i])
+                                       "cpu_seconds": cpu(STEPS["prepare"]), "time": 0.5}),
+                     files["packing"][i])
 
 
 def test_report_finds_the_known_errors_and_writes_everything(tmp_path, monkeypatch, capsys):
@@ -87,10 +84,9 @@ def test_report_finds_the_known_errors_and_writes_everything(tmp_path, monkeypat
                                  "--stability", str(probes), "--outdir", str(out), "--rates",
                                  str(rates_file(tmp_path / "rates.json"))])
     assert code == 0
-    # the plan at the given rates against the jobs' known CPU time: every job measured but
-    # the quasi-static shear runs (16.5 s, beyond costs.RELIABLE_BENCHMARK_S)
+    # the plan at the given rates against the jobs' known CPU time: every job measured
     found = plan.plan_accuracy(manifest, read_rows(out / "cost.csv"), STUDY_RATES)
-    assert found["n_jobs"] == (3 * len(manifest["points"]) - 1) * len(SEEDS)
+    assert found["n_jobs"] == 3 * len(manifest["points"]) * len(SEEDS)
     assert plan.accuracy_text(found) in capsys.readouterr().out
     paper = {r["quantity"]: r for r in read_rows(out / "paper_error.csv")}
     assert paper["2B"]["deviation"] == pytest.approx(0.004, abs=1e-3)
@@ -105,12 +101,11 @@ def test_report_finds_the_known_errors_and_writes_everything(tmp_path, monkeypat
     assert math.isnan(totals[(quasistatic, "2B")]["upper"])
     assert totals[(quasistatic, "2B")]["meets_target"] is False
     cost = {r["point"]: r for r in read_rows(out / "cost.csv")}
-    # three jobs, each measured as its last CPU sample plus half a sampling interval
+    # three jobs, each the CPU time its file records
     expected = cpu(STEPS["prepare"]) + cpu(STEPS["isotropic"]) + cpu(STEPS["shear"])
-    assert cost[baseline]["per_realization_s"] == pytest.approx(expected + 1.5 * SAMPLING_S)
+    assert cost[baseline]["per_realization_s"] == pytest.approx(expected)
     assert cost[quasistatic]["per_realization_s"] == pytest.approx(
-        cpu(STEPS["prepare"]) + cpu(3 * STEPS["isotropic"]) + cpu(3 * STEPS["shear"])
-        + 1.5 * SAMPLING_S)
+        cpu(STEPS["prepare"]) + cpu(3 * STEPS["isotropic"]) + cpu(3 * STEPS["shear"]))
     assert cost[baseline]["ns_per_particle_step"] == pytest.approx(50.0, rel=1e-6)
     cheapest = {r["target"]: r for r in read_rows(out / "cheapest.csv")}
     # the fast ramp misses s_max but is the cheapest for 2B; every target: the paper's ramp

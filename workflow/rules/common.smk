@@ -341,16 +341,11 @@ def relative_link(target, path):
 
 
 def accuracy_file(kind, point, seed):
-    """The file of a point and seed the accuracy report reads: its runs, its packing, the
-    benchmarks of the jobs that made them."""
-    if kind in PROTOCOLS:
-        return RUN.format(point=point, protocol=kind, seed=seed)
+    """The file of a point and seed the accuracy report reads: a run (``kind`` its
+    protocol) or its packing (each records its simulation's CPU time)."""
     if kind == "packing":
         return PACKING.format(prep=PREPARATION[point], seed=seed)
-    if kind == "bench_prepare":
-        return f"results/benchmarks/packings/{PREPARATION[point]}/seed{seed}.tsv"
-    protocol = kind.removeprefix("bench_")
-    return f"results/benchmarks/{point}/run/{protocol}/seed{seed}.tsv"
+    return RUN.format(point=point, protocol=kind, seed=seed)
 
 
 def accuracy_manifest_content():

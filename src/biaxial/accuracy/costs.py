@@ -1,23 +1,19 @@
 """CPU cost of the study's points, measured and modelled, and cost estimates of a config.
 
-Every job of a point (the preparation of a seed, its isotropic and its shear run) leaves a
-Snakemake benchmark file (``cpu_time``: CPU seconds of the whole command, start-up
-included) and its output records ``n_steps`` (time steps; for the quasi-static method its
-force evaluations). Snakemake samples a job every 0.5 s during its first 15 s and every 30 s
-after that, so the ``cpu_time`` of a job that ran longer than ``RELIABLE_BENCHMARK_S`` (wall)
-misses its end: only the shorter jobs are measured, the others take the model. The study
-calibrates
+Every job of a point (the preparation of a seed, its isotropic and its shear run) runs in a
+thread of the workflow's Snakemake process, and its output records ``cpu_seconds`` (the CPU
+time of its simulation's thread) and ``n_steps`` (time steps; for the quasi-static method its
+force evaluations). The study calibrates
 
     CPU seconds of one job = a x particle-steps + b
 
-by least squares over the per-point means of its jobs of a kind (a: s per particle-step, b: the
-fixed cost of a job: Python start-up, imports, loading the cached kernels; a job's CPU time is
-its last sample plus half the sampling interval, :func:`measured_cpu`), the kinds being preparations,
-dynamic runs and quasi-static runs (a force evaluation of the minimiser costs less than a
-time step); a kind with too few jobs takes the calibration of all jobs. Without benchmark files the engine's
-own ``wall_seconds`` are used instead (then b holds only the first measurement). A
-realization (preparation + isotropic + shear) costs its three jobs: a point's cost per
-realization is the mean measured CPU time of its jobs when all were benchmarked, the
+by least squares over the per-point means of its jobs of a kind (a: s per particle-step, b: a
+job's fixed cost inside its simulation: setting up, measuring the first sample), the kinds
+being preparations, dynamic runs and quasi-static runs (a force evaluation of the minimiser
+costs less than a time step); a kind with too few jobs takes the calibration of all jobs.
+Files written before ``cpu_seconds`` was recorded take the engine's own ``wall_seconds``
+instead. A realization (preparation + isotropic + shear) costs its three jobs: a point's
+cost per realization is the mean measured CPU time of its jobs when all were measured, the
 calibrated model otherwise. Points that share packings share the preparations in the
 workflow, but each point's cost per realization counts one (what a user of that setting pays).
 
@@ -100,9 +96,9 @@ def calibrate(work: Sequence[float], seconds: Sequence[float]) -> tuple[float, f
 def jobs(entries: Mapping[str, Mapping[str, Any]], loaded: Mapping[str, Any]
          ) -> list[dict[str, Any]]:
     """One row per job of every point: point, seed, stage, particle-steps, the engine's
-    wall seconds and the benchmark's CPU seconds (NaN without a benchmark file, or when the
-    job ran longer than ``RELIABLE_BENCHMARK_S``)."""
-    from biaxial.files import open_netcdf
+    wall seconds and its CPU seconds (``cpu_seconds`` of the packing and run files; NaN for a
+    file written before they were recorded)."""
+    from biaxial.files import open_netcdf, read_netcdf
 
     rows = []
     for pid, entry in entries.items():
@@ -113,16 +109,19 @@ def jobs(entries: Mapping[str, Mapping[str, Any]], loaded: Mapping[str, Any]
             attrs = open_netcdf(files["packing"][i], "packing").attrs
             steps = {"prepare": float(attrs["n_steps"])}
             wall = {"prepare": float(attrs.get("wall_seconds", math.nan))}
+            cpu = {"prepare": float(attrs.get("cpu_seconds", math.nan))}
             for protocol in ("isotropic", "shear"):
                 ensemble = getattr(ensembles, protocol)
                 row = list(ensemble["seed"].values).index(seed)
                 steps[protocol] = float(ensemble["n_steps"].values[row])
                 wall[protocol] = (float(ensemble["wall_seconds"].values[row])
                                   if "wall_seconds" in ensemble.coords else math.nan)
+                run = read_netcdf(files[protocol][i], f"{protocol} run")[1]
+                cpu[protocol] = float(run.get("cpu_seconds", math.nan))
             for stage in STAGES:
                 rows.append({"point": pid, "seed": seed, "stage": stage,
                              "particle_steps": steps[stage] * n, "wall_s": wall[stage],
-                             "cpu_s": measured_cpu(read_benchmark(files[f"bench_{stage}"][i]))})
+                             "cpu_s": cpu[stage]})
     return rows
 
 
@@ -153,7 +152,7 @@ def study_costs(entries: Mapping[str, Mapping[str, Any]], loaded: Mapping[str, A
     measured = [r for r in rows if math.isfinite(r["cpu_s"]) and r["cpu_s"] > 0]
     key, used = ("cpu_s", measured) if len(measured) >= 2 else ("wall_s", rows)
     used = _point_means(used, key)
-    source = "benchmark cpu_time" if key == "cpu_s" else "engine wall_seconds"
+    source = "engine cpu_seconds" if key == "cpu_s" else "engine wall_seconds"
     rate, per_job = calibrate([r["particle_steps"] for r in used], [r[key] for r in used])
     by_kind = {}
     for kind in ("prepare", "dynamic", "quasistatic"):

@@ -36,7 +36,7 @@ __all__ = ["build_manifest", "manifest_text", "peak_inertial_numbers", "ramp_dur
            "read_manifest"]
 # (what, protocol or None) -> path of that file of (point, seed)
 FileNamer = Callable[[str, str, int], str]
-FILE_KINDS = ("isotropic", "shear", "packing", "bench_isotropic", "bench_shear", "bench_prepare")
+FILE_KINDS = ("isotropic", "shear", "packing")
 
 
 def packing_group(p: Mapping[str, Any]) -> str:
