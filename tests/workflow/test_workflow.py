@@ -398,6 +398,20 @@ def test_killed_workflow_resumes_without_redoing_finished_jobs(tmp_path):
     assert sorted(p.name for p in point.glob("runs/shear/*.nc")) == ["seed1.nc", "seed2.nc", "seed3.nc"]
 
 
+@pytest.mark.slow
+def test_a_batch_runs_its_simulations_in_threads_of_its_snakemake(tmp_path):
+    # a SLURM batch's Snakemake runs in remote mode, started by the executor plugin without
+    # --force-use-threads: its simulation jobs must still run in its threads, not each in a
+    # Snakemake process of its own ("spawned job" in Snakemake's verbose log)
+    _, _, packings = smoke_dirs(tmp_path)
+    target = (packings / "seed1.nc").relative_to(tmp_path)
+    result = snakemake(tmp_path, str(target), "--mode", "remote", "--verbose", "--cores", "1")
+    assert result.returncode == 0, result.stderr[-3000:]
+    assert (packings / "seed1.nc").is_file()
+    assert "spawned job" not in result.stdout + result.stderr
+    assert "prepared 300 discs (seed 1)" in (tmp_path / "results/logs/packings" / packings.name / "seed1.log").read_text()
+
+
 @pytest.mark.slurm
 @pytest.mark.skipif(os.environ.get("BIAXIAL_TEST_SLURM") != "1",
                     reason="needs root and apt-get: set BIAXIAL_TEST_SLURM=1 to start a local SLURM")

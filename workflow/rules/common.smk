@@ -168,6 +168,31 @@ def on_failure(stage, which):
     )
 
 
+def threads_in_batches():
+    """Inside a SLURM batch (a job group), run its `run:` jobs in threads as a local run does.
+
+    The executor plugin starts a batch's Snakemake process in remote mode without
+    --force-use-threads (it passes that only to single jobs), and Snakemake would then start
+    each simulation job as another Snakemake process (its start-up and the package's imports
+    again, about 1 CPU s per job). Profiles are not read there, so the local executor of
+    such a process is told here; a Snakemake whose executor has no such setting is left as
+    it is."""
+    from snakemake.executors import local
+
+    post_init = local.Executor.__post_init__
+
+    def threaded(self):
+        post_init(self)
+        if hasattr(self, "use_threads"):
+            self.use_threads = True
+
+    local.Executor.__post_init__ = threaded
+
+
+if workflow.remote_exec:
+    threads_in_batches()
+
+
 # The warm-up's simulations: a few steps of 32 discs, for the kernels' sake only.
 WARMUP_SMALL = ["--set", "n_particles=32", "--set", "n_samples=3"]
 

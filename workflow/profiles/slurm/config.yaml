@@ -29,7 +29,8 @@ set-resources:
   database: {runtime: 10, mem_mb: 1000}
 # A seed's prepare and the runs of every point that starts from that packing form one group
 # component; `seeds=2` packs two seeds (6 jobs for one point) into one SLURM job, run `cores`
-# at a time inside it: 100 seeds -> 50 submissions instead of 300. On bigger nodes raise both numbers, e.g. seeds=8 with cores: 8; a batch
+# at a time inside it, in threads of the batch's one Snakemake process (workflow/rules/common.smk,
+# threads_in_batches): 100 seeds -> 50 submissions instead of 300. On bigger nodes raise both numbers, e.g. seeds=8 with cores: 8; a batch
 # asking for more CPUs than a node has pends forever.
 groups:
   - prepare=seeds
