@@ -10,6 +10,7 @@ from biaxial.dem.state import load_packing, make_state, packing_dataset
 from biaxial.files import open_netcdf, read_netcdf, write_netcdf
 from biaxial.params import validate
 from cli_runner import run_cli
+from test_cf import cf_findings
 
 N = 100
 
@@ -45,6 +46,8 @@ def test_file_holds_every_variable_and_the_library_values(monkeypatch, packings,
         assert key in moduli.attrs, key
     with xr.open_dataset(out) as raw:
         assert raw.attrs["Conventions"] == "CF-1.8"
+        assert not [name for name in raw.attrs if "." in name]
+    assert cf_findings(out, tmp_path) == []
 
 
 def test_bad_input_is_one_line_and_writes_nothing(monkeypatch, packings, tmp_path, capsys):

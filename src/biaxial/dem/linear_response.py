@@ -44,13 +44,14 @@ import scipy.sparse.linalg
 from biaxial.dem import hessian as second
 from biaxial.dem import scales
 from biaxial.dem.measure import RAW, _contact_list, _rattlers, raw_sums
+from biaxial.dem.neighbours import NeighbourList
 from biaxial.dem.simulation import UNJAMMED_FORCE, Simulation
 from biaxial.dem.state import State
 from biaxial.errors import SimulationError
 
 RELAX_FORCE_TOL = 1e-8  # the minimiser's tolerance (largest net force over mean contact force)
-NEWTON_FORCE_TOL = 1e-12  # Newton steps stop below this residual ...
-MAX_NEWTON_STEPS = 8  # ... after this many, or when a step no longer halves the residual
+NEWTON_FORCE_TOL = 1e-12  # Newton steps stop below this residual, after MAX_NEWTON_STEPS, or
+MAX_NEWTON_STEPS = 8  # when a step no longer halves it (a step that raises it is undone)
 SOLVE_TOL = 1e-8  # relative residual of the response solves above which the backbone is floppy
 
 # tensor component: (strain index of ``hessian.STRAINS`` for ij, for kl; raw sum of eq. 23)
@@ -63,25 +64,20 @@ TENSOR = {
     "C2212": (1, 2, "K2212"),
 }
 
-# name: (units, long_name) of the variables of a moduli file (each C and modulus also with
-# an ``_affine`` twin, see ``VARIABLES``)
-_RELAXED = {
-    "C1111": ("N/m", "stiffness C1111, affine (eq. 23) minus the non-affine relaxation"),
-    "C2222": ("N/m", "stiffness C2222, affine (eq. 23) minus the non-affine relaxation"),
-    "C1122": ("N/m", "stiffness C1122, affine (eq. 23) minus the non-affine relaxation"),
-    "C1212": ("N/m", "stiffness C1212, affine (eq. 23) minus the non-affine relaxation"),
-    "C1112": ("N/m", "stiffness C1112, affine (eq. 23) minus the non-affine relaxation"),
-    "C2212": ("N/m", "stiffness C2212, affine (eq. 23) minus the non-affine relaxation"),
+# name: (units, what it is) of the quantities with a relaxed and an affine value
+_TWINS = {
+    **{name: ("N/m", f"stiffness {name}") for name in TENSOR},
     "B": ("N/m", "bulk modulus, 2B = d sigma_v / d eps_v (eq. 15)"),
     "G": ("N/m", "shear modulus, 2G = d tau / d gamma (eq. 17 less the prestress sigma_v)"),
     "A": ("N/m", "anisotropy, A = d tau / d eps_v (eq. 16)"),
     "anisotropy": ("1", "normalised anisotropy A/2B (eq. 24)"),
 }
+# name: (units, long_name) of the variables of a moduli file
 VARIABLES = {
-    **_RELAXED,
-    **{f"{name}_affine": (units, long.replace("affine (eq. 23) minus the non-affine relaxation",
-                                              "affine (eq. 23)") + ", affine motion")
-       for name, (units, long) in _RELAXED.items()},
+    **{name: (units, f"{what}, relaxed: the affine value less the non-affine relaxation")
+       for name, (units, what) in _TWINS.items()},
+    **{f"{name}_affine": (units, f"{what}, affine motion (the stiffness of eq. 23)")
+       for name, (units, what) in _TWINS.items()},
     "sigma_xx": ("N/m", "stress xx of the relaxed packing, eq. 22, compression positive"),
     "sigma_yy": ("N/m", "stress yy of the relaxed packing, eq. 22, compression positive"),
     "sigma_xy": ("N/m", "stress xy of the relaxed packing, eq. 22"),
@@ -105,7 +101,7 @@ def moduli(C: dict[str, float], sigma_v: float) -> dict[str, float]:
     return {"B": B, "G": G, "A": A, "anisotropy": A / (2.0 * B)}
 
 
-def _backbone_pairs(nl: Any, rattler: np.ndarray) -> tuple[np.ndarray, ...]:
+def _backbone_pairs(nl: NeighbourList, rattler: np.ndarray) -> tuple[np.ndarray, ...]:
     """The half pair list of ``nl`` without the pairs that touch a rattler."""
     owner = np.repeat(np.arange(rattler.size), np.diff(nl.pair_start))
     keep = ~rattler[owner] & ~rattler[nl.pair_j]
@@ -176,20 +172,19 @@ def linear_response(state: State, p: dict[str, Any]) -> dict[str, float]:
         if np.abs(step).max() > 0.01 * p["r_min"]:
             raise SimulationError("a Newton step of the relaxation moved a disc by more than "
                                   "0.01 r_min: the packing's minimum is not stable")
-        x_old, y_old = s.x.copy(), s.y.copy()
         s.x += step[0::2]
         s.y += step[1::2]
         sim.evaluate_forces()
         largest, mean_force = sim.force_balance()
-        if largest / mean_force > 0.5 * residual:  # no longer converging: keep the better state
-            if largest / mean_force > residual:
-                s.x[:], s.y[:] = x_old, y_old
-                sim.evaluate_forces()
-            else:
-                residual = largest / mean_force
+        if largest / mean_force > residual:  # rounding dominates: undo the step, stop
+            s.x -= step[0::2]
+            s.y -= step[1::2]
+            sim.evaluate_forces()
             break
-        residual = largest / mean_force
         newton_steps += 1
+        halved, residual = largest / mean_force < 0.5 * residual, largest / mean_force
+        if not halved:
+            break
 
     backbone = _Backbone(sim, pairs, free)
     contact_i, contact_j, _, mixed = backbone.contacts
