@@ -1,8 +1,18 @@
-"""The benchmark's bookkeeping: measurement share, start-up beyond a bare interpreter."""
+"""The benchmark's bookkeeping: measurement share, start-up beyond a bare interpreter, the
+workflow's CPU time."""
 
 import pytest
+import yaml
 
-from biaxial.dem.bench import BenchResult, StartupBench, time_startup
+from biaxial.dem.bench import (
+    BenchResult,
+    StartupBench,
+    default_snakefile,
+    small_config,
+    time_startup,
+    time_workflow,
+)
+from biaxial.report.timings import read_jobs
 
 
 def test_measurement_share_is_the_median_of_measuring_over_stepping():
@@ -10,6 +20,19 @@ def test_measurement_share_is_the_median_of_measuring_over_stepping():
                          measure_seconds=(0.1, 0.2, 0.4))
     assert result.measurement_share == pytest.approx(0.1)  # 0.1/1.0, 0.2/2.0, 0.4/0.8
     assert result.ns_per_particle_step[1] == pytest.approx(1.2e9 / 1e5)
+
+
+def test_cpu_ns_is_the_median_of_the_repeats_cpu_time():
+    result = BenchResult(n_particles=1000, steps=100, seconds=(1.1, 2.2, 1.2),
+                         measure_seconds=(0.1, 0.2, 0.4), cpu_seconds=(1.0, 0.9, 2.0))
+    assert result.cpu_ns_per_particle_step == pytest.approx(1.0e9 / 1e5)
+
+
+def test_the_small_config_gives_every_study_the_seeds_and_keeps_the_rest():
+    config = {"parameters": {"k": 1.0}, "seeds": 100, "fit": {"n_bootstrap": 5},
+              "studies": {"paper": {}, "few": {"seeds": [1, 3], "k": [2.0]}, "empty": None}}
+    assert small_config(config, 4) == {"parameters": {"k": 1.0}, "seeds": 4, "fit": {"n_bootstrap": 5},
+                                       "studies": {"paper": {}, "few": {"k": [2.0]}, "empty": {}}}
 
 
 def test_startup_is_beyond_the_bare_interpreter_and_the_simulation():
@@ -24,3 +47,14 @@ def test_startup_of_real_processes():
     for name, ((total, inside),) in bench.commands.items():
         assert 0.0 < inside < total, name
         assert bench.startup(name) > 0.0
+
+
+@pytest.mark.slow
+def test_the_workflow_cpu_holds_its_simulations_threads(tmp_path):
+    smoke = yaml.safe_load((default_snakefile().parent / "config" / "smoke.yaml").read_text())
+    run = time_workflow(default_snakefile(), small_config(smoke, 1), tmp_path, cores=1)
+    simulations = [job for job in read_jobs(run.results) if job.from_output]
+    assert {job.kind for job in simulations} == {"warmup", "prepare", "isotropic", "shear"}
+    # the process tree's CPU time counts the simulations that ran in Snakemake's threads
+    assert run.cpu_seconds > sum(job.cpu_seconds for job in simulations) > 0
+    assert run.wall_seconds > 0

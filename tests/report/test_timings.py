@@ -11,7 +11,13 @@ import xarray as xr
 from biaxial.accuracy.costs import SAMPLING_S
 from biaxial.errors import InputFileError, ParameterError
 from biaxial.files import write_netcdf
-from biaxial.report.timings import job_kind, overhead_ratio, read_jobs, timing_rows, timings_markdown
+from biaxial.report.timings import (
+    job_kind,
+    overhead_ratio,
+    read_jobs,
+    timing_rows,
+    timings_markdown,
+)
 
 HEADER = "s\th:m:s\tmax_rss\tmax_vms\tmax_uss\tmax_pss\tio_in\tio_out\tmean_load\tcpu_time\n"
 
@@ -51,8 +57,6 @@ def results(tmp_path):
 
 def test_job_kinds_follow_the_benchmark_paths():
     assert job_kind(Path("warmup.tsv")) == "warmup"
-    assert job_kind(Path("packings/abc/params.tsv")) == "params"
-    assert job_kind(Path("manifest.tsv")) == "params"
     assert job_kind(Path("p1/seeds-1-3/gather/isotropic.tsv")) == "gather"
     assert job_kind(Path("p1/seeds-1-3/figures.tsv")) == "figures"
     assert job_kind(Path("studies/paper/study_tables.tsv")) == "study_tables"

@@ -149,14 +149,12 @@ def test_smoke_makes_every_output(smoke):
     point, ensemble_dir, packings = smoke_dirs(workdir)
     assert points.point_id(params.validate(params.read_config(point / "params.yaml"))) == pid
     assert params.validate(params.read_config(point / "params.yaml")) == values
-    prep = packings.name
     assert params.read_config(packings / "params.yaml") == params.preparation_parameters(values)
     seeds = smoke_seeds()
     for seed in seeds:
         for path in (packings / f"seed{seed}.nc", *(point / "runs" / p / f"seed{seed}.nc" for p in points.PROTOCOLS)):
             with xr.open_dataset(path) as ds:
                 assert ds.attrs["seed"] == seed
-        assert (workdir / "results" / "benchmarks" / "packings" / prep / f"seed{seed}.tsv").stat().st_size > 0
         assert (workdir / "results" / "logs" / pid / "run" / "shear" / f"seed{seed}.log").is_file()
     for name in FIGURES:
         for ext in ("png", "pdf"):
@@ -168,8 +166,13 @@ def test_smoke_makes_every_output(smoke):
     assert fit["n_realizations"] == len(seeds) and set(FITTED) <= set(fit["parameters"])
     with xr.open_dataset(ensemble_dir / "predict.nc") as prediction:
         assert len(prediction.data_vars) > 0
-    for rule in ("warmup", "database"):
-        assert (workdir / "results" / "benchmarks" / f"{rule}.tsv").stat().st_size > 0
+    assert (workdir / "results" / "benchmarks" / "database.tsv").stat().st_size > 0
+    # the simulations run in threads of Snakemake's process: no benchmark of their own (it
+    # would measure the whole process), their CPU time in their files
+    assert not list((workdir / "results" / "benchmarks").rglob("seed*.tsv"))
+    for path in (packings / "seed1.nc", point / "runs" / "shear" / "seed1.nc", workdir / "results" / "warmup" / "shear.nc"):
+        with xr.open_dataset(path) as ds:
+            assert 0 < ds.attrs["cpu_seconds"] and 0 < ds.attrs["wall_seconds"]
     for rule in ("fit", "predict", "figures"):
         assert (workdir / "results" / "benchmarks" / pid / ensemble_dir.name / f"{rule}.tsv").stat().st_size > 0
     for study in yaml.safe_load(SMOKE.read_text())["studies"]:

@@ -7,8 +7,6 @@ rule point_params:
         PARAMS_FILE,
     log:
         "results/logs/{point}/params.log",
-    benchmark:
-        "results/benchmarks/{point}/params.tsv"
     params:
         values=lambda wc: point_values(wc.point),
     run:
@@ -26,8 +24,6 @@ rule packing_params:
         PACKING_PARAMS,
     log:
         "results/logs/packings/{prep}/params.log",
-    benchmark:
-        "results/benchmarks/packings/{prep}/params.tsv"
     params:
         values=lambda wc: preparation_values(wc.prep),
     run:
@@ -45,8 +41,6 @@ rule manifest:
         MANIFEST,
     log:
         "results/logs/manifest.log",
-    benchmark:
-        "results/benchmarks/manifest.tsv"
     params:
         content=manifest_content(),
     run:

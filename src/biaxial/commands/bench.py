@@ -1,8 +1,10 @@
-"""``biaxial bench``: engine speed in ns per particle-step for N, 4N and 16N discs."""
+"""``biaxial bench``: engine speed in ns per particle-step for N, 4N and 16N discs;
+``biaxial bench workflow``: the overhead ratio of the Snakemake workflow on a small study."""
 
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 
 from biaxial.commands import add_param_options, load_params
 
@@ -10,10 +12,14 @@ HELP = ("benchmark the engine: pure shear of a jammed, pre-sheared packing (and 
         "periodic tilings), ns per particle-step, particle-steps per second and the measurements' "
         "share of the stepping (medians); the start-up of biaxial prepare and run as whole "
         "processes; then the minimiser: iterations per quasi-static strain increment and ns per "
-        "particle-iteration")
+        "particle-iteration. 'biaxial bench workflow': the workflow on a copy of a config with "
+        "fewer seeds in a temporary folder, its wall and CPU time (the whole process tree), its "
+        "timings table, then the engine at the config's N and the overhead ratio")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("what", nargs="?", choices=("engine", "workflow"), default="engine",
+                        help="the engine alone, or the workflow on a small study and then the engine")
     parser.add_argument("--seed", type=int, default=1, help="seed of the benchmark packing")
     parser.add_argument("--tilings", type=int, nargs="+", default=[1, 2, 4],
                         help="tiling factors t: benchmark N = n_particles * t^2")
@@ -24,9 +30,21 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--increments", type=int, default=50,
                         help="quasi-static strain increments per regime of the minimiser benchmark (0: skip it)")
     add_param_options(parser)
+    workflow = parser.add_argument_group("workflow", "options of 'biaxial bench workflow'")
+    workflow.add_argument("--configfile", type=Path, default=None,
+                          help="the workflow config to copy (default: the checkout's config/config.yaml, the paper)")
+    workflow.add_argument("--seeds", type=int, default=16, help="seeds of every study of the copy")
+    workflow.add_argument("--cores", type=int, default=2, help="snakemake --cores")
+    workflow.add_argument("--snakefile", type=Path, default=None,
+                          help="the workflow (default: the Snakefile of the checkout the package runs from)")
+    workflow.add_argument("--workdir", type=Path, default=None,
+                          help="where the workflow runs and its results stay (default: a temporary folder, removed)")
 
 
 def main(args: argparse.Namespace) -> None:
+    if args.what == "workflow":
+        bench_workflow(args)
+        return
     import statistics
     import time
 
@@ -62,3 +80,40 @@ def main(args: argparse.Namespace) -> None:
             print(f"{res.regime:>15} {statistics.median(res.iterations):>16.0f} {max(res.iterations):>17d} "
                   f"{res.ns_per_particle_iteration:>22.1f}")
     print(f"whole benchmark {time.perf_counter() - started:.1f} s")
+
+
+def bench_workflow(args: argparse.Namespace) -> None:
+    """The workflow on a copy of the config with ``--seeds`` seeds, then the engine at the
+    config's parameters (1 tiling), and the overhead ratio of the workflow's whole CPU."""
+    import tempfile
+
+    from biaxial import params
+    from biaxial.dem.bench import default_snakefile, run_benchmark, small_config, time_workflow
+    from biaxial.errors import ParameterError
+    from biaxial.files import read_yaml_mapping
+    from biaxial.report.timings import overhead_ratio, read_jobs, timing_rows, timings_markdown
+
+    snakefile = args.snakefile or default_snakefile()
+    configfile = args.configfile or snakefile.parent / "config" / "config.yaml"
+    if not snakefile.is_file():
+        raise ParameterError(f"--snakefile: no workflow at {str(snakefile)!r} (give the checkout's Snakefile)")
+    if args.seeds < 1 or args.cores < 1 or args.steps < 1 or args.repeats < 1:
+        raise ParameterError("--seeds, --cores, --steps and --repeats must be positive")
+    config = small_config(read_yaml_mapping(configfile, "workflow config", required=("parameters", "studies")),
+                          args.seeds)
+    p = params.validate(params.flatten(config["parameters"] or {}))
+    with tempfile.TemporaryDirectory(prefix="biaxial-bench-workflow-") as scratch:
+        workdir = args.workdir or Path(scratch)
+        workdir.mkdir(parents=True, exist_ok=True)
+        run = time_workflow(snakefile.resolve(), config, workdir.resolve(), args.cores)
+        jobs = read_jobs(run.results)
+        print(f"workflow: {configfile.name} with {args.seeds} seeds, snakemake --cores {args.cores}: "
+              f"{run.wall_seconds:.1f} s wall, {run.cpu_seconds:.1f} CPU s (the process tree)")
+        print(timings_markdown(timing_rows(jobs)), end="")
+    (engine,) = run_benchmark(p, args.seed, (1,), args.steps, args.repeats)
+    ns = engine.cpu_ns_per_particle_step  # CPU, as the workflow's time is
+    overhead = overhead_ratio(jobs, ns, run.cpu_seconds)
+    print(f"engine: N = {engine.n_particles}, {ns:.1f} CPU ns per particle-step (median of {args.repeats}; "
+          f"wall {engine.ns_per_particle_step[1]:.1f} ns)")
+    print(f"overhead ratio: {overhead.cpu_seconds:.1f} CPU s / ({overhead.particle_steps:.4g} particle-steps "
+          f"x {ns:.1f} ns = {overhead.physics_seconds:.1f} s) = {overhead.ratio:.3f}")

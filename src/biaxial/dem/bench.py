@@ -16,6 +16,11 @@ that and beyond its simulation's own ``wall_seconds`` (medians).
 Minimiser: quasi-static pure-shear increments of ``quasistatic.strain_step``, each minimised to
 ``quasistatic.force_tol``, at small strain (from the fresh packing) and in the critical state
 (after a dynamic pre-shear to ``shear.strain``).
+
+Workflow: the Snakemake workflow on a copy of a config with fewer seeds, in a temporary
+folder; its wall time and the CPU time of its whole process tree (``resource.getrusage`` of
+the children), to set against its particle-steps at the engine's own speed (the overhead
+ratio, ``biaxial.report.timings.overhead_ratio``).
 """
 
 from __future__ import annotations
@@ -40,12 +45,19 @@ class BenchResult:
     steps: int
     seconds: tuple[float, ...]  # wall time of each repeat
     measure_seconds: tuple[float, ...]  # of which in the measurements
+    cpu_seconds: tuple[float, ...] = ()  # CPU time of the benchmark's thread in each repeat
 
     @property
     def ns_per_particle_step(self) -> tuple[float, float, float]:
         """(min, median, max) ns per particle-step over the repeats."""
         values = [s * 1e9 / (self.steps * self.n_particles) for s in self.seconds]
         return min(values), statistics.median(values), max(values)
+
+    @property
+    def cpu_ns_per_particle_step(self) -> float:
+        """Median over the repeats of the thread's CPU ns per particle-step (on a busy
+        machine the wall time also counts the waits for a core)."""
+        return statistics.median(s * 1e9 / (self.steps * self.n_particles) for s in self.cpu_seconds)
 
     @property
     def measurement_share(self) -> float:
@@ -61,7 +73,7 @@ def time_shear(state: State, p: dict[str, Any], steps: int, repeats: int, sample
     """Time ``repeats`` x ``steps`` steps of pure shear at the peak rate of the shear ramp."""
     rate = math.pi * p["shear.strain"] / (2.0 * p["shear.duration"])  # peak d gamma/dt, 1/s
     dt = scales.time_step(p)
-    seconds, measuring = [], []
+    seconds, measuring, cpu = [], [], []
     for _ in range(repeats):
         fresh = make_state(state.x, state.y, state.vx, state.vy, state.r, state.Lx, state.Ly, p["density"])
         sim = Simulation(fresh, p)
@@ -69,7 +81,7 @@ def time_shear(state: State, p: dict[str, Any], steps: int, repeats: int, sample
         Lx = fresh.Lx * np.exp(-rate * t)
         Ly = fresh.Ly * np.exp(rate * t)
         measured = 0.0
-        started = time.perf_counter()
+        started, cpu_started = time.perf_counter(), time.thread_time()
         for first in range(0, steps, sample_every):
             last = min(first + sample_every, steps)
             sim.follow_path(Lx[first:last + 1], Ly[first:last + 1])
@@ -77,8 +89,9 @@ def time_shear(state: State, p: dict[str, Any], steps: int, repeats: int, sample
             sim.measure()
             measured += time.perf_counter() - before
         seconds.append(time.perf_counter() - started)
+        cpu.append(time.thread_time() - cpu_started)
         measuring.append(measured)
-    return BenchResult(state.n, steps, tuple(seconds), tuple(measuring))
+    return BenchResult(state.n, steps, tuple(seconds), tuple(measuring), tuple(cpu))
 
 
 @dataclass(frozen=True)
@@ -200,3 +213,55 @@ def run_benchmark(p: dict[str, Any], seed: int, tilings: tuple[int, ...], steps:
         q = {**p, "n_particles": state.n}
         results.append(time_shear(state, q, steps, repeats, sample_every))
     return results
+
+
+@dataclass(frozen=True)
+class WorkflowBench:
+    """One workflow run: its wall and CPU seconds (Snakemake and every process it started)
+    and the results folder it made."""
+
+    wall_seconds: float
+    cpu_seconds: float
+    results: Any  # pathlib.Path
+
+
+def default_snakefile() -> Any:
+    """The Snakefile of the source checkout the package runs from (src layout)."""
+    from pathlib import Path
+
+    return Path(__file__).resolve().parents[3] / "Snakefile"
+
+
+def small_config(config: dict[str, Any], seeds: int) -> dict[str, Any]:
+    """``config`` with ``seeds`` seeds for every study (the studies' own seeds dropped)."""
+    studies = {name: {key: value for key, value in (study or {}).items() if key != "seeds"}
+               for name, study in config["studies"].items()}
+    return {**config, "seeds": seeds, "studies": studies}
+
+
+def time_workflow(snakefile: Any, config: dict[str, Any], workdir: Any, cores: int) -> WorkflowBench:
+    """``snakemake --cores cores`` of ``snakefile`` with ``config`` (written to
+    ``workdir/config.yaml``) in ``workdir``; SimulationError naming the log when it fails."""
+    import resource
+    import subprocess
+    import sys
+
+    import yaml
+
+    from biaxial.errors import SimulationError
+    from biaxial.files import write_text
+
+    configfile, log = workdir / "config.yaml", workdir / "snakemake.log"
+    write_text(yaml.safe_dump(config, sort_keys=False), configfile)
+    cmd = [sys.executable, "-m", "snakemake", "--cores", str(cores), "-s", str(snakefile),
+           "-d", str(workdir), "--configfile", str(configfile)]
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    started = time.perf_counter()
+    with log.open("w") as out:
+        done = subprocess.run(cmd, cwd=workdir, stdout=out, stderr=subprocess.STDOUT)
+    wall = time.perf_counter() - started
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    if done.returncode:
+        raise SimulationError(f"the workflow failed (snakemake exit {done.returncode}); log: {log}")
+    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    return WorkflowBench(wall_seconds=wall, cpu_seconds=cpu, results=workdir / "results")

@@ -34,7 +34,7 @@ from biaxial.files import read_netcdf
 
 BENCHMARKS = "benchmarks"  # under the results folder
 # Order of the rows: the workflow's stages; other kinds follow alphabetically.
-KIND_ORDER = ("warmup", "params", "prepare", "isotropic", "shear", "gather", "fit", "predict",
+KIND_ORDER = ("warmup", "prepare", "isotropic", "shear", "gather", "fit", "predict",
               "figures", "study_tables", "database")
 COLUMNS = ("job kind", "jobs", "CPU s", "wall s", "CPU share", "CPU from output files",
            "particle-steps", "ns per particle-step")
@@ -63,8 +63,6 @@ def job_kind(relative: Path) -> str:
         return f"accuracy {stem}"
     if len(parts) >= 2 and parts[-2] == "gather":
         return "gather"
-    if stem == "manifest":
-        return "params"
     return stem
 
 
