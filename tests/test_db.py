@@ -132,10 +132,10 @@ def test_cli_fits_and_sql(database, capsys):
 
 def test_sql_connection_is_read_only(database, capsys):
     out, _, _ = database
-    with pytest.raises(InputFileError, match="readonly"):
+    with pytest.raises(InputFileError, match="reading only, and DELETE runs is not a read"):
         db.query(out, "DELETE FROM runs")
     assert cli_main(["db", "sql", "--db", str(out), "DROP TABLE runs"]) == 2
-    assert "readonly" in capsys.readouterr().err
+    assert "reading only, and a change of the schema (CREATE, DROP or ALTER) is not a read" in capsys.readouterr().err
     assert sqlite3.connect(out).execute("SELECT COUNT(*) FROM runs").fetchone()[0] == 12
 
 
@@ -290,3 +290,64 @@ def test_packings_table_holds_what_each_preparation_reached(tmp_path):
     assert [r[5] for r in rows[:2]] == pytest.approx([expected_area[1], expected_area[2]], rel=1e-12)
     assert rows[0][6] == "walls" and rows[2][5] is None
     assert joined == 2
+
+
+@pytest.fixture(scope="module")
+def shared_database(tmp_path_factory):
+    """One database for the tests that only query it."""
+    root = tmp_path_factory.mktemp("shared")
+    manifest, _ = make_results(root / "results")
+    out = root / "results" / "experiments.sqlite"
+    db.build(manifest, out)
+    return out
+
+
+@pytest.mark.parametrize(("statement", "named"), [
+    ("ATTACH DATABASE '{tmp}/attached.sqlite' AS e", "ATTACH (or VACUUM INTO) '{tmp}/attached.sqlite'"),
+    ("VACUUM INTO '{tmp}/copy.sqlite'", "ATTACH (or VACUUM INTO) '{tmp}/copy.sqlite'"),
+    ("VACUUM", "VACUUM"),
+    ("PRAGMA user_version = 7", "PRAGMA user_version = 7"),
+    ("PRAGMA journal_mode = WAL", "PRAGMA journal_mode = WAL"),
+    ("SELECT load_extension('{tmp}/ext')", "function load_extension"),
+    ("INSERT INTO seed_sets VALUES ('x', 1, '[1]')", "INSERT seed_sets"),
+    ("CREATE TEMP TABLE t AS SELECT * FROM runs", "a change of the schema (CREATE, DROP or ALTER)"),
+    ("DETACH DATABASE main", "DETACH main"),
+])
+def test_sql_refuses_in_one_line_whatever_is_not_a_read_and_creates_no_file(shared_database, capsys,
+                                                                             tmp_path, statement, named):
+    out = shared_database
+    before = sorted(tmp_path.rglob("*"))
+    stamp = out.stat().st_mtime_ns
+    assert cli_main(["db", "sql", "--db", str(out), statement.format(tmp=tmp_path)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == [f"biaxial db: error: query refused: the database is opened for reading only, and "
+                   f"{named.format(tmp=tmp_path)} is not a read"]
+    assert sorted(tmp_path.rglob("*")) == before and out.stat().st_mtime_ns == stamp
+    assert sqlite3.connect(out).execute("PRAGMA user_version").fetchone()[0] == 0
+
+
+@pytest.mark.parametrize("statement", [
+    "SELECT COUNT(*) FROM runs",
+    "WITH RECURSIVE c(n) AS (SELECT 1 UNION ALL SELECT n + 1 FROM c WHERE n < 3) SELECT max(n) FROM c",
+    "PRAGMA table_info(runs)",
+    "SELECT name FROM pragma_table_info('runs') WHERE name = 'seed'",
+    "PRAGMA user_version",
+    "SELECT name FROM sqlite_master WHERE type = 'table' AND name = 'fits'",
+])
+def test_sql_reads_pass_the_authorizer(shared_database, statement):
+    out = shared_database
+    names, rows = db.query(out, statement)
+    assert names and rows
+
+
+def test_db_build_on_a_full_disk_exits_5_in_one_line_and_leaves_nothing(tmp_path, capsys):
+    from filesystems import FULL, mounted_tmpfs
+
+    manifest, _ = make_results(tmp_path / "results")
+    with mounted_tmpfs(tmp_path / "full", FULL) as full:
+        out = full / "experiments.sqlite"
+        assert cli_main(["db", "build", "--manifest", str(manifest), "--out", str(out)]) == 5
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and err[0].startswith(f"biaxial db: error: cannot write {str(out)!r}: ")
+        assert "full" in err[0]
+        assert list(full.iterdir()) == []

@@ -298,23 +298,92 @@ def build(manifest_path: str | Path, out: str | Path) -> dict[str, int]:
 # --- queries --------------------------------------------------------------------------------
 
 
-def connect_readonly(path: str | Path) -> sqlite3.Connection:
-    """A read-only connection (``mode=ro``): queries can never change the database."""
+# What a read-only query may do (the authorizer's action codes): select and read, call
+# functions but load_extension, recurse in a WITH, and read the schema table (SQLite reports
+# the table-valued pragmas such as pragma_table_info('runs') as an update of it).
+READ_ACTIONS = frozenset({sqlite3.SQLITE_SELECT, sqlite3.SQLITE_READ, sqlite3.SQLITE_RECURSIVE})
+# Pragmas that inspect the schema, whatever their argument (a table or index name); any
+# other pragma only without an argument (reading its setting) and if it does not act.
+INSPECTING_PRAGMAS = frozenset({
+    "table_info", "table_xinfo", "table_list", "index_list", "index_info", "index_xinfo",
+    "foreign_key_list", "foreign_key_check", "integrity_check", "quick_check", "collation_list",
+    "function_list", "module_list", "pragma_list", "compile_options", "database_list"})
+ACTING_PRAGMAS = frozenset({"optimize", "shrink_memory", "incremental_vacuum", "wal_checkpoint"})
+_ACTIONS = {getattr(sqlite3, name): name.removeprefix("SQLITE_").replace("_", " ") for name in (
+    "SQLITE_ATTACH", "SQLITE_DETACH", "SQLITE_INSERT", "SQLITE_UPDATE", "SQLITE_DELETE",
+    "SQLITE_CREATE_TABLE", "SQLITE_CREATE_TEMP_TABLE", "SQLITE_CREATE_INDEX",
+    "SQLITE_CREATE_TEMP_INDEX", "SQLITE_CREATE_VIEW", "SQLITE_CREATE_TEMP_VIEW",
+    "SQLITE_CREATE_TRIGGER", "SQLITE_CREATE_TEMP_TRIGGER", "SQLITE_CREATE_VTABLE",
+    "SQLITE_DROP_TABLE", "SQLITE_DROP_TEMP_TABLE", "SQLITE_DROP_INDEX", "SQLITE_DROP_TEMP_INDEX",
+    "SQLITE_DROP_VIEW", "SQLITE_DROP_TEMP_VIEW", "SQLITE_DROP_TRIGGER", "SQLITE_DROP_TEMP_TRIGGER",
+    "SQLITE_DROP_VTABLE", "SQLITE_ALTER_TABLE", "SQLITE_REINDEX", "SQLITE_ANALYZE",
+    "SQLITE_TRANSACTION", "SQLITE_SAVEPOINT", "SQLITE_PRAGMA", "SQLITE_FUNCTION")}
+SCHEMA_TABLES = ("sqlite_master", "sqlite_schema")
+
+
+def _read_action(action: int, arg1: str | None, arg2: str | None) -> bool:
+    """Whether an authorizer request (action code and its two arguments) is a read."""
+    if action in READ_ACTIONS:
+        return True
+    if action == sqlite3.SQLITE_FUNCTION:
+        return arg2 != "load_extension"
+    if action == sqlite3.SQLITE_PRAGMA:
+        return arg1 in INSPECTING_PRAGMAS or (arg2 is None and arg1 not in ACTING_PRAGMAS)
+    return action == sqlite3.SQLITE_UPDATE and arg1 in SCHEMA_TABLES
+
+
+def _refused_text(action: int, arg1: str | None, arg2: str | None) -> str:
+    """An action the authorizer refused, as the statement's words: 'ATTACH 'x.db'', 'PRAGMA
+    user_version = 3', 'INSERT runs', 'function load_extension', 'a change of the schema'."""
+    if action == sqlite3.SQLITE_FUNCTION:
+        return f"function {arg2}"
+    if action == sqlite3.SQLITE_PRAGMA:
+        return f"PRAGMA {arg1}" + (f" = {arg2}" if arg2 is not None else "")
+    if arg1 in (*SCHEMA_TABLES, "sqlite_temp_master"):  # asked first by CREATE, DROP, ALTER
+        return "a change of the schema (CREATE, DROP or ALTER)"
+    if action == sqlite3.SQLITE_ATTACH:  # VACUUM attaches a new database, VACUUM INTO a file
+        return f"ATTACH (or VACUUM INTO) {arg1!r}" if arg1 else "VACUUM"
+    return " ".join(filter(None, [_ACTIONS.get(action, f"action {action}"), arg1]))
+
+
+def connect_readonly(path: str | Path) -> tuple[sqlite3.Connection, list[str]]:
+    """A connection that only reads: the file opened read-only (``mode=ro``), and an
+    authorizer (``set_authorizer``) that lets reads pass (:func:`_read_action`) and refuses
+    everything else before it runs: writes of any kind, ATTACH and DETACH, VACUUM and
+    VACUUM INTO, pragmas that set a value, ``load_extension``, transactions. Returns the
+    connection and the list the authorizer appends each refused action to (code and
+    arguments)."""
     path = Path(path)
     if not path.is_file():
         raise InputFileError(f"database {str(path)!r} does not exist (run the workflow's database rule)")
-    return sqlite3.connect(f"{path.resolve().as_uri()}?mode=ro", uri=True)
+    con = sqlite3.connect(f"{path.resolve().as_uri()}?mode=ro", uri=True)
+    refused: list[tuple[int, str | None, str | None]] = []
+
+    def authorize(action: int, arg1: str | None, arg2: str | None, database: str | None,
+                  source: str | None) -> int:
+        if _read_action(action, arg1, arg2):
+            return sqlite3.SQLITE_OK
+        refused.append((action, arg1, arg2))
+        return sqlite3.SQLITE_DENY
+
+    con.set_authorizer(authorize)
+    return con, refused
 
 
 def query(path: str | Path, sql: str, args: Sequence[Any] = ()) -> tuple[list[str], list[tuple]]:
-    """Run one SQL statement on a read-only connection; returns (column names, rows)."""
-    con = connect_readonly(path)
+    """Run one SQL statement on a connection that only reads (:func:`connect_readonly`);
+    returns (column names, rows). InputFileError in one line for a statement that is not a
+    read (naming what it would do) or that SQLite refuses."""
+    con, refused = connect_readonly(path)
     try:
         cursor = con.execute(sql, tuple(args))
         rows = cursor.fetchall()
         names = [d[0] for d in cursor.description or ()]
     except sqlite3.Error as exc:
-        raise InputFileError(f"query failed: {exc}") from None
+        if refused:
+            raise InputFileError(f"query refused: the database is opened for reading only, and "
+                                 f"{_refused_text(*refused[0])} is not a read") from None
+        raise InputFileError(f"query failed: {' '.join(str(exc).split())}") from None
     finally:
         con.close()
     return names, rows

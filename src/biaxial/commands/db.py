@@ -11,6 +11,13 @@ RUNS_SHOWN = ("study", "seed_set", "point_id", "protocol", "seed", "status", "lo
               "n_particles", "n_steps", "wall_seconds", "ns_per_particle_step")
 FITS_SHOWN = ("study", "seed_set", "point_id", "parameter", "value", "ci_low", "ci_high", "unit",
               "n_realizations", "method", "reason")
+# SQLite's result codes of a database that cannot be written (a full disk, an I/O error, a
+# read-only or unopenable file): `db build` reports them as an output failure (exit code 5).
+WRITE_FAILURES = frozenset({"SQLITE_FULL", "SQLITE_IOERR", "SQLITE_IOERR_WRITE", "SQLITE_IOERR_FSYNC",
+                            "SQLITE_IOERR_TRUNCATE", "SQLITE_IOERR_SHORT_READ", "SQLITE_READONLY",
+                            "SQLITE_CANTOPEN"})
+WRITE_FAILURE_MESSAGES = ("database or disk is full", "disk I/O error", "attempt to write a readonly",
+                          "unable to open database file")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -34,7 +41,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         sub.add_argument("--where", metavar="KEY=VALUE", action="append", default=[],
                          help="only rows whose column or run parameter KEY equals VALUE, "
                          "e.g. --where protocol=shear --where k=5000 (repeatable)")
-    sql = actions.add_parser("sql", parents=[common], help="run one SQL query (read-only connection)")
+    sql = actions.add_parser("sql", parents=[common], help="run one SQL query that only reads (the "
+                             "database opened read-only; writes, ATTACH, VACUUM, pragmas that set "
+                             "a value and extensions are refused)")
     sql.add_argument("statement", metavar="SQL", help='e.g. "SELECT * FROM fits WHERE parameter = \'B\'"')
 
 
@@ -67,7 +76,18 @@ def main(args: argparse.Namespace) -> None:
     from biaxial import db
 
     if args.action == "build":
-        counts = db.build(args.manifest, args.out)
+        import sqlite3
+
+        from biaxial.errors import OutputFileError
+        from biaxial.files import output_failure
+
+        try:
+            counts = db.build(args.manifest, args.out)
+        except sqlite3.OperationalError as exc:  # SQLite's own write failures; the others are bugs
+            if getattr(exc, "sqlite_errorname", None) not in WRITE_FAILURES \
+                    and not str(exc).startswith(WRITE_FAILURE_MESSAGES):  # Python 3.10: no errorname
+                raise
+            raise OutputFileError(output_failure(args.out, exc)) from None
         summary = ", ".join(f"{n} {table}" for table, n in counts.items())
         print(f"built {args.out}: {summary}")
         return
