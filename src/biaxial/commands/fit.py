@@ -9,7 +9,9 @@ from pathlib import Path
 HELP = ("fit B, G, s_max, A0, A_max, beta_A (95 percent bootstrap intervals) to an isotropic and a "
         "shear ensemble; writes fit.json and fit.csv beside it. A parameter the ensembles do "
         "not identify is written as unidentified with its reason, and named in a warning on "
-        "stderr (exit 0); exit 4 only if no parameter is identified")
+        "stderr (exit 0); so is a fit of a single realization, which has values but no "
+        "intervals; exit 4 only if no parameter is identified")
+MIN_REALIZATIONS = 2  # fewer: values without bootstrap intervals or spread, and a warning
 
 
 def add_ensemble_options(parser: argparse.ArgumentParser) -> None:
@@ -67,5 +69,9 @@ def main(args: argparse.Namespace) -> None:
         f"s_max = {_shown(values['s_max'], 3)}, A_max/2B = "
         f"{_shown(values['A_max_over_2B'], 3)}, beta_A = {_shown(values['beta_A'], 3)}"
     )
+    if record["n_realizations"] < MIN_REALIZATIONS:
+        print(f"biaxial fit: warning: {record['n_realizations']} realization: the values have no "
+              "bootstrap interval and no spread (null); an interval needs two realizations at "
+              "least", file=sys.stderr)
     for name, reason in unidentified(record).items():
         print(f"biaxial fit: warning: {unidentified_text(name, reason)}", file=sys.stderr)
