@@ -376,8 +376,10 @@ def quasistatic_samples(state: State, p: dict[str, Any], schedule: PathSchedule,
     two samples the strain-driven axes go in equal affine increments of at most
     ``quasistatic.strain_step``, each followed by a FIRE minimisation at fixed box
     (``Simulation.minimise``); a stress-holding axis then follows by :func:`hold_stress`
-    (the enthalpy minimum of that axis). Returns the simulation, the measurements, the
-    per-sample minimiser variables and the run attributes.
+    (the enthalpy minimum of that axis). Where every sample interval is smaller than the step,
+    each interval is one increment; the attribute ``quasistatic_increments`` says which.
+    Returns the simulation, the measurements, the per-sample minimiser variables and the run
+    attributes.
     """
     strain_step = p["quasistatic.strain_step"]
     force_tol, max_iterations = p["quasistatic.force_tol"], p["quasistatic.max_iterations"]
@@ -391,11 +393,13 @@ def quasistatic_samples(state: State, p: dict[str, Any], schedule: PathSchedule,
     residuals = [residual]
     per_increment = []
     increment = 0
+    most = 0  # the largest number of increments of a sample interval
     for segment, ramp in zip(path.segments, schedule.ramps, strict=True):
         sample_times = ramp.sample_steps * ramp.dt
         targets = _segment_strains(segment, sim.state, L0, sample_times)  # the driven axes
         held = [(axis, getattr(segment, f"hold_{axis}")) for axis in AXES if axis not in targets]
         counts = sample_increments(list(targets.values()), strain_step)
+        most = max(most, int(counts.max()))
         for k in range(1, sample_times.size):
             done = 0
             for fraction in np.arange(1, counts[k - 1] + 1) / counts[k - 1]:
@@ -423,6 +427,9 @@ def quasistatic_samples(state: State, p: dict[str, Any], schedule: PathSchedule,
         "strain_step": strain_step,
         "force_tol": force_tol,
         "n_increments": increment,
+        "quasistatic_increments": (
+            "one per sample interval: every sample interval is smaller than quasistatic.strain_step"
+            if most == 1 else f"up to {most} per sample interval, each at most quasistatic.strain_step"),
         "n_force_evaluations": sim.n_steps,
         "median_iterations_per_increment": float(np.median(per_increment)),
         "max_iterations_per_increment": int(np.max(per_increment)),
