@@ -64,6 +64,17 @@ include: "workflow/rules/accuracy.smk"
 rule all:
     input:
         DATABASE,
+        # every packing, run, ensemble and fit by name: one removed after a failure is made
+        # again, even where the files made from it are still there
+        unpack(lambda wc: DATA_FILES),
         [figure_outputs(p, s) for p, s in ENSEMBLE_SETS],
         [paths_outputs(p, s) for p, s in ENSEMBLE_SETS],
         [study_targets(study) for study in STUDIES],
+
+
+onsuccess:
+    report_failed_realizations()
+
+
+onerror:
+    report_failed_realizations()

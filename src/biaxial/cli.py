@@ -14,6 +14,7 @@ import sys
 from collections.abc import Sequence
 
 from biaxial import __version__
+from biaxial.commands import one_line
 from biaxial.errors import BiaxialError
 
 COMMANDS = ("prepare", "run", "gather", "fit", "predict", "figures", "db", "bench", "tables", "accuracy", "paths", "timings", "moduli")
@@ -48,8 +49,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         args.handler(args)
     except BiaxialError as exc:
-        message = " ".join(str(exc).split())  # one line, whatever the cause's own formatting
-        print(f"biaxial {args.command}: error: {message}", file=sys.stderr)
+        print(f"biaxial {args.command}: error: {one_line(exc)}", file=sys.stderr)
         return exc.exit_code
     except KeyboardInterrupt:
         print(f"biaxial {args.command}: interrupted, nothing written", file=sys.stderr)

@@ -15,14 +15,16 @@ says which points each study holds, under which names, and with which seed set. 
 - ``runs``      (run_id, study, seed_set, point_id, protocol, seed, status, parameters,
   loading, prepare_method, n_particles, n_steps, wall_seconds, ns_per_particle_step,
   peak_inertial_number, max_kinetic_to_elastic, quasi_static_warning, path, biaxial_version,
-  numba_version, created): one row per expected run (the study's seeds) and study it belongs
-  to; status ``ok`` (file present), ``missing`` (not yet made) or ``unreadable``;
+  numba_version, created, failure): one row per expected run (the study's seeds) and study it belongs
+  to; status ``ok`` (file present), ``failed`` (a failure record: ``failure`` says which
+  stage failed, its exit code and message), ``missing`` (not yet made) or ``unreadable``;
   ``loading`` and ``prepare_method`` from the run's attributes ``loading`` and
   ``prepare.method`` (``dynamic`` and ``walls`` for files that predate them);
   ``quasi_static_warning`` is the run's own (empty when quasi-static).
 - ``packings``  (packing_id, seed, status, prepare_method, n_particles, n_steps, time,
   wall_seconds, ns_per_particle_step, pressure, tau, coordination, coordination_nonrattler,
-  rattler_fraction, area_fraction, path, biaxial_version, created): one row per packing the
+  rattler_fraction, area_fraction, path, biaxial_version, created, failure): one row per
+  packing (status ``ok``, ``failed`` with its ``failure``, ``missing`` or ``unreadable``) the
   studies' points start from (``packings/<packing_id>/seed<k>.nc``), with what the
   preparation reached: pressure and tau (N/m), the coordination with and without rattlers,
   the rattler fraction and the area fraction pi sum r^2 / (Lx Ly); ``n_steps`` and ``time``
@@ -56,6 +58,7 @@ import numpy as np
 
 from biaxial import params
 from biaxial.errors import InputFileError, ParameterError
+from biaxial.failures import STATUS_FAILED, read_record, record_of_attrs
 from biaxial.files import decode_attrs, file_parameters, read_netcdf, read_yaml_mapping
 
 DEFAULT_PATH = Path("results/experiments.sqlite")
@@ -64,13 +67,13 @@ RUN_COLUMNS = (
     "run_id", "study", "seed_set", "point_id", "protocol", "seed", "status", "parameters",
     "loading", "prepare_method", "n_particles", "n_steps", "wall_seconds",
     "ns_per_particle_step", "peak_inertial_number", "max_kinetic_to_elastic",
-    "quasi_static_warning", "path", "biaxial_version", "numba_version", "created",
+    "quasi_static_warning", "path", "biaxial_version", "numba_version", "created", "failure",
 )
 PACKING_COLUMNS = (
     "packing_id", "seed", "status", "prepare_method", "n_particles", "n_steps", "time",
     "wall_seconds", "ns_per_particle_step", "pressure", "tau", "coordination",
     "coordination_nonrattler", "rattler_fraction", "area_fraction", "path", "biaxial_version",
-    "created",
+    "created", "failure",
 )
 FIT_COLUMNS = (
     "study", "seed_set", "point_id", "parameter", "value", "ci_low", "ci_high", "spread",
@@ -89,13 +92,15 @@ CREATE TABLE runs (
     loading TEXT, prepare_method TEXT, n_particles INTEGER, n_steps INTEGER,
     wall_seconds REAL, ns_per_particle_step REAL, peak_inertial_number REAL,
     max_kinetic_to_elastic REAL, quasi_static_warning TEXT, path TEXT NOT NULL,
-    biaxial_version TEXT, numba_version TEXT, created TEXT, PRIMARY KEY (study, run_id));
+    biaxial_version TEXT, numba_version TEXT, created TEXT, failure TEXT,
+    PRIMARY KEY (study, run_id));
 CREATE TABLE packings (
     packing_id TEXT NOT NULL, seed INTEGER NOT NULL, status TEXT NOT NULL, prepare_method TEXT,
     n_particles INTEGER, n_steps INTEGER, time REAL, wall_seconds REAL,
     ns_per_particle_step REAL, pressure REAL, tau REAL, coordination REAL,
     coordination_nonrattler REAL, rattler_fraction REAL, area_fraction REAL,
-    path TEXT NOT NULL, biaxial_version TEXT, created TEXT, PRIMARY KEY (packing_id, seed));
+    path TEXT NOT NULL, biaxial_version TEXT, created TEXT, failure TEXT,
+    PRIMARY KEY (packing_id, seed));
 CREATE TABLE ensembles (
     study TEXT NOT NULL, seed_set TEXT NOT NULL, point_id TEXT NOT NULL, protocol TEXT NOT NULL,
     n_realizations INTEGER, n_samples INTEGER, path TEXT NOT NULL,
@@ -144,6 +149,13 @@ def read_manifest(path: str | Path) -> dict[str, Any]:
     return manifest
 
 
+def _failure_columns(row: dict[str, Any], attrs: dict[str, Any]) -> None:
+    """``status`` ok, or failed with the ``failure`` of a failure record's attributes."""
+    failure = record_of_attrs(attrs)
+    row["status"] = "ok" if failure is None else STATUS_FAILED
+    row["failure"] = None if failure is None else failure.cause()
+
+
 def _run_row(study: str, seed_set: str, point: str, protocol: str, seed: int,
              path: Path) -> tuple:
     row: dict[str, Any] = dict.fromkeys(RUN_COLUMNS)
@@ -155,9 +167,10 @@ def _run_row(study: str, seed_set: str, point: str, protocol: str, seed: int,
         except (OSError, InputFileError):
             row["status"] = "unreadable"
         else:
+            _failure_columns(row, attrs)
             run_params = file_parameters(attrs)
             row.update(
-                status="ok", parameters=json.dumps(run_params, sort_keys=True),
+                parameters=json.dumps(run_params, sort_keys=True),
                 loading=attrs.get("loading", RUN_METHOD_DEFAULTS["loading"]),
                 prepare_method=attrs.get("prepare.method", RUN_METHOD_DEFAULTS["prepare.method"]),
                 n_particles=attrs.get("n_particles"), n_steps=attrs.get("n_steps"),
@@ -175,7 +188,10 @@ def _run_row(study: str, seed_set: str, point: str, protocol: str, seed: int,
 def _packing_row(packing: str, seed: int, path: Path) -> tuple:
     row: dict[str, Any] = dict.fromkeys(PACKING_COLUMNS)
     row.update(packing_id=packing, seed=seed, path=str(path), status="missing")
-    if path.is_file():
+    failure = read_record(path) if path.is_file() else None
+    if failure is not None:
+        row.update(status=STATUS_FAILED, failure=failure.cause(), created=_created(path))
+    elif path.is_file():
         try:
             arrays, attrs = read_netcdf(path, "packing", variables=("r",), required=("Lx", "Ly"))
         except InputFileError:

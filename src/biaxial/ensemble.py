@@ -19,6 +19,11 @@ variables: the cost (``n_steps``, ``wall_seconds``, ``ns_per_particle_step``, an
 ``quasi_static_warning``, a string, empty for a quasi-static run), and a stress-holding path's
 ``max_held_stress_error``. Each one is carried when every run has it.
 
+Failed realizations: a run file that is a failure record (``biaxial.failures``) is left out of
+the stack and named in the attributes ``missing_seeds`` and ``missing_causes``; more failures
+than ``max_failed_fraction`` of the files (or no run that succeeded) is an error naming the
+seeds. Given the point's parameters, every run must have been made with them.
+
 Reading: :func:`load_ensemble` opens an ensemble file for the analysis and checks everything
 the fit, the figures and the predictions read (one line naming the file and the variable at
 fault); :func:`strain_path` is its ensemble-mean strain path.
@@ -36,6 +41,12 @@ import numpy as np
 from biaxial import params
 from biaxial.dem.box import RUN_DRIVING_STRAIN
 from biaxial.errors import InputFileError
+from biaxial.failures import (
+    MAX_FAILED_FRACTION,
+    check_failed_fraction,
+    missing_seeds_attrs,
+    split_records,
+)
 from biaxial.files import open_netcdf
 
 PER_RUN_ATTRS = ("n_steps", "wall_seconds", "ns_per_particle_step", "n_force_evaluations",
@@ -74,10 +85,24 @@ def _run_parameters(run: Any, path: Path) -> dict[str, Any]:
     return {**{key: params.defaults()[key] for key in missing}, **recorded}
 
 
-def _check_consistent(runs: Sequence[Any], paths: Sequence[Path]) -> None:
-    """All runs share protocol, parameters, variables and sample coordinates, seeds differ."""
+def _check_expected(reference: dict[str, Any], expected: dict[str, Any], path: Path) -> None:
+    """The runs' parameters are the point's: every key of ``expected`` has its value."""
+    for key, value in expected.items():
+        if key in reference and not np.array_equal(reference[key], value):
+            raise InputFileError(
+                f"run file {str(path)!r} has parameter {key!r} = {reference[key]!r}, but the "
+                f"point's parameters have {value!r} (a run of another point?)"
+            )
+
+
+def _check_consistent(runs: Sequence[Any], paths: Sequence[Path],
+                      expected: dict[str, Any] | None = None) -> None:
+    """All runs share protocol, parameters (those of ``expected`` when given), variables and
+    sample coordinates, seeds differ."""
     first, first_path = runs[0], paths[0]
     reference = _run_parameters(first, first_path)
+    if expected is not None:
+        _check_expected(reference, expected, first_path)
     seen: dict[int, Path] = {}
     for run, path in zip(runs, paths, strict=True):
         seed = int(run.attrs["seed"])
@@ -121,18 +146,24 @@ def _joined(runs: Sequence[Any], attr: str) -> str:
     return ", ".join(values)
 
 
-def stack(paths: Sequence[str | Path]) -> Any:
-    """Build the ensemble Dataset of the given run files (see the module docstring).
+def stack(paths: Sequence[str | Path], expected: dict[str, Any] | None = None,
+          max_failed_fraction: float = MAX_FAILED_FRACTION) -> Any:
+    """Build the ensemble Dataset of the given run files (see the module docstring); failure
+    records among them are left out and named. ``expected``: the point's parameters, which
+    every run must have.
 
-    Raises :class:`InputFileError` naming the odd file if the runs do not belong together.
+    Raises :class:`InputFileError` naming the odd file if the runs do not belong together,
+    :class:`SimulationError` if more than ``max_failed_fraction`` of them failed.
     """
     import xarray as xr
 
     if not paths:
         raise InputFileError("no run files given")
-    paths = [Path(p) for p in paths]
+    paths, failed = split_records(paths)
+    check_failed_fraction(failed, len(paths) + len(failed), max_failed_fraction,
+                          f"the {len(paths) + len(failed)} run files")
     runs = [_read_run(path) for path in paths]
-    _check_consistent(runs, paths)
+    _check_consistent(runs, paths, expected)
     order = np.argsort([int(run.attrs["seed"]) for run in runs], kind="stable")
     runs = [runs[i] for i in order]
     first = runs[0]
@@ -172,15 +203,17 @@ def stack(paths: Sequence[str | Path]) -> Any:
         biaxial_version=_joined(runs, "biaxial_version"),
         numba_version=_joined(runs, "numba_version"),
         source_runs=", ".join(str(paths[i]) for i in order),
+        **missing_seeds_attrs(failed),
     )
     return xr.Dataset(data_vars=data_vars, coords=coords, attrs=attrs)
 
 
-def gather(paths: Sequence[str | Path], out: str | Path) -> Any:
-    """Stack the run files into an ensemble and write it atomically to ``out``."""
+def gather(paths: Sequence[str | Path], out: str | Path, expected: dict[str, Any] | None = None,
+           max_failed_fraction: float = MAX_FAILED_FRACTION) -> Any:
+    """Stack the run files into an ensemble (:func:`stack`) and write it atomically to ``out``."""
     from biaxial.files import write_netcdf
 
-    ensemble = stack(paths)
+    ensemble = stack(paths, expected, max_failed_fraction)
     write_netcdf(ensemble, out, title=f"biaxial {ensemble.attrs['protocol']} ensemble of "
                  f"{ensemble.attrs['n_realizations']} realizations")
     return ensemble

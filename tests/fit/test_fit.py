@@ -216,7 +216,9 @@ def test_fit_command_writes_json_and_csv(tmp_path, capsys, monkeypatch):
     assert code == 0
     assert "biaxial fit:" in capsys.readouterr().out
     record = json.loads(out.read_text())
-    assert set(record) == {"n_realizations", "S0", "settings", "parameters", "window_dependence"}
+    assert set(record) == {"n_realizations", "S0", "settings", "parameters", "window_dependence",
+                           "missing_seeds"}
+    assert record["missing_seeds"] == {"isotropic": {}, "shear": {}}  # every realization ran
     assert set(record["parameters"]) == set(PARAMETERS)
     assert record["settings"]["shear_window"] == 0.003
     assert record["settings"]["bulk_window_eps_v"] == pytest.approx([0.0, 0.005])

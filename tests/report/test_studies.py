@@ -40,7 +40,10 @@ def study(tmp_path, records):
 
 
 def test_index_lists_points_parameters_and_table2_with_unidentified_reasons(tmp_path):
-    entries, fits = study(tmp_path, [fit_record(100.0), fit_record(200.0, unidentified=("beta_A",))])
+    failed = fit_record(100.0)
+    failed["missing_seeds"] = {"isotropic": {}, "shear": {"7": {"stage": "run shear", "exit_code": 3,
+                                                                "message": "unstable"}}}
+    entries, fits = study(tmp_path, [failed, fit_record(200.0, unidentified=("beta_A",))])
     out = tmp_path / "out"
     studyindex.write_study_tables("s", entries, fits, out / "sweep.md", out / "sweep.csv",
                                   out / "index.md")
@@ -48,7 +51,7 @@ def test_index_lists_points_parameters_and_table2_with_unidentified_reasons(tmp_
     header = next(line for line in index if line.startswith("| point |"))
     columns = [c.strip() for c in header.strip("|").split("|")]
     assert columns[:5] == ["point", "id", "seeds", "k", "n_realizations"]
-    assert columns[5:7] == ["B (N/m)", "G (N/m)"] and "beta_A" in columns
+    assert columns[5:8] == ["failed seeds", "B (N/m)", "G (N/m)"] and "beta_A" in columns
     rows = {line.split("|")[1].strip(): [c.strip() for c in line.strip("|").split("|")]
             for line in index if line.startswith("| [")}
     assert set(rows) == {"[k=5000](k=5000/)", "[base](base/)"}
@@ -58,6 +61,7 @@ def test_index_lists_points_parameters_and_table2_with_unidentified_reasons(tmp_
     assert plain[columns.index("B (N/m)")] == "200 [199, 201]"
     assert plain[columns.index("beta_A")] == "— (beta_A: the ramp ends before saturation)"
     assert soft[columns.index("beta_A")] == "100 [99, 101]"
+    assert soft[columns.index("failed seeds")] == "shear 7" and plain[columns.index("failed seeds")] == ""
     sweep = (out / "sweep.md").read_text()
     assert "| k=5000 |" in sweep and "| base |" in sweep
     assert (out / "sweep.csv").read_text().splitlines()[0].startswith("point,k,")

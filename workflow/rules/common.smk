@@ -6,6 +6,7 @@ import os
 from snakemake.exceptions import WorkflowError
 from snakemake.utils import validate
 
+from biaxial import failures as biaxial_failures
 from biaxial import params as biaxial_params
 from biaxial.dem.box import PATH_PROTOCOLS
 from biaxial.params import points as biaxial_points
@@ -396,6 +397,67 @@ def accuracy_report(wildcards):
             "snakemake accuracy --cores 2 --configfile config/accuracy.yaml"
         )
     return ACCURACY_REPORT
+
+
+MAX_FAILED = config.get("max_failed_fraction", biaxial_failures.MAX_FAILED_FRACTION)
+# Every packing, run, ensemble and fit the config's studies hold ({kind: files}).
+DATA_FILES = {
+    "packings": sorted(
+        {
+            path
+            for study in STUDIES
+            for p in STUDIES[study]
+            for path in packings_of(p, STUDY_SEEDS[study])
+        }
+    ),
+    "runs": sorted(
+        {
+            path
+            for study in STUDIES
+            for p in STUDIES[study]
+            for protocol in [*PROTOCOLS, *PATHS]
+            for path in runs_of(p, protocol, STUDY_SEEDS[study])
+        }
+    ),
+    "ensembles": [
+        ENSEMBLE.format(point=p, seedset=s, protocol=protocol)
+        for p, s in ENSEMBLE_SETS
+        for protocol in [*PROTOCOLS, *PATHS]
+    ],
+    "fits": [FIT.format(point=p, seedset=s) for p, s in ENSEMBLE_SETS],
+}
+
+
+def failed_attempts_of(pattern):
+    """A job's parameter: the failed attempts at its output (``pattern`` with the job's
+    wildcards). Computed from the wildcards alone, so that Snakemake records it and reruns
+    the job when it changes (a parameter computed from ``output`` is not compared)."""
+    return lambda wc: biaxial_failures.failed_attempts(
+        pattern.format(**dict(wc.items()))
+    )
+
+
+def report_failed_realizations():
+    """At the end of a workflow: the packings and runs whose last attempt failed (each left
+    out of its point, with its cause), and how to retry them."""
+    import sys
+
+    failed = [
+        path
+        for kind in ("packings", "runs")
+        for path in DATA_FILES[kind]
+        if biaxial_failures.last_attempt_failed(path)
+    ]
+    if not failed:
+        return
+    lines = [
+        f"{len(failed)} realization files are failure records (left out of their points):"
+    ]
+    lines += [
+        f"  {path}: {biaxial_failures.last_failure_text(path)}" for path in failed
+    ]
+    lines.append("Run the same command again to retry exactly these.")
+    print("\n".join(lines), file=sys.stderr)
 
 
 ACCURACY_REPORT = "results/accuracy/REPORT.md"

@@ -2,29 +2,16 @@
 
 
 rule database:
+    """The database of every packing, run, ensemble and fit (failed seeds included, with
+    their causes). Updated, not removed first: `biaxial db build` writes a temporary file and
+    renames it, so a failed rebuild keeps the database it would have replaced."""
     input:
+        unpack(lambda wc: DATA_FILES),
         manifest=MANIFEST,
-        packings=[
-            packings_of(p, STUDY_SEEDS[study])
-            for study in STUDIES
-            for p in STUDIES[study]
-        ],
-        runs=[
-            runs_of(p, protocol, STUDY_SEEDS[study])
-            for study in STUDIES
-            for p in STUDIES[study]
-            for protocol in [*PROTOCOLS, *PATHS]
-        ],
-        ensembles=[
-            ENSEMBLE.format(point=p, seedset=s, protocol=protocol)
-            for p, s in ENSEMBLE_SETS
-            for protocol in [*PROTOCOLS, *PATHS]
-        ],
-        fits=[FIT.format(point=p, seedset=s) for p, s in ENSEMBLE_SETS],
         params=[PARAMS_FILE.format(point=p) for p in POINTS],
         accuracy=[ACCURACY_TABLE] if ACCURACY_SETTINGS else [],
     output:
-        DATABASE,
+        update(DATABASE),
     log:
         "results/logs/database.log",
     benchmark:

@@ -1,10 +1,13 @@
 # One ensemble per point, seed set and protocol: the seeds' runs stacked on `realization`,
-# with mean and std.
+# with mean and std; the seeds that failed are left out and named.
 
 
 rule gather:
+    """The runs of a point and seed set stacked into its ensemble; failure records are left
+    out and named (more than max_failed_fraction of them stop the point)."""
     input:
-        lambda wc: runs_of(wc.point, wc.protocol, seed_set_seeds(wc.seedset)),
+        runs=lambda wc: runs_of(wc.point, wc.protocol, seed_set_seeds(wc.seedset)),
+        params=PARAMS_FILE,
     output:
         ENSEMBLE,
     log:
@@ -13,8 +16,11 @@ rule gather:
         "results/benchmarks/{point}/{seedset}/gather/{protocol}.tsv"
     conda:
         "../envs/biaxial.yaml"
+    params:
+        fraction=MAX_FAILED,
     shell:
-        "biaxial gather --out {output} {input} > {log} 2>&1"
+        "biaxial gather --config {input.params} --max-failed-fraction {params.fraction}"
+        " --out {output} {input.runs} > {log} 2>&1"
         + on_failure(
             "gather {wildcards.protocol}",
             "point {wildcards.point}, {wildcards.seedset}",

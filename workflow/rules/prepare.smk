@@ -77,7 +77,10 @@ rule prepare:
             input.params,
             "--out",
             output[0],
+            "--failure-record",
         ],
+        # a rerun retries a realization whose last attempt failed: this number changed
+        failed_attempts=failed_attempts_of(PACKING),
     run:
         run_biaxial(
             [params.command],

@@ -22,7 +22,10 @@ rule run:
             input.params,
             "--out",
             output[0],
+            "--failure-record",
         ],
+        # a rerun retries a realization whose last attempt failed: this number changed
+        failed_attempts=failed_attempts_of(RUN),
     run:
         run_biaxial(
             [params.command],

@@ -46,6 +46,11 @@ properties:
     uniqueItems: true
     items: {enum: [reversal, cyclic, biaxial]}
     default: []
+  max_failed_fraction:
+    description: "largest fraction of a study point's seeds whose simulation may fail: their failure records are named in the ensemble, fit.json, table2.md, index.md and the database, and the point is gathered from the others; more failures stop that point, naming the seeds (default: biaxial.failures.MAX_FAILED_FRACTION, 0.1)"
+    type: number
+    minimum: 0
+    maximum: 1
   accuracy:
     description: "the accuracy study (workflow/rules/accuracy.smk); its keys are checked by biaxial.accuracy.settings"
     type: object

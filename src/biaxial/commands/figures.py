@@ -32,6 +32,7 @@ def main(args: argparse.Namespace) -> None:
     from biaxial.report.tables import (
         TABLE1_COLUMNS,
         TABLE2_COLUMNS,
+        missing_text,
         table1,
         table2,
         window_table,
@@ -49,5 +50,7 @@ def main(args: argparse.Namespace) -> None:
     paths += write_table(TABLE2_COLUMNS, table2(record), args.outdir / "table2.md",
                          title=f"Table 2: model parameters (S0 = {record['S0']}; 95 % bootstrap "
                          f"intervals over {record['n_realizations']} realizations; paper values "
-                         "by magnitude)", appendix=window_table(record))
+                         "by magnitude)",
+                         appendix="\n".join(filter(None, (missing_text(record),
+                                                           window_table(record)))))
     print(f"biaxial figures: {len(paths)} files in {args.outdir} (Figs. 3-7, Tables 1-2)")

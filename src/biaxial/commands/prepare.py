@@ -4,7 +4,14 @@ from __future__ import annotations
 
 import argparse
 
-from biaxial.commands import add_out_option, add_param_options, load_params
+from biaxial.commands import (
+    add_failure_option,
+    add_out_option,
+    add_param_options,
+    load_params,
+    one_line,
+    record_failure,
+)
 
 HELP = ("prepare a jammed packing: random dilute discs compressed by stress-controlled walls "
         "(paper eqs. 7-8) until static at p0; writes a packing netCDF")
@@ -14,10 +21,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seed", type=int, required=True, help="random seed of radii and positions (>= 0)")
     add_param_options(parser)
     add_out_option(parser, "packing netCDF to write (atomically)")
+    add_failure_option(parser)
 
 
 def main(args: argparse.Namespace) -> None:
-    from biaxial.errors import ParameterError
+    from biaxial.errors import ParameterError, SimulationError
 
     p = load_params(args)
     if args.seed < 0:
@@ -25,10 +33,17 @@ def main(args: argparse.Namespace) -> None:
 
     from biaxial.dem import protocols
     from biaxial.dem.state import packing_dataset
+    from biaxial.failures import Failure, note_success
     from biaxial.files import check_writable, provenance, write_netcdf
 
     check_writable(args.out)  # before the simulation, not after it
-    prep = protocols.prepare(p, args.seed)
+    try:
+        prep = protocols.prepare(p, args.seed)
+    except SimulationError as exc:
+        if not args.failure_record:
+            raise
+        record_failure(args, Failure("prepare", args.seed, exc.exit_code, one_line(exc)), p)
+        return
     m = prep.measurement
     attrs = {**p, "seed": args.seed, **provenance(), "n_steps": prep.n_steps,
              "time": prep.time, "wall_seconds": prep.wall_seconds, "cpu_seconds": prep.cpu_seconds,
@@ -39,6 +54,7 @@ def main(args: argparse.Namespace) -> None:
              "rattler_fraction": m["rattler_fraction"]}
     write_netcdf(packing_dataset(prep.state, attrs), args.out,
                  title=f"biaxial packing of {prep.state.n} discs at p0 = {p['p0']:g} N/m, seed {args.seed}")
+    note_success(args.out)
     how = (f"{prep.n_steps} force evaluations of energy minimisation" if p["prepare.method"] == "minimise"
            else f"{prep.n_steps} steps ({prep.time:.3g} s simulated)")
     print(f"prepared {prep.state.n} discs (seed {args.seed}) in {how}, {prep.wall_seconds:.1f} s wall: "

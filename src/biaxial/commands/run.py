@@ -9,7 +9,13 @@ from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
-from biaxial.commands import add_out_option, add_param_options
+from biaxial.commands import (
+    add_failure_option,
+    add_out_option,
+    add_param_options,
+    one_line,
+    record_failure,
+)
 
 # the protocols of ``dem.box.RUN_PROTOCOLS`` (written out: no engine import at start-up)
 PROTOCOL_CHOICES = ("isotropic", "shear", "reversal", "cyclic", "biaxial", "custom")
@@ -32,6 +38,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--packing", required=True, type=Path, help="packing netCDF from 'biaxial prepare'")
     add_param_options(parser)
     add_out_option(parser, "run netCDF to write (atomically)")
+    add_failure_option(parser)
 
 
 def _same(a: Any, b: Any) -> bool:
@@ -70,7 +77,8 @@ def run_parameters(packing: Path, config: str | None, overrides: list[str]) -> d
 
 
 def main(args: argparse.Namespace) -> None:
-    from biaxial.errors import ParameterError
+    from biaxial.errors import InputFileError, ParameterError, SimulationError
+    from biaxial.failures import Failure, note_success, read_record
 
     if args.protocol not in PROTOCOL_CHOICES:
         raise ParameterError(f"argument --protocol: invalid choice {args.protocol!r} (choose from "
@@ -79,6 +87,14 @@ def main(args: argparse.Namespace) -> None:
     if args.protocol == "custom" and not p["custom.segments"]:
         raise ParameterError("parameter 'custom.segments': the custom protocol needs one segment at least")
 
+    failed_packing = read_record(args.packing) if args.packing.is_file() else None
+    if failed_packing is not None:
+        if not args.failure_record:
+            raise InputFileError(f"packing file {str(args.packing)!r} is a failure record: "
+                                 f"{failed_packing.describe()}")
+        record_failure(args, failed_packing, p, args.protocol)
+        return
+
     from biaxial.dem.box import RUN_DRIVING_STRAIN
     from biaxial.dem.protocols import run_protocol
     from biaxial.dem.state import load_packing
@@ -86,12 +102,21 @@ def main(args: argparse.Namespace) -> None:
 
     state, packing_attrs = load_packing(args.packing, p)
     check_writable(args.out)  # before the simulation, not after it
-    run, _ = run_protocol(state, p, args.protocol)
+    try:
+        run, _ = run_protocol(state, p, args.protocol)
+    except SimulationError as exc:
+        if not args.failure_record:
+            raise
+        seed = int(packing_attrs.get("seed", -1))
+        record_failure(args, Failure(f"run {args.protocol}", seed, exc.exit_code, one_line(exc)),
+                       p, args.protocol)
+        return
     attrs = {**run.attrs, **p, "seed": int(packing_attrs.get("seed", -1)), **provenance(),
              "packing": args.packing.name}
     run = replace(run, attrs=attrs)
     write_netcdf(run, args.out, title=f"biaxial {args.protocol} run of {state.n} discs, seed "
                  f"{attrs['seed']} ({p['loading']} loading)")
+    note_success(args.out)
     if attrs["quasi_static_warning"]:
         import sys
 

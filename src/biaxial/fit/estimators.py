@@ -45,6 +45,7 @@ from scipy.optimize import OptimizeWarning, curve_fit
 
 from biaxial import params as run_params
 from biaxial.errors import FitError
+from biaxial.failures import missing_from_attrs
 from biaxial.fit.settings import FitSettings
 from biaxial.model.equations import anisotropy_monotonic
 
@@ -479,5 +480,8 @@ def fit_ensembles(isotropic: Any, shear: Any, settings: FitSettings | None = Non
             "spread": float(spread[i]) if known else math.nan, "unit": UNITS[name],
             "method": METHODS[name], "reason": reasons.get(name),
         }
+    missing = {protocol: {str(seed): cause for seed, cause in missing_from_attrs(ds.attrs).items()}
+               for protocol, ds in (("isotropic", isotropic), ("shear", shear))}
     return {"n_realizations": n_realizations, "S0": S0, "settings": record_settings,
-            "parameters": parameters, "window_dependence": window_dependence(curves, settings)}
+            "parameters": parameters, "window_dependence": window_dependence(curves, settings),
+            "missing_seeds": missing}

@@ -1,6 +1,9 @@
 """The fit record on disk: ``fit.json`` (read by predict, figures, tables and the database)
 and ``fit.csv`` beside it (one row per parameter). NaN is written as JSON null.
 
+``missing_seeds`` names, per protocol, the seeds whose realization failed and why (seed ->
+stage, exit code, message; empty when every realization ran): the fit is of the others.
+
 Each parameter entry holds ``value``, ``ci_low``, ``ci_high``, ``spread``, ``unit``, ``method``
 and ``reason``. An unidentified parameter has ``"value": null`` (and a null interval and
 spread) and its cause in ``reason``; an identified one has ``"reason": null``. In fit.csv an

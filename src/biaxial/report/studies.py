@@ -43,6 +43,13 @@ def fitted_text(entry: Mapping[str, Any]) -> str:
     return text
 
 
+def failed_seeds_text(record: Mapping[str, Any]) -> str:
+    """The failed seeds of a fit record, per protocol (``shear 20, 57``), or an empty cell."""
+    parts = [f"{protocol} {', '.join(sorted(causes, key=int))}"
+             for protocol, causes in sorted(record.get("missing_seeds", {}).items()) if causes]
+    return "; ".join(parts)
+
+
 def index_markdown(study: str, entries: Sequence[Mapping[str, Any]],
                    records: Sequence[Mapping[str, Any]]) -> str:
     """index.md of a study: ``entries`` (name, point, seed_set, parameters), in the study's
@@ -54,7 +61,7 @@ def index_markdown(study: str, entries: Sequence[Mapping[str, Any]],
     units = {name: records[0]["parameters"][name].get("unit") for name in fitted}
     heads = [f"{name} ({units[name]})" if units[name] not in (None, "", "1") else name
              for name in fitted]
-    columns = ["point", "id", "seeds", *varied, "n_realizations", *heads]
+    columns = ["point", "id", "seeds", *varied, "n_realizations", "failed seeds", *heads]
     lines = [f"# Study {study}", "",
              "Each point is named by the parameters in which it differs from the study's base "
              "(the config's `parameters` with the study's fixed values; `base` is the base "
@@ -67,6 +74,7 @@ def index_markdown(study: str, entries: Sequence[Mapping[str, Any]],
         cells = [f"[{entry['name']}]({entry['name']}/)", entry["point"], entry["seed_set"]]
         cells += [format_value(entry["parameters"][key]) for key in varied]
         cells.append(format_value(record.get("n_realizations")))
+        cells.append(failed_seeds_text(record))
         cells += [fitted_text(record["parameters"].get(name, {})) for name in fitted]
         lines.append("| " + " | ".join(_cell(str(c)) for c in cells) + " |")
     return "\n".join(lines) + "\n"

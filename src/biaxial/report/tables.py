@@ -18,6 +18,7 @@ from pathlib import Path
 from typing import Any
 
 from biaxial import params as run_params
+from biaxial.failures import Failure
 from biaxial.files import write_text, write_texts
 
 # Table 2 and sec. 4 of the paper, by magnitude (B = 10421/2, G = 1193/2 with S0 = 1).
@@ -154,6 +155,18 @@ def table2(fit_record: Mapping[str, Any]) -> list[dict[str, Any]]:
 
 
 WINDOW_COLUMNS = ("parameter", "method", "window", "n_points", "value", "note")
+
+
+def missing_text(fit_record: Mapping[str, Any]) -> str:
+    """One Markdown line per protocol naming the failed seeds left out of the fit and their
+    causes; empty when every realization ran (or for a record that predates the key)."""
+    lines = []
+    for protocol, causes in sorted(fit_record.get("missing_seeds", {}).items()):
+        for seed, cause in sorted(causes.items(), key=lambda item: int(item[0])):
+            lines.append(f"- {protocol}, seed {seed}: {Failure.from_cause(seed, cause).cause()}")
+    if not lines:
+        return ""
+    return "Failed realizations, left out of the fit:\n\n" + "\n".join(lines) + "\n"
 
 
 def window_table(fit_record: Mapping[str, Any]) -> str:
