@@ -198,3 +198,21 @@ def test_a_packing_of_discs_that_only_touch_is_read():
     x[1], y[1] = x[0] + 1.01 * max(state.r[0], state.r[1]), y[0]  # overlapping, centres outside
     assert brute_force_centre_inside(x, y, state.r, state.Lx, state.Ly) == 0
     assert piled_up_discs(make_state(x, y, state.vx, state.vy, state.r, state.Lx, state.Ly, 20.0)) is None
+
+
+def test_a_path_beyond_the_fitted_two_is_bounded_before_its_packing_is_read(tmp_path, monkeypatch, capsys,
+                                                                              no_simulation):
+    from biaxial.dem import state as state_module
+
+    def not_read(*args, **kwargs):
+        raise AssertionError("the packing was loaded before the path was checked")
+
+    state = dilute_state(200, 3)
+    path = tmp_path / "packing.nc"
+    write_packing(path, state.x, state.y, state.r, state.Lx, state.Ly)
+    monkeypatch.setattr(state_module, "load_packing", not_read)
+    code = run_cli(monkeypatch, ["run", "--protocol", "cyclic", "--packing", str(path), "--set", "n_particles=200",
+                                 "--set", "cyclic.cycles=1000", "--set", "cyclic.duration=20",
+                                 "--out", str(tmp_path / "run.nc")])
+    assert code == ParameterError.exit_code
+    assert "parameter 'cyclic.duration': the cyclic path takes" in one_error_line(capsys, "run")

@@ -86,6 +86,9 @@ def main(args: argparse.Namespace) -> None:
     p = run_parameters(args.packing, args.config, args.overrides)
     if args.protocol == "custom" and not p["custom.segments"]:
         raise ParameterError("parameter 'custom.segments': the custom protocol needs one segment at least")
+    from biaxial.params.limits import check_path
+
+    check_path(p, args.protocol)  # steps, increments and memory of this path (the fitted two: in validate)
 
     failed_packing = read_record(args.packing) if args.packing.is_file() else None
     if failed_packing is not None:
