@@ -106,6 +106,8 @@ def jobs(entries: Mapping[str, Mapping[str, Any]], loaded: Mapping[str, Any]
         files = entry["files"]
         ensembles = loaded[pid]
         for i, seed in enumerate(entry["seeds"]):
+            if seed not in ensembles.seeds:  # a failed realization: no cost to measure
+                continue
             attrs = open_netcdf(files["packing"][i], "packing").attrs
             steps = {"prepare": float(attrs["n_steps"])}
             wall = {"prepare": float(attrs.get("wall_seconds", math.nan))}
