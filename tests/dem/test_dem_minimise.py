@@ -1,5 +1,7 @@
 """The FIRE minimiser against an independent one, force balance, and the analytic lattice."""
 
+import copy
+
 import numpy as np
 import pytest
 from helpers import all_pairs, engine_params
@@ -7,10 +9,11 @@ from scipy.optimize import minimize
 from test_dem_measure import triangular_lattice
 
 from biaxial import params
-from biaxial.dem import scales
+from biaxial.dem import minimise, scales
 from biaxial.dem.protocols import prepare, run_protocol
-from biaxial.dem.simulation import Simulation
+from biaxial.dem.simulation import UNJAMMED_FORCE, MinimisationError, Simulation
 from biaxial.dem.state import make_state
+from biaxial.errors import SimulationError
 
 
 def copy_state(state, density):
@@ -219,3 +222,123 @@ def test_minimising_preparation_reaches_p0_isotropic_and_balanced_from_the_same_
     np.testing.assert_array_equal(np.sort(prep.state.r), np.sort(walls.state.r))
     area_fraction = np.sum(np.pi * prep.state.r**2) / (prep.state.Lx * prep.state.Ly)
     assert 0.83 < area_fraction < 0.9
+
+
+def test_a_tolerance_below_the_rounding_of_the_positions_converges_at_the_force_resolution():
+    """A triangular lattice with overlaps of 1e-12 m, its discs displaced by up to 1e-13 m:
+    force_tol times the mean contact force (1e-14 N) lies far below the net force that the
+    rounding of the positions leaves (of order k eps L), so no iteration can reach it; the
+    minimisation stops at the force resolution instead, with the discs back on the lattice."""
+    p = engine_params()
+    radius, overlap = 5e-3, 1e-12
+    x, y, Lx, Ly = triangular_lattice(12, 14, radius, 2 * radius - overlap)
+    n = x.size
+    q = params.validate({**p, "n_particles": n, "r_min": 0.9 * radius, "r_max": 1.1 * radius})
+    rng = np.random.default_rng(1)
+    shaken_x, shaken_y = x + rng.uniform(-1e-13, 1e-13, n), y + rng.uniform(-1e-13, 1e-13, n)
+    sim = Simulation(make_state(shaken_x, shaken_y, np.zeros(n), np.zeros(n), np.full(n, radius),
+                                Lx, Ly, q["density"]), q)
+    force_tol = 1e-6
+    _, mean_force = sim.force_balance()
+    assert mean_force == pytest.approx(q["k"] * overlap, rel=1e-2)
+    assert mean_force > UNJAMMED_FORCE * q["p0"] * scales.mean_diameter(q)  # a jammed state
+    assert force_tol * mean_force < 0.1 * q["k"] * np.finfo(float).eps * max(Lx, Ly)
+    iterations, _, residual = sim.minimise(force_tol, 100000, scales.time_step(q, "quasistatic.dt_max"),
+                                           "the lattice")
+    assert iterations < minimise.STALL_WINDOW and sim.n_restarts == 0
+    assert residual * mean_force < minimise.force_resolution(q["k"], Lx, Ly)
+    relaxed = sim.state.in_label_order()
+    dx, dy = wrapped_difference(relaxed["x"], x, Lx), wrapped_difference(relaxed["y"], y, Ly)
+    assert np.abs(dx - dx.mean()).max() < 1e-14 and np.abs(dy - dy.mean()).max() < 1e-14
+
+
+def test_the_kernel_reports_a_stall_when_the_largest_net_force_stops_falling(packing_50):
+    """No disc may move (max_move 0): the forces never change, and the kernel says STALLED
+    after STALL_WINDOW iterations, or NOT_CONVERGED when its budget ends first."""
+    p, packing = packing_50
+    dt_max = scales.time_step(p, "quasistatic.dt_max")
+    for budget, expected in ((10 * minimise.STALL_WINDOW, minimise.STALLED),
+                             (minimise.STALL_WINDOW // 2, minimise.NOT_CONVERGED)):
+        sim = Simulation(copy_state(packing, p["density"]), p)
+        sim.deform_affinely(packing.Lx * np.exp(-1e-3), packing.Ly * np.exp(1e-3))
+        before = sim.fx.copy()
+        s, nl = sim.state, sim.neighbours
+        progress = minimise.fire_state(0.1 * dt_max)
+        status = minimise.fire_iterate(
+            s.x, s.y, s.vx, s.vy, s.r, sim.fx, sim.fy, sim.box, nl.pair_start, nl.pair_j,
+            nl.pair_sx, nl.pair_sy, nl.x_ref, nl.y_ref, nl.Lx_ref, nl.Ly_ref, sim.r_max, sim.skin,
+            sim.k, 1.0 / scales.mass(p["r_min"], p["density"]), 0.1 * dt_max, dt_max, 0.0, budget,
+            0.0, progress)
+        assert status == expected
+        assert progress[minimise.ITERATIONS] == min(budget, minimise.STALL_WINDOW)
+        np.testing.assert_array_equal(sim.fx, before)
+
+
+def test_a_minimisation_that_stalls_restarts_at_smaller_steps_then_fails_naming_the_stall(packing_50):
+    """FIRE's steps so short (1e-9 of the default dt_max) that the forces cannot fall: each stall is
+    detected after STALL_WINDOW iterations, long before the budget, and restarts FIRE at half
+    the step, MAX_RESTARTS times; then the error names the stall."""
+    p, packing = packing_50
+    sim = Simulation(copy_state(packing, p["density"]), p)
+    sim.deform_affinely(packing.Lx * np.exp(-1e-3), packing.Ly * np.exp(1e-3))
+    with pytest.raises(MinimisationError, match="did not halve within") as failure:
+        sim.minimise(1e-5, 100 * minimise.STALL_WINDOW, 1e-9 * scales.time_step(p, "quasistatic.dt_max"), "the test increment")
+    assert failure.value.status == minimise.STALLED
+    assert sim.n_restarts == minimise.MAX_RESTARTS
+    assert sim.n_steps <= (minimise.MAX_RESTARTS + 1) * minimise.STALL_WINDOW + 10
+
+
+def cut_budget(monkeypatch, low_pressure):
+    """Simulation.minimise with a budget of 50 iterations. A minimisation that does not finish
+    within it fails as usual when it stopped at a pressure below ``low_pressure`` (N/m), and
+    is otherwise redone from its start with its own budget. Returns the pressures at which
+    minimisations failed."""
+    failed_at = []
+    original = Simulation.minimise
+
+    def minimise_with_cut(self, force_tol, max_iterations, dt_max, where):
+        start = copy.deepcopy(self.__dict__)
+        try:
+            return original(self, force_tol, 50, dt_max, where)
+        except MinimisationError:
+            pressure = 0.5 * (self.stress[0] + self.stress[1])
+            if pressure < low_pressure:
+                failed_at.append(pressure)
+                raise
+        self.__dict__.update(start)
+        return original(self, force_tol, max_iterations, dt_max, where)
+
+    monkeypatch.setattr(Simulation, "minimise", minimise_with_cut)
+    return failed_at
+
+
+def test_minimising_preparation_goes_on_past_relaxations_that_cannot_finish_at_the_jamming_point(
+        small_params, monkeypatch):
+    """The relaxations that end below 1 % of p0 (around the jamming point) get 50 iterations,
+    too few to finish: each box update goes on from where its relaxation stopped, and the
+    packing still ends at p0, isotropic and balanced."""
+    p = params.validate({**small_params, "prepare.method": "minimise"})
+    failed_at = cut_budget(monkeypatch, 0.01 * p["p0"])
+    prep = prepare(p, seed=11)
+    assert len(failed_at) > 0
+    assert abs(prep.pressure - p["p0"]) < p["prepare.pressure_tol"] * p["p0"]
+    assert abs(prep.tau) < p["prepare.shear_tol"] * prep.pressure
+    assert brute_force_residual(prep.state, p["k"]) < p["quasistatic.force_tol"]
+
+
+def test_minimising_preparation_fails_where_a_relaxation_above_the_jamming_point_cannot_finish(
+        small_params, monkeypatch):
+    """Every relaxation gets 50 iterations: those at the jamming point are passed (above), the
+    first one that stops at a pressure of the jammed packing ends the preparation."""
+    p = params.validate({**small_params, "prepare.method": "minimise"})
+    failed_at = cut_budget(monkeypatch, np.inf)
+    with pytest.raises(MinimisationError, match="quasistatic.max_iterations = 50"):
+        prepare(p, seed=11)
+    assert failed_at[-1] > 0.01 * p["p0"]
+
+
+def test_minimising_preparation_says_when_no_packing_at_p0_exists():
+    """p0 = 3 k: the overlaps would have to exceed the radii (Table 1: p0/k = 0.01)."""
+    p = engine_params(n_particles=50, p0=3e4, **{"prepare.method": "minimise"})
+    with pytest.raises(SimulationError, match=r"no packing at p0 = 30000 N/m exists within the contact law"):
+        prepare(p, seed=3)

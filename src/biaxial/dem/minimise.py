@@ -24,6 +24,14 @@ The kernel works on the engine's arrays like ``integrator.advance``: it returns 
 ``REBUILD`` when the neighbour list might miss a contact, and the caller rebuilds, evaluates
 the forces again and calls it once more; the FIRE state (dt, alpha, counters) lives in a small
 array so the minimisation continues where it stopped.
+
+Two limits of the iteration are the caller's to handle. The forces cannot be resolved below
+the rounding of the positions: a disc placed within one unit in the last place of its
+coordinate, at most eps L (eps the double precision's 2.2e-16, L the longer box side), carries
+a net force of order k eps L from that rounding alone (docs/quasistatic.md, "The stall at the
+jamming point"), so a stopping force below :func:`force_resolution` would never be met. And the kernel returns
+``STALLED`` when the largest net force has not fallen below half its value at the last
+progress within ``STALL_WINDOW`` iterations.
 """
 
 from __future__ import annotations
@@ -45,6 +53,7 @@ CONVERGED = 0
 REBUILD = 1
 NOT_CONVERGED = 6  # beside the integrator's UNSTABLE_* codes
 STUCK = 7
+STALLED = 8
 
 N_DELAY = 20
 DT_GROW = 1.1
@@ -53,18 +62,34 @@ ALPHA0 = 0.25
 ALPHA_SHRINK = 0.99
 MAX_NONPOSITIVE = 2000
 DT_MIN_FRACTION = 0.02  # dt_min = 0.02 dt_start
+RESOLUTION = 10.0  # force_resolution in units of k eps L: a margin over the rounding floor
+STALL_WINDOW = 10_000  # iterations without the largest net force halving: a stall
+STALL_PROGRESS = 0.5  # the factor by which the largest net force must fall to count as progress
+MAX_RESTARTS = 3  # restarts of a stalled minimisation, each at half the previous dt_max
 
 # slots of the FIRE state array
-DT, ALPHA, POSITIVE_RUN, NONPOSITIVE_RUN, ITERATIONS, EVALUATIONS = range(6)
-FIRE_SLOTS = 6
+(DT, ALPHA, POSITIVE_RUN, NONPOSITIVE_RUN, ITERATIONS, EVALUATIONS,
+ PROGRESS_FORCE_SQ, PROGRESS_AT) = range(8)
+FIRE_SLOTS = 8
 
 
-def fire_state(dt_start: float) -> np.ndarray:
-    """A fresh FIRE state: dt = dt_start (s), alpha = alpha0, counters at 0."""
+def fire_state(dt_start: float, counted: np.ndarray | None = None) -> np.ndarray:
+    """A fresh FIRE state: dt = dt_start (s), alpha = alpha0, no progress recorded yet; the
+    iteration and evaluation counters at 0 or, for a restart, those of ``counted``."""
     state = np.zeros(FIRE_SLOTS)
     state[DT] = dt_start
     state[ALPHA] = ALPHA0
+    state[PROGRESS_FORCE_SQ] = np.inf
+    if counted is not None:
+        state[ITERATIONS] = state[PROGRESS_AT] = counted[ITERATIONS]
+        state[EVALUATIONS] = counted[EVALUATIONS]
     return state
+
+
+def force_resolution(k: float, Lx: float, Ly: float) -> float:
+    """The smallest net force (N) a minimisation can be asked for: ``RESOLUTION`` k eps L,
+    with eps the double precision's relative rounding and L = max(Lx, Ly) (m)."""
+    return RESOLUTION * k * float(np.finfo(np.float64).eps) * max(Lx, Ly)
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
@@ -77,7 +102,10 @@ def fire_iterate(x, y, vx, vy, r, fx, fy, box, pair_start, pair_j, pair_sx, pair
     ``CONVERGED`` when every disc's net force is below ``force_limit`` (N), ``REBUILD``
     (positions moved, forces not yet evaluated), ``NOT_CONVERGED`` after ``max_iterations``
     (counted in ``fire[ITERATIONS]``), ``STUCK`` after ``MAX_NONPOSITIVE`` successive
-    non-positive powers, or an ``UNSTABLE_*`` code of the integrator.
+    non-positive powers, ``STALLED`` when the largest net force has not fallen below
+    ``STALL_PROGRESS`` times its value at the last progress (``fire[PROGRESS_FORCE_SQ]``,
+    squared, at iteration ``fire[PROGRESS_AT]``) for ``STALL_WINDOW`` iterations, or an
+    ``UNSTABLE_*`` code of the integrator.
     """
     n = x.shape[0]
     Lx = box[LX]
@@ -85,6 +113,7 @@ def fire_iterate(x, y, vx, vy, r, fx, fy, box, pair_start, pair_j, pair_sx, pair
     limit_sq = force_limit * force_limit
     max_move_sq = max_move * max_move
     dt_min = DT_MIN_FRACTION * dt_start
+    progress_sq = STALL_PROGRESS * STALL_PROGRESS
     while True:
         power = 0.0
         vv = 0.0
@@ -103,6 +132,11 @@ def fire_iterate(x, y, vx, vy, r, fx, fy, box, pair_start, pair_j, pair_sx, pair
             return CONVERGED
         if fire[ITERATIONS] >= max_iterations:
             return NOT_CONVERGED
+        if largest_sq < progress_sq * fire[PROGRESS_FORCE_SQ]:
+            fire[PROGRESS_FORCE_SQ] = largest_sq
+            fire[PROGRESS_AT] = fire[ITERATIONS]
+        elif fire[ITERATIONS] - fire[PROGRESS_AT] >= STALL_WINDOW:
+            return STALLED
         dt = fire[DT]
         mix = power > 0.0
         if mix:

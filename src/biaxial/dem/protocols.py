@@ -23,8 +23,10 @@ from biaxial.dem.box import (
     StrainPath,
     preset_path,
 )
+from biaxial.dem.integrator import UNSTABLE_OVERLAP
 from biaxial.dem.measure import VARIABLES
-from biaxial.dem.simulation import Simulation
+from biaxial.dem.minimise import NOT_CONVERGED, STALLED
+from biaxial.dem.simulation import MinimisationError, Simulation
 from biaxial.dem.state import State, random_state
 from biaxial.errors import ParameterError, SimulationError
 from biaxial.files import Columns
@@ -119,8 +121,15 @@ def prepare_by_minimisation(p: dict[str, Any], seed: int) -> Preparation:
     Newton steps d eps_v = (p0 - p)/K_v and d gamma = -tau/K_g, with K_v ~ 2B and K_g ~ 2G the
     secant stiffnesses of the last update (the affine eq. 15/17 moduli before there is one,
     and a cap of ``COMPRESSION_STEP`` per update: unjammed, p = 0, the box shrinks by that).
+    Near the jamming point a relaxation at fixed box can be too slow to finish (the unjamming
+    of a packing just below it, or the vanishing stiffness just above it: critical slowing
+    down, docs/quasistatic.md): a minimisation that stalls or exhausts
+    ``quasistatic.max_iterations`` at a pressure from which the Newton step is the full
+    ``COMPRESSION_STEP`` anyway (p < p0 - COMPRESSION_STEP 2B) has no minimum at p0 to find at
+    this box, and the box update goes on from where it stopped.
     Stops when |p - p0|/p0 < prepare.pressure_tol and |tau|/p < prepare.shear_tol at a
-    converged force balance; raises SimulationError after ``MAX_BOX_UPDATES``.
+    converged force balance; raises SimulationError after ``MAX_BOX_UPDATES``, or saying that
+    no packing at p0 exists when an overlap exceeds half the sum of two radii before p0.
     """
     started, cpu_started = time.perf_counter(), time.thread_time()
     sim = Simulation(random_state(p, seed), p)
@@ -130,8 +139,22 @@ def prepare_by_minimisation(p: dict[str, Any], seed: int) -> Preparation:
     eps_v = gamma = 0.0
     previous = None  # (eps_v, gamma, p, tau) of the last update
     for update in range(MAX_BOX_UPDATES):
-        sim.minimise(p["quasistatic.force_tol"], p["quasistatic.max_iterations"], dt_max,
-                     f"box update {update} of the minimising preparation (seed {seed})")
+        try:
+            sim.minimise(p["quasistatic.force_tol"], p["quasistatic.max_iterations"], dt_max,
+                         f"box update {update} of the minimising preparation (seed {seed})")
+        except MinimisationError as exc:
+            if exc.status == UNSTABLE_OVERLAP and previous is not None:
+                raise SimulationError(
+                    f"minimising preparation (seed {seed}): no packing at p0 = {p0:g} N/m exists "
+                    f"within the contact law: at box update {update}, compressed from p = "
+                    f"{previous[2]:.4g} N/m, an overlap exceeded half the sum of the two radii "
+                    f"(p0/k = {p0 / p['k']:.3g}; Table 1: 0.01)") from None
+            sigma_xx, sigma_yy, _ = sim.stress
+            if (exc.status not in (STALLED, NOT_CONVERGED)
+                    or 0.5 * (sigma_xx + sigma_yy) > p0 - COMPRESSION_STEP * 2.0 * sim.measure()["B"]):
+                raise
+            # at the jamming point of this box: the relaxation is too slow to finish, and the
+            # box update below is the full compression step from any pressure this low
         sigma_xx, sigma_yy, _ = sim.stress
         pressure, tau = 0.5 * (sigma_xx + sigma_yy), 0.5 * (sigma_xx - sigma_yy)
         if (abs(pressure - p0) / p0 < p["prepare.pressure_tol"]

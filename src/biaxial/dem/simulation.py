@@ -21,12 +21,22 @@ from biaxial.errors import SimulationError
 UNJAMMED_FORCE = 1e-9  # mean contact force, in units of p0 d_mean, below which a state is unjammed
 
 
+class MinimisationError(SimulationError):
+    """An energy minimisation failed; ``status`` is the kernel's (``minimise`` or
+    ``integrator`` status code)."""
+
+    def __init__(self, message: str, status: int):
+        super().__init__(message)
+        self.status = status
+
+
 class Simulation:
     """Discs of ``state`` with the contact law and time step of the parameters ``p``.
 
     Attributes: ``state`` (current, re-sorted at neighbour rebuilds), ``dt`` (s), ``time``
     (s simulated), ``n_steps`` (time steps, or force evaluations of the minimiser, taken),
-    ``neighbours`` (the :class:`NeighbourList`).
+    ``neighbours`` (the :class:`NeighbourList`), ``n_restarts`` (restarts of stalled
+    minimisations, :meth:`minimise`).
     """
 
     def __init__(self, state: State, p: dict[str, Any], dt: float | None = None):
@@ -47,6 +57,7 @@ class Simulation:
         self.neighbours = NeighbourList(self.skin, self.r_max)
         self.time = 0.0
         self.n_steps = 0
+        self.n_restarts = 0
         self._rebuild()
         self.evaluate_forces()
 
@@ -193,12 +204,16 @@ class Simulation:
         """Move the discs to the nearest minimum of the elastic energy at the current box (FIRE).
 
         Converged when the largest net force on any disc (a fortiori on any non-rattler) is
-        below ``force_tol`` times the mean contact force, or, for a state that unjams (mean
-        contact force below ``UNJAMMED_FORCE`` p0 d_mean), times that scale. ``dt_max`` is FIRE's largest step
-        (s); it starts at dt_max/10. The discs end at rest. Returns (iterations, force
-        evaluations, residual = largest net force on a non-rattler / mean contact force).
-        Raises SimulationError naming ``where`` (the increment) when it does not converge
-        within ``max_iterations`` or becomes unstable.
+        below ``force_tol`` times the mean contact force or the force resolution of the
+        positions' rounding (``minimise.force_resolution``), whichever is larger, or, for a
+        state that unjams (mean contact force below ``UNJAMMED_FORCE`` p0 d_mean), at once.
+        ``dt_max`` is FIRE's largest step (s); it starts at dt_max/10. A stalled iteration
+        (``minimise.STALLED``, or ``STUCK``) restarts from its current positions at rest with
+        dt_max halved, at most ``minimise.MAX_RESTARTS`` times. The discs end at rest. Returns
+        (iterations, force evaluations, residual = largest net force on a non-rattler / mean
+        contact force); ``n_restarts`` counts the restarts of all minimisations. Raises
+        :class:`MinimisationError` naming ``where`` (the increment) when it does not converge
+        within ``max_iterations`` iterations, stalls after its restarts or becomes unstable.
         """
         self._come_to_rest()
         self._evaluate_elastic_forces()
@@ -207,17 +222,20 @@ class Simulation:
         inv_mass = 1.0 / scales.mass(self.p["r_min"], self.p["density"])
         max_move = 0.1 * self.p["r_min"]
         floor = UNJAMMED_FORCE * self.p["p0"] * scales.mean_diameter(self.p)
+        restarts = 0
         while True:
             _, mean_force = self.force_balance()
             if mean_force < floor:  # unjammed: no load to balance
                 residual = 0.0
                 break
             s, nl = self.state, self.neighbours
+            step_max = dt_max / 2**restarts
             status = fire.fire_iterate(
                 s.x, s.y, s.vx, s.vy, s.r, self.fx, self.fy, self.box,
                 nl.pair_start, nl.pair_j, nl.pair_sx, nl.pair_sy, nl.x_ref, nl.y_ref,
-                nl.Lx_ref, nl.Ly_ref, self.r_max, self.skin, self.k, inv_mass, 0.1 * dt_max,
-                dt_max, force_tol * mean_force, max_iterations, max_move, progress)
+                nl.Lx_ref, nl.Ly_ref, self.r_max, self.skin, self.k, inv_mass, 0.1 * step_max,
+                step_max, self._stopping_force(force_tol, mean_force), max_iterations, max_move,
+                progress)
             if status == fire.REBUILD:
                 self._rebuild()
                 self._evaluate_elastic_forces()
@@ -225,25 +243,40 @@ class Simulation:
                 continue
             if status == fire.CONVERGED:
                 largest, mean_force = self.force_balance()
-                residual = largest / max(mean_force, floor)
-                if residual < force_tol:
+                if mean_force >= floor and largest < self._stopping_force(force_tol, mean_force):
+                    residual = largest / mean_force
                     break
                 continue  # the mean contact force fell during the minimisation: go on
+            if status in (fire.STALLED, fire.STUCK) and restarts < fire.MAX_RESTARTS:
+                restarts += 1
+                self.n_restarts += 1
+                self._come_to_rest()
+                progress = fire.fire_state(0.1 * dt_max / 2**restarts, progress)
+                continue
             largest, mean_force = self.force_balance()
             cause = {
                 fire.NOT_CONVERGED: f"no convergence within quasistatic.max_iterations = {max_iterations}",
-                fire.STUCK: f"{fire.MAX_NONPOSITIVE} successive uphill FIRE steps",
+                fire.STUCK: f"{fire.MAX_NONPOSITIVE} successive uphill FIRE steps, after "
+                            f"{fire.MAX_RESTARTS} restarts down to dt_max/{2**fire.MAX_RESTARTS}",
+                fire.STALLED: f"the largest net force did not halve within {fire.STALL_WINDOW} "
+                              f"iterations, after {fire.MAX_RESTARTS} restarts down to "
+                              f"dt_max/{2**fire.MAX_RESTARTS}",
             }.get(status, kernel.STATUS_CAUSE.get(status, f"status {status}"))
-            raise SimulationError(
+            self.n_steps += int(progress[fire.EVALUATIONS])
+            raise MinimisationError(
                 f"energy minimisation failed at {where}: {cause}; residual force "
                 f"{largest / max(mean_force, 1e-300):.3g} of the mean contact force "
                 f"(quasistatic.force_tol = {force_tol:g}); try a smaller quasistatic.strain_step "
-                "or quasistatic.dt_max"
-            )
+                "or quasistatic.dt_max", status)
         self._come_to_rest()
         iterations, evaluations = int(progress[fire.ITERATIONS]), int(progress[fire.EVALUATIONS])
         self.n_steps += evaluations
         return iterations, evaluations, residual
+
+    def _stopping_force(self, force_tol: float, mean_force: float) -> float:
+        """The net force (N) below which a minimisation at this box has converged."""
+        return max(force_tol * mean_force,
+                   fire.force_resolution(self.k, float(self.box[kernel.LX]), float(self.box[kernel.LY])))
 
     def measure(self) -> dict[str, float]:
         """All measured quantities of the current state (see ``measure.VARIABLES``)."""
