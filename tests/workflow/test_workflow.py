@@ -23,7 +23,7 @@ import pytest
 import xarray as xr
 import yaml
 
-from biaxial import params
+from biaxial import failures, params
 from biaxial.params import points
 
 REPO = Path(__file__).resolve().parents[2]
@@ -346,12 +346,23 @@ def test_failing_job_names_seed_point_and_log(smoke, tmp_path):
     found = points.expand_studies(config["parameters"], config["studies"])[0]
     (pid,) = found
     prep = points.preparation_id(found[pid])
+    packing = workdir / "results" / "packings" / prep / "seed2.nc"
+    # a failed simulation: its job leaves a failure record, and the workflow's last lines name it
     result = snakemake(workdir, "--cores", "1", f"results/packings/{prep}/seed2.nc", configfile=failing)
+    assert result.returncode == 0, result.stderr[-2000:]
+    assert f"results/packings/{prep}/seed2.nc: prepare failed (exit 3)" in result.stderr
+    assert "biaxial prepare: error:" in (workdir / f"results/logs/packings/{prep}/seed2.log").read_text()
+    assert failures.read_record(packing).stage == "prepare"
+    # any other failure fails its job, which names its stage, point, seed and log
+    packing.write_bytes(b"not a netCDF file")
+    failures.attempts_path(packing).unlink()
+    run = f"results/points/{pid}/runs/shear/seed2.nc"
+    result = snakemake(workdir, "--cores", "1", run, configfile=failing)
     assert result.returncode != 0
-    log = f"results/logs/packings/{prep}/seed2.log"
-    assert f"prepare failed for packing {prep}, seed 2 (exit 3); log: {log}" in result.stderr
-    assert "biaxial prepare: error:" in (workdir / log).read_text()
-    assert not (workdir / "results" / "packings" / prep / "seed2.nc").exists()
+    log = f"results/logs/{pid}/run/shear/seed2.log"
+    assert f"run shear failed for point {pid}, seed 2 (exit 2); log: {log}" in result.stderr
+    assert "biaxial run: error:" in (workdir / log).read_text()
+    assert not (workdir / run).exists()
 
 
 @pytest.mark.slow
