@@ -168,6 +168,13 @@ def test_the_rates_are_measured_once_per_machine_and_then_read(monkeypatch, tmp_
     assert json.loads(path.read_text())["another host | another CPU"]["seconds_per_job"] == 0.8
 
 
+def test_rates_that_cannot_be_cached_are_still_measured(monkeypatch, tmp_path):
+    monkeypatch.setattr(plan, "measure_rates", lambda: RATES)
+    (tmp_path / "a file").write_text("")
+    rates, source = plan.machine_rates(tmp_path / "a file" / "rates.json")
+    assert rates == RATES and "not cached" in source
+
+
 def test_the_default_rates_file_is_in_the_user_cache(monkeypatch, tmp_path):
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
     assert plan.default_rates_file() == tmp_path / "biaxial" / "planning-rates.json"

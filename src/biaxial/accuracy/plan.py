@@ -237,7 +237,8 @@ def machine_rates(path: Path | None = None, recalibrate: bool = False
     :func:`machine_key` in the rates file ``path`` (:func:`default_rates_file` by default),
     or, when it has none (or ``recalibrate``), :func:`measure_rates`, then written there
     beside the other machines' entries. A file that does not parse as rates is measured anew
-    and rewritten (it is a cache)."""
+    and rewritten, and one that cannot be written leaves the rates measured but not cached
+    (it is a cache)."""
     from biaxial.files import write_text
 
     path = default_rates_file() if path is None else Path(path)
@@ -259,8 +260,11 @@ def machine_rates(path: Path | None = None, recalibrate: bool = False
     rates = measure_rates()
     measured = datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
     table[key] = {**asdict(rates), "measured": measured}
-    path.parent.mkdir(parents=True, exist_ok=True)
-    write_text(json.dumps(table, indent=1, sort_keys=True) + "\n", path)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        write_text(json.dumps(table, indent=1, sort_keys=True) + "\n", path)
+    except OSError as exc:
+        return rates, f"measured now on this machine, not cached: {exc}"
     return rates, f"measured now on this machine, written to {path}"
 
 
