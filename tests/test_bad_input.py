@@ -216,3 +216,16 @@ def test_a_path_beyond_the_fitted_two_is_bounded_before_its_packing_is_read(tmp_
                                  "--out", str(tmp_path / "run.nc")])
     assert code == ParameterError.exit_code
     assert "parameter 'cyclic.duration': the cyclic path takes" in one_error_line(capsys, "run")
+
+
+def test_a_json_config_is_checked_as_json_tabs_and_all(tmp_path):
+    import json
+
+    config = yaml.safe_load(SMOKE.read_text())
+    path = tmp_path / "config.json"
+    path.write_text(json.dumps(config, indent="\t"))  # valid JSON, not valid YAML (tabs)
+    result = dry_run(tmp_path, path)
+    assert result.returncode == 0, result.stdout + result.stderr
+    text = json.dumps(config, indent="\t").replace('"seeds": 3', '"seeds": 3,\n\t"seeds": 4')
+    path.write_text(text)
+    assert config_line(dry_run(tmp_path, path)) == f"config: config file '{path}': duplicate key 'seeds'"
