@@ -1,7 +1,9 @@
 # Study points, packings, seed sets, result paths and the helpers of the rule files. This
 # file holds no rules (Snakemake's lint: functions and rules in separate files).
 
+import json
 import os
+from pathlib import Path
 
 from snakemake.exceptions import WorkflowError
 from snakemake.utils import validate
@@ -26,11 +28,27 @@ def validation_summary(exc):
     return "; ".join(keep) or str(exc)
 
 
+def unique_json_keys(pairs):
+    """A JSON object's pairs as a dict; ValueError naming a key given twice."""
+    keys = [key for key, _ in pairs]
+    twice = sorted({key for key in keys if keys.count(key) > 1})
+    if twice:
+        raise ValueError(f"duplicate key {twice[0]!r}")
+    return dict(pairs)
+
+
 def check_config_files(paths):
-    """Every config file Snakemake read, read again by the project's YAML loader, which
-    refuses a key given twice in a mapping (Snakemake's keeps the last one silently): a
-    one-line error naming the file, the line and the key."""
+    """Every config file Snakemake read, read again as Snakemake reads it (JSON, else YAML)
+    by loaders that refuse a key given twice in a mapping (Snakemake's keep the last one
+    silently): a one-line error naming the file, the key and, in YAML, the line."""
     for path in paths:
+        try:
+            json.loads(Path(path).read_text(), object_pairs_hook=unique_json_keys)
+            continue
+        except json.JSONDecodeError:
+            pass  # not JSON: YAML
+        except (OSError, ValueError) as exc:
+            raise WorkflowError(f"config: config file {str(path)!r}: {exc}") from None
         try:
             read_yaml_mapping(path, "config file")
         except InputFileError as exc:
