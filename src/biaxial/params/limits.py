@@ -3,13 +3,14 @@ memory estimate of a job, checked before any work starts.
 
 Bounds of one key alone (``n_particles``, ``n_samples``, ``cyclic.cycles``,
 ``quasistatic.max_iterations``) are the ``maximum`` of its entry in ``params.schema.yaml``.
-The bounds here follow from several keys and are checked by :func:`check_parameter_set`,
-which ``params.validate`` calls for every parameter set (so ``biaxial prepare``,
-``biaxial run`` and every point of the workflow meet the same ones), and :func:`check_path`
-for a path beyond the fitted two where one is asked for: the time steps of a dynamic path
-and of the wall preparation, the increments of a quasi-static path, and the memory of a job. The workflow's own sizes, its seeds and its points, are bounded by
-:func:`check_seed_count`, :func:`check_study_size` and :func:`check_realizations`
-(``params.points``).
+The bounds here follow from several keys: the time steps of a dynamic path and of the wall
+preparation (duration / dt, dt = dt_fraction t_c, eq. 6), the increments of a quasi-static
+path, and the memory of a job. :func:`check_parameter_set` checks them for the fitted two
+protocols, and ``params.validate`` calls it for every parameter set, so ``biaxial prepare``,
+``biaxial run`` and every point of the workflow meet the same ones; :func:`check_path` checks
+a path beyond the fitted two where one is asked for. The workflow's own sizes, its seeds and
+its points, are bounded by :func:`check_seed_count`, :func:`check_study_size` and
+:func:`check_realizations` (``params.points``).
 """
 
 from __future__ import annotations
@@ -51,9 +52,11 @@ def _gib(n_bytes: float) -> str:
 
 def check_path(full: Mapping[str, Any], protocol: str) -> None:
     """Refuse a validated parameter set whose ``protocol`` path (``dem.box.preset_path``)
-    asks for more than the bounds of this module: more time steps (dynamic loading) or
-    quasi-static increments than one path may take, or more memory than one job may use.
-    ParameterError naming the key, the size and the bound."""
+    asks for more than the bounds of this module: more time steps (dynamic loading: the
+    path's duration over dt = dt_fraction t_c, eq. 6) or quasi-static increments (about the
+    samples plus the strain travelled over ``quasistatic.strain_step``) than one path may
+    take, or more memory than one job may use (:func:`job_bytes`). ParameterError naming the
+    key, the size and the bound."""
     from biaxial.dem import scales
     from biaxial.dem.box import preset_path
 
@@ -113,8 +116,7 @@ def check_study_size(n_points: int) -> None:
     """Refuse a study of more than :data:`MAX_STUDY_POINTS` points, before they are validated."""
     if n_points > MAX_STUDY_POINTS:
         raise ParameterError(
-            f"the study has {n_points} points (the product of its swept lists), above the "
-            f"workflow's bound of {MAX_STUDY_POINTS}")
+            f"the study has {n_points} points, above the workflow's bound of {MAX_STUDY_POINTS}")
 
 
 def check_realizations(pairs: int) -> None:
