@@ -157,6 +157,7 @@ def test_every_sample_of_a_quasistatic_run_is_in_force_balance(small_packing, sm
     assert ds.attrs["loading"] == "quasistatic"
     assert ds.attrs["n_force_evaluations"] == ds.attrs["n_steps"] >= int(ds.minimiser_iterations.sum())
     assert ds.attrs["n_increments"] >= 0.02 / 5e-4
+    assert ds.attrs["n_minimiser_restarts"] == sim.n_restarts
 
 
 def test_quasistatic_run_passes_the_sample_strains_of_the_dynamic_ramp(small_packing, small_params):
