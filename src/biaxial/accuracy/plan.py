@@ -24,9 +24,9 @@ with the same preparation parameters share packings) and one run per point, prot
 each ``costs.estimated_seconds`` at the planning rates of the machine that plans it.
 
 The planning rates are calibrated where the plan is made (:func:`machine_rates`): a short
-engine bench (:func:`measure_rates`: ``biaxial.dem.bench`` on a tiled 1000-disc packing for
-the time step and the minimiser's force evaluation, and the CPU time of small ``biaxial run``
-processes for a job's fixed cost), cached per machine (host, CPU, biaxial and numba versions)
+engine bench in CPU time (:func:`measure_rates`: ``biaxial.dem.bench`` on a tiled 1000-disc
+packing for the time step and the minimiser's force evaluation, small ``biaxial run``
+commands for a job's fixed cost), cached per machine (host, CPU, biaxial and numba versions)
 in the user's cache folder. How well they plan is measured, not assumed:
 :func:`plan_accuracy` compares the plan with the CPU seconds a study's jobs took.
 """
@@ -38,6 +38,7 @@ import math
 import os
 import platform
 import statistics
+import time
 from collections.abc import Mapping, Sequence
 from dataclasses import asdict, fields
 from datetime import datetime, timezone
@@ -160,12 +161,13 @@ BENCH_INCREMENTS = 4  # quasi-static shear increments of the minimiser bench
 
 
 def measure_rates(repeats: int = 3, seed: int = 1) -> PlanningRates:
-    """This machine's planning rates, measured now (a few seconds on one core): the median
-    ns per particle-step of ``repeats`` x ``BENCH_STEPS`` pure-shear steps and the ns per disc
-    and force evaluation of ``BENCH_INCREMENTS`` minimised shear increments, both at the
-    default parameters on a 1000-disc packing (``BENCH_PARTICLES`` discs prepared from
-    ``seed``, tiled), and the median CPU seconds of ``repeats`` ``biaxial run`` processes of
-    a ramp of a few hundred particle-steps (a job's fixed cost)."""
+    """This machine's planning rates in CPU time, measured now (a few seconds on one core):
+    the median thread CPU ns per particle-step of ``repeats`` x ``BENCH_STEPS`` pure-shear
+    steps and the ns per disc and force evaluation of ``BENCH_INCREMENTS`` minimised shear
+    increments (its wall time times the thread's CPU share over that bench: on a busy
+    machine wall time also counts the waits for a core), both at the default parameters on a
+    1000-disc packing (``BENCH_PARTICLES`` discs prepared from ``seed``, tiled), and a job's
+    fixed cost (:func:`job_seconds`)."""
     from biaxial import params
     from biaxial.dem import bench
     from biaxial.dem.protocols import prepare
@@ -174,39 +176,40 @@ def measure_rates(repeats: int = 3, seed: int = 1) -> PlanningRates:
     p = params.validate({"n_particles": BENCH_PARTICLES})
     dynamic = bench.run_benchmark(p, seed, (2,), BENCH_STEPS, repeats)[0]
     packing = tile(prepare(p, seed).state, 2, 2, p["density"])
+    wall, cpu = time.perf_counter(), time.thread_time()
     minimiser = bench.time_minimiser(packing, {**p, "n_particles": packing.n}, "small strain",
                                      BENCH_INCREMENTS)
-    return PlanningRates(ns_per_particle_step=dynamic.ns_per_particle_step[1],
-                         ns_per_evaluation=minimiser.ns_per_particle_iteration,
+    share = (time.thread_time() - cpu) / (time.perf_counter() - wall)
+    return PlanningRates(ns_per_particle_step=dynamic.cpu_ns_per_particle_step,
+                         ns_per_evaluation=minimiser.ns_per_particle_iteration * share,
                          seconds_per_job=job_seconds(repeats))
 
 
 def job_seconds(repeats: int) -> float:
-    """Median CPU seconds (user + system, ``resource.getrusage`` of the children) of
-    ``repeats`` ``biaxial run`` processes of ``bench.STARTUP_RUN`` on a packing of
-    ``bench.STARTUP_PREPARE``, after one that loads (or compiles) the cached kernels: a job's
-    fixed cost, its ramp of a few hundred particle-steps included."""
-    import resource
-    import subprocess
-    import sys
+    """A job's fixed CPU seconds as the workflow runs its jobs (a ``biaxial`` command in a
+    thread, ``biaxial.commands.inprocess``): the median thread CPU time of ``repeats``
+    ``biaxial run`` commands of ``bench.STARTUP_RUN`` (a ramp of a few hundred
+    particle-steps: parsing, reading the packing, the run, writing its file) on a packing of
+    ``bench.STARTUP_PREPARE``, after one that loads (or compiles) the kernels."""
+    import io
     import tempfile
 
+    from biaxial.commands.inprocess import run_logged
     from biaxial.dem import bench
 
-    cli = [sys.executable, "-m", "biaxial.cli"]
     with tempfile.TemporaryDirectory(prefix="biaxial-rates-") as folder:
         packing = Path(folder) / "packing.nc"
-        subprocess.run([*cli, "prepare", *bench.STARTUP_PREPARE, "--out", str(packing)],
-                       check=True, capture_output=True)
-        run = [*cli, "run", *bench.STARTUP_RUN, "--packing", str(packing), "--out",
-               str(Path(folder) / "run.nc")]
+        commands = [["prepare", *bench.STARTUP_PREPARE, "--out", packing]]
+        commands += [["run", *bench.STARTUP_RUN, "--packing", packing, "--out",
+                      Path(folder) / f"run{k}.nc"] for k in range(repeats + 1)]
         used = []
-        for _ in range(repeats + 1):
-            before = resource.getrusage(resource.RUSAGE_CHILDREN)
-            subprocess.run(run, check=True, capture_output=True)
-            after = resource.getrusage(resource.RUSAGE_CHILDREN)
-            used.append(after.ru_utime + after.ru_stime - before.ru_utime - before.ru_stime)
-    return statistics.median(used[1:])
+        for argv in commands:
+            log = io.StringIO()
+            started = time.thread_time()
+            if run_logged(argv, log):
+                raise RuntimeError(f"the bench's biaxial {argv[0]} failed: {log.getvalue()}")
+            used.append(time.thread_time() - started)
+    return statistics.median(used[2:])
 
 
 def machine_key() -> str:
