@@ -29,7 +29,8 @@ C). The two translations are removed by holding one backbone disc in place (the 
 is translation-invariant).
 
 The relaxation: the engine's FIRE minimiser (``Simulation.minimise``) to ``RELAX_FORCE_TOL``
-times the mean contact force, then Newton steps on the backbone's Hessian. scipy.sparse
+times the mean contact force, then Newton steps on the Hessian of every disc (the rattlers'
+floppy directions tethered by a spring of ``RATTLER_TETHER`` k). scipy.sparse
 assembles, scipy.sparse.linalg.splu factorises.
 """
 
@@ -52,6 +53,7 @@ from biaxial.errors import SimulationError
 RELAX_FORCE_TOL = 1e-8  # the minimiser's tolerance (largest net force over mean contact force)
 NEWTON_FORCE_TOL = 1e-12  # Newton steps stop below this residual, after MAX_NEWTON_STEPS, or
 MAX_NEWTON_STEPS = 8  # when a step no longer halves it (a step that raises it is undone)
+RATTLER_TETHER = 1e-3  # Newton's spring on the rattlers, in units of k (their floppy directions)
 SOLVE_TOL = 1e-8  # relative residual of the response solves above which the backbone is floppy
 
 # tensor component: (strain index of ``hessian.STRAINS`` for ij, for kl; raw sum of eq. 23)
@@ -109,23 +111,28 @@ def _backbone_pairs(nl: NeighbourList, rattler: np.ndarray) -> tuple[np.ndarray,
     return start.astype(np.int64), nl.pair_j[keep], nl.pair_sx[keep], nl.pair_sy[keep]
 
 
-class _Backbone:
-    """The Hessian of the backbone at the current positions, factorised with one disc held."""
+class _Factorised:
+    """The Hessian of U over the pairs ``pairs`` at the current positions, restricted to the
+    degrees of freedom ``free`` (mask of length 2n) and factorised."""
 
-    def __init__(self, sim: Simulation, pairs: tuple[np.ndarray, ...], free: np.ndarray):
+    def __init__(self, sim: Simulation, pairs: tuple[np.ndarray, ...], free: np.ndarray,
+                 tether: np.ndarray | None = None):
         s = sim.state
         self.contacts = second.contact_derivatives(s.x, s.y, s.r, *pairs, s.Lx, s.Ly, sim.k)
         contact_i, contact_j, block, _ = self.contacts
         self.matrix = second.hessian(contact_i, contact_j, block, s.n)
         self.free = free
+        reduced = self.matrix[free][:, free]
+        if tether is not None:  # a spring (N/m) on each degree of freedom, to be factorised
+            reduced = reduced + scipy.sparse.diags(tether[free])
         try:
-            self.lu = scipy.sparse.linalg.splu(self.matrix[free][:, free].tocsc())
+            self.lu = scipy.sparse.linalg.splu(reduced.tocsc())
         except RuntimeError as exc:  # SuperLU: "Factor is exactly singular"
             raise SimulationError(f"the Hessian of the packing's backbone is singular ({exc}): "
                                   "the packing is not rigid") from None
 
     def solve(self, rhs: np.ndarray) -> np.ndarray:
-        """H du = rhs on the backbone, the held disc not moving (rhs and du of length 2n)."""
+        """H du = rhs on the free degrees of freedom, the others not moving (length 2n)."""
         du = np.zeros_like(rhs)
         du[self.free] = self.lu.solve(np.ascontiguousarray(rhs[self.free]))
         return du
@@ -160,15 +167,22 @@ def linear_response(state: State, p: dict[str, Any]) -> dict[str, float]:
     if rattler.all():
         raise SimulationError("every disc of the packing is a rattler (fewer than 3 contacts): "
                               "it has no rigid backbone")
+    # the response: the backbone's contacts, one disc held against the two translations
     held = int(np.flatnonzero(~rattler)[0])
     free = np.repeat(~rattler, 2)
     free[2 * held:2 * held + 2] = False
     pairs = _backbone_pairs(nl, rattler)
+    # Newton: every disc under every contact, the same disc held, the rattlers' floppy
+    # directions tethered by a weak spring
+    every_pair = (nl.pair_start, nl.pair_j, nl.pair_sx, nl.pair_sy)
+    newton_free = np.ones(2 * s.n, dtype=bool)
+    newton_free[2 * held:2 * held + 2] = False
+    tether = np.repeat(np.where(rattler, RATTLER_TETHER * sim.k, 0.0), 2)
 
     residual = largest / mean_force
     newton_steps = 0
     while residual > NEWTON_FORCE_TOL and newton_steps < MAX_NEWTON_STEPS:
-        step = _Backbone(sim, pairs, free).solve(np.column_stack([sim.fx, sim.fy]).ravel())
+        step = _Factorised(sim, every_pair, newton_free, tether).solve(np.column_stack([sim.fx, sim.fy]).ravel())
         if np.abs(step).max() > 0.01 * p["r_min"]:
             raise SimulationError("a Newton step of the relaxation moved a disc by more than "
                                   "0.01 r_min: the packing's minimum is not stable")
@@ -186,7 +200,7 @@ def linear_response(state: State, p: dict[str, Any]) -> dict[str, float]:
         if not halved:
             break
 
-    backbone = _Backbone(sim, pairs, free)
+    backbone = _Factorised(sim, pairs, free)
     contact_i, contact_j, _, mixed = backbone.contacts
     xi = second.mixed_derivatives(contact_i, contact_j, mixed, s.n)
     du = backbone.solve(-xi)
