@@ -15,7 +15,8 @@ says which points each study holds, under which names, and with which seed set. 
 - ``runs``      (run_id, study, seed_set, point_id, protocol, seed, status, parameters,
   loading, prepare_method, n_particles, n_steps, wall_seconds, ns_per_particle_step,
   peak_inertial_number, max_kinetic_to_elastic, quasi_static_warning, path, biaxial_version,
-  numba_version, created, failure): one row per expected run (the study's seeds) and study it belongs
+  numba_version, created, failure): one row per expected run (the study's seeds; the fitted
+  protocols, the config's paths and the study's own ``protocols``, e.g. ``moduli``) and study it belongs
   to; status ``ok`` (file present), ``failed`` (a failure record: ``failure`` says which
   stage failed, its exit code and message), ``missing`` (not yet made) or ``unreadable``;
   ``loading`` and ``prepare_method`` from the run's attributes ``loading`` and
@@ -32,7 +33,11 @@ says which points each study holds, under which names, and with which seed set. 
 - ``ensembles`` (study, seed_set, point_id, protocol, n_realizations, n_samples, path).
 - ``fits``      (study, seed_set, point_id, parameter, value, ci_low, ci_high, spread, unit,
   n_realizations, method, reason, path): one row per fitted model parameter (``B``, ``G``,
-  ``s_max``, ``A0``, ``A_max``, ``beta_A``, ``A_max_over_2B``); NaN is stored as NULL. A
+  ``s_max``, ``A0``, ``A_max``, ``beta_A``, ``A_max_over_2B``) and, where the study runs
+  ``moduli``, per entry of the linear response (``B_linear_response``, ``G_linear_response``,
+  ``A0_linear_response``, ``A0_over_2B_linear_response``, ``method`` ``linear_response``);
+  the names differ, so the key (study, point_id, parameter) holds both B's, and
+  ``parameter = 'B'`` is the dynamic fit's as before; NaN is stored as NULL. A
   parameter the fit could not identify (``"value": null`` in fit.json) has a NULL value and
   interval and the fit's ``reason``; ``reason`` is NULL for the others.
 - ``accuracy``  (knob, point, label, value, method, quantity, deviation, ci_low, ci_high,
@@ -136,8 +141,9 @@ def _netcdf_attrs(path: Path) -> dict[str, Any]:
 
 
 def read_manifest(path: str | Path) -> dict[str, Any]:
-    """The workflow's ``studies.yaml``: ``protocols``, ``seed_sets`` (label -> seeds) and
-    ``studies`` (name -> ``seed_set`` and ``points``, readable name -> point id)."""
+    """The workflow's ``studies.yaml``: ``protocols`` (of every study), ``seed_sets`` (label ->
+    seeds) and ``studies`` (name -> ``seed_set``, ``points``, readable name -> point id, and
+    optionally its own ``protocols``)."""
     manifest = read_yaml_mapping(path, "study manifest", ("protocols", "seed_sets", "studies"))
     for study, entry in manifest["studies"].items():
         if not isinstance(entry, dict) or not {"seed_set", "points"} <= set(entry):
@@ -209,13 +215,17 @@ def _packing_row(packing: str, seed: int, path: Path) -> tuple:
 
 
 def _fit_rows(study: str, seed_set: str, point: str, path: Path) -> list[tuple]:
+    """One row per entry of the fit record (``fit.record.entries``: the fitted parameters
+    and the ``<name>_linear_response`` ones)."""
+    from biaxial.fit.record import entries
+
     try:
         fit = json.loads(path.read_text())
-        fitted = fit["parameters"]
-    except (OSError, ValueError, KeyError, TypeError) as exc:
+        named = entries(fit)
+    except (OSError, ValueError, KeyError, TypeError, AttributeError) as exc:
         raise InputFileError(f"fit file {str(path)!r} is unreadable or malformed ({exc})") from None
     rows = []
-    for name, entry in fitted.items():
+    for name, entry in named.items():
         value = entry.get("value")
         rows.append((
             study, seed_set, point, name, value, entry.get("ci_low"), entry.get("ci_high"),
@@ -278,6 +288,7 @@ def build(manifest_path: str | Path, out: str | Path) -> dict[str, int]:
             for study, entry in studies.items():
                 seed_set = entry["seed_set"]
                 seeds = manifest["seed_sets"][seed_set]
+                protocols = [*manifest["protocols"], *entry.get("protocols", [])]
                 for name, point in entry["points"].items():
                     point_dir = root / "points" / point
                     if point_packing[point] is not None:
@@ -286,8 +297,8 @@ def build(manifest_path: str | Path, out: str | Path) -> dict[str, int]:
                     insert(con, "runs", [
                         _run_row(study, seed_set, point, protocol, seed,
                                  point_dir / "runs" / protocol / f"seed{seed}.nc")
-                        for protocol in manifest["protocols"] for seed in seeds])
-                    for protocol in manifest["protocols"]:
+                        for protocol in protocols for seed in seeds])
+                    for protocol in protocols:
                         ensemble = point_dir / seed_set / f"ensemble_{protocol}.nc"
                         if ensemble.is_file():
                             attrs = _netcdf_attrs(ensemble)

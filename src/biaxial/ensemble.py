@@ -4,7 +4,9 @@ The ensemble file holds every data variable of the runs with dimensions
 (``realization``, ``sample``), coordinate ``seed`` on ``realization`` (sorted), the runs'
 ``sample`` coordinates (``time``, the driving strain, and ``segment`` for the paths beyond
 the fitted protocols), and for every data variable ``<var>_mean`` and ``<var>_std`` over
-realizations. Samples are stacked by index, so a non-monotonic driving strain (gamma of the
+realizations. The files of the ``moduli`` protocol (``biaxial moduli``) hold scalars and no
+``sample`` dimension: their ensemble has each variable on (``realization``,) and its
+``_mean`` and ``_std`` as scalars. Samples are stacked by index, so a non-monotonic driving strain (gamma of the
 reversal and cyclic paths) stacks as any other when the runs' coordinates agree.
 
 Statistics: the mean is the plain arithmetic mean; the standard deviation is the sample
@@ -26,7 +28,8 @@ seeds. Given the point's parameters, every run must have been made with them.
 
 Reading: :func:`load_ensemble` opens an ensemble file for the analysis and checks everything
 the fit, the figures and the predictions read (one line naming the file and the variable at
-fault); :func:`strain_path` is its ensemble-mean strain path.
+fault); :func:`strain_path` is its ensemble-mean strain path; :func:`load_moduli` opens a
+moduli ensemble for the fit's linear-response entries.
 """
 
 from __future__ import annotations
@@ -48,6 +51,7 @@ from biaxial.failures import (
     split_records,
 )
 from biaxial.files import open_netcdf
+from biaxial.params.points import MODULI
 
 PER_RUN_ATTRS = ("n_steps", "wall_seconds", "ns_per_particle_step", "n_force_evaluations",
                  "peak_inertial_number", "max_kinetic_to_elastic", "median_kinetic_to_elastic",
@@ -61,6 +65,11 @@ COORD_ATOL = 1e-12
 def _read_run(path: Path) -> Any:
     run = open_netcdf(path, "run", required=("seed", "protocol"))
     protocol = run.attrs["protocol"]
+    if protocol == MODULI:
+        if "sample" in run.dims or any(run[name].dims for name in run.data_vars):
+            raise InputFileError(f"run file {str(path)!r} of protocol {MODULI!r} holds variables "
+                                 "with dimensions; expected scalars only")
+        return run
     if protocol not in RUN_DRIVING_STRAIN:
         raise InputFileError(f"run file {str(path)!r}: unknown protocol {protocol!r}")
     if "sample" not in run.dims or RUN_DRIVING_STRAIN[protocol] not in run.coords:
@@ -125,7 +134,7 @@ def _check_consistent(runs: Sequence[Any], paths: Sequence[Path],
             raise InputFileError(
                 f"run file {str(path)!r} and {str(first_path)!r} differ in variables {odd}"
             )
-        if run.sizes["sample"] != first.sizes["sample"]:
+        if run.sizes.get("sample") != first.sizes.get("sample"):
             raise InputFileError(
                 f"run file {str(path)!r} has {run.sizes['sample']} samples, "
                 f"but {str(first_path)!r} has {first.sizes['sample']}"
@@ -257,6 +266,30 @@ def load_ensemble(path: str | Path, protocol: str | None = None,
         raise InputFileError(f"{what} file {name} needs >= 1 realization and >= 2 samples")
     if "seed" not in dataset.coords:
         raise InputFileError(f"{what} file {name} lacks the coordinate 'seed' on 'realization'")
+    return dataset
+
+
+def load_moduli(path: str | Path, variables: Sequence[str]) -> Any:
+    """Open a moduli ensemble file (``biaxial gather`` of ``biaxial moduli`` files) and check
+    that ``variables`` are there, on (``realization``,), finite, with the coordinate ``seed``.
+
+    Raises :class:`InputFileError` with one line naming the file and the variable at fault.
+    """
+    dataset = open_netcdf(path, "moduli ensemble", required=(*variables, "protocol"))
+    name = repr(str(path))
+    if dataset.attrs["protocol"] != MODULI:
+        raise InputFileError(f"moduli ensemble file {name} holds protocol "
+                             f"{dataset.attrs['protocol']!r}, not {MODULI!r}")
+    if "seed" not in dataset.coords or dataset.sizes.get("realization", 0) < 1:
+        raise InputFileError(f"moduli ensemble file {name} needs the coordinate 'seed' on "
+                             "'realization' and >= 1 realization")
+    for variable in variables:
+        if dataset[variable].dims != ("realization",):
+            raise InputFileError(f"moduli ensemble file {name}: variable {variable!r} has "
+                                 f"dimensions {dataset[variable].dims}, expected ('realization',)")
+        if not np.all(np.isfinite(dataset[variable].values)):
+            raise InputFileError(f"moduli ensemble file {name}: variable {variable!r} has "
+                                 "non-finite values")
     return dataset
 
 

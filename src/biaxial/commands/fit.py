@@ -7,7 +7,8 @@ import math
 from pathlib import Path
 
 HELP = ("fit B, G, s_max, A0, A_max, beta_A (95 percent bootstrap intervals) to an isotropic and a "
-        "shear ensemble; writes fit.json and fit.csv beside it. A parameter the ensembles do "
+        "shear ensemble, and with --moduli the linear-response entries of 2B, 2G S0, A0 and A0/2B; "
+        "writes fit.json and fit.csv beside it. A parameter the ensembles do "
         "not identify is written as unidentified with its reason, and named in a warning on "
         "stderr (exit 0); so is a fit of a single realization, which has values but no "
         "intervals; exit 4 only if no parameter is identified")
@@ -31,6 +32,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     from biaxial.fit.settings import FitSettings, flag, valid_range
 
     add_ensemble_options(parser)
+    parser.add_argument("--moduli", metavar="ENS_MODULI.nc", type=Path, default=None,
+                        help="moduli ensemble (biaxial gather of biaxial moduli files): adds "
+                        "the block 'linear_response' (mean over the realizations, 95 percent "
+                        "bootstrap interval) to fit.json")
     add_out_option(parser, "fit record (JSON); the CSV is written beside it with suffix .csv")
     for spec in fields(FitSettings):
         meta, default = spec.metadata, spec.default
@@ -48,19 +53,34 @@ def _shown(value: float, digits: int) -> str:
     return f"{value:.{digits}g}" if math.isfinite(value) else "unidentified"
 
 
+def _linear_response_text(record: dict) -> str:
+    from biaxial.fit.estimators import LINEAR_RESPONSE_METHOD
+
+    block = record[LINEAR_RESPONSE_METHOD]
+    value = {name: entry["value"] for name, entry in block["parameters"].items()}
+    return (f"; linear response ({block['n_realizations']} packings): 2B = "
+            f"{_shown(2 * value['B'], 4)} N/m, 2G S0 = {_shown(2 * value['G'], 4)} N/m, "
+            f"A0/2B = {_shown(value['A0_over_2B'], 3)}")
+
+
 def main(args: argparse.Namespace) -> None:
     import sys
 
-    from biaxial.ensemble import load_ensemble
-    from biaxial.fit.estimators import fit_ensembles
+    from biaxial.ensemble import load_ensemble, load_moduli
+    from biaxial.fit.estimators import LINEAR_RESPONSE, fit_ensembles
     from biaxial.fit.record import unidentified, unidentified_text, write_fit
     from biaxial.fit.settings import FitSettings, option_names
 
     settings = FitSettings(**{name: getattr(args, name) for name in option_names()})
     isotropic = load_ensemble(args.isotropic, "isotropic")
     shear = load_ensemble(args.shear, "shear")
-    record = fit_ensembles(isotropic, shear, settings)
+    moduli = None
+    if args.moduli is not None:
+        moduli = load_moduli(args.moduli, [variable for variable, _ in LINEAR_RESPONSE.values()])
+    record = fit_ensembles(isotropic, shear, settings, moduli)
     record["settings"]["inputs"] = {"isotropic": args.isotropic.name, "shear": args.shear.name}
+    if moduli is not None:
+        record["settings"]["inputs"]["moduli"] = args.moduli.name
     csv_path = write_fit(record, args.out)
     values = {name: entry["value"] for name, entry in record["parameters"].items()}
     print(
@@ -68,6 +88,7 @@ def main(args: argparse.Namespace) -> None:
         f"2B = {_shown(2 * values['B'], 4)} N/m, 2G S0 = {_shown(2 * values['G'], 4)} N/m, "
         f"s_max = {_shown(values['s_max'], 3)}, A_max/2B = "
         f"{_shown(values['A_max_over_2B'], 3)}, beta_A = {_shown(values['beta_A'], 3)}"
+        + (_linear_response_text(record) if moduli is not None else "")
     )
     if record["n_realizations"] < MIN_REALIZATIONS:
         print(f"biaxial fit: warning: {record['n_realizations']} realization: the values have no "

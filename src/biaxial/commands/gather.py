@@ -33,8 +33,9 @@ def main(args: argparse.Namespace) -> None:
     expected = params.load(args.config, []) if args.config is not None else None
     result = ensemble.gather(args.runs, args.out, expected, fraction)
     missing = result.attrs["missing_seeds"]
+    samples = f"{result.sizes['sample']} samples, " if "sample" in result.sizes else ""
     print(
         f"gathered {result.attrs['n_realizations']} {result.attrs['protocol']} runs "
-        f"({result.sizes['sample']} samples, {len(args.runs)} files) into {args.out}"
+        f"({samples}{len(args.runs)} files) into {args.out}"
         + (f"; failed seeds left out: {', '.join(map(str, missing))}" if len(missing) else "")
     )

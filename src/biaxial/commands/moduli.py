@@ -5,7 +5,13 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from biaxial.commands import add_out_option, add_param_options
+from biaxial.commands import (
+    add_failure_option,
+    add_out_option,
+    add_param_options,
+    one_line,
+    record_failure,
+)
 
 HELP = ("linear response of a packing: relax it to force balance at fixed box (minimiser, then "
         "Newton steps), then solve the Hessian for the non-affine response to the box strains; "
@@ -19,12 +25,23 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--packing", required=True, type=Path, help="packing netCDF from 'biaxial prepare'")
     add_param_options(parser)
     add_out_option(parser, "moduli netCDF to write (atomically)")
+    add_failure_option(parser)
 
 
 def main(args: argparse.Namespace) -> None:
     from biaxial.commands.run import run_parameters
+    from biaxial.errors import InputFileError, SimulationError
+    from biaxial.failures import Failure, note_success, read_record
+    from biaxial.params.points import MODULI
 
     p = run_parameters(args.packing, args.config, args.overrides)
+    failed_packing = read_record(args.packing) if args.packing.is_file() else None
+    if failed_packing is not None:
+        if not args.failure_record:
+            raise InputFileError(f"packing file {str(args.packing)!r} is a failure record: "
+                                 f"{failed_packing.describe()}")
+        record_failure(args, failed_packing, p, MODULI)
+        return
 
     from biaxial.dem.linear_response import linear_response, write_moduli
     from biaxial.dem.state import load_packing
@@ -32,11 +49,18 @@ def main(args: argparse.Namespace) -> None:
 
     state, packing_attrs = load_packing(args.packing, p)
     check_writable(args.out)  # before the calculation, not after it
-    result = linear_response(state, p)
     seed = int(packing_attrs.get("seed", -1))
-    attrs = {"protocol": "moduli", **p, "seed": seed, **provenance(), "packing": args.packing.name}
+    try:
+        result = linear_response(state, p)
+    except SimulationError as exc:
+        if not args.failure_record:
+            raise
+        record_failure(args, Failure(MODULI, seed, exc.exit_code, one_line(exc)), p, MODULI)
+        return
+    attrs = {"protocol": MODULI, **p, "seed": seed, **provenance(), "packing": args.packing.name}
     write_moduli(result, attrs, args.out,
                  title=f"biaxial linear response of {state.n} discs, seed {seed}")
+    note_success(args.out)
     print(f"moduli of {state.n} discs (seed {seed}, {result['n_rattlers']} rattlers): "
           f"2B = {2 * result['B']:.5g} N/m, 2G = {2 * result['G']:.4g} N/m, "
           f"A/2B = {result['anisotropy']:.3g} (affine 2B = {2 * result['B_affine']:.5g}, "

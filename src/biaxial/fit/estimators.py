@@ -26,6 +26,12 @@ of the realizations (with replacement; the mean curves are refitted), with a fix
 ``spread`` is the standard deviation of fits to single realizations. Realizations of the two
 protocols are resampled jointly when both files hold the same seeds (same packings).
 
+Linear response (``linear_response``, with a moduli ensemble of ``biaxial gather``): 2B, 2G S0,
+A and A/2B at the start of the ramps from the rate-free response of each packing (eqs. 15-17,
+24 of its stiffness tensor), each the mean over the realizations, with the 95 % percentile
+interval of that mean over ``n_bootstrap`` resamples of the realizations and, as ``spread``,
+the standard deviation of the single realizations.
+
 Unidentified parameters: an estimator that fails on the ensemble means (too few samples in a
 window, no plateau, a degenerate eq. 21 fit) leaves its parameters unidentified, with the
 estimator's message as their ``reason``; the record keeps them with NaN value, interval and
@@ -48,13 +54,20 @@ from biaxial.errors import FitError
 from biaxial.failures import missing_from_attrs
 from biaxial.fit.settings import FitSettings
 from biaxial.model.equations import anisotropy_monotonic
+from biaxial.params.points import MODULI
 
 S0 = 1.0
-__all__ = ["PARAMETERS", "Curves", "FitSettings", "Realizations", "estimate", "fit_ensembles",
-           "identify"]
+__all__ = ["LINEAR_RESPONSE", "PARAMETERS", "Curves", "FitSettings", "Realizations", "estimate",
+           "fit_ensembles", "identify", "linear_response"]
 PARAMETERS = ("B", "G", "s_max", "A0", "A_max", "beta_A", "A_max_over_2B")
 UNITS = {"B": "N/m", "G": "N/m", "s_max": "1", "A0": "N/m", "A_max": "N/m", "beta_A": "1",
          "A_max_over_2B": "1"}
+# The entries from the linear response: name -> (variable of the moduli ensemble, unit). B and
+# G as the fit's (2B = d sigma_v/d eps_v, 2G S0 = d tau/d gamma at the start, S0 = 1), A0 the
+# initial anisotropy A = d tau/d eps_v (eq. 16), A0_over_2B its normalised value (eq. 24).
+LINEAR_RESPONSE = {"B": ("B", "N/m"), "G": ("G", "N/m"), "A0": ("A", "N/m"),
+                   "A0_over_2B": ("anisotropy", "1")}
+LINEAR_RESPONSE_METHOD = "linear_response"
 SHEAR_WINDOWS = (2.5e-4, 5e-4, 1e-3, 2e-3, 4e-3, 8e-3)
 BULK_WINDOWS = ((0.0, 0.25), (0.0, 0.5), (0.5, 1.0), (0.0, 1.0))
 ANISOTROPY_ENDS = (0.6, 0.8, 0.9, 1.0)
@@ -424,9 +437,41 @@ def _nan_std(values: np.ndarray) -> np.ndarray:
                      else np.nan for c in values.T])
 
 
-def fit_ensembles(isotropic: Any, shear: Any, settings: FitSettings | None = None
-                  ) -> dict[str, Any]:
-    """The fit record (the layout of fit.json) for an isotropic and a shear ensemble Dataset.
+def linear_response(moduli: Any, settings: FitSettings) -> dict[str, Any]:
+    """The ``linear_response`` block of fit.json from a moduli ensemble Dataset (variables on
+    ``realization``): per entry of :data:`LINEAR_RESPONSE` the mean over the realizations,
+    the 2.5-97.5 percentile interval of the mean over ``settings.n_bootstrap`` resamples of
+    the realizations (with replacement, ``settings.bootstrap_seed``) and the sample standard
+    deviation (ddof=1) of the realizations as ``spread``; NaN interval and spread for one
+    realization."""
+    values = np.column_stack([np.asarray(moduli[variable].values, dtype=float)
+                              for variable, _ in LINEAR_RESPONSE.values()])
+    count = values.shape[0]
+    notes = []
+    low = high = spread = np.full(len(LINEAR_RESPONSE), np.nan)
+    if count > 1:
+        rows = np.random.default_rng(settings.bootstrap_seed).integers(
+            0, count, (settings.n_bootstrap, count))
+        low, high = _nan_percentiles(values[rows].mean(axis=1))
+        spread = values.std(axis=0, ddof=1)
+    else:
+        notes.append("single realization: no bootstrap interval and no spread (NaN)")
+    mean = values.mean(axis=0)
+    parameters = {
+        name: {"value": float(mean[i]), "ci_low": float(low[i]), "ci_high": float(high[i]),
+               "spread": float(spread[i]), "unit": unit, "method": LINEAR_RESPONSE_METHOD,
+               "reason": None}
+        for i, (name, (_, unit)) in enumerate(LINEAR_RESPONSE.items())}
+    return {"method": LINEAR_RESPONSE_METHOD, "n_realizations": count, "confidence_level": 0.95,
+            "n_bootstrap": settings.n_bootstrap, "bootstrap_seed": settings.bootstrap_seed,
+            "variables": {name: variable for name, (variable, _) in LINEAR_RESPONSE.items()},
+            "notes": notes, "parameters": parameters}
+
+
+def fit_ensembles(isotropic: Any, shear: Any, settings: FitSettings | None = None,
+                  moduli: Any = None) -> dict[str, Any]:
+    """The fit record (the layout of fit.json) for an isotropic and a shear ensemble Dataset,
+    and with a moduli ensemble Dataset (``moduli``) its :func:`linear_response` block.
 
     A parameter that the ensemble means do not identify is recorded as unidentified: value,
     interval and spread NaN, and its ``reason`` (None for identified parameters); the others
@@ -480,8 +525,14 @@ def fit_ensembles(isotropic: Any, shear: Any, settings: FitSettings | None = Non
             "spread": float(spread[i]) if known else math.nan, "unit": UNITS[name],
             "method": METHODS[name], "reason": reasons.get(name),
         }
+    ensembles = {"isotropic": isotropic, "shear": shear}
+    if moduli is not None:
+        ensembles[MODULI] = moduli
     missing = {protocol: {str(seed): cause for seed, cause in missing_from_attrs(ds.attrs).items()}
-               for protocol, ds in (("isotropic", isotropic), ("shear", shear))}
-    return {"n_realizations": n_realizations, "S0": S0, "settings": record_settings,
-            "parameters": parameters, "window_dependence": window_dependence(curves, settings),
-            "missing_seeds": missing}
+               for protocol, ds in ensembles.items()}
+    record = {"n_realizations": n_realizations, "S0": S0, "settings": record_settings,
+              "parameters": parameters, "window_dependence": window_dependence(curves, settings),
+              "missing_seeds": missing}
+    if moduli is not None:
+        record[LINEAR_RESPONSE_METHOD] = linear_response(moduli, settings)
+    return record

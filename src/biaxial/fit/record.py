@@ -8,6 +8,11 @@ Each parameter entry holds ``value``, ``ci_low``, ``ci_high``, ``spread``, ``uni
 and ``reason``. An unidentified parameter has ``"value": null`` (and a null interval and
 spread) and its cause in ``reason``; an identified one has ``"reason": null``. In fit.csv an
 unidentified parameter has an empty value and its reason.
+
+With a moduli ensemble, ``linear_response`` holds the entries from the linear response of the
+packings (``B``, ``G``, ``A0``, ``A0_over_2B``; ``"method": "linear_response"``) with their
+``n_realizations`` and bootstrap settings. fit.csv, Table 2 and the database name them
+``<name>_linear_response`` (:func:`entries`), beside the fitted ones of the same name.
 """
 
 from __future__ import annotations
@@ -43,10 +48,21 @@ def _from_json(value: Any) -> Any:
     return math.nan if value is None else value
 
 
+def entries(record: dict[str, Any]) -> dict[str, dict[str, Any]]:
+    """Every entry of a fit record by its name in the tables and the database: the fitted
+    parameters, then those of the ``linear_response`` block (if any) as
+    ``<name>_linear_response``."""
+    from biaxial.fit.estimators import LINEAR_RESPONSE_METHOD
+
+    block = record.get(LINEAR_RESPONSE_METHOD, {}).get("parameters", {})
+    return {**record["parameters"],
+            **{f"{name}_{LINEAR_RESPONSE_METHOD}": entry for name, entry in block.items()}}
+
+
 def csv_rows(record: dict[str, Any]) -> list[dict[str, Any]]:
-    """One row per fitted parameter (columns ``CSV_COLUMNS``)."""
+    """One row per entry of :func:`entries` (columns ``CSV_COLUMNS``)."""
     return [{"parameter": name, **{key: entry.get(key) for key in CSV_COLUMNS[1:]}}
-            for name, entry in record["parameters"].items()]
+            for name, entry in entries(record).items()]
 
 
 def write_fit(record: dict[str, Any], path: str | Path) -> Path:
@@ -71,10 +87,14 @@ def read_fit(path: str | Path) -> dict[str, Any]:
     for key in ("n_realizations", "S0", "settings", "parameters", "window_dependence"):
         if not isinstance(record, dict) or key not in record:
             raise InputFileError(f"fit file {str(path)!r} lacks the key {key!r}")
-    from biaxial.fit.estimators import PARAMETERS
+    from biaxial.fit.estimators import LINEAR_RESPONSE, LINEAR_RESPONSE_METHOD, PARAMETERS
 
-    for name in PARAMETERS:
-        entry = record["parameters"].get(name)
+    expected = [(name, record["parameters"].get(name)) for name in PARAMETERS]
+    if LINEAR_RESPONSE_METHOD in record:
+        block = record[LINEAR_RESPONSE_METHOD]
+        found = block.get("parameters", {}) if isinstance(block, dict) else {}
+        expected += [(f"{name}_{LINEAR_RESPONSE_METHOD}", found.get(name)) for name in LINEAR_RESPONSE]
+    for name, entry in expected:
         if not isinstance(entry, dict) or any(key not in entry for key in PARAMETER_KEYS):
             raise InputFileError(f"fit file {str(path)!r}: parameter {name!r} is missing or incomplete")
         for key in ("value", "ci_low", "ci_high", "spread"):

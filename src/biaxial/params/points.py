@@ -11,11 +11,15 @@ parameters. A *study* is a named sweep over parameters, written in the workflow 
       small_stiff: {n_particles: 250, k: [5000, 20000]}   # scalars are fixed overrides
       picked: {points: [{k: 5000}, {k: 20000, p0: 50}]}   # explicit points
       explore: {seeds: 8, wall_mass: [0.002, 0.05]}       # its own seeds (count or list)
+      moduli: {protocols: [moduli]}              # protocols beyond the fitted two
 
 Each point starts from the config's ``parameters:`` block, then the study's fixed values and
 product values (or one explicit point) are applied on top. Values may be written flat
 (``shear.duration: 0.8``) or nested (``shear: {duration: 0.8}``). ``seeds`` in a study replaces
-the config's ``seeds`` for that study.
+the config's ``seeds`` for that study. ``protocols`` lists what the study runs for its points
+beyond isotropic compression and pure shear, which every point runs (the fit and the figures
+need them): :data:`STUDY_PROTOCOLS`, e.g. ``moduli``, the linear response of each packing
+(``biaxial moduli``).
 
 Besides the point id, three identities follow from a study:
 
@@ -37,7 +41,7 @@ from collections.abc import Mapping, Sequence
 from typing import Any
 
 from biaxial import params
-from biaxial.dem.box import PROTOCOLS  # noqa: F401 (points.PROTOCOLS is the workflow's list)
+from biaxial.dem.box import PROTOCOLS  # points.PROTOCOLS is the workflow's list
 from biaxial.errors import ParameterError
 from biaxial.params import limits
 
@@ -45,6 +49,10 @@ ID_LENGTH = 12
 SEED_HASH_LENGTH = 8
 BASE_NAME = "base"
 NAME_MAX = 120  # longer names (a point differing in many parameters) fall back to the id
+# The protocols a study may add to the fitted two (its ``protocols:``); ``moduli`` is the
+# linear response of each packing (``biaxial moduli``), one file of scalars per seed.
+MODULI = "moduli"
+STUDY_PROTOCOLS = (MODULI,)
 PATH_PREFIXES = ("reversal.", "cyclic.", "biaxial.", "custom.", "hold.")  # settings of the path protocols
 
 
@@ -137,9 +145,22 @@ def study_seeds(study: Mapping[str, Any] | None, default: int | Sequence[int]) -
     return seed_list(study["seeds"] if "seeds" in study else default)
 
 
+def study_protocols(study: Mapping[str, Any] | None) -> list[str]:
+    """The protocols a study runs beyond the fitted two (its ``protocols``, in the order of
+    :data:`STUDY_PROTOCOLS`; none by default). ParameterError naming an unknown one."""
+    listed = (study or {}).get("protocols", [])
+    for protocol in listed:
+        if protocol not in STUDY_PROTOCOLS:
+            fitted = " (run for every point)" if protocol in PROTOCOLS else ""
+            raise ParameterError(f"protocols: {protocol!r} is not a protocol a study can add{fitted}; "
+                                 f"choose from {', '.join(STUDY_PROTOCOLS)}")
+    return [protocol for protocol in STUDY_PROTOCOLS if protocol in listed]
+
+
 def _split(study: Mapping[str, Any] | None) -> tuple[list[Any] | None, dict[str, Any], dict[str, list[Any]]]:
-    """A study's explicit points, fixed values and swept lists (flat keys; ``seeds`` aside)."""
-    study = {key: value for key, value in (study or {}).items() if key != "seeds"}
+    """A study's explicit points, fixed values and swept lists (flat keys; ``seeds`` and
+    ``protocols`` aside)."""
+    study = {key: value for key, value in (study or {}).items() if key not in ("seeds", "protocols")}
     explicit = study.pop("points", None)
     fixed: dict[str, Any] = {}
     swept: dict[str, list[Any]] = {}

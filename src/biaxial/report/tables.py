@@ -33,6 +33,13 @@ PAPER_FIT_DESCRIPTION = {
     "beta_A": "anisotropy growth rate (eqs. 20-21)",
     "A_max_over_2B": "saturation of A/2B (eq. 24, Fig. 6)",
 }
+# The entries from the linear response of the packings (``biaxial moduli``), at the start.
+LINEAR_RESPONSE_DESCRIPTION = {
+    "B": "bulk modulus from the linear response of the packings (2B = dsigma_v/deps_v, eq. 15)",
+    "G": "shear modulus from the linear response of the packings (2G S0 = dtau/dgamma, eq. 17)",
+    "A0": "initial anisotropy from the linear response of the packings (A = dtau/deps_v, eq. 16)",
+    "A0_over_2B": "initial A/2B from the linear response of the packings (eq. 24)",
+}
 # Table 1 and sec. 2.4 of the paper.
 PAPER_RUN = {"n_particles": 1000, "r_min": 3.7e-3, "r_max": 7.4e-3, "density": 20.0,
              "k": 10000.0, "gamma_p": 0.2938, "gamma_b": 0.0294, "gamma_w": 10.0, "p0": 100.0,
@@ -140,16 +147,25 @@ def relative_difference(value: float, paper: float) -> float:
 
 
 def table2(fit_record: Mapping[str, Any]) -> list[dict[str, Any]]:
-    """Table 2: fitted values with 95 % intervals and spread beside the paper's values; an
-    unidentified parameter has no value ("—" in Markdown, empty in CSV) and its reason."""
+    """Table 2: fitted values with 95 % intervals and spread beside the paper's values, then
+    the entries of the linear response (``<name>_linear_response``, beside the paper's value
+    of ``<name>``; the paper's A0 = 0 for A0/2B) when the fit has them; an unidentified
+    parameter has no value ("—" in Markdown, empty in CSV) and its reason."""
+    from biaxial.fit.estimators import LINEAR_RESPONSE_METHOD
+    from biaxial.fit.record import entries
+
+    suffix = f"_{LINEAR_RESPONSE_METHOD}"
     rows = []
-    for name, entry in fit_record["parameters"].items():
-        paper = PAPER_FIT.get(name, math.nan)
+    for name, entry in entries(dict(fit_record)).items():
+        base = name.removesuffix(suffix)
+        paper = PAPER_FIT.get("A0" if base == "A0_over_2B" else base, math.nan)
+        description = (LINEAR_RESPONSE_DESCRIPTION[base] if name.endswith(suffix)
+                       else PAPER_FIT_DESCRIPTION.get(name, ""))
         rows.append({
             "parameter": name, "value": entry["value"], "ci_low": entry["ci_low"],
             "ci_high": entry["ci_high"], "spread": entry["spread"], "unit": entry["unit"],
             "paper": paper, "relative_difference": relative_difference(entry["value"], paper),
-            "description": PAPER_FIT_DESCRIPTION.get(name, ""), "reason": entry.get("reason") or "",
+            "description": description, "reason": entry.get("reason") or "",
         })
     return rows
 
@@ -180,12 +196,15 @@ def window_table(fit_record: Mapping[str, Any]) -> str:
 def sweep_table(points: Sequence[tuple[str, Mapping[str, Any]]]
                 ) -> tuple[list[str], list[dict[str, Any]]]:
     """Columns and rows over study points ``(label, fit record)``: the run parameters that
-    differ between points, then each fitted parameter with its 95 % interval and the reason
-    it is unidentified (``<name>_reason``, empty where it is identified)."""
+    differ between points, then each fitted parameter (and linear-response entry, where a
+    point has them) with its 95 % interval and the reason it is unidentified
+    (``<name>_reason``, empty where it is identified)."""
     run = [record["settings"].get("run_parameters", {}) for _, record in points]
     keys = sorted({key for parameters in run for key in parameters})
     varied = [key for key in keys if len({repr(p.get(key)) for p in run}) > 1]
-    names = list(points[0][1]["parameters"]) if points else []
+    from biaxial.fit.record import entries
+
+    names = list(dict.fromkeys(name for _, record in points for name in entries(dict(record))))
     columns = ["point", *varied, "n_realizations"]
     for name in names:
         columns += [name, f"{name}_ci_low", f"{name}_ci_high", f"{name}_reason"]
@@ -193,8 +212,9 @@ def sweep_table(points: Sequence[tuple[str, Mapping[str, Any]]]
     for (label, record), parameters in zip(points, run, strict=True):
         row: dict[str, Any] = {"point": label, "n_realizations": record["n_realizations"]}
         row.update({key: parameters.get(key) for key in varied})
+        found = entries(dict(record))
         for name in names:
-            entry = record["parameters"].get(name, {})
+            entry = found.get(name, {})
             row.update({name: entry.get("value"), f"{name}_ci_low": entry.get("ci_low"),
                         f"{name}_ci_high": entry.get("ci_high"),
                         f"{name}_reason": entry.get("reason") or ""})
