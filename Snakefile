@@ -5,8 +5,8 @@
 #   snakemake --workflow-profile workflow/profiles/slurm # on a SLURM cluster
 #   snakemake --report results/report.html               # figures and tables, with captions
 #
-# DAG: prepare(packing, seed) -> run(point, protocol, seed) -> gather(point, seed set,
-# protocol) -> fit -> predict -> figures (and, with `paths:`, the model on those paths); per study its tables, index and named points; one
+# DAG: prepare(packing, seed) -> run(point, protocol, seed) (and moduli(point, seed) for a
+# study with `protocols: [moduli]`) -> gather(point, seed set, protocol) -> fit -> predict -> figures (and, with `paths:`, the model on those paths); per study its tables, index and named points; one
 # database over all. Every job calls the `biaxial` command; the config is validated (and every
 # study point expanded and checked) before any job starts. Layout: docs/workflow.md.
 
@@ -51,6 +51,7 @@ localrules:
 include: "workflow/rules/params.smk"
 include: "workflow/rules/prepare.smk"
 include: "workflow/rules/simulate.smk"
+include: "workflow/rules/moduli.smk"
 include: "workflow/rules/gather.smk"
 include: "workflow/rules/fit.smk"
 include: "workflow/rules/predict.smk"

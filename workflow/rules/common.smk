@@ -82,8 +82,8 @@ def accuracy_studies(config):
 def expand_config(config, extra_studies):
     """Every point of the config's studies and of ``extra_studies``, each validated once
     (nested mappings are flattened to dotted names first); return the points by id, each
-    study's point ids, the default seeds, each study's seeds and each study's point names
-    (id -> name)."""
+    study's point ids, the default seeds, each study's seeds, each study's point names
+    (id -> name) and each study's protocols beyond the fitted two."""
     config["parameters"] = biaxial_params.flatten(config["parameters"] or {})
     taken = sorted(set(config["studies"]) & set(extra_studies))
     if taken:
@@ -97,10 +97,11 @@ def expand_config(config, extra_studies):
         raise WorkflowError(f"config: parameters: {exc}") from None
     try:
         seeds = biaxial_points.seed_list(config["seeds"])
-        study_seeds = {}
+        study_seeds, study_protocols = {}, {}
         for name, study in studies.items():
             try:
                 study_seeds[name] = biaxial_points.study_seeds(study, config["seeds"])
+                study_protocols[name] = biaxial_points.study_protocols(study)
             except ParameterError as exc:
                 raise ParameterError(f"study {name!r}: {exc}") from None
         found, members = biaxial_points.expand_studies(config["parameters"], studies)
@@ -115,13 +116,13 @@ def expand_config(config, extra_studies):
         )
         for name, study in studies.items()
     }
-    return found, members, seeds, study_seeds, names
+    return found, members, seeds, study_seeds, names, study_protocols
 
 
 check_config_files(workflow.configfiles)
 validate_config(config)
 ACCURACY_SETTINGS, ACCURACY_STUDIES = accuracy_studies(config)
-POINTS, STUDIES, SEEDS, STUDY_SEEDS, POINT_NAMES = expand_config(
+POINTS, STUDIES, SEEDS, STUDY_SEEDS, POINT_NAMES, STUDY_PROTOCOLS = expand_config(
     config, ACCURACY_STUDIES
 )
 PROTOCOLS = biaxial_points.PROTOCOLS
@@ -145,6 +146,18 @@ SEED_SETS.update({SEED_SET[study]: STUDY_SEEDS[study] for study in STUDIES})
 ENSEMBLE_SETS = sorted(
     {(p, SEED_SET[study]) for study in STUDIES for p in STUDIES[study]}
 )
+# The linear response (`moduli`), per point and seed set of the studies that list it in their
+# `protocols:`; every protocol an ensemble can be gathered of.
+MODULI = biaxial_points.MODULI
+MODULI_SETS = sorted(
+    {
+        (p, SEED_SET[study])
+        for study in STUDIES
+        if MODULI in STUDY_PROTOCOLS[study]
+        for p in STUDIES[study]
+    }
+)
+GATHERED_PROTOCOLS = [*PROTOCOLS, *PATH_PROTOCOLS, *biaxial_points.STUDY_PROTOCOLS]
 # Packings: one per preparation (the parameters a packing depends on) and seed.
 PREPARATION = {p: biaxial_points.preparation_id(values) for p, values in POINTS.items()}
 PREPARATIONS = {
@@ -166,6 +179,7 @@ PACKING_PARAMS = "results/packings/{prep}/params.yaml"
 PACKING = "results/packings/{prep}/seed{seed}.nc"
 PARAMS_FILE = "results/points/{point}/params.yaml"
 RUN = "results/points/{point}/runs/{protocol}/seed{seed}.nc"
+MODULI_RUN = RUN.replace("{protocol}", MODULI)
 ENSEMBLE = "results/points/{point}/{seedset}/ensemble_{protocol}.nc"
 FIT = "results/points/{point}/{seedset}/fit.json"
 PREDICT = "results/points/{point}/{seedset}/predict.nc"
@@ -274,6 +288,23 @@ def ensembles_of(point, seedset=None):
     }
 
 
+def moduli_of(point, seedset):
+    """{"moduli": ensemble file} of a point and seed set whose study runs moduli, else {}."""
+    if (point, seedset) not in MODULI_SETS:
+        return {}
+    return {MODULI: ENSEMBLE.format(point=point, seedset=seedset, protocol=MODULI)}
+
+
+def fit_rule_options(wildcards):
+    """The fit job's options: the config's `fit:` mapping, and the moduli ensemble where
+    the point's study runs moduli (its linear-response entries). From the wildcards alone,
+    so that Snakemake compares them with the last run's (as with `failed_attempts_of`)."""
+    options = fit_options(config.get("fit", {}))
+    for path in moduli_of(wildcards.point, wildcards.seedset).values():
+        options += f" --moduli {path}"
+    return options
+
+
 def paths_outputs(point, seedset):
     """The model on the config's paths for a point and seed set (`biaxial paths`): error,
     least-model and Phi tables (CSV, Markdown) and a figure per path (PNG, PDF); none without
@@ -360,6 +391,12 @@ def manifest_content():
             study: {
                 "seed_set": SEED_SET[study],
                 "points": {POINT_NAMES[study][p]: p for p in STUDIES[study]},
+                # a study's own protocols, where it has some
+                **(
+                    {"protocols": STUDY_PROTOCOLS[study]}
+                    if STUDY_PROTOCOLS[study]
+                    else {}
+                ),
             }
             for study in STUDIES
         },
@@ -433,7 +470,7 @@ DATA_FILES = {
             path
             for study in STUDIES
             for p in STUDIES[study]
-            for protocol in [*PROTOCOLS, *PATHS]
+            for protocol in [*PROTOCOLS, *PATHS, *STUDY_PROTOCOLS[study]]
             for path in runs_of(p, protocol, STUDY_SEEDS[study])
         }
     ),
@@ -441,7 +478,8 @@ DATA_FILES = {
         ENSEMBLE.format(point=p, seedset=s, protocol=protocol)
         for p, s in ENSEMBLE_SETS
         for protocol in [*PROTOCOLS, *PATHS]
-    ],
+    ]
+    + [moduli_of(p, s)[MODULI] for p, s in MODULI_SETS],
     "fits": [FIT.format(point=p, seedset=s) for p, s in ENSEMBLE_SETS],
 }
 

@@ -1,9 +1,15 @@
-# The Magnanimo-Luding model parameters of a point and seed set from its two ensembles.
+# The Magnanimo-Luding model parameters of a point and seed set from its two ensembles, and
+# the linear-response entries from its moduli ensemble where its study runs moduli.
 
 
 rule fit:
     input:
-        unpack(lambda wc: ensembles_of(wc.point, wc.seedset)),
+        unpack(
+            lambda wc: {
+                **ensembles_of(wc.point, wc.seedset),
+                **moduli_of(wc.point, wc.seedset),
+            }
+        ),
     output:
         json=FIT,
         csv="results/points/{point}/{seedset}/fit.csv",
@@ -14,7 +20,7 @@ rule fit:
     conda:
         "../envs/biaxial.yaml"
     params:
-        options=fit_options(config.get("fit", {})),
+        options=fit_rule_options,
     shell:
         "biaxial fit --isotropic {input.isotropic} --shear {input.shear} --out {output.json}"
         " {params.options} > {log} 2>&1"

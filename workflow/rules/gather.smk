@@ -14,6 +14,9 @@ rule gather:
         "results/logs/{point}/{seedset}/gather/{protocol}.log",
     benchmark:
         "results/benchmarks/{point}/{seedset}/gather/{protocol}.tsv"
+    wildcard_constraints:
+        # the runs' protocols and those of the studies' `protocols:` (moduli)
+        protocol="|".join(GATHERED_PROTOCOLS),
     conda:
         "../envs/biaxial.yaml"
     params:

@@ -75,7 +75,8 @@ $defs:
     description: >-
       a mapping of parameter -> value (fixed) or list of values (swept; several lists form a
       Cartesian product), or `points:` with a list of explicit parameter mappings; `seeds`
-      (a count or a list) replaces the default seeds for this study
+      (a count or a list) replaces the default seeds for this study; `protocols` adds
+      protocols beyond the fitted two (e.g. [moduli])
     type: [object, "null"]
     properties:
       points:
@@ -83,4 +84,9 @@ $defs:
         minItems: 1
         items: {type: object}
       seeds: {$ref: "#/$defs/seeds"}
+      protocols:
+        description: "protocols run for the study's points beyond isotropic compression and pure shear (which every point runs: the fit and the figures need them), with the study's seeds, gathered, in fit.json, Table 2 and the database; the known ones are biaxial.params.points.STUDY_PROTOCOLS (moduli: the linear response of each packing); none by default"
+        type: array
+        uniqueItems: true
+        items: {type: string}
     additionalProperties: {$ref: "#/$defs/study_value"}
