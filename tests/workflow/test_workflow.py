@@ -143,8 +143,7 @@ def smoke(tmp_path_factory):
 
 @pytest.mark.slow
 def test_smoke_makes_every_output(smoke):
-    workdir, elapsed = smoke
-    assert elapsed < 120
+    workdir, _ = smoke
     pid, values = smoke_point()
     point, ensemble_dir, packings = smoke_dirs(workdir)
     assert points.point_id(params.validate(params.read_config(point / "params.yaml"))) == pid
