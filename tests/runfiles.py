@@ -49,3 +49,20 @@ def make_run(seed: int, protocol: str, overrides: dict[str, Any] | None = None,
 def write_run(path: Path, seed: int, protocol: str, **kwargs: Any) -> Path:
     write_netcdf(make_run(seed, protocol, **kwargs), path, title=f"synthetic {protocol} run")
     return path
+
+
+def write_moduli_run(path: Path, seed: int, overrides: dict[str, Any] | None = None) -> Path:
+    """A moduli file (``biaxial moduli``'s layout, written by its own writer) with random
+    values seeded by ``seed``."""
+    from biaxial.dem.linear_response import VARIABLES as MODULI_VARIABLES
+    from biaxial.dem.linear_response import write_moduli
+
+    rng = np.random.default_rng(seed)
+    result: dict[str, Any] = {name: float(rng.normal(1000.0, 100.0)) for name in MODULI_VARIABLES}
+    result.update(n_contacts=int(rng.integers(200, 300)), n_rattlers=int(rng.integers(0, 10)),
+                  minimiser_iterations=int(rng.integers(100, 1000)), newton_steps=2,
+                  n_steps=100 + seed, wall_seconds=0.1 * seed, cpu_seconds=0.1 * seed)
+    attrs = {"protocol": "moduli", **params.validate(overrides or {}), "seed": seed,
+             "biaxial_version": "0.1.0+test", "numba_version": "0.0"}
+    write_moduli(result, attrs, path, title=f"synthetic moduli run, seed {seed}")
+    return path

@@ -351,3 +351,44 @@ def test_db_build_on_a_full_disk_exits_5_in_one_line_and_leaves_nothing(tmp_path
         assert len(err) == 1 and err[0].startswith(f"biaxial db: error: cannot write {str(out)!r}: ")
         assert "full" in err[0]
         assert list(full.iterdir()) == []
+
+
+def test_a_study_with_moduli_has_their_runs_ensemble_and_linear_response_fits(tmp_path):
+    from biaxial.failures import Failure, write_record
+    from runfiles import write_moduli_run
+
+    root = tmp_path / "results"
+    manifest, members = make_results(root, seeds=(1, 2, 3), studies={"m": {}})
+    (point,) = members["m"]
+    point_dir = root / "points" / point
+    values = yaml.safe_load((point_dir / "params.yaml").read_text())
+    runs = [write_moduli_run(point_dir / "runs" / "moduli" / f"seed{s}.nc", s, values) for s in (1, 3)]
+    failed = point_dir / "runs" / "moduli" / "seed2.nc"
+    write_record(failed, Failure("moduli", 2, 3, "the packing is unjammed"), values, "moduli")
+    seed_dir = point_dir / "seeds-1-3"
+    ensemble.gather([runs[0], failed, runs[1]], seed_dir / "ensemble_moduli.nc", max_failed_fraction=0.5)
+    fit = json.loads((seed_dir / "fit.json").read_text())
+    fit["linear_response"] = {"parameters": {name: {**fit["parameters"]["B"], "value": 4800.0 + i,
+                                                    "method": "linear_response"}
+                                             for i, name in enumerate(("B", "G", "A0", "A0_over_2B"))}}
+    (seed_dir / "fit.json").write_text(json.dumps(fit))
+    content = yaml.safe_load(manifest.read_text())
+    content["studies"]["m"]["protocols"] = ["moduli"]
+    manifest.write_text(yaml.safe_dump(content))
+    out = root / "experiments.sqlite"
+    counts = db.build(manifest, out)
+    assert counts["runs"] == 9 and counts["ensembles"] == 3 and counts["fits"] == 7 + 4
+    with sqlite3.connect(out) as con:
+        assert con.execute("SELECT seed, status, failure FROM runs WHERE protocol = 'moduli' "
+                           "ORDER BY seed").fetchall() == [
+            (1, "ok", None), (2, "failed", "moduli failed (exit 3): the packing is unjammed"),
+            (3, "ok", None)]
+        assert con.execute("SELECT n_realizations, n_samples FROM ensembles WHERE protocol = "
+                           "'moduli'").fetchone() == (2, None)
+        # the dynamic B keeps its name (the queries of the docs), the linear response's beside it
+        assert con.execute("SELECT value, method FROM fits WHERE parameter = 'B'").fetchall() == [
+            (1.5, "test")]
+        assert con.execute("SELECT parameter, value FROM fits WHERE method = 'linear_response' "
+                           "ORDER BY value").fetchall() == [
+            ("B_linear_response", 4800.0), ("G_linear_response", 4801.0),
+            ("A0_linear_response", 4802.0), ("A0_over_2B_linear_response", 4803.0)]

@@ -7,7 +7,7 @@ import xarray as xr
 from biaxial import ensemble
 from biaxial.cli import main as cli_main
 from biaxial.errors import InputFileError
-from runfiles import make_run, write_run
+from runfiles import make_run, write_moduli_run, write_run
 
 
 @pytest.fixture
@@ -108,3 +108,50 @@ def test_an_attribute_that_not_every_run_has_is_left_out(tmp_path):
     ens = ensemble.stack([tmp_path / "a.nc", tmp_path / "b.nc"])
     assert "n_force_evaluations" not in ens.variables
     assert "peak_inertial_number" in ens.coords
+
+
+def test_moduli_files_stack_on_realization_with_scalar_mean_and_std(tmp_path, capsys):
+    seeds = (4, 1, 7)
+    paths = [write_moduli_run(tmp_path / f"seed{s}.nc", s) for s in seeds]
+    out = tmp_path / "ensemble_moduli.nc"
+    assert cli_main(["gather", "--out", str(out), *map(str, paths)]) == 0
+    assert "gathered 3 moduli runs (3 files)" in capsys.readouterr().out
+    ens = ensemble.load_moduli(out, ["B", "G", "anisotropy"])
+    assert ens["seed"].values.tolist() == [1, 4, 7] and "sample" not in ens.dims
+    runs = [xr.open_dataset(tmp_path / f"seed{s}.nc") for s in (1, 4, 7)]
+    for name in runs[0].data_vars:
+        direct = np.array([float(run[name]) for run in runs])
+        assert ens[name].dims == ("realization",), name
+        np.testing.assert_allclose(ens[name].values, direct, rtol=1e-12)
+        assert ens[f"{name}_mean"].dims == () and ens[f"{name}_std"].dims == ()
+        assert float(ens[f"{name}_mean"]) == pytest.approx(np.mean(direct), rel=1e-12)
+        assert float(ens[f"{name}_std"]) == pytest.approx(np.std(direct, ddof=1), rel=1e-12)
+        assert ens[f"{name}_mean"].attrs["units"] == runs[0][name].attrs["units"]
+    np.testing.assert_array_equal(ens["n_steps"].values, [101, 104, 107])
+
+
+def test_a_failed_moduli_seed_is_left_out_and_named(tmp_path):
+    from biaxial.failures import Failure, write_record
+    from biaxial.params import validate
+
+    paths = [write_moduli_run(tmp_path / f"seed{s}.nc", s) for s in (1, 3)]
+    failed = tmp_path / "seed2.nc"
+    write_record(failed, Failure("moduli", 2, 3, "the packing is unjammed"), validate({}), "moduli")
+    ens = ensemble.stack([paths[0], failed, paths[1]], max_failed_fraction=0.5)
+    assert ens["seed"].values.tolist() == [1, 3] and list(ens.attrs["missing_seeds"]) == [2]
+    assert "unjammed" in ens.attrs["missing_causes"]
+
+
+def test_moduli_files_do_not_mix_with_runs_or_sample_dimensions(tmp_path):
+    moduli = write_moduli_run(tmp_path / "moduli.nc", 1)
+    shear = write_run(tmp_path / "shear.nc", 2, "shear")
+    with pytest.raises(InputFileError, match="protocol"):
+        ensemble.stack([moduli, shear])
+    odd = make_run(3, "shear")
+    odd.attrs["protocol"] = "moduli"
+    odd.to_netcdf(tmp_path / "odd.nc")
+    with pytest.raises(InputFileError, match="odd.nc.*scalars only"):
+        ensemble.stack([moduli, tmp_path / "odd.nc"])
+    ensemble.gather([shear], tmp_path / "ensemble_shear.nc")
+    with pytest.raises(InputFileError, match="ensemble_shear.nc.*not 'moduli'"):
+        ensemble.load_moduli(tmp_path / "ensemble_shear.nc", ["B"])

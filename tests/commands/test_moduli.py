@@ -7,6 +7,7 @@ import xarray as xr
 
 from biaxial.dem.linear_response import VARIABLES, linear_response
 from biaxial.dem.state import load_packing, make_state, packing_dataset
+from biaxial.failures import Failure, failed_attempts, read_record, write_record
 from biaxial.files import open_netcdf, read_netcdf, write_netcdf
 from biaxial.params import validate
 from cli_runner import run_cli
@@ -64,14 +65,19 @@ def test_bad_input_is_one_line_and_writes_nothing(monkeypatch, packings, tmp_pat
         assert not out.exists()
 
 
-def test_unjammed_packing_exits_as_a_failed_simulation(monkeypatch, packings, tmp_path, capsys):
-    """A packing file expanded by 3 % (it unjams when relaxed): exit code 3, no file."""
-    values, attrs = read_netcdf(packings[1], "packing", variables=("x", "y", "r", "vx", "vy"))
+def loose_packing(packing, path):
+    """``packing`` expanded by 3 % (it unjams when relaxed), written at ``path``."""
+    values, attrs = read_netcdf(packing, "packing", variables=("x", "y", "r", "vx", "vy"))
     p = validate({"n_particles": N})
     state = make_state(values["x"] * 1.03, values["y"] * 1.03, values["vx"], values["vy"], values["r"],
                        attrs["Lx"] * 1.03, attrs["Ly"] * 1.03, p["density"])
-    loose = tmp_path / "loose.nc"
-    write_netcdf(packing_dataset(state, {key: attrs[key] for key in ("n_particles", "seed")}), loose)
+    write_netcdf(packing_dataset(state, {key: attrs[key] for key in ("n_particles", "seed")}), path)
+    return path
+
+
+def test_unjammed_packing_exits_as_a_failed_simulation(monkeypatch, packings, tmp_path, capsys):
+    """A packing file expanded by 3 % (it unjams when relaxed): exit code 3, no file."""
+    loose = loose_packing(packings[1], tmp_path / "loose.nc")
     out = tmp_path / "moduli.nc"
     assert run_cli(monkeypatch, ["moduli", "--packing", str(loose), "--out", str(out)]) == 3
     error = capsys.readouterr().err.strip()
@@ -114,3 +120,29 @@ def test_moduli_are_the_quasistatic_runs_initial_slopes(monkeypatch, packings, t
         for key, value in predicted.items():
             assert slopes[key] == pytest.approx(value, abs=2e-4 * two_B), (path.name, key)
         assert np.isfinite(list(slopes.values())).all()
+
+
+def test_a_failed_calculation_or_packing_leaves_a_failure_record(monkeypatch, packings, tmp_path,
+                                                                 capsys):
+    """With --failure-record (as the workflow runs it): exit 0 and a failure record of the
+    stage that failed, for the unjammed packing and for a packing that is itself a record."""
+    loose = loose_packing(packings[1], tmp_path / "loose.nc")
+    out = tmp_path / "moduli.nc"
+    assert run_cli(monkeypatch, ["moduli", "--packing", str(loose), "--out", str(out),
+                                 "--failure-record"]) == 0
+    assert "unjammed" in capsys.readouterr().err
+    failure = read_record(out)
+    assert (failure.stage, failure.seed, failure.exit_code) == ("moduli", 2, 3)
+    assert "unjammed" in failure.message and failed_attempts(out) == 1
+    assert open_netcdf(out, "failure record").attrs["protocol"] == "moduli"
+
+    failed_packing = tmp_path / "failed_packing.nc"
+    write_record(failed_packing, Failure("prepare", 5, 3, "no packing at p0"), validate({"n_particles": N}))
+    inherited = tmp_path / "inherited.nc"
+    assert run_cli(monkeypatch, ["moduli", "--packing", str(failed_packing), "--out", str(inherited),
+                                 "--failure-record"]) == 0
+    assert read_record(inherited) == Failure("prepare", 5, 3, "no packing at p0")
+    capsys.readouterr()
+    refused = tmp_path / "refused.nc"
+    assert run_cli(monkeypatch, ["moduli", "--packing", str(failed_packing), "--out", str(refused)]) == 2
+    assert "is a failure record" in capsys.readouterr().err and not refused.exists()

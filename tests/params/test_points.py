@@ -185,3 +185,25 @@ def test_point_names_are_what_differs_from_the_study_base():
     many = params.validate({key: _changed(value) for key, value in params.defaults().items()
                             if isinstance(value, int | float) and not key.startswith("quasistatic.")})
     assert points.point_name(many, params.defaults()) == point_id(many)
+
+
+def test_a_study_adds_protocols_that_are_no_parameters():
+    base = {"n_particles": 100}
+    with_moduli, _ = points.expand_studies(base, {"m": {"protocols": ["moduli"], "k": [5000.0]}})
+    without, _ = points.expand_studies(base, {"plain": {"k": [5000.0]}})
+    assert list(with_moduli) == list(without)  # the same point: protocols enter no id
+    assert points.study_protocols({"protocols": ["moduli"]}) == ["moduli"]
+    assert points.study_protocols({"k": 5000.0}) == [] and points.study_protocols(None) == []
+    assert points.study_point_names(base, {"protocols": ["moduli"]}, without, list(without)) == {
+        pid: "k=5000" for pid in without}
+
+
+@pytest.mark.parametrize(("listed", "message"), [
+    (["modulus"], "protocols: 'modulus' is not a protocol a study can add; choose from moduli"),
+    (["shear"], "protocols: 'shear' is not a protocol a study can add (run for every point); "
+                "choose from moduli"),
+])
+def test_an_unknown_study_protocol_is_one_line_naming_it(listed, message):
+    with pytest.raises(ParameterError) as info:
+        points.study_protocols({"protocols": listed})
+    assert str(info.value) == message

@@ -158,3 +158,30 @@ def test_tables_command_writes_the_sweep(tmp_path, capsys, monkeypatch):
     assert "varied: k" in capsys.readouterr().out
     assert out.read_text().count("\n| k") == 3
     assert out.with_suffix(".csv").read_text().startswith("point,k,n_realizations,B,")
+
+
+def with_linear_response(record, B=4700.0):
+    """``record`` (changed in place) with a linear-response block whose B is ``B``."""
+    entry = {"ci_low": B - 10.0, "ci_high": B + 10.0, "spread": 50.0, "unit": "N/m",
+             "method": "linear_response", "reason": None}
+    record["linear_response"] = {"parameters": {
+        "B": {**entry, "value": B}, "G": {**entry, "value": 650.0},
+        "A0": {**entry, "value": 3.0}, "A0_over_2B": {**entry, "value": 3e-4, "unit": "1"}}}
+    return record
+
+
+def test_table2_adds_the_linear_response_rows_beside_the_papers_values(tmp_path):
+    record = with_linear_response(fit_record(), B=2.0 * PAPER_FIT["B"])
+    rows = table2(record)
+    assert [row["parameter"] for row in rows[-4:]] == [
+        "B_linear_response", "G_linear_response", "A0_linear_response", "A0_over_2B_linear_response"]
+    named = {row["parameter"]: row for row in rows}
+    assert named["B_linear_response"]["relative_difference"] == pytest.approx(1.0)
+    assert named["G_linear_response"]["paper"] == PAPER_FIT["G"]
+    assert named["A0_over_2B_linear_response"]["paper"] == 0.0
+    assert "linear response" in named["B_linear_response"]["description"]
+    assert named["B"]["value"] == fit_record()["parameters"]["B"]["value"]  # the fit's own B
+    assert [row["parameter"] for row in table2(fit_record())] == list(fit_record()["parameters"])
+    columns, sweep = sweep_table([("a", record), ("b", fit_record())])
+    assert "B_linear_response" in columns and "B_linear_response_ci_low" in columns
+    assert [row["B_linear_response"] for row in sweep] == [2.0 * PAPER_FIT["B"], None]
