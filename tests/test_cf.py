@@ -1,4 +1,4 @@
-"""Every netCDF file the project writes (packing, run, ensemble, prediction) passes the CF 1.8
+"""Every netCDF file the project writes (packing, run, ensemble, moduli ensemble, prediction) passes the CF 1.8
 checker (compliance-checker, ``--test=cf:1.8``) without errors or warnings, and still reads
 back with its dotted parameter names."""
 
@@ -29,8 +29,8 @@ def biaxial(*args) -> None:
 
 @pytest.fixture(scope="module")
 def written(tmp_path_factory) -> dict[str, Path]:
-    """A packing, a run of each protocol, both ensembles and a prediction, each written by
-    its `biaxial` command."""
+    """A packing, a run of each protocol, both ensembles, the moduli ensemble and a
+    prediction, each written by its `biaxial` command."""
     folder = tmp_path_factory.mktemp("cf")
     files: dict[str, Path] = {}
     for seed in SEEDS:
@@ -39,7 +39,8 @@ def written(tmp_path_factory) -> dict[str, Path]:
         for protocol in ("isotropic", "shear"):
             biaxial("run", "--protocol", protocol, "--packing", packing, *SMALL,
                     "--out", folder / f"{protocol}{seed}.nc")
-    for protocol in ("isotropic", "shear"):
+        biaxial("moduli", "--packing", packing, *SMALL, "--out", folder / f"moduli{seed}.nc")
+    for protocol in ("isotropic", "shear", "moduli"):
         biaxial("gather", "--out", folder / f"ensemble_{protocol}.nc",
                 *(folder / f"{protocol}{seed}.nc" for seed in SEEDS))
     ensembles = ["--isotropic", folder / "ensemble_isotropic.nc",
@@ -49,7 +50,7 @@ def written(tmp_path_factory) -> dict[str, Path]:
         biaxial("predict", "--fit", folder / "fit.json", *ensembles, "--out", folder / "predict.nc")
     files.update(packing=folder / "packing1.nc", run_isotropic=folder / "isotropic1.nc",
                  run_shear=folder / "shear1.nc", ensemble=folder / "ensemble_shear.nc",
-                 prediction=folder / "predict.nc")
+                 moduli_ensemble=folder / "ensemble_moduli.nc", prediction=folder / "predict.nc")
     return files
 
 
@@ -72,12 +73,13 @@ def cf_findings(path: Path, tmp_path: Path) -> list[str]:
     return findings
 
 
-@pytest.mark.parametrize("kind", ["packing", "run_isotropic", "run_shear", "ensemble", "prediction"])
+@pytest.mark.parametrize("kind", ["packing", "run_isotropic", "run_shear", "ensemble",
+                                  "moduli_ensemble", "prediction"])
 def test_every_written_file_passes_the_cf_checker(written, kind, tmp_path):
     assert cf_findings(written[kind], tmp_path) == []
 
 
-@pytest.mark.parametrize("kind", ["packing", "run_shear", "ensemble", "prediction"])
+@pytest.mark.parametrize("kind", ["packing", "run_shear", "ensemble", "moduli_ensemble", "prediction"])
 def test_global_attributes_and_integer_types(written, kind):
     with xr.open_dataset(written[kind]) as ds:
         assert ds.attrs["Conventions"] == "CF-1.8"
