@@ -10,14 +10,14 @@ eps = -ln(L/L0) as the run files, tensor components, symmetric strain)
     C_ijkl = C_ijkl^affine - [Xi_ij^T H^+ Xi_kl] / (Lx Ly),
 
 with C^affine the fabric stiffness of eq. 23 (k/(Lx Ly) sum_c R d n_i n_j n_k n_l, exactly as
-``measure`` reports it in the run files) and (...)_(kl) symmetrised in k, l. The first two
+``measure`` reports it in the run files) and (...)_(kl) symmetrised in k, l. The two
 prestress terms come from the area Lx Ly and the branch vectors changing with the strain.
 From C (affine or relaxed) the moduli of eq. 14 follow as the ramps define them:
 
 - 2B = d sigma_v / d eps_v = (C1111 + C2222 + 2 C1122)/2 (eq. 15: the prestress terms cancel);
 - 2G = d tau / d gamma = (C1111 + C2222 - 2 C1122)/2 - 2 sigma_v (eq. 17 less the prestress);
 - A = d tau / d eps_v = (C1111 - C2222)/2 (eq. 16; d sigma_v / d gamma is A - 2 tau);
-- anisotropy = A / 2B (eq. 24, which equals it when C1212 = C1122, as for eq. 23).
+- anisotropy = A / 2B (eq. 24; its form with C1212 holds where C1212 = C1122, as in eq. 23).
 
 The simple-shear modulus d sigma_xy / d(2 eps_xy) is C1212 - sigma_v; the box of the
 protocols never drives eps_xy, so C1212, C1112 and C2212 are for completeness.
