@@ -149,7 +149,7 @@ def linear_response(state: State, p: dict[str, Any]) -> dict[str, float]:
     below ``simulation.UNJAMMED_FORCE`` p0 d_mean), one without a rigid backbone, or a
     relaxation that fails.
     """
-    started, cpu_started = time.perf_counter(), time.process_time()
+    started, cpu_started = time.perf_counter(), time.thread_time()
     sim = Simulation(state, p)
     iterations, _, _ = sim.minimise(RELAX_FORCE_TOL, p["quasistatic.max_iterations"],
                                     scales.time_step(p, "quasistatic.dt_max"),
@@ -226,7 +226,7 @@ def linear_response(state: State, p: dict[str, Any]) -> dict[str, float]:
                 "residual_force": float(residual), "solve_residual": solve_residual,
                 "minimiser_iterations": int(iterations), "newton_steps": newton_steps,
                 "n_steps": sim.n_steps, "wall_seconds": time.perf_counter() - started,
-                "cpu_seconds": time.process_time() - cpu_started})
+                "cpu_seconds": time.thread_time() - cpu_started})
     return {name: float(value) if isinstance(value, np.floating) else value for name, value in out.items()}
 
 

@@ -21,6 +21,7 @@ set-resources:
   warmup: {runtime: 20, mem_mb: 1500}
   prepare: {runtime: 60, mem_mb: 1000}
   run: {runtime: 60, mem_mb: 1000}
+  moduli: {runtime: 20, mem_mb: 1000}
   gather: {runtime: 15, mem_mb: 2000}
   fit: {runtime: 20, mem_mb: 2000}
   predict: {runtime: 20, mem_mb: 2000}
@@ -35,5 +36,6 @@ set-resources:
 groups:
   - prepare=seeds
   - run=seeds
+  - moduli=seeds
 group-components:
   - seeds=2
