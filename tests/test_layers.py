@@ -25,8 +25,6 @@ KNOWN_UPWARD = {
         "the path protocols and their preset paths live in the engine",
     ("biaxial.files", "biaxial.params"):
         "a file's attributes name the parameters by the schema's defaults",
-    ("biaxial.fit.record", "biaxial.report.tables"):
-        "fit.csv is written by the tables' CSV helper",
     ("biaxial.report.timings", "biaxial.accuracy.costs"):
         "the Snakemake benchmark reader lives in the cost model",
     ("biaxial.accuracy.plan", "biaxial.commands.inprocess"):

@@ -16,8 +16,11 @@ integers. :func:`decode_attrs` turns a file's attributes back into the flat dott
 from __future__ import annotations
 
 import contextlib
+import csv
 import datetime as dt
+import io
 import json
+import math
 import os
 import re
 import shlex
@@ -25,7 +28,7 @@ import subprocess
 import sys
 import tempfile
 import threading
-from collections.abc import Iterator, Mapping
+from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from functools import cache
 from pathlib import Path
@@ -363,6 +366,19 @@ def write_text(text: str, path: str | Path) -> None:
     """Write a text file atomically."""
     with atomic_path(path) as tmp:
         tmp.write_text(text)
+
+
+def csv_text(columns: Sequence[str], rows: Sequence[Mapping[str, Any]]) -> str:
+    """CSV text of ``rows`` (mappings of column -> value) under a header of ``columns``: full
+    precision, NaN/None as empty fields (tables, fit.csv)."""
+    buffer = io.StringIO()
+    writer = csv.writer(buffer, lineterminator="\n")
+    writer.writerow(columns)
+    for row in rows:
+        values = [row.get(c) for c in columns]
+        writer.writerow(["" if v is None or (isinstance(v, float) and math.isnan(v)) else v
+                         for v in values])
+    return buffer.getvalue()
 
 
 def write_texts(texts: Mapping[str | Path, str]) -> None:

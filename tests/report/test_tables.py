@@ -5,11 +5,11 @@ import math
 
 import pytest
 
+from biaxial.files import csv_text
 from biaxial.fit.record import write_fit
 from biaxial.report.tables import (
     PAPER_FIT,
     TABLE2_COLUMNS,
-    csv_text,
     format_value,
     markdown,
     relative_difference,

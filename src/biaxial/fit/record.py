@@ -23,8 +23,7 @@ from pathlib import Path
 from typing import Any
 
 from biaxial.errors import InputFileError
-from biaxial.files import write_texts
-from biaxial.report.tables import csv_text
+from biaxial.files import csv_text, write_texts
 
 CSV_COLUMNS = ("parameter", "value", "ci_low", "ci_high", "spread", "unit", "method", "reason")
 PARAMETER_KEYS = ("value", "ci_low", "ci_high", "spread", "unit", "method")  # required on read

@@ -13,7 +13,7 @@ from pathlib import Path
 from typing import Any
 
 from biaxial import params
-from biaxial.files import write_text
+from biaxial.files import csv_text, write_text
 
 UNIDENTIFIED = "—"
 
@@ -87,7 +87,7 @@ def write_study_tables(study: str, entries: Sequence[Mapping[str, Any]],
     import json
 
     from biaxial.fit.record import read_fit
-    from biaxial.report.tables import csv_text, sweep_markdown, sweep_table
+    from biaxial.report.tables import sweep_markdown, sweep_table
 
     records = [read_fit(path) for path in fits]  # checks every file; NaN for null
     columns, rows = sweep_table([(entry["name"], record)

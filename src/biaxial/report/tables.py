@@ -9,8 +9,6 @@ and writes NaN/None as empty fields.
 
 from __future__ import annotations
 
-import csv
-import io
 import math
 import re
 from collections.abc import Mapping, Sequence
@@ -19,7 +17,7 @@ from typing import Any
 
 from biaxial import params as run_params
 from biaxial.failures import Failure
-from biaxial.files import write_text, write_texts
+from biaxial.files import csv_text, write_text, write_texts
 
 # Table 2 and sec. 4 of the paper, by magnitude (B = 10421/2, G = 1193/2 with S0 = 1).
 PAPER_FIT = {"B": 5210.0, "G": 597.0, "s_max": 0.08, "A0": 0.0, "A_max": 271.0, "beta_A": 72.4,
@@ -84,18 +82,6 @@ def markdown(columns: Sequence[str], rows: Sequence[Row]) -> str:
     for row in rows:
         lines.append("| " + " | ".join(cell(row.get(c)) for c in columns) + " |")
     return "\n".join(lines) + "\n"
-
-
-def csv_text(columns: Sequence[str], rows: Sequence[Row]) -> str:
-    """CSV with full precision; NaN/None as empty fields."""
-    buffer = io.StringIO()
-    writer = csv.writer(buffer, lineterminator="\n")
-    writer.writerow(columns)
-    for row in rows:
-        values = [row.get(c) for c in columns]
-        writer.writerow(["" if v is None or (isinstance(v, float) and math.isnan(v)) else v
-                         for v in values])
-    return buffer.getvalue()
 
 
 def _columns(columns: Sequence[str] | None, rows: Sequence[Row]) -> Sequence[str]:
