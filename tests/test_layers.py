@@ -25,8 +25,6 @@ KNOWN_UPWARD = {
         "the path protocols and their preset paths live in the engine",
     ("biaxial.files", "biaxial.params"):
         "a file's attributes name the parameters by the schema's defaults",
-    ("biaxial.report.timings", "biaxial.accuracy.costs"):
-        "the Snakemake benchmark reader lives in the cost model",
     ("biaxial.accuracy.plan", "biaxial.commands.inprocess"):
         "a job's fixed cost is measured by running biaxial commands as the workflow does",
     ("biaxial.commands.inprocess", "biaxial.cli"):

@@ -8,21 +8,17 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from snakemake.benchmark import BENCHMARK_INTERVAL_SHORT
 
 from biaxial import params
 from biaxial.accuracy import plan
 from biaxial.accuracy.costs import (
     QUASISTATIC_EVALUATIONS,
-    SAMPLING_S,
     STAGES,
     PlanningRates,
     calibrate,
     estimated_seconds,
     estimated_steps,
-    measured_cpu,
     quasistatic_increments,
-    read_benchmark,
 )
 from biaxial.dem import scales
 from biaxial.files import read_yaml_mapping
@@ -30,19 +26,6 @@ from cli_runner import run_cli
 from planning import STUDY_RATES, rates_file
 
 REPO = Path(__file__).resolve().parents[2]
-
-
-def test_benchmark_files_are_read_and_missing_ones_are_none(tmp_path):
-    path = tmp_path / "bench.tsv"
-    path.write_text("s\th:m:s\tmax_rss\tmax_vms\tmax_uss\tmax_pss\tio_in\tio_out\tmean_load"
-                    "\tcpu_time\n3.5\t0:00:03\t200\t300\t150\t160\t0\t1\t40.0\t2.25\n")
-    assert read_benchmark(path) == {"s": 3.5, "cpu_time": 2.25}
-    assert read_benchmark(tmp_path / "absent.tsv") is None
-    assert measured_cpu(read_benchmark(path)) == 2.25 + SAMPLING_S / 2  # the interval's middle
-    assert SAMPLING_S == BENCHMARK_INTERVAL_SHORT  # Snakemake's own
-    # Snakemake samples every 30 s after the first 15 s: a longer job's cpu_time misses its end
-    assert math.isnan(measured_cpu({"s": 23.4, "cpu_time": 6.4}))
-    assert math.isnan(measured_cpu(None))
 
 
 def test_calibration_recovers_rate_and_fixed_cost():

@@ -1,19 +1,23 @@
 """The timings table and the overhead ratio of a workflow from synthetic output and benchmark
 files."""
 
+import math
 import subprocess
 import sys
 from pathlib import Path
 
 import pytest
 import xarray as xr
+from snakemake.benchmark import BENCHMARK_INTERVAL_SHORT
 
-from biaxial.accuracy.costs import SAMPLING_S
 from biaxial.errors import InputFileError, ParameterError
 from biaxial.files import write_netcdf
 from biaxial.report.timings import (
+    SAMPLING_S,
     job_kind,
+    measured_cpu,
     overhead_ratio,
+    read_benchmark,
     read_jobs,
     timing_rows,
     timings_markdown,
@@ -53,6 +57,19 @@ def results(tmp_path):
     benchmark(bench / "point1/seeds-1-2/gather/shear.tsv", 1.5, 1.0)
     benchmark(bench / "point1/seeds-1-2/fit.tsv", 2.0, 1.75)
     return tmp_path
+
+
+def test_benchmark_files_are_read_and_missing_ones_are_none(tmp_path):
+    path = tmp_path / "bench.tsv"
+    path.write_text("s\th:m:s\tmax_rss\tmax_vms\tmax_uss\tmax_pss\tio_in\tio_out\tmean_load"
+                    "\tcpu_time\n3.5\t0:00:03\t200\t300\t150\t160\t0\t1\t40.0\t2.25\n")
+    assert read_benchmark(path) == {"s": 3.5, "cpu_time": 2.25}
+    assert read_benchmark(tmp_path / "absent.tsv") is None
+    assert measured_cpu(read_benchmark(path)) == 2.25 + SAMPLING_S / 2  # the interval's middle
+    assert SAMPLING_S == BENCHMARK_INTERVAL_SHORT  # Snakemake's own
+    # Snakemake samples every 30 s after the first 15 s: a longer job's cpu_time misses its end
+    assert math.isnan(measured_cpu({"s": 23.4, "cpu_time": 6.4}))
+    assert math.isnan(measured_cpu(None))
 
 
 def test_job_kinds_follow_the_benchmark_paths():

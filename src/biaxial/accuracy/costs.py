@@ -26,11 +26,9 @@ force evaluations each, at the :class:`PlanningRates` of the machine that runs t
 
 from __future__ import annotations
 
-import csv
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -44,41 +42,6 @@ PREPARE_STEPS = 60_000  # a wall preparation of 1000 discs to p0 at prepare.dt_f
 # ramp and 300 of the isotropic ramp, and each tenfold tighter tolerance about 20 % more
 # (the full accuracy study's means; docs/accuracy.md, "Budget and seeds").
 QUASISTATIC_EVALUATIONS = {"isotropic": 300.0, "shear": 590.0}  # per increment, force_tol 1e-5
-RELIABLE_BENCHMARK_S = 14.5
-# Snakemake's sampling interval of a job's first seconds (snakemake.benchmark's
-# BENCHMARK_INTERVAL_SHORT): ``cpu_time`` is that of the last sample, so a job's CPU time lies
-# between it and it plus one interval's worth.
-SAMPLING_S = 0.5
-
-
-def read_benchmark(path: str | Path) -> dict[str, float] | None:
-    """``s`` (wall) and ``cpu_time`` of a Snakemake benchmark file; None if it is absent."""
-    path = Path(path)
-    if not path.is_file():
-        return None
-    with path.open() as handle:
-        rows = list(csv.DictReader(handle, delimiter="\t"))
-    if not rows:
-        return None
-
-    def number(key: str) -> float:
-        try:
-            return float(rows[-1].get(key, "nan"))
-        except ValueError:
-            return math.nan
-
-    return {"s": number("s"), "cpu_time": number("cpu_time")}
-
-
-def measured_cpu(bench: Mapping[str, float] | None) -> float:
-    """The CPU seconds of a benchmark record: its last sample plus half a sampling interval
-    (the middle of the interval [cpu_time, cpu_time + SAMPLING_S] the job's CPU time lies in,
-    unbiased for a job that ends anywhere between two samples; a one-second job's cpu_time
-    alone is half a second short of it at worst). NaN when absent or when the job ran longer
-    than ``RELIABLE_BENCHMARK_S`` (Snakemake's sampling then misses the end of it)."""
-    if bench is None or not bench["s"] <= RELIABLE_BENCHMARK_S:
-        return math.nan
-    return bench["cpu_time"] + 0.5 * SAMPLING_S
 
 
 def calibrate(work: Sequence[float], seconds: Sequence[float]) -> tuple[float, float]:
@@ -130,7 +93,8 @@ def jobs(entries: Mapping[str, Mapping[str, Any]], loaded: Mapping[str, Any]
 def _point_means(rows: Sequence[Mapping[str, Any]], key: str) -> list[dict[str, Any]]:
     """The jobs of each point and stage as one row: mean particle-steps and mean ``key``.
 
-    The calibration fits these means: a job's CPU time is sampled in steps of SAMPLING_S, and
+    The calibration fits these means: a job's CPU time is sampled in steps of Snakemake's
+    sampling interval (``biaxial.report.timings.SAMPLING_S``), and
     within one point the steps of its seeds vary while their sampled times barely do, which
     would flatten the slope of a fit over single jobs (and push its job cost below 0)."""
     groups: dict[tuple[str, str], list[Mapping[str, Any]]] = {}

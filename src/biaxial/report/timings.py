@@ -10,7 +10,7 @@ CPU seconds of the whole job) whose path names the kind of job (:func:`job_kind`
 ``<point>/<seed set>/fit.tsv`` and the like (the file's stem), ``accuracy/<stem>.tsv``.
 
 Snakemake samples ``cpu_time`` every 0.5 s during a job's first 30 s and every 30 s after
-that, so a long job's CPU time misses its end (``biaxial.accuracy.costs.measured_cpu``
+that, so a long job's CPU time misses its end (:func:`measured_cpu`
 counts it only up to ``RELIABLE_BENCHMARK_S`` of wall): such a job keeps its sampled CPU
 time, a lower bound.
 
@@ -21,6 +21,7 @@ particle-step).
 
 from __future__ import annotations
 
+import csv
 import math
 import re
 from collections.abc import Mapping, Sequence
@@ -28,7 +29,6 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from biaxial.accuracy.costs import measured_cpu, read_benchmark
 from biaxial.errors import InputFileError
 from biaxial.files import read_netcdf
 
@@ -42,6 +42,43 @@ _SEED = re.compile(r"seed\d+\Z")
 # under results: the warm-up's (its kernels' compilation; no particle-steps of a study),
 # the packings, the runs
 SIMULATION_OUTPUTS = ("warmup/*.nc", "packings/*/seed*.nc", "points/*/runs/*/seed*.nc")
+
+
+RELIABLE_BENCHMARK_S = 14.5
+# Snakemake's sampling interval of a job's first seconds (snakemake.benchmark's
+# BENCHMARK_INTERVAL_SHORT): ``cpu_time`` is that of the last sample, so a job's CPU time lies
+# between it and it plus one interval's worth.
+SAMPLING_S = 0.5
+
+
+def read_benchmark(path: str | Path) -> dict[str, float] | None:
+    """``s`` (wall) and ``cpu_time`` of a Snakemake benchmark file; None if it is absent."""
+    path = Path(path)
+    if not path.is_file():
+        return None
+    with path.open() as handle:
+        rows = list(csv.DictReader(handle, delimiter="\t"))
+    if not rows:
+        return None
+
+    def number(key: str) -> float:
+        try:
+            return float(rows[-1].get(key, "nan"))
+        except ValueError:
+            return math.nan
+
+    return {"s": number("s"), "cpu_time": number("cpu_time")}
+
+
+def measured_cpu(bench: Mapping[str, float] | None) -> float:
+    """The CPU seconds of a benchmark record: its last sample plus half a sampling interval
+    (the middle of the interval [cpu_time, cpu_time + SAMPLING_S] the job's CPU time lies in,
+    unbiased for a job that ends anywhere between two samples; a one-second job's cpu_time
+    alone is half a second short of it at worst). NaN when absent or when the job ran longer
+    than ``RELIABLE_BENCHMARK_S`` (Snakemake's sampling then misses the end of it)."""
+    if bench is None or not bench["s"] <= RELIABLE_BENCHMARK_S:
+        return math.nan
+    return bench["cpu_time"] + 0.5 * SAMPLING_S
 
 
 @dataclass(frozen=True)
