@@ -23,8 +23,6 @@ KNOWN_UPWARD = {
         "the time and force scales the limits check live in the engine",
     ("biaxial.params.loading", "biaxial.dem.box"):
         "the path protocols and their preset paths live in the engine",
-    ("biaxial.files", "biaxial.params"):
-        "a file's attributes name the parameters by the schema's defaults",
     ("biaxial.accuracy.plan", "biaxial.commands.inprocess"):
         "a job's fixed cost is measured by running biaxial commands as the workflow does",
     ("biaxial.commands.inprocess", "biaxial.cli"):

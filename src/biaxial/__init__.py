@@ -7,5 +7,5 @@ before it in the list and from this root module; no circles. The workflow sits o
 
 __version__ = "0.1.0"
 
-LAYERS = ("errors", "files", "failures", "params", "dem", "ensemble", "model", "fit", "report",
-          "accuracy", "db", "commands", "cli")
+LAYERS = ("errors", "vocabulary", "files", "failures", "params", "dem", "ensemble", "model",
+          "fit", "report", "accuracy", "db", "commands", "cli")

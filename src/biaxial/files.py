@@ -38,6 +38,8 @@ import numpy as np
 
 from biaxial import __version__
 from biaxial.errors import InputFileError, OutputFileError
+from biaxial.vocabulary import parameters
+from biaxial.vocabulary.yamltext import parse_yaml, yaml_error
 
 NEARLY_FULL_BYTES = 64 * 1024  # less free space than this counts as a full file system
 CONVENTIONS = "CF-1.8"
@@ -282,12 +284,10 @@ def encode_attrs(attrs: Mapping[str, Any], title: str) -> dict[str, Any]:
     """CF-1.8 global attributes for ``attrs`` (flat, dotted parameter names allowed):
     ``Conventions``, ``title``, ``history`` (appended to the one ``attrs`` hold), ``source``,
     every attribute with a CF name as it is (integers as 32-bit where they fit), and
-    ``parameters``: the JSON mapping of every parameter (``biaxial.params``) and of every
-    attribute whose name CF does not allow."""
-    from biaxial import params
-
+    ``parameters``: the JSON mapping of every parameter (``biaxial.vocabulary.parameters``)
+    and of every attribute whose name CF does not allow."""
     flat = decode_attrs(attrs)
-    known = params.defaults()
+    known = parameters.defaults()
     command = shlex.join([Path(sys.argv[0]).name, *sys.argv[1:]]) if sys.argv else "python"
     stamp = dt.datetime.now(dt.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ")
     history = "\n".join(filter(None, [str(flat.pop("history", "")), f"{stamp} {command}"]))
@@ -322,12 +322,10 @@ def decode_attrs(attrs: Mapping[str, Any]) -> dict[str, Any]:
 
 
 def file_parameters(attrs: Mapping[str, Any]) -> dict[str, Any]:
-    """The parameters (``biaxial.params`` names) a file's attributes record, decoded by
-    :func:`decode_attrs`, as plain Python values."""
-    from biaxial import params
-
+    """The parameters (``biaxial.vocabulary.parameters`` names) a file's attributes record,
+    decoded by :func:`decode_attrs`, as plain Python values."""
     flat = decode_attrs(attrs)
-    return {key: _plain(flat[key]) for key in params.defaults() if key in flat}
+    return {key: _plain(flat[key]) for key in parameters.defaults() if key in flat}
 
 
 def _plain(value: Any) -> Any:
@@ -475,56 +473,6 @@ def read_netcdf(path: str | Path, what: str, variables: tuple[str, ...] = (),
     _check_netcdf_holds([name for name in dict.fromkeys((*variables, *required))
                          if name not in names and name not in attrs], path, what)
     return arrays, attrs
-
-
-def parse_yaml(text: str) -> Any:
-    """YAML text as Python objects, by PyYAML's safe loader on libyaml where PyYAML has it: the
-    same objects as ``yaml.safe_load``, about 15 times faster (the parameter schema, read by
-    every job, takes 1 ms instead of 18), except that a key given twice in one mapping is an
-    error instead of the last value silently winning. Raises ``yaml.YAMLError`` on invalid
-    YAML and on a duplicate key (:func:`yaml_error` words it as one line)."""
-    import yaml
-
-    return yaml.load(text, Loader=_yaml_loader())
-
-
-@cache
-def _yaml_loader() -> type:
-    """PyYAML's safe loader (libyaml's where PyYAML has it) refusing duplicate mapping keys."""
-    import yaml
-
-    base = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
-
-    class UniqueKeyLoader(base):  # type: ignore[misc, valid-type]
-        def construct_mapping(self, node: Any, deep: bool = False) -> dict[Any, Any]:
-            first: dict[Any, Any] = {}
-            for key_node, _ in node.value:
-                if key_node.tag == "tag:yaml.org,2002:merge":
-                    continue  # '<<' merges another mapping; its keys may be overridden
-                key = self.construct_object(key_node, deep=True)
-                try:
-                    earlier = first.setdefault(key, key_node.start_mark)
-                except TypeError:  # an unhashable key: the base constructor reports it
-                    continue
-                if earlier is not key_node.start_mark:
-                    raise yaml.constructor.ConstructorError(
-                        None, None, f"duplicate key {key!r} (first given on line {earlier.line + 1})",
-                        key_node.start_mark)
-            return super().construct_mapping(node, deep=deep)
-
-    return UniqueKeyLoader
-
-
-def yaml_error(exc: Exception) -> str:
-    """A ``yaml.YAMLError`` as one line: 'line L, column C: problem' where PyYAML marks the
-    place, else its message on one line."""
-    mark = getattr(exc, "problem_mark", None)
-    problem = getattr(exc, "problem", None)
-    if mark is None or problem is None:
-        return " ".join(str(exc).split())
-    context = getattr(exc, "context", None)
-    where = f"line {mark.line + 1}, column {mark.column + 1}"
-    return f"{where}: {problem}" + (f" ({context})" if context else "")
 
 
 def read_yaml_mapping(path: str | Path, what: str, required: tuple[str, ...] = ()) -> dict[str, Any]:

@@ -40,7 +40,7 @@ from typing import Any
 from biaxial import params
 from biaxial.dem import scales
 from biaxial.errors import ParameterError
-from biaxial.files import parse_yaml
+from biaxial.vocabulary.yamltext import parse_yaml
 
 QUANTITIES = ("2B", "2G_S0", "s_max", "A_max_over_2B", "beta_A")
 QUANTITY_LABELS = {"2B": "2B", "2G_S0": "2G·S0", "s_max": "s_max", "A_max_over_2B": "A_max/2B",

@@ -1,8 +1,9 @@
 """Run parameters: defaults, loading, overriding and validation.
 
 All parameters live in one flat, dotted namespace (``k``, ``isotropic.strain``, ...). Their
-types, ranges, units and defaults are defined once, in ``params.schema.yaml`` (beside this module); config
-files may write them flat (``isotropic.strain: 0.01``) or nested (``isotropic: {strain: 0.01}``).
+types, ranges, units and defaults are defined once, in ``params.schema.yaml`` (beside this
+module, read by ``biaxial.vocabulary.parameters``); config files may write them flat
+(``isotropic.strain: 0.01``) or nested (``isotropic: {strain: 0.01}``).
 Everything is validated before any expensive work starts; errors name the offending key.
 """
 
@@ -10,39 +11,14 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterable, Mapping
-from functools import cache
-from importlib import resources
 from pathlib import Path
 from typing import Any
 
 import yaml
 
 from biaxial.errors import ParameterError
-from biaxial.files import parse_yaml, yaml_error
-
-SCHEMA_RESOURCE = "params.schema.yaml"
-
-
-@cache
-def schema() -> dict[str, Any]:
-    """The JSON schema of the run parameters (see ``params.schema.yaml`` (beside this module))."""
-    text = resources.files("biaxial.params").joinpath(SCHEMA_RESOURCE).read_text()
-    return parse_yaml(text)
-
-
-def schema_path() -> Path:
-    """Filesystem path of the parameter schema (for ``$ref`` from the workflow schema)."""
-    return Path(str(resources.files("biaxial.params").joinpath(SCHEMA_RESOURCE)))
-
-
-def defaults() -> dict[str, Any]:
-    """All parameters at their default values (the paper's Table 1 and documented choices)."""
-    return {key: spec["default"] for key, spec in schema()["properties"].items()}
-
-
-def describe(key: str) -> str:
-    """One-line description (with unit) of a parameter."""
-    return schema()["properties"][key]["description"]
+from biaxial.vocabulary.parameters import defaults, schema
+from biaxial.vocabulary.yamltext import parse_yaml, yaml_error
 
 
 def flatten(mapping: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
