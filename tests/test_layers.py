@@ -15,14 +15,6 @@ from biaxial import LAYERS
 
 # (importing module, imported module) -> why the arrow still runs up.
 KNOWN_UPWARD = {
-    ("biaxial.params.points", "biaxial.dem.box"):
-        "the protocol names live in the engine",
-    ("biaxial.params.limits", "biaxial.dem.box"):
-        "the protocol names and preset paths live in the engine",
-    ("biaxial.params.limits", "biaxial.dem.scales"):
-        "the time and force scales the limits check live in the engine",
-    ("biaxial.params.loading", "biaxial.dem.box"):
-        "the path protocols and their preset paths live in the engine",
     ("biaxial.accuracy.plan", "biaxial.commands.inprocess"):
         "a job's fixed cost is measured by running biaxial commands as the workflow does",
     ("biaxial.commands.inprocess", "biaxial.cli"):

@@ -42,7 +42,6 @@ from typing import Any
 import numpy as np
 
 from biaxial import params
-from biaxial.dem.box import RUN_DRIVING_STRAIN
 from biaxial.errors import InputFileError
 from biaxial.failures import (
     MAX_FAILED_FRACTION,
@@ -52,6 +51,7 @@ from biaxial.failures import (
 )
 from biaxial.files import open_netcdf
 from biaxial.params.points import MODULI
+from biaxial.vocabulary.strain_paths import RUN_DRIVING_STRAIN
 
 PER_RUN_ATTRS = ("n_steps", "wall_seconds", "ns_per_particle_step", "n_force_evaluations",
                  "peak_inertial_number", "max_kinetic_to_elastic", "median_kinetic_to_elastic",

@@ -26,10 +26,10 @@ from typing import Any
 import numpy as np
 
 from biaxial.accuracy.settings import QUANTITIES
-from biaxial.dem.box import DRIVING_STRAIN
 from biaxial.errors import FitError
 from biaxial.fit import estimators as fitting
 from biaxial.fit.estimators import FitSettings, Realizations, estimate
+from biaxial.vocabulary.strain_paths import DRIVING_STRAIN
 
 CURVE_QUANTITIES = ("sigma_v", "tau")
 _COLUMN = {name: i for i, name in enumerate(fitting.PARAMETERS)}

@@ -33,7 +33,7 @@ from typing import Any
 
 import numpy as np
 
-from biaxial.dem import scales
+from biaxial.vocabulary import scales
 
 STAGES = ("prepare", "isotropic", "shear")
 PREPARE_STEPS = 60_000  # a wall preparation of 1000 discs to p0 at prepare.dt_fraction 0.02

@@ -38,8 +38,8 @@ from importlib import resources
 from typing import Any
 
 from biaxial import params
-from biaxial.dem import scales
 from biaxial.errors import ParameterError
+from biaxial.vocabulary import scales
 from biaxial.vocabulary.yamltext import parse_yaml
 
 QUANTITIES = ("2B", "2G_S0", "s_max", "A_max_over_2B", "beta_A")

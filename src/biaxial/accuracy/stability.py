@@ -31,9 +31,9 @@ from typing import Any
 
 from biaxial import params
 from biaxial.accuracy.settings import StabilitySettings
-from biaxial.dem import scales
 from biaxial.dem.collision import analytic_collision, collide
 from biaxial.errors import SimulationError
+from biaxial.vocabulary import scales
 
 SYSTEMS = ("two discs", "dense packing")
 DAMPING = ("damped", "undamped")

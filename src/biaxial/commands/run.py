@@ -17,7 +17,8 @@ from biaxial.commands import (
     record_failure,
 )
 
-# the protocols of ``dem.box.RUN_PROTOCOLS`` (written out: no engine import at start-up)
+# the protocols of ``vocabulary.strain_paths.RUN_PROTOCOLS`` (written out: no engine import at
+# start-up)
 PROTOCOL_CHOICES = ("isotropic", "shear", "reversal", "cyclic", "biaxial", "custom")
 HELP = ("strain-controlled isotropic compression (eps_xx = eps_yy) or pure shear "
         "(eps_xx = -eps_yy, x compressed) of a packing along a half-cosine ramp, or a path of "
@@ -98,10 +99,10 @@ def main(args: argparse.Namespace) -> None:
         record_failure(args, failed_packing, p, args.protocol)
         return
 
-    from biaxial.dem.box import RUN_DRIVING_STRAIN
     from biaxial.dem.protocols import run_protocol
     from biaxial.dem.state import load_packing
     from biaxial.files import check_writable, provenance, write_netcdf
+    from biaxial.vocabulary.strain_paths import RUN_DRIVING_STRAIN
 
     state, packing_attrs = load_packing(args.packing, p)
     check_writable(args.out)  # before the simulation, not after it

@@ -51,13 +51,13 @@ from typing import Any
 import numpy as np
 import xarray as xr
 
-from biaxial.dem.box import PATH_PROTOCOLS, PROTOCOLS
 from biaxial.ensemble import load_ensemble, strain_path
 from biaxial.errors import InputFileError
 from biaxial.model.equations import ModelParameters, Phi, integrate, integrate_mixed
 from biaxial.model.predict import (
     model_parameters,
 )
+from biaxial.vocabulary.strain_paths import PATH_PROTOCOLS, PROTOCOLS
 
 STRAIN_CONTROLLED = ("reversal", "cyclic")
 # What each protocol's ensemble must hold (on ('realization', 'sample'), or on 'sample' for a

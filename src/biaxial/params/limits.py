@@ -51,14 +51,14 @@ def _gib(n_bytes: float) -> str:
 
 
 def check_path(full: Mapping[str, Any], protocol: str) -> None:
-    """Refuse a validated parameter set whose ``protocol`` path (``dem.box.preset_path``)
+    """Refuse a validated parameter set whose ``protocol`` path (``vocabulary.strain_paths.preset_path``)
     asks for more than the bounds of this module: more time steps (dynamic loading: the
     path's duration over dt = dt_fraction t_c, eq. 6) or quasi-static increments (about the
     samples plus the strain travelled over ``quasistatic.strain_step``) than one path may
     take, or more memory than one job may use (:func:`job_bytes`). ParameterError naming the
     key, the size and the bound."""
-    from biaxial.dem import scales
-    from biaxial.dem.box import preset_path
+    from biaxial.vocabulary import scales
+    from biaxial.vocabulary.strain_paths import preset_path
 
     segments = preset_path(protocol, full).segments
     durations = [segment.duration for segment in segments]
@@ -93,8 +93,8 @@ def check_parameter_set(full: Mapping[str, Any]) -> None:
     fitted protocols (every point of the workflow runs them), and the time steps the wall
     preparation may take. The other paths are checked where they are asked for
     (``biaxial run --protocol``, the workflow's ``paths:``)."""
-    from biaxial.dem import scales
-    from biaxial.dem.box import PROTOCOLS
+    from biaxial.vocabulary import scales
+    from biaxial.vocabulary.strain_paths import PROTOCOLS
 
     for protocol in PROTOCOLS:
         check_path(full, protocol)

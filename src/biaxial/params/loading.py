@@ -95,10 +95,10 @@ def canonical_segments(spec: Any) -> str:
 
 
 def check_paths(full: Mapping[str, Any]) -> None:
-    """Every path protocol's path can be followed (``dem.box.preset_path``: positive
+    """Every path protocol's path can be followed (``vocabulary.strain_paths.preset_path``: positive
     durations, no stress hold on both axes, positive stress targets); the custom path when
     ``custom.segments`` lists any. ParameterError naming the key otherwise."""
-    from biaxial.dem.box import PATH_PROTOCOLS, preset_path
+    from biaxial.vocabulary.strain_paths import PATH_PROTOCOLS, preset_path
 
     protocols = [*PATH_PROTOCOLS, *(["custom"] if full["custom.segments"] else [])]
     for protocol in protocols:

@@ -41,9 +41,9 @@ from collections.abc import Mapping, Sequence
 from typing import Any
 
 from biaxial import params
-from biaxial.dem.box import PROTOCOLS  # points.PROTOCOLS is the workflow's list
 from biaxial.errors import ParameterError
 from biaxial.params import limits
+from biaxial.vocabulary.strain_paths import PROTOCOLS  # points.PROTOCOLS is the workflow's list
 
 ID_LENGTH = 12
 SEED_HASH_LENGTH = 8
