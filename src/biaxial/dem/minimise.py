@@ -29,9 +29,9 @@ Two limits of the iteration are the caller's to handle. The forces cannot be res
 the rounding of the positions: a disc placed within one unit in the last place of its
 coordinate, at most eps L (eps the double precision's 2.2e-16, L the longer box side), carries
 a net force of order k eps L from that rounding alone (docs/quasistatic.md, "The stall at the
-jamming point"), so a stopping force below :func:`force_resolution` would never be met. And the kernel returns
-``STALLED`` when the largest net force has not fallen below half its value at the last
-progress within ``STALL_WINDOW`` iterations.
+jamming point"), so a stopping force below :func:`force_resolution` would never be met. And
+the kernel returns ``STALLED`` when the largest net force has not fallen below half its value
+at the last progress within ``STALL_WINDOW`` iterations.
 """
 
 from __future__ import annotations
