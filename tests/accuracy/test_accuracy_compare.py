@@ -14,7 +14,7 @@ from biaxial.accuracy.analysis import compose, seeds_needed
 from biaxial.accuracy.pareto import pareto_front
 from biaxial.accuracy.recommend import cheapest, realizations_needed
 from biaxial.accuracy.settings import QUANTITIES
-from biaxial.accuracy.statistics import fit_constant, slope
+from biaxial.accuracy.statistics import Z95, fit_constant, slope
 from biaxial.fit.settings import FitSettings
 from synthetic_ensembles import TRUE_PARAMETERS, model_ensemble
 
@@ -133,6 +133,12 @@ def test_statistical_constant_and_exponent():
     assert fit_constant(sizes, 3.0 / np.sqrt(sizes)) == pytest.approx(3.0)
     assert slope(sizes, 3.0 / np.sqrt(sizes)) == pytest.approx(-0.5)
     assert math.isnan(fit_constant(sizes, [np.nan] * 3))
+
+
+def test_z95_is_the_normal_two_sided_95_percent_quantile():
+    from scipy.stats import norm
+
+    assert Z95 == pytest.approx(norm.ppf(0.975), abs=5e-7)  # to its 7 digits
 
 
 def test_composed_errors_add_with_half_widths_in_quadrature():

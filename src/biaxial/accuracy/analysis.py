@@ -30,7 +30,6 @@ from biaxial.accuracy import compare, costs, statistics
 from biaxial.accuracy.settings import QUANTITIES, peak_inertial_numbers
 from biaxial.fit.settings import FitSettings
 
-Z95 = 1.959964
 PAPER_N = 1000
 
 
@@ -141,7 +140,7 @@ def analyse(manifest: Mapping[str, Any], n_bootstrap: int | None = None) -> Stud
                                                        [r["relative_spread"] for r in rows])
     for n in manifest["realizations"]:
         for q in QUANTITIES:
-            error = Z95 * results.constants[q] / math.sqrt(n * PAPER_N)
+            error = statistics.Z95 * results.constants[q] / math.sqrt(n * PAPER_N)
             results.realizations.append({
                 "n_realizations": n, "n_particles": PAPER_N, "quantity": q,
                 "statistical_95": error, "target": targets[q],

@@ -48,8 +48,8 @@ from typing import Any
 from biaxial.accuracy import costs
 from biaxial.accuracy.costs import PlanningRates
 from biaxial.accuracy.settings import QUANTITIES
+from biaxial.accuracy.statistics import Z95
 
-Z95 = 1.959964
 PILOT_CONSTANTS = {"2B": 0.36, "2G_S0": 4.1, "s_max": 1.7, "A_max_over_2B": 3.9, "beta_A": 8.8}
 PILOT_CORRELATION = {"2B": 0.99, "2G_S0": 0.99, "s_max": 0.55, "A_max_over_2B": 0.55,
                      "beta_A": 0.75}

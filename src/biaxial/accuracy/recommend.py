@@ -20,8 +20,8 @@ from collections.abc import Mapping, Sequence
 from typing import Any
 
 from biaxial.accuracy.settings import QUANTITIES, QUANTITY_LABELS
+from biaxial.accuracy.statistics import Z95
 
-Z95 = 1.959964
 CHEAPEST_COLUMNS = ("target", "goal", "point", "method", "I_shear", "I_isotropic", "strain_step",
                     "force_tol", "dt_fraction", "n_particles", "seeds", "systematic_upper",
                     "cpu_s_per_realization", "cpu_s", "paper_cpu_s", "speed_up")

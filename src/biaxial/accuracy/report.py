@@ -10,6 +10,7 @@ from typing import Any
 
 from biaxial.accuracy.recommend import CHEAPEST_COLUMNS, PAPER_COLUMNS
 from biaxial.accuracy.settings import QUANTITIES, QUANTITY_LABELS
+from biaxial.accuracy.statistics import Z95
 
 ACCURACY_COLUMNS = ("knob", "point", "label", "value", "method", "quantity", "reference",
                     "is_reference", "n_seeds", "paired", "deviation", "ci_low", "ci_high",
@@ -130,7 +131,7 @@ def pairing_section(results: Any) -> str:
 def statistics_section(results: Any) -> str:
     rows = [[QUANTITY_LABELS[q], _num(results.constants[q]),
              f"{100 * results.constants[q] / math.sqrt(100 * 1000):.3g} %",
-             math.ceil((1.959964 * results.constants[q] / results.manifest["targets"][q]) ** 2
+             math.ceil((Z95 * results.constants[q] / results.manifest["targets"][q]) ** 2
                        / 1000) if math.isfinite(results.constants[q]) else "n/a"]
             for q in QUANTITIES]
     return ("Statistical error: the relative bootstrap standard error of every point's "

@@ -7,6 +7,10 @@ from collections.abc import Sequence
 
 import numpy as np
 
+# Two-sided 95 % quantile of the normal distribution (scipy.stats.norm.ppf(0.975)), to the
+# 7 digits the study's intervals and seed counts use.
+Z95 = 1.959964
+
 
 def fit_constant(sizes: Sequence[float], spreads: Sequence[float]) -> float:
     """c of spread = c / sqrt(size) (size = realizations x N), least squares in log space

@@ -80,7 +80,7 @@ def run_stability(args: argparse.Namespace) -> None:
 
 
 def run_report(args: argparse.Namespace) -> None:
-    from biaxial.accuracy import charts, plan, recommend, report
+    from biaxial.accuracy import charts, plan, recommend, report, statistics
     from biaxial.accuracy.analysis import analyse, rate_thresholds
     from biaxial.accuracy.study import read_manifest
     from biaxial.accuracy.tablefiles import read_rows
@@ -107,7 +107,7 @@ def run_report(args: argparse.Namespace) -> None:
     charts.error_vs_cost(results.totals, results.constants, manifest["targets"],
                          (seeds[-1], max(seeds[-1], int(manifest["paper_seeds"]))),
                          int(manifest["points"][baseline]["parameters"]["n_particles"]), out)
-    qs_half = {r["quantity"]: 1.959964 * r["relative_spread"] for r in results.statistics
+    qs_half = {r["quantity"]: statistics.Z95 * r["relative_spread"] for r in results.statistics
                if r["point"] == quasistatic}
     charts.rate_dependence(results.deviations, results.totals, rate_points, quasistatic, qs_half,
                            thresholds, manifest["targets"], out)
