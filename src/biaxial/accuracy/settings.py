@@ -40,6 +40,7 @@ from typing import Any
 from biaxial import params
 from biaxial.errors import ParameterError
 from biaxial.vocabulary import scales
+from biaxial.vocabulary.strain_paths import HalfCosineRamp
 from biaxial.vocabulary.yamltext import parse_yaml
 
 QUANTITIES = ("2B", "2G_S0", "s_max", "A_max_over_2B", "beta_A")
@@ -138,7 +139,7 @@ def ramp_duration(inertial_number: float, strain: float, p: Mapping[str, Any]) -
 def peak_inertial_numbers(p: Mapping[str, Any]) -> dict[str, float]:
     """Peak inertial number of the isotropic and the shear ramp of a parameter set."""
     return {protocol: scales.inertial_number(
-        p[f"{protocol}.strain"] * math.pi / (2.0 * p[f"{protocol}.duration"]), p)
+        HalfCosineRamp(p[f"{protocol}.strain"], p[f"{protocol}.duration"]).peak_rate, p)
         for protocol in ("isotropic", "shear")}
 
 
