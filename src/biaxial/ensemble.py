@@ -51,7 +51,7 @@ from biaxial.failures import (
 )
 from biaxial.files import open_netcdf
 from biaxial.params.points import MODULI
-from biaxial.vocabulary.strain_paths import RUN_DRIVING_STRAIN
+from biaxial.vocabulary.protocols import RUN_DRIVING_STRAIN
 
 PER_RUN_ATTRS = ("n_steps", "wall_seconds", "ns_per_particle_step", "n_force_evaluations",
                  "peak_inertial_number", "max_kinetic_to_elastic", "median_kinetic_to_elastic",

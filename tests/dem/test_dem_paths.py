@@ -11,13 +11,11 @@ from helpers import cli_packing, engine_params, run_biaxial
 from test_dem_measure import triangular_lattice
 
 from biaxial import params
-from biaxial.commands import run
 from biaxial.dem import scales
 from biaxial.dem.box import (
     DRIVING_STRAIN,
     PATH_PROTOCOLS,
     PROTOCOLS,
-    RUN_PROTOCOLS,
     Segment,
     StrainPath,
     preset_path,
@@ -247,7 +245,6 @@ def test_path_presets_sample_each_segment_at_the_same_density_in_time():
     assert cyclic.peak_rate == pytest.approx(preset_path("shear", p).peak_rate, rel=1e-12)
     assert preset_path("biaxial", p).segments[0].hold_yy == p["p0"]
     assert set(PATH_PROTOCOLS).isdisjoint(PROTOCOLS)
-    assert run.PROTOCOL_CHOICES == RUN_PROTOCOLS  # the command's list, written out for start-up
 
 
 def test_runs_of_a_reversal_stack_into_an_ensemble_with_a_non_monotonic_gamma(tmp_path):

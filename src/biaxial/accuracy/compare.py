@@ -29,7 +29,7 @@ from biaxial.accuracy.settings import QUANTITIES
 from biaxial.errors import FitError
 from biaxial.fit import estimators as fitting
 from biaxial.fit.estimators import FitSettings, Realizations, estimate
-from biaxial.vocabulary.strain_paths import DRIVING_STRAIN
+from biaxial.vocabulary.protocols import DRIVING_STRAIN
 
 CURVE_QUANTITIES = ("sigma_v", "tau")
 _COLUMN = {name: i for i, name in enumerate(fitting.PARAMETERS)}

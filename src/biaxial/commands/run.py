@@ -16,10 +16,8 @@ from biaxial.commands import (
     one_line,
     record_failure,
 )
+from biaxial.vocabulary.protocols import RUN_DRIVING_STRAIN, RUN_PROTOCOLS
 
-# the protocols of ``vocabulary.strain_paths.RUN_PROTOCOLS`` (written out: no engine import at
-# start-up)
-PROTOCOL_CHOICES = ("isotropic", "shear", "reversal", "cyclic", "biaxial", "custom")
 HELP = ("strain-controlled isotropic compression (eps_xx = eps_yy) or pure shear "
         "(eps_xx = -eps_yy, x compressed) of a packing along a half-cosine ramp, or a path of "
         "several such segments, an axis possibly holding a stress; writes a run "
@@ -29,7 +27,7 @@ HELP = ("strain-controlled isotropic compression (eps_xx = eps_yy) or pure shear
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--protocol", required=True, metavar="|".join(PROTOCOL_CHOICES),
+    parser.add_argument("--protocol", required=True, metavar="|".join(RUN_PROTOCOLS),
                         help="isotropic: ramp eps_v to isotropic.strain in isotropic.duration s; "
                         "shear: ramp gamma to shear.strain in shear.duration s; reversal: shear to "
                         "+reversal.strain and back to -reversal.strain; cyclic: cyclic.cycles "
@@ -81,9 +79,9 @@ def main(args: argparse.Namespace) -> None:
     from biaxial.errors import InputFileError, ParameterError, SimulationError
     from biaxial.failures import Failure, note_success, read_record
 
-    if args.protocol not in PROTOCOL_CHOICES:
+    if args.protocol not in RUN_PROTOCOLS:
         raise ParameterError(f"argument --protocol: invalid choice {args.protocol!r} (choose from "
-                             f"{', '.join(PROTOCOL_CHOICES)})")
+                             f"{', '.join(RUN_PROTOCOLS)})")
     p = run_parameters(args.packing, args.config, args.overrides)
     if args.protocol == "custom" and not p["custom.segments"]:
         raise ParameterError("parameter 'custom.segments': the custom protocol needs one segment at least")
@@ -102,7 +100,6 @@ def main(args: argparse.Namespace) -> None:
     from biaxial.dem.protocols import run_protocol
     from biaxial.dem.state import load_packing
     from biaxial.files import check_writable, provenance, write_netcdf
-    from biaxial.vocabulary.strain_paths import RUN_DRIVING_STRAIN
 
     state, packing_attrs = load_packing(args.packing, p)
     check_writable(args.out)  # before the simulation, not after it

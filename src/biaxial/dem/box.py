@@ -1,14 +1,16 @@
 """The strain paths and protocols the engine follows, under the engine's names: defined in
-:mod:`biaxial.vocabulary.strain_paths`."""
+:mod:`biaxial.vocabulary.strain_paths` and :mod:`biaxial.vocabulary.protocols`."""
 
-from biaxial.vocabulary.strain_paths import (
-    AXES,
+from biaxial.vocabulary.protocols import (
     DRIVING_STRAIN,
     PATH_DRIVING_STRAIN,
     PATH_PROTOCOLS,
     PROTOCOLS,
     RUN_DRIVING_STRAIN,
     RUN_PROTOCOLS,
+)
+from biaxial.vocabulary.strain_paths import (
+    AXES,
     HalfCosineRamp,
     Segment,
     StrainPath,

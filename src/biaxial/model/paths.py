@@ -57,7 +57,7 @@ from biaxial.model.equations import ModelParameters, Phi, integrate, integrate_m
 from biaxial.model.predict import (
     model_parameters,
 )
-from biaxial.vocabulary.strain_paths import PATH_PROTOCOLS, PROTOCOLS
+from biaxial.vocabulary.protocols import PATH_PROTOCOLS, PROTOCOLS
 
 STRAIN_CONTROLLED = ("reversal", "cyclic")
 # What each protocol's ensemble must hold (on ('realization', 'sample'), or on 'sample' for a

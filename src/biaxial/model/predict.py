@@ -23,7 +23,7 @@ import xarray as xr
 
 from biaxial.ensemble import strain_path
 from biaxial.model.equations import PHI_CHOICES, VARIABLE_ATTRS, ModelParameters, integrate
-from biaxial.vocabulary.strain_paths import PROTOCOLS
+from biaxial.vocabulary.protocols import PROTOCOLS
 
 PREDICTED = ("sigma_v", "tau", "A", "S")
 ERROR_COLUMNS = ("protocol", "phi", "quantity", "rms_deviation", "rms_over_std", "rms_over_p0",

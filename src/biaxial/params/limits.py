@@ -94,7 +94,7 @@ def check_parameter_set(full: Mapping[str, Any]) -> None:
     preparation may take. The other paths are checked where they are asked for
     (``biaxial run --protocol``, the workflow's ``paths:``)."""
     from biaxial.vocabulary import scales
-    from biaxial.vocabulary.strain_paths import PROTOCOLS
+    from biaxial.vocabulary.protocols import PROTOCOLS
 
     for protocol in PROTOCOLS:
         check_path(full, protocol)

@@ -98,7 +98,8 @@ def check_paths(full: Mapping[str, Any]) -> None:
     """Every path protocol's path can be followed (``vocabulary.strain_paths.preset_path``: positive
     durations, no stress hold on both axes, positive stress targets); the custom path when
     ``custom.segments`` lists any. ParameterError naming the key otherwise."""
-    from biaxial.vocabulary.strain_paths import PATH_PROTOCOLS, preset_path
+    from biaxial.vocabulary.protocols import PATH_PROTOCOLS
+    from biaxial.vocabulary.strain_paths import preset_path
 
     protocols = [*PATH_PROTOCOLS, *(["custom"] if full["custom.segments"] else [])]
     for protocol in protocols:

@@ -43,7 +43,7 @@ from typing import Any
 from biaxial import params
 from biaxial.errors import ParameterError
 from biaxial.params import limits
-from biaxial.vocabulary.strain_paths import PROTOCOLS  # points.PROTOCOLS is the workflow's list
+from biaxial.vocabulary.protocols import PROTOCOLS  # points.PROTOCOLS is the workflow's list
 
 ID_LENGTH = 12
 SEED_HASH_LENGTH = 8

@@ -6,7 +6,8 @@ L = L0 exp(-eps)) by an increment over its duration with the half-cosine profile
 that axis's wall (eqs. 7-8) hold a target stress instead. A :class:`StrainPath` is a
 sequence of segments, each starting where the previous one ended and from rest (a half-cosine
 starts and ends at zero rate). The presets are the two fitted protocols (:data:`PROTOCOLS`,
-one segment each) and the paths beyond them (:data:`PATH_PROTOCOLS`).
+one segment each) and the paths beyond them (:data:`PATH_PROTOCOLS`), named in
+:mod:`biaxial.vocabulary.protocols`.
 
 Two segments compose: segments (d1, T1) and (d2, T2) of the same direction and the same peak
 rate |d| pi/(2 T) visit exactly the box states of the single segment (d1 + d2, T1 + T2) at
@@ -23,6 +24,8 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+
+from biaxial.vocabulary.protocols import PROTOCOLS, RUN_PROTOCOLS
 
 
 @dataclass(frozen=True)
@@ -147,17 +150,6 @@ class StrainPath:
         no stress)."""
         eps_xx, eps_yy = self.strains(t)
         return Lx0 * np.exp(-eps_xx), Ly0 * np.exp(-eps_yy)
-
-
-PROTOCOLS = ("isotropic", "shear")  # the two fitted protocols, run by the workflow by default
-DRIVING_STRAIN = {"isotropic": "eps_v", "shear": "gamma"}  # the strain each protocol ramps
-# Paths beyond the paper's two; the driving strain is the run's coordinate on ``sample``
-# (non-monotonic for reversal and cyclic).
-PATH_PROTOCOLS = ("reversal", "cyclic", "biaxial")
-PATH_DRIVING_STRAIN = {"reversal": "gamma", "cyclic": "gamma", "biaxial": "eps_xx"}
-# every protocol of ``biaxial run``: the presets and the user's own segments (custom.segments)
-RUN_PROTOCOLS = (*PROTOCOLS, *PATH_PROTOCOLS, "custom")
-RUN_DRIVING_STRAIN = {**DRIVING_STRAIN, **PATH_DRIVING_STRAIN, "custom": "gamma"}
 
 
 def protocol_path(protocol: str, strain: float, duration: float) -> StrainPath:
