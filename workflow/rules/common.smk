@@ -298,7 +298,8 @@ def moduli_of(point, seedset):
 def fit_rule_options(wildcards):
     """The fit job's options: the config's `fit:` mapping, and the moduli ensemble where
     the point's study runs moduli (its linear-response entries). From the wildcards alone,
-    so that Snakemake compares them with the last run's (as with `failed_attempts_of`)."""
+    so that Snakemake compares them with the last run's (as with `failed_attempts_of`).
+    """
     options = fit_options(config.get("fit", {}))
     for path in moduli_of(wildcards.point, wildcards.seedset).values():
         options += f" --moduli {path}"
