@@ -1,5 +1,5 @@
 """The engine stands alone: importing every module of ``biaxial.dem`` loads nothing of the
-package above it but the base modules (errors, the file format helpers)."""
+package but the layers it stands on (errors, the vocabulary, the file format helpers)."""
 
 import pkgutil
 import subprocess
@@ -7,7 +7,7 @@ import sys
 
 import biaxial.dem
 
-BASE = {"biaxial", "biaxial.errors", "biaxial.files"}
+BASE = ("errors", "vocabulary", "files")  # top-level layers the engine may load
 
 
 def test_the_engine_imports_nothing_above_it():
@@ -18,5 +18,5 @@ def test_the_engine_imports_nothing_above_it():
             "print('\\n'.join(m for m in sys.modules if m.startswith('biaxial')))")
     loaded = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                             check=True).stdout.split()
-    above = sorted(m for m in loaded if m not in BASE and not m.startswith("biaxial.dem"))
+    above = sorted(m for m in loaded if m != "biaxial" and m.split(".")[1] not in (*BASE, "dem"))
     assert above == []
