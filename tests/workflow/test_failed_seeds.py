@@ -8,8 +8,6 @@ from __future__ import annotations
 
 import json
 import sqlite3
-import subprocess
-import sys
 from pathlib import Path
 
 import netCDF4
@@ -20,29 +18,7 @@ import yaml
 
 from biaxial import failures
 from biaxial.params import points
-
-REPO = Path(__file__).resolve().parents[2]
-SMOKE = REPO / "config" / "smoke.yaml"
-
-
-def snakemake(workdir: Path, config: Path, *args: str) -> subprocess.CompletedProcess:
-    cmd = [sys.executable, "-m", "snakemake", *args, "-s", str(REPO / "Snakefile"), "-d",
-           str(workdir), "--configfile", str(config)]
-    return subprocess.run(cmd, capture_output=True, text=True, timeout=600, cwd=workdir)
-
-
-def jobs(result: subprocess.CompletedProcess) -> dict[str, int]:
-    """The 'Job stats' table of a (dry) run as {rule: count}; {} when nothing is to be done."""
-    text = result.stdout + result.stderr
-    if "Job stats:" not in text:
-        return {}
-    counts = {}
-    for line in text[text.index("Job stats:"):].splitlines()[3:]:
-        name, _, count = line.partition(" ")
-        if name == "total" or not count.strip().isdigit():
-            break
-        counts[name] = int(count)
-    return counts
+from workflow_runs import SMOKE, job_counts, snakemake
 
 
 @pytest.fixture(scope="module")
@@ -54,7 +30,7 @@ def study(tmp_path_factory):
     config["max_failed_fraction"] = 0.5
     path = workdir / "config.yaml"
     path.write_text(yaml.safe_dump(config))
-    result = snakemake(workdir, path, "--cores", "2")
+    result = snakemake(workdir, "--cores", "2", configfile=path)
     assert result.returncode == 0, result.stderr[-3000:]
     found, _ = points.expand_studies(config["parameters"], config["studies"])
     (pid,) = found
@@ -80,22 +56,22 @@ def test_a_removed_file_of_each_kind_is_made_again_by_the_same_command(study):
         kept = path.with_name(path.name + ".kept")
         path.rename(kept)
         try:
-            planned = jobs(snakemake(workdir, config, "-n"))
+            planned = job_counts(snakemake(workdir, "-n", configfile=config).stdout)
         finally:
             kept.rename(path)
         assert planned.get(rule) == 1, (rule, planned)  # the file's own job, however far downstream
-    assert jobs(snakemake(workdir, config, "-n")) == {}
+    assert job_counts(snakemake(workdir, "-n", configfile=config).stdout) == {}
     removed["gather"].unlink()
-    result = snakemake(workdir, config, "--cores", "2")
+    result = snakemake(workdir, "--cores", "2", configfile=config)
     assert result.returncode == 0, result.stderr[-2000:]
-    assert removed["gather"].is_file() and jobs(snakemake(workdir, config, "-n")) == {}
+    assert removed["gather"].is_file() and job_counts(snakemake(workdir, "-n", configfile=config).stdout) == {}
 
 
 @pytest.mark.slow
 def test_a_failed_seed_costs_that_seed_and_a_rerun_retries_only_it(study):
     workdir, config, point, seedset, packings = study
     make_violent(packings / "seed2.nc")
-    result = snakemake(workdir, config, "--cores", "2")
+    result = snakemake(workdir, "--cores", "2", configfile=config)
     assert result.returncode == 0, result.stderr[-3000:]
     runs = [point / "runs" / protocol / "seed2.nc" for protocol in ("isotropic", "shear")]
     for run in runs:
@@ -121,7 +97,7 @@ def test_a_failed_seed_costs_that_seed_and_a_rerun_retries_only_it(study):
     assert all("unstable simulation" in f for _, _, st, f in rows if st == "failed")
 
     # a rerun retries the two failed runs, and what depends on them, nothing else
-    planned = jobs(snakemake(workdir, config, "-n"))
+    planned = job_counts(snakemake(workdir, "-n", configfile=config).stdout)
     assert planned.get("run") == 2 and "prepare" not in planned
     # more failures than the config allows stop the point, naming the seeds
     strict = yaml.safe_load(config.read_text())
@@ -130,14 +106,14 @@ def test_a_failed_seed_costs_that_seed_and_a_rerun_retries_only_it(study):
     strict_path.write_text(yaml.safe_dump(strict))
     database = workdir / "results" / "experiments.sqlite"
     before = database.read_bytes()
-    result = snakemake(workdir, strict_path, "--cores", "2")
+    result = snakemake(workdir, "--cores", "2", configfile=strict_path)
     assert result.returncode != 0
     assert "1 of 3 realizations failed (seeds 2), more than max_failed_fraction = 0.1" in result.stderr
     assert database.read_bytes() == before  # the database was not touched
 
     # the cause removed, the same command makes the realization
     (packings / "seed2.nc").unlink()
-    result = snakemake(workdir, config, "--cores", "2")
+    result = snakemake(workdir, "--cores", "2", configfile=config)
     assert result.returncode == 0, result.stderr[-3000:]
     assert all(failures.read_record(run) is None for run in runs)
     assert "failure records" not in result.stderr
@@ -154,8 +130,8 @@ def test_a_failed_database_rebuild_keeps_the_database(study, tmp_path):
     before = database.read_bytes()
     try:
         fit.write_text("{ not json")
-        result = snakemake(workdir, config, "--cores", "1", "--forcerun", "database",
-                           str(database.relative_to(workdir)))
+        result = snakemake(workdir, "--cores", "1", "--forcerun", "database",
+                           str(database.relative_to(workdir)), configfile=config)
         assert result.returncode != 0 and "database failed" in result.stderr
         assert database.read_bytes() == before
     finally:

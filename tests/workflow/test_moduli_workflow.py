@@ -13,7 +13,6 @@ import json
 import os
 import sqlite3
 import subprocess
-import sys
 from pathlib import Path
 
 import netCDF4
@@ -24,8 +23,9 @@ import yaml
 
 from biaxial import failures
 from biaxial.params import points
+from workflow_runs import REPO, job_counts
+from workflow_runs import snakemake as run_workflow
 
-REPO = Path(__file__).resolve().parents[2]
 LINEAR_RESPONSE = ("B_linear_response", "G_linear_response", "A0_linear_response",
                    "A0_over_2B_linear_response")
 
@@ -40,25 +40,14 @@ def config(protocols: list[str] | None) -> dict:
 
 
 def snakemake(workdir: Path, content: dict, *args: str) -> subprocess.CompletedProcess:
+    """The workflow with ``content`` as its config file in ``workdir``."""
     path = workdir / "config.yaml"
     path.write_text(yaml.safe_dump(content))
-    cmd = [sys.executable, "-m", "snakemake", *args, "-s", str(REPO / "Snakefile"), "-d",
-           str(workdir), "--configfile", str(path)]
-    return subprocess.run(cmd, capture_output=True, text=True, timeout=600, cwd=workdir)
+    return run_workflow(workdir, *args, configfile=path)
 
 
 def jobs(result: subprocess.CompletedProcess) -> dict[str, int]:
-    """The 'Job stats' table of a (dry) run as {rule: count}; {} when nothing is to be done."""
-    text = result.stdout + result.stderr
-    if "Job stats:" not in text:
-        return {}
-    counts = {}
-    for line in text[text.index("Job stats:"):].splitlines()[3:]:
-        name, _, count = line.partition(" ")
-        if name == "total" or not count.strip().isdigit():
-            break
-        counts[name] = int(count)
-    return counts
+    return job_counts(result.stdout)
 
 
 def test_a_config_without_protocols_plans_no_moduli_job(tmp_path):

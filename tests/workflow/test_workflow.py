@@ -25,29 +25,10 @@ import yaml
 
 from biaxial import failures, params
 from biaxial.params import points
+from workflow_runs import REPO, SMOKE, job_counts, snakemake
 
-REPO = Path(__file__).resolve().parents[2]
-SMOKE = REPO / "config" / "smoke.yaml"
 FIGURES = ("fig3_isotropic", "fig4_shear", "fig5_shear_zoom", "fig6_anisotropy", "fig7_model")
 FITTED = ("B", "G", "s_max", "A0", "A_max", "beta_A")
-
-
-def snakemake(workdir: Path, *args: str, configfile: Path = SMOKE, timeout: float = 300) -> subprocess.CompletedProcess:
-    cmd = [sys.executable, "-m", "snakemake", *args, "-s", str(REPO / "Snakefile"), "-d", str(workdir),
-           "--configfile", str(configfile)]
-    return subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, cwd=workdir)
-
-
-def job_counts(output: str) -> dict[str, int]:
-    """The 'Job stats' table of a (dry) run, as {rule: count}."""
-    lines = output[output.index("Job stats:"):].splitlines()[3:]
-    counts = {}
-    for line in lines:
-        name, _, count = line.partition(" ")
-        if name == "total" or not count.strip().isdigit():
-            break
-        counts[name] = int(count)
-    return counts
 
 
 def write_config(path: Path, **changes) -> Path:
