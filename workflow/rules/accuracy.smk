@@ -20,8 +20,6 @@ rule accuracy_manifest:
         "results/accuracy/study.yaml",
     log:
         "results/logs/accuracy/manifest.log",
-    benchmark:
-        "results/benchmarks/accuracy/manifest.tsv"
     params:
         content=ACCURACY_CONTENT,
     run:
