@@ -3,8 +3,11 @@
 from __future__ import annotations
 
 import argparse
+from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeVar
+
+T = TypeVar("T")
 
 
 def add_param_options(parser: argparse.ArgumentParser) -> None:
@@ -46,6 +49,40 @@ def record_failure(args: argparse.Namespace, failure: Any, parameters: dict[str,
     write_record(args.out, failure, parameters, protocol)
     print(f"biaxial {args.command}: error: {failure.message}", file=sys.stderr)
     print(f"{failure.describe()}; failure record -> {args.out}")
+
+
+def packing_failed(args: argparse.Namespace, parameters: dict[str, Any],
+                   protocol: str) -> bool:
+    """Whether ``args.packing`` is a failure record: then, with ``--failure-record``, its
+    failure is recorded at ``args.out`` for this ``protocol`` (True); without, InputFileError."""
+    from biaxial.errors import InputFileError
+    from biaxial.failures import read_record
+
+    failure = read_record(args.packing) if args.packing.is_file() else None
+    if failure is None:
+        return False
+    if not args.failure_record:
+        raise InputFileError(f"packing file {str(args.packing)!r} is a failure record: "
+                             f"{failure.describe()}")
+    record_failure(args, failure, parameters, protocol)
+    return True
+
+
+def simulate_or_record(args: argparse.Namespace, simulate: Callable[[], T], stage: str, seed: int,
+                       parameters: dict[str, Any], protocol: str | None = None) -> T | None:
+    """``simulate()``; if it fails (SimulationError) under ``--failure-record``, the failure
+    of ``stage`` and ``seed`` is recorded at ``args.out`` and None returned."""
+    from biaxial.errors import SimulationError
+    from biaxial.failures import Failure
+
+    try:
+        return simulate()
+    except SimulationError as exc:
+        if not args.failure_record:
+            raise
+        record_failure(args, Failure(stage, seed, exc.exit_code, one_line(exc)), parameters,
+                       protocol)
+        return None
 
 
 def one_line(exc: BaseException) -> str:

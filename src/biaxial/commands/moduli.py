@@ -9,8 +9,8 @@ from biaxial.commands import (
     add_failure_option,
     add_out_option,
     add_param_options,
-    one_line,
-    record_failure,
+    packing_failed,
+    simulate_or_record,
 )
 
 HELP = ("linear response of a packing: relax it to force balance at fixed box (minimiser, then "
@@ -30,17 +30,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def main(args: argparse.Namespace) -> None:
     from biaxial.commands.run import run_parameters
-    from biaxial.errors import InputFileError, SimulationError
-    from biaxial.failures import Failure, note_success, read_record
+    from biaxial.failures import note_success
     from biaxial.params.points import MODULI
 
     p = run_parameters(args.packing, args.config, args.overrides)
-    failed_packing = read_record(args.packing) if args.packing.is_file() else None
-    if failed_packing is not None:
-        if not args.failure_record:
-            raise InputFileError(f"packing file {str(args.packing)!r} is a failure record: "
-                                 f"{failed_packing.describe()}")
-        record_failure(args, failed_packing, p, MODULI)
+    if packing_failed(args, p, MODULI):
         return
 
     from biaxial.dem.linear_response import linear_response, write_moduli
@@ -50,12 +44,8 @@ def main(args: argparse.Namespace) -> None:
     state, packing_attrs = load_packing(args.packing, p)
     check_writable(args.out)  # before the calculation, not after it
     seed = int(packing_attrs.get("seed", -1))
-    try:
-        result = linear_response(state, p)
-    except SimulationError as exc:
-        if not args.failure_record:
-            raise
-        record_failure(args, Failure(MODULI, seed, exc.exit_code, one_line(exc)), p, MODULI)
+    result = simulate_or_record(args, lambda: linear_response(state, p), MODULI, seed, p, MODULI)
+    if result is None:
         return
     attrs = {"protocol": MODULI, **p, "seed": seed, **provenance(), "packing": args.packing.name}
     write_moduli(result, attrs, args.out,

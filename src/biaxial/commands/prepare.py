@@ -9,8 +9,7 @@ from biaxial.commands import (
     add_out_option,
     add_param_options,
     load_params,
-    one_line,
-    record_failure,
+    simulate_or_record,
 )
 
 HELP = ("prepare a jammed packing: random dilute discs compressed by stress-controlled walls "
@@ -25,7 +24,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def main(args: argparse.Namespace) -> None:
-    from biaxial.errors import ParameterError, SimulationError
+    from biaxial.errors import ParameterError
 
     p = load_params(args)
     if args.seed < 0:
@@ -33,16 +32,13 @@ def main(args: argparse.Namespace) -> None:
 
     from biaxial.dem import protocols
     from biaxial.dem.state import packing_dataset
-    from biaxial.failures import Failure, note_success
+    from biaxial.failures import note_success
     from biaxial.files import check_writable, provenance, write_netcdf
 
     check_writable(args.out)  # before the simulation, not after it
-    try:
-        prep = protocols.prepare(p, args.seed)
-    except SimulationError as exc:
-        if not args.failure_record:
-            raise
-        record_failure(args, Failure("prepare", args.seed, exc.exit_code, one_line(exc)), p)
+    prep = simulate_or_record(args, lambda: protocols.prepare(p, args.seed), "prepare",
+                              args.seed, p)
+    if prep is None:
         return
     m = prep.measurement
     attrs = {**p, "seed": args.seed, **provenance(), "n_steps": prep.n_steps,

@@ -13,8 +13,8 @@ from biaxial.commands import (
     add_failure_option,
     add_out_option,
     add_param_options,
-    one_line,
-    record_failure,
+    packing_failed,
+    simulate_or_record,
 )
 from biaxial.vocabulary.protocols import RUN_DRIVING_STRAIN, RUN_PROTOCOLS
 
@@ -76,8 +76,8 @@ def run_parameters(packing: Path, config: str | None, overrides: list[str]) -> d
 
 
 def main(args: argparse.Namespace) -> None:
-    from biaxial.errors import InputFileError, ParameterError, SimulationError
-    from biaxial.failures import Failure, note_success, read_record
+    from biaxial.errors import ParameterError
+    from biaxial.failures import note_success
 
     if args.protocol not in RUN_PROTOCOLS:
         raise ParameterError(f"argument --protocol: invalid choice {args.protocol!r} (choose from "
@@ -89,12 +89,7 @@ def main(args: argparse.Namespace) -> None:
 
     check_path(p, args.protocol)  # steps, increments and memory of this path (the fitted two: in validate)
 
-    failed_packing = read_record(args.packing) if args.packing.is_file() else None
-    if failed_packing is not None:
-        if not args.failure_record:
-            raise InputFileError(f"packing file {str(args.packing)!r} is a failure record: "
-                                 f"{failed_packing.describe()}")
-        record_failure(args, failed_packing, p, args.protocol)
+    if packing_failed(args, p, args.protocol):
         return
 
     from biaxial.dem.protocols import run_protocol
@@ -103,15 +98,12 @@ def main(args: argparse.Namespace) -> None:
 
     state, packing_attrs = load_packing(args.packing, p)
     check_writable(args.out)  # before the simulation, not after it
-    try:
-        run, _ = run_protocol(state, p, args.protocol)
-    except SimulationError as exc:
-        if not args.failure_record:
-            raise
-        seed = int(packing_attrs.get("seed", -1))
-        record_failure(args, Failure(f"run {args.protocol}", seed, exc.exit_code, one_line(exc)),
-                       p, args.protocol)
+    simulated = simulate_or_record(args, lambda: run_protocol(state, p, args.protocol),
+                                   f"run {args.protocol}", int(packing_attrs.get("seed", -1)), p,
+                                   args.protocol)
+    if simulated is None:
         return
+    run = simulated[0]
     attrs = {**run.attrs, **p, "seed": int(packing_attrs.get("seed", -1)), **provenance(),
              "packing": args.packing.name}
     run = replace(run, attrs=attrs)
