@@ -47,7 +47,7 @@ from biaxial.failures import (
     MAX_FAILED_FRACTION,
     check_failed_fraction,
     missing_seeds_attrs,
-    split_records,
+    record_of_attrs,
 )
 from biaxial.files import open_netcdf
 from biaxial.params.points import MODULI
@@ -62,8 +62,8 @@ COORD_RTOL = 1e-9
 COORD_ATOL = 1e-12
 
 
-def _read_run(path: Path) -> Any:
-    run = open_netcdf(path, "run", required=("seed", "protocol"))
+def _check_run(run: Any, path: Path) -> Any:
+    """``run`` (the open file ``path``) if it is a run of a known protocol with its samples."""
     protocol = run.attrs["protocol"]
     if protocol == MODULI:
         if "sample" in run.dims or any(run[name].dims for name in run.data_vars):
@@ -168,10 +168,19 @@ def stack(paths: Sequence[str | Path], expected: dict[str, Any] | None = None,
 
     if not paths:
         raise InputFileError("no run files given")
-    paths, failed = split_records(paths)
-    check_failed_fraction(failed, len(paths) + len(failed), max_failed_fraction,
-                          f"the {len(paths) + len(failed)} run files")
-    runs = [_read_run(path) for path in paths]
+    opened = [(Path(path), open_netcdf(path, "run", required=("seed", "protocol")))
+              for path in paths]
+    failed = {}
+    paths, runs = [], []
+    for path, run in opened:
+        failure = record_of_attrs(run.attrs)
+        if failure is None:
+            paths.append(path)
+            runs.append(_check_run(run, path))
+        else:
+            failed[failure.seed] = failure
+    check_failed_fraction(failed, len(opened), max_failed_fraction,
+                          f"the {len(opened)} run files")
     _check_consistent(runs, paths, expected)
     order = np.argsort([int(run.attrs["seed"]) for run in runs], kind="stable")
     runs = [runs[i] for i in order]

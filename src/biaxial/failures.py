@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import datetime as dt
 import json
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -159,19 +159,6 @@ def read_record(path: str | Path) -> Failure | None:
     except OSError:
         return None
     return record_of_attrs(attrs)
-
-
-def split_records(paths: Sequence[str | Path]) -> tuple[list[Path], dict[int, Failure]]:
-    """The paths that hold data, and the failures (by seed) of those that are records."""
-    kept: list[Path] = []
-    failed: dict[int, Failure] = {}
-    for path in map(Path, paths):
-        failure = read_record(path) if path.is_file() else None
-        if failure is None:
-            kept.append(path)
-        else:
-            failed[failure.seed] = failure
-    return kept, failed
 
 
 def check_failed_fraction(failed: Mapping[int, Failure], n_seeds: int,
