@@ -172,9 +172,6 @@ POINT_BY_NAME = {
 }
 
 # Result paths (relative to the working directory; docs/workflow.md describes the layout).
-RESULTS = "results"
-LOGS = "results/logs"
-BENCHMARKS = "results/benchmarks"
 PACKING_PARAMS = "results/packings/{prep}/params.yaml"
 PACKING = "results/packings/{prep}/seed{seed}.nc"
 PARAMS_FILE = "results/points/{point}/params.yaml"
