@@ -1,12 +1,12 @@
-"""Run one ``biaxial`` sub-command through the real dispatcher (``biaxial.cli.main``).
+"""Run one ``biaxial`` sub-command through the real dispatcher (``biaxial.commands.main``).
 
 Only the command under test is registered, so a test does not depend on the sub-commands
 that other parts of the package are still adding.
 """
 
-from biaxial import cli
+from biaxial import commands
 
 
 def run_cli(monkeypatch, argv: list[str]) -> int:
-    monkeypatch.setattr(cli, "COMMANDS", (argv[0],))
-    return cli.main(argv)
+    monkeypatch.setattr(commands, "COMMANDS", (argv[0],))
+    return commands.main(argv)

@@ -17,8 +17,6 @@ from biaxial import LAYERS
 KNOWN_UPWARD = {
     ("biaxial.accuracy.plan", "biaxial.commands.inprocess"):
         "a job's fixed cost is measured by running biaxial commands as the workflow does",
-    ("biaxial.commands.inprocess", "biaxial.cli"):
-        "the workflow's in-process jobs call the command line's main",
 }
 
 

@@ -16,7 +16,7 @@ from pathlib import Path
 
 import pytest
 
-from biaxial import cli
+from biaxial.commands import COMMANDS, build_parser
 
 ROOT = Path(__file__).resolve().parents[1]
 DOCUMENTS = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
@@ -85,15 +85,15 @@ def db_verbs() -> frozenset[str]:
     """The actions `biaxial db --help` lists."""
     out = io.StringIO()
     with contextlib.redirect_stdout(out), pytest.raises(SystemExit):
-        cli.build_parser("db").parse_args(["db", "--help"])
+        build_parser("db").parse_args(["db", "--help"])
     listing = out.getvalue().split("positional arguments:", 1)[1]
     return frozenset(re.findall(r"^    (\w+)\s", listing, flags=re.M))
 
 
 def check_biaxial(tokens: list[str]) -> str | None:
     """None if the command exists and accepts its options, else why not."""
-    if len(tokens) < 2 or tokens[1] not in cli.COMMANDS:
-        return f"no biaxial command {tokens[1:2]}; the commands are {', '.join(cli.COMMANDS)}"
+    if len(tokens) < 2 or tokens[1] not in COMMANDS:
+        return f"no biaxial command {tokens[1:2]}; the commands are {', '.join(COMMANDS)}"
     if tokens[1] == "db" and (len(tokens) < 3 or tokens[2] not in db_verbs()):
         return f"'biaxial db' has no action {tokens[2:3]}; it lists {sorted(db_verbs())}"
     argv = substitute(tokens[1:])
@@ -102,7 +102,7 @@ def check_biaxial(tokens: list[str]) -> str | None:
     error = io.StringIO()
     try:
         with contextlib.redirect_stderr(error), contextlib.redirect_stdout(io.StringIO()):
-            cli.build_parser(tokens[1]).parse_args(argv)
+            build_parser(tokens[1]).parse_args(argv)
     except SystemExit as exc:
         if exc.code:
             return error.getvalue().strip().splitlines()[-1]

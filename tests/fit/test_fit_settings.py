@@ -3,7 +3,7 @@
 import jsonschema
 import pytest
 
-from biaxial.cli import build_parser
+from biaxial.commands import build_parser
 from biaxial.errors import ParameterError
 from biaxial.fit.settings import FitSettings, json_schema, option_names, valid_range
 

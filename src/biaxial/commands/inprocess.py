@@ -6,7 +6,7 @@ A command's ``sys.stdout`` and ``sys.stderr`` (its ``print``, its one-line error
 ``warnings``, which print to ``sys.stderr``) go to its job's log file: both streams are
 replaced once, process-wide, by :class:`ThreadStreams`, which writes each thread's text to
 the file set for that thread and everything else to the stream it replaced. The command's
-exit code is that of ``biaxial.cli.main`` (an argument error's 2 included); a non-zero one
+exit code is that of ``biaxial.commands.main`` (an argument error's 2 included); a non-zero one
 raises :class:`CommandFailed` with the stage, what failed, the exit code, the log and the
 log's last lines, the message a shell job prints.
 """
@@ -75,7 +75,7 @@ def install_streams() -> None:
 def run_logged(argv: Sequence[str], log: TextIO) -> int:
     """``biaxial argv`` in this thread, its output to ``log``; its exit code (an unexpected
     exception: its traceback in the log, exit code 1)."""
-    from biaxial.cli import main
+    from biaxial.commands import main
 
     install_streams()
     _targets.stream = log
