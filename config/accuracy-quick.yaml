@@ -20,7 +20,7 @@ fit:
   plateau_tolerance: 0.5
 
 studies:
-  paper: {}                   # the baseline itself (so the config has a study of its own)
+  reduced: {}                 # the baseline itself (so the config has a study of its own)
 
 accuracy:
   label: reduced study (200 discs, 4 seeds; config/accuracy-quick.yaml)

@@ -22,7 +22,7 @@ parameters:            # the baseline: the paper (config/config.yaml)
 seeds: 10
 
 studies:
-  paper: {}                  # the baseline itself; the accuracy block makes its own studies (acc_<knob>)
+  baseline: {}               # the baseline itself; the accuracy block makes its own studies (acc_<knob>)
 
 accuracy:
   label: paper scale (N = 1000)

@@ -12,6 +12,6 @@ parameters: {}
 seeds: 20
 
 studies:
-  paper: {}
+  paper_paths: {}
 
 paths: [reversal, cyclic, biaxial]

@@ -2,7 +2,7 @@
 #   snakemake --cores 2 --configfile config/quasistatic.yaml
 # Table 1 and the paper's ramps (the parameter defaults), 20 realizations; the studies share
 # their packings where the preparation agrees (results/packings/), so `quasistatic` reuses
-# the packings of `paper` and `minimised_quasistatic` those of `minimised`.
+# the packings of `dynamic` and `minimised_quasistatic` those of `minimised`.
 # Cost on 2 cores: see "The quasi-static limit" in the README.
 
 parameters: {}
@@ -10,7 +10,7 @@ parameters: {}
 seeds: 20
 
 studies:
-  paper: {}                                                   # dynamic ramps, wall-prepared packings
+  dynamic: {}                                                 # dynamic ramps, wall-prepared packings
   quasistatic: {loading: quasistatic}                         # energy minimisation after each increment
   minimised: {prepare.method: minimise}                       # dynamic ramps, minimised packings
   minimised_quasistatic: {prepare.method: minimise, loading: quasistatic}

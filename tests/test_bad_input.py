@@ -229,3 +229,18 @@ def test_a_json_config_is_checked_as_json_tabs_and_all(tmp_path):
     text = json.dumps(config, indent="\t").replace('"seeds": 3', '"seeds": 3,\n\t"seeds": 4')
     path.write_text(text)
     assert config_line(dry_run(tmp_path, path)) == f"config: config file '{path}': duplicate key 'seeds'"
+
+
+def test_a_study_another_config_made_is_not_repointed_by_a_second_config(tmp_path):
+    config = yaml.safe_load(SMOKE.read_text())
+    first, second = tmp_path / "first.yaml", tmp_path / "second.yaml"
+    first.write_text(yaml.safe_dump(config))
+    second.write_text(yaml.safe_dump({**config, "seeds": 2}))
+    record = tmp_path / "results" / "studies" / "smoke" / "study.yaml"
+    record.parent.mkdir(parents=True)
+    made = {"config": str(first), "seed_set": "seeds-1-3", "points": {"base": "p-other"}}
+    record.write_text(yaml.safe_dump(made))
+    line = config_line(dry_run(tmp_path, second))
+    assert line.startswith(f"config: study 'smoke': results/studies/smoke holds the study of {first} "
+                           f"(seeds-1-3); this config ({second}, seeds-1-2) gives it other points or seeds")
+    assert dry_run(tmp_path, first).returncode == 0  # its own config may change it: a sweep edited

@@ -353,3 +353,19 @@ def test_columns_give_their_values_by_name_and_refuse_ragged_or_doubled_names():
     with pytest.raises(ValueError, match="both a coordinate and a data variable"):
         files.Columns(dim="s", coords={"a": (np.arange(5.0), {})},
                       variables={"a": (np.ones(5), {})})
+
+
+def test_a_config_file_with_a_key_given_twice_is_refused_in_json_and_in_yaml(tmp_path):
+    from biaxial.files import read_config_file
+
+    good = tmp_path / "good.json"
+    good.write_text('{"seeds": 3, "studies": {"a": {}}}')
+    assert read_config_file(good) == {"seeds": 3, "studies": {"a": {}}}
+    twice = tmp_path / "twice.json"
+    twice.write_text('{"seeds": 3, "studies": {"a": {}, "a": {"k": 1}}}')
+    with pytest.raises(InputFileError, match=r"twice.json': duplicate key 'a'$"):
+        read_config_file(twice)
+    yaml_twice = tmp_path / "twice.yaml"
+    yaml_twice.write_text("seeds: 3\nseeds: 4\n")
+    with pytest.raises(InputFileError, match=r"line 2, column 1: duplicate key 'seeds' \(first given on line 1\)$"):
+        read_config_file(yaml_twice)

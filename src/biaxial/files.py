@@ -495,6 +495,31 @@ def read_yaml_mapping(path: str | Path, what: str, required: tuple[str, ...] = (
     return content
 
 
+def _unique_keys(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
+    """A JSON object's pairs as a dict; ValueError naming a key given twice."""
+    keys = [key for key, _ in pairs]
+    twice = sorted({key for key in keys if keys.count(key) > 1})
+    if twice:
+        raise ValueError(f"duplicate key {twice[0]!r}")
+    return dict(pairs)
+
+
+def read_config_file(path: str | Path) -> dict[str, Any]:
+    """A workflow config file read as Snakemake reads it (JSON, else YAML), by loaders that
+    refuse a key given twice in a mapping (Snakemake's keep the last one silently);
+    InputFileError naming the file, the key and, in YAML, the line."""
+    path = Path(path)
+    try:
+        return json.loads(path.read_text(), object_pairs_hook=_unique_keys)
+    except json.JSONDecodeError:
+        pass  # not JSON: YAML
+    except OSError as exc:
+        raise InputFileError(f"cannot read config file {str(path)!r}: {exc.strerror or exc}") from None
+    except ValueError as exc:
+        raise InputFileError(f"config file {str(path)!r}: {exc}") from None
+    return read_yaml_mapping(path, "config file")
+
+
 @cache
 def git_commit() -> str:
     """Commit of the source tree the package runs from, or 'unknown'."""

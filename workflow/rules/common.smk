@@ -1,7 +1,6 @@
 # Study points, packings, seed sets, result paths and the helpers of the rule files. This
 # file holds no rules (Snakemake's lint: functions and rules in separate files).
 
-import json
 import os
 from pathlib import Path
 
@@ -13,7 +12,7 @@ from biaxial import params as biaxial_params
 from biaxial.dem.box import PATH_PROTOCOLS
 from biaxial.params import points as biaxial_points
 from biaxial.errors import InputFileError, ParameterError
-from biaxial.files import read_yaml_mapping
+from biaxial.files import read_config_file, read_yaml_mapping
 
 
 def validation_summary(exc):
@@ -28,29 +27,12 @@ def validation_summary(exc):
     return "; ".join(keep) or str(exc)
 
 
-def unique_json_keys(pairs):
-    """A JSON object's pairs as a dict; ValueError naming a key given twice."""
-    keys = [key for key, _ in pairs]
-    twice = sorted({key for key in keys if keys.count(key) > 1})
-    if twice:
-        raise ValueError(f"duplicate key {twice[0]!r}")
-    return dict(pairs)
-
-
 def check_config_files(paths):
-    """Every config file Snakemake read, read again as Snakemake reads it (JSON, else YAML)
-    by loaders that refuse a key given twice in a mapping (Snakemake's keep the last one
-    silently): a one-line error naming the file, the key and, in YAML, the line."""
+    """Every config file Snakemake read, read again by loaders that refuse a key given twice
+    (biaxial.files.read_config_file): a one-line error naming the file and the key."""
     for path in paths:
         try:
-            json.loads(Path(path).read_text(), object_pairs_hook=unique_json_keys)
-            continue
-        except json.JSONDecodeError:
-            pass  # not JSON: YAML
-        except (OSError, ValueError) as exc:
-            raise WorkflowError(f"config: config file {str(path)!r}: {exc}") from None
-        try:
-            read_yaml_mapping(path, "config file")
+            read_config_file(path)
         except InputFileError as exc:
             raise WorkflowError(f"config: {exc}") from None
 
@@ -186,6 +168,9 @@ WARM = "results/warmup/shear.nc"  # the warm-up's last output
 SWEEP_TABLE = "results/studies/{study}/sweep.md"
 STUDY_INDEX = "results/studies/{study}/index.md"
 STUDY_POINT = "results/studies/{study}/{name}"
+STUDY_RECORD = "results/studies/{study}/study.yaml"
+# The config files that define this workflow's studies (as given on the command line).
+CONFIG_SOURCE = ", ".join(str(path) for path in workflow.configfiles) or "--config"
 
 
 def on_failure(stage, which):
@@ -371,11 +356,60 @@ def study_point_fit(study, name):
 
 
 def study_targets(study):
-    """Everything of a study under results/studies/<study>/: tables, index and named points."""
+    """Everything of a study under results/studies/<study>/: tables, index, the record of
+    where it comes from, and the named points."""
     links = [
         STUDY_POINT.format(study=study, name=n) for n in POINT_NAMES[study].values()
     ]
-    return [SWEEP_TABLE.format(study=study), STUDY_INDEX.format(study=study), *links]
+    return [
+        SWEEP_TABLE.format(study=study),
+        STUDY_INDEX.format(study=study),
+        STUDY_RECORD.format(study=study),
+        *links,
+    ]
+
+
+def study_record(study):
+    """Where a study's links come from: the config files, the seed set and the point of
+    each name (results/studies/<study>/study.yaml)."""
+    return {
+        "config": CONFIG_SOURCE,
+        "seed_set": SEED_SET[study],
+        "points": {POINT_NAMES[study][p]: p for p in STUDIES[study]},
+    }
+
+
+def check_study_records():
+    """Refuse to repoint a study that another config made: where results/studies/<study>/
+    holds the record of other config files, this config must give the study the same seed
+    set and the same point for every name the two share (it may add names). The same
+    config files, edited, may change them: that is a sweep being changed. The accuracy
+    block's own studies (acc_*) belong to its report, which another accuracy config replaces
+    as a whole."""
+    for study in config["studies"]:
+        path = Path(STUDY_RECORD.format(study=study))
+        if not path.is_file():
+            continue
+        try:
+            made = read_yaml_mapping(
+                path, "study record", ("config", "seed_set", "points")
+            )
+        except InputFileError as exc:
+            raise WorkflowError(f"config: study {study!r}: {exc}") from None
+        mine = study_record(study)
+        if made["config"] == mine["config"]:
+            continue
+        shared = set(made["points"]) & set(mine["points"])
+        if made["seed_set"] == mine["seed_set"] and all(
+            made["points"][name] == mine["points"][name] for name in shared
+        ):
+            continue
+        raise WorkflowError(
+            f"config: study {study!r}: results/studies/{study} holds the study of "
+            f"{made['config']} ({made['seed_set']}); this config ({mine['config']}, "
+            f"{mine['seed_set']}) gives it other points or seeds: rename the study in one of "
+            f"the two, or remove results/studies/{study} to replace it"
+        )
 
 
 def manifest_content():
@@ -408,6 +442,9 @@ def write_yaml(content, path, header=""):
     from biaxial.files import write_text
 
     write_text(header + yaml.safe_dump(content, sort_keys=False), path)
+
+
+check_study_records()
 
 
 def relative_link(target, path):

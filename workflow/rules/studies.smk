@@ -41,3 +41,24 @@ rule study_point:
         target=lambda wc: study_point_target(wc.study, wc.name),
     run:
         relative_link(params.target, output[0])
+
+
+# a point named study.yaml would be the record's file: the record wins
+ruleorder: study_record > study_point
+
+
+rule study_record:
+    """Where a study's links come from (the config files, the seed set, the point of each
+    name): another config that would repoint them is refused."""
+    output:
+        STUDY_RECORD,
+    log:
+        "results/logs/studies/{study}/study_record.log",
+    params:
+        record=lambda wc: study_record(wc.study),
+    run:
+        write_yaml(
+            dict(params.record),
+            output[0],
+            f"# the study {wildcards.study}: made by these config files, of these points\n",
+        )
