@@ -63,7 +63,7 @@ import numpy as np
 
 from biaxial import params
 from biaxial.errors import InputFileError, ParameterError
-from biaxial.failures import STATUS_FAILED, read_record, record_of_attrs
+from biaxial.failures import STATUS_FAILED, record_of_attrs
 from biaxial.files import decode_attrs, file_parameters, read_netcdf, read_yaml_mapping
 
 DEFAULT_PATH = Path("results/experiments.sqlite")
@@ -192,25 +192,29 @@ def _run_row(study: str, seed_set: str, point: str, protocol: str, seed: int,
 
 
 def _packing_row(packing: str, seed: int, path: Path) -> tuple:
+    """A packing file's row, from one reading of the file: a failure record's cause, or the
+    packing's attributes and area fraction."""
     row: dict[str, Any] = dict.fromkeys(PACKING_COLUMNS)
     row.update(packing_id=packing, seed=seed, path=str(path), status="missing")
-    failure = read_record(path) if path.is_file() else None
+    if not path.is_file():
+        return tuple(row[c] for c in PACKING_COLUMNS)
+    try:
+        arrays, attrs = read_netcdf(path, "packing", variables=("r",))
+    except InputFileError:
+        arrays, attrs = {}, {}
+    failure = record_of_attrs(attrs)
     if failure is not None:
         row.update(status=STATUS_FAILED, failure=failure.cause(), created=_created(path))
-    elif path.is_file():
-        try:
-            arrays, attrs = read_netcdf(path, "packing", variables=("r",), required=("Lx", "Ly"))
-        except InputFileError:
-            row["status"] = "unreadable"
-        else:
-            radii = arrays["r"]
-            row.update(
-                {key: _plain(attrs.get(key)) for key in PACKING_COLUMNS if key in attrs},
-                status="ok", packing_id=packing, seed=seed,
-                prepare_method=attrs.get("prepare.method", RUN_METHOD_DEFAULTS["prepare.method"]),
-                area_fraction=float(math.pi * np.sum(radii**2) / (attrs["Lx"] * attrs["Ly"])),
-                created=_created(path),
-            )
+    elif "r" not in arrays or "Lx" not in attrs or "Ly" not in attrs:
+        row["status"] = "unreadable"
+    else:
+        row.update(
+            {key: _plain(attrs.get(key)) for key in PACKING_COLUMNS if key in attrs},
+            status="ok", packing_id=packing, seed=seed,
+            prepare_method=attrs.get("prepare.method", RUN_METHOD_DEFAULTS["prepare.method"]),
+            area_fraction=float(math.pi * np.sum(arrays["r"]**2) / (attrs["Lx"] * attrs["Ly"])),
+            created=_created(path),
+        )
     return tuple(row[c] for c in PACKING_COLUMNS)
 
 
