@@ -290,6 +290,11 @@ def test_packings_table_holds_what_each_preparation_reached(tmp_path):
     assert [r[5] for r in rows[:2]] == pytest.approx([expected_area[1], expected_area[2]], rel=1e-12)
     assert rows[0][6] == "walls" and rows[2][5] is None
     assert joined == 2
+    (root / "packings" / prep[base] / "seed3.nc").write_text("not a packing\n")
+    db.build(manifest, root / "again.sqlite")
+    with sqlite3.connect(root / "again.sqlite") as con:
+        assert con.execute("SELECT status FROM packings WHERE packing_id = ? AND seed = 3",
+                           (prep[base],)).fetchone() == ("unreadable",)
 
 
 @pytest.fixture(scope="module")
