@@ -9,9 +9,9 @@ from typing import Any
 
 def parse_yaml(text: str) -> Any:
     """YAML text as Python objects, by PyYAML's safe loader on libyaml where PyYAML has it: the
-    same objects as ``yaml.safe_load``, about 15 times faster (the parameter schema, read by
-    every job, takes 1 ms instead of 18), except that a key given twice in one mapping is an
-    error instead of the last value silently winning. Raises ``yaml.YAMLError`` on invalid
+    same objects as ``yaml.safe_load``, parsed in C (every job reads the parameter schema; the
+    time it saves is measured in docs/performance.md), except that a key given twice in one
+    mapping is an error instead of the last value silently winning. Raises ``yaml.YAMLError`` on invalid
     YAML and on a duplicate key (:func:`yaml_error` words it as one line)."""
     import yaml
 
