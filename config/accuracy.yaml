@@ -2,13 +2,12 @@
 # time around the paper's settings (Table 1; shear ramp at peak I = 4.9e-4, isotropic 2.5e-4,
 # dt = t_c/50), every deviation paired seed by seed against its reference on the same
 # packings; the rate knob and every total error against the converged quasi-static method.
-#   snakemake --cores 2 accuracy --configfile config/accuracy.yaml      # about 25 min, 2 cores
+#   snakemake --cores 2 accuracy --configfile config/accuracy.yaml
 # Seeds per knob: 20 for the rate knob and its quasi-static reference, 8 for the numerical
 # knobs, 4 for the system size. `biaxial accuracy plan --config config/accuracy.yaml` prints
 # the interval each knob's seeds give and the seeds each wanted interval would take; the
-# report says, from the study's own spreads, where the seeds fall short (2B and A_max/2B of
-# the rate knob would need a few dozen seeds more, 2G S0, s_max and beta_A hundreds).
-# Measured: 23 min 52 s wall and 2640 CPU s on 2 cores (docs/accuracy.md).
+# report says, from the study's own spreads, where the seeds fall short (docs/accuracy.md).
+# Run time on 2 cores, measured: docs/performance.md, "Run times".
 
 parameters:            # the baseline: the paper (config/config.yaml)
   n_particles: 1000

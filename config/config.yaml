@@ -2,8 +2,8 @@
 # Checked against workflow/schemas/config.schema.yaml before any job starts; parameter names,
 # units and ranges: src/biaxial/params/params.schema.yaml (`biaxial prepare --help` lists them).
 # Parameters take flat dotted names (`shear.strain`) or nested mappings (`shear: {strain: ..}`),
-# here and in the studies. The workflow refuses n_particles above 200000 (about 20 min of CPU
-# per shear run of the default ramp).
+# here and in the studies. The workflow refuses n_particles above 200000 and other sizes beyond
+# their bounds (docs/workflow.md, "Bounds").
 
 parameters:
   # Table 1 and section 2.4 of the paper
@@ -39,13 +39,13 @@ seeds: 100
 # results/studies/<study>/ names each point by what differs from the study's base.
 studies:
   paper: {}
-  # The rate-free limit of the paper point (energy minimisation after each strain increment;
-  # about 2x the CPU of a dynamic realization, on the paper's packings): see
-  # docs/quasistatic.md, and config/quasistatic.yaml for the 20-seed comparison.
+  # The rate-free limit of the paper point (energy minimisation after each strain increment,
+  # on the paper's packings; its cost against the dynamic ramps: docs/quasistatic.md), and
+  # config/quasistatic.yaml for the 20-seed comparison.
   # quasistatic: {seeds: 20, loading: quasistatic}
   # minimised: {seeds: 20, prepare.method: minimise}           # packings by energy minimisation
-  # The cheapest settings the accuracy study found for a target (docs/accuracy.md): 2B to 1 %
-  # and 2G S0 to 5 % in about 400 and 540 CPU s, 2.0 and 1.5 times cheaper than the paper.
+  # The cheapest settings the accuracy study found for a target of 2B to 1 % and of 2G S0 to
+  # 5 % (their cost against the paper's: docs/accuracy.md).
   # cheapest_2B: {seeds: 29, loading: quasistatic, quasistatic.strain_step: 4.0e-4}
   # cheapest_2G: {seeds: 39, loading: quasistatic, quasistatic.strain_step: 4.0e-4}
   # explore: {seeds: 8, wall_mass: [0.002, 0.05]}            # 8 seeds, beside the 100 of paper

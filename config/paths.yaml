@@ -4,8 +4,8 @@
 #   snakemake --cores 2 --configfile config/paths.yaml
 # The model is fitted on the isotropic and shear ensembles of the same 20 seeds and predicts
 # the three paths (results/points/<id>/seeds-1-20/paths/). The paths take about eight times the
-# shear ramp's simulated time (reversal 3x, five cycles 4x, biaxial 1x): cost on 2 cores in the
-# README, "The model on paths it was not fitted to".
+# shear ramp's simulated time (reversal 3x, five cycles 4x, biaxial 1x). Run time on 2 cores and
+# cost per realization, measured: docs/performance.md, "Run times".
 
 parameters: {}
 

@@ -5,7 +5,7 @@
 #   snakemake --cores 2 --configfile config/preparation.yaml
 # Packing statistics per preparation: the `packings` table of results/experiments.sqlite
 # (docs/database.md); Table 2 per point: results/studies/<study>/base/table2.md.
-# About 25 min on 2 cores.
+# Run time on 2 cores, measured: docs/performance.md, "Run times".
 
 parameters: {}
 

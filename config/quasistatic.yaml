@@ -3,7 +3,7 @@
 # Table 1 and the paper's ramps (the parameter defaults), 20 realizations; the studies share
 # their packings where the preparation agrees (results/packings/), so `quasistatic` reuses
 # the packings of `dynamic` and `minimised_quasistatic` those of `minimised`.
-# Cost on 2 cores: see "The quasi-static limit" in the README.
+# Cost per realization against the dynamic ramps, measured: docs/quasistatic.md.
 
 parameters: {}
 

@@ -1,5 +1,5 @@
-# Smoke test: the paper's DAG in about a minute on 2 cores (3 seeds, 300 particles, short
-# ramps). Used by the test suite. Run: snakemake --cores 2 --configfile config/smoke.yaml
+# Smoke test: the paper's DAG at a small size (3 seeds, 300 particles, short ramps; run time:
+# docs/performance.md, "Run times"). Used by the test suite. Run: snakemake --cores 2 --configfile config/smoke.yaml
 # Ramps are shorter but the peak inertial number I = rate*d_mean*sqrt(rho/p0) stays about
 # 2e-3 (quasi-static; the paper's ramps have I ~ 3e-4).
 
