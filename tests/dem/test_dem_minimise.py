@@ -263,13 +263,12 @@ def test_the_kernel_reports_a_stall_when_the_largest_net_force_stops_falling(pac
         sim = Simulation(copy_state(packing, p["density"]), p)
         sim.deform_affinely(packing.Lx * np.exp(-1e-3), packing.Ly * np.exp(1e-3))
         before = sim.fx.copy()
-        s, nl = sim.state, sim.neighbours
+        nl = sim.neighbours
         progress = minimise.fire_state(0.1 * dt_max)
-        status = minimise.fire_iterate(
-            s.x, s.y, s.vx, s.vy, s.r, sim.fx, sim.fy, sim.box, nl.pair_start, nl.pair_j,
-            nl.pair_sx, nl.pair_sy, nl.x_ref, nl.y_ref, nl.Lx_ref, nl.Ly_ref, sim.r_max, sim.skin,
-            sim.k, 1.0 / scales.mass(p["r_min"], p["density"]), 0.1 * dt_max, dt_max, 0.0, budget,
-            0.0, progress)
+        settings = minimise.FireSettings(1.0 / scales.mass(p["r_min"], p["density"]), 0.1 * dt_max,
+                                         dt_max, 0.0, budget, 0.0)
+        status = minimise.fire_iterate(sim.discs, sim.box, nl.pairs, nl.reference, sim.elastic,
+                                       settings, progress)
         assert status == expected
         assert progress[minimise.ITERATIONS] == min(budget, minimise.STALL_WINDOW)
         np.testing.assert_array_equal(sim.fx, before)

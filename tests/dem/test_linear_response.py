@@ -12,6 +12,7 @@ from biaxial.dem import hessian as second
 from biaxial.dem import scales
 from biaxial.dem.linear_response import linear_response
 from biaxial.dem.measure import _contact_list
+from biaxial.dem.neighbours import Pairs
 from biaxial.dem.protocols import prepare
 from biaxial.dem.simulation import Simulation
 from biaxial.dem.state import make_state, random_state
@@ -120,8 +121,7 @@ def test_kernel_matches_finite_differences_of_the_engine_forces(packing_64):
     p, packing = packing_64
     sim = minimised(packing, p)
     s, nl = sim.state, sim.neighbours
-    contacts = second.contact_derivatives(s.x, s.y, s.r, nl.pair_start, nl.pair_j, nl.pair_sx,
-                                          nl.pair_sy, s.Lx, s.Ly, sim.k)
+    contacts = second.contact_derivatives(sim.discs, nl.pairs, s.Lx, s.Ly, sim.k)
     H = second.hessian(*contacts[:3], s.n).toarray()
     xi = second.mixed_derivatives(contacts[0], contacts[1], contacts[3], s.n)
     order = np.concatenate([np.arange(s.n) * 2, np.arange(s.n) * 2 + 1])  # to x_1..x_n, y_1..y_n
@@ -249,7 +249,8 @@ def test_unjammed_packing_is_an_error_not_a_nan(small_params, small_packing, exp
     p = small_params
     if expansion is None:
         state = random_state(p, seed=2)
-        assert _contact_list(state.x, state.y, state.r, *_all_pairs(state), state.Lx, state.Ly)[4] == 0
+        no_forces = np.zeros(state.n)
+        assert _contact_list(state.discs(no_forces, no_forces), _all_pairs(state), state.Lx, state.Ly)[4] == 0
     else:
         packed = small_packing.state
         state = make_state(packed.x * expansion, packed.y * expansion, np.zeros(packed.n), np.zeros(packed.n),
@@ -265,4 +266,4 @@ def _all_pairs(state):
     sx = -np.round((state.x[j] - state.x[i]) / state.Lx)
     sy = -np.round((state.y[j] - state.y[i]) / state.Ly)
     start = np.concatenate([[0], np.cumsum(np.bincount(i, minlength=n))]).astype(np.int64)
-    return start, j.astype(np.int64), sx, sy
+    return Pairs(start, j.astype(np.int64), sx, sy)

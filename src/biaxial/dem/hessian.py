@@ -31,15 +31,16 @@ STRAINS = ("xx", "yy", "xy")  # the box strains of the mixed derivatives, in col
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def contact_derivatives(x, y, r, pair_start, pair_j, pair_sx, pair_sy, Lx, Ly, k):  # pragma: no cover - compiled
-    """The contacts of a half pair list and their second derivatives of U.
+def contact_derivatives(discs, pairs, Lx, Ly, k):  # pragma: no cover - compiled
+    """The contacts of the discs (``state.Discs``) over a half pair list (``neighbours.Pairs``)
+    in the box ``Lx, Ly`` (m) and their second derivatives of U, with stiffness ``k`` (N/m).
 
     Returns (contact_i, contact_j, block, mixed): for each contact its discs, ``block[c]`` =
     (K_xx, K_xy, K_yy) of its Hessian block (N/m) and ``mixed[c, s]`` = (Xi_x, Xi_y) of the
     strain ``STRAINS[s]`` (N), both with respect to the branch vector x_j - x_i.
     """
-    contact_i, contact_j, branch_x, branch_y, n_c = _contact_list(
-        x, y, r, pair_start, pair_j, pair_sx, pair_sy, Lx, Ly)
+    r = discs.r
+    contact_i, contact_j, branch_x, branch_y, n_c = _contact_list(discs, pairs, Lx, Ly)
     block = np.empty((n_c, 3))
     mixed = np.empty((n_c, 3, 2))
     for c in range(n_c):

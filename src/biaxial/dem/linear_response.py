@@ -45,7 +45,7 @@ import scipy.sparse.linalg
 from biaxial.dem import hessian as second
 from biaxial.dem import scales
 from biaxial.dem.measure import RAW, _contact_list, _rattlers, raw_sums
-from biaxial.dem.neighbours import NeighbourList
+from biaxial.dem.neighbours import NeighbourList, Pairs
 from biaxial.dem.simulation import UNJAMMED_FORCE, Simulation
 from biaxial.dem.state import State
 from biaxial.errors import SimulationError
@@ -103,22 +103,23 @@ def moduli(C: dict[str, float], sigma_v: float) -> dict[str, float]:
     return {"B": B, "G": G, "A": A, "anisotropy": A / (2.0 * B)}
 
 
-def _backbone_pairs(nl: NeighbourList, rattler: np.ndarray) -> tuple[np.ndarray, ...]:
+def _backbone_pairs(nl: NeighbourList, rattler: np.ndarray) -> Pairs:
     """The half pair list of ``nl`` without the pairs that touch a rattler."""
-    owner = np.repeat(np.arange(rattler.size), np.diff(nl.pair_start))
-    keep = ~rattler[owner] & ~rattler[nl.pair_j]
+    every = nl.pairs
+    owner = np.repeat(np.arange(rattler.size), np.diff(every.start))
+    keep = ~rattler[owner] & ~rattler[every.j]
     start = np.concatenate([[0], np.cumsum(np.bincount(owner[keep], minlength=rattler.size))])
-    return start.astype(np.int64), nl.pair_j[keep], nl.pair_sx[keep], nl.pair_sy[keep]
+    return Pairs(start.astype(np.int64), every.j[keep], every.sx[keep], every.sy[keep])
 
 
 class _Factorised:
     """The Hessian of U over the pairs ``pairs`` at the current positions, restricted to the
     degrees of freedom ``free`` (mask of length 2n) and factorised."""
 
-    def __init__(self, sim: Simulation, pairs: tuple[np.ndarray, ...], free: np.ndarray,
+    def __init__(self, sim: Simulation, pairs: Pairs, free: np.ndarray,
                  tether: np.ndarray | None = None):
         s = sim.state
-        self.contacts = second.contact_derivatives(s.x, s.y, s.r, *pairs, s.Lx, s.Ly, sim.k)
+        self.contacts = second.contact_derivatives(sim.discs, pairs, s.Lx, s.Ly, sim.k)
         contact_i, contact_j, block, _ = self.contacts
         self.matrix = second.hessian(contact_i, contact_j, block, s.n)
         self.free = free
@@ -161,8 +162,7 @@ def linear_response(state: State, p: dict[str, Any]) -> dict[str, float]:
         raise SimulationError(
             f"the packing is unjammed (mean contact force {mean_force:.3g} N below the floor "
             f"{floor:.3g} N after relaxation): it has no small-strain moduli")
-    contact_i, contact_j, _, _, n_c = _contact_list(s.x, s.y, s.r, nl.pair_start, nl.pair_j,
-                                                     nl.pair_sx, nl.pair_sy, s.Lx, s.Ly)
+    contact_i, contact_j, _, _, n_c = _contact_list(sim.discs, nl.pairs, s.Lx, s.Ly)
     rattler = _rattlers(contact_i, contact_j, n_c, s.n)
     if rattler.all():
         raise SimulationError("every disc of the packing is a rattler (fewer than 3 contacts): "
@@ -174,7 +174,7 @@ def linear_response(state: State, p: dict[str, Any]) -> dict[str, float]:
     pairs = _backbone_pairs(nl, rattler)
     # Newton: every disc under every contact, the same disc held, the rattlers' floppy
     # directions tethered by a weak spring
-    every_pair = (nl.pair_start, nl.pair_j, nl.pair_sx, nl.pair_sy)
+    every_pair = nl.pairs
     newton_free = np.ones(2 * s.n, dtype=bool)
     newton_free[2 * held:2 * held + 2] = False
     tether = np.repeat(np.where(rattler, RATTLER_TETHER * sim.k, 0.0), 2)
@@ -214,8 +214,7 @@ def linear_response(state: State, p: dict[str, Any]) -> dict[str, float]:
 
     measured = sim.measure()
     area = s.Lx * s.Ly
-    backbone_sums = dict(zip(RAW, raw_sums(s.x, s.y, s.vx, s.vy, s.r, s.inv_mass, *pairs,
-                                           s.Lx, s.Ly, sim.k), strict=True))
+    backbone_sums = dict(zip(RAW, raw_sums(sim.discs, pairs, s.Lx, s.Ly, sim.k), strict=True))
     affine = {name: measured[name] for name in TENSOR}
     relaxed = {name: (backbone_sums[raw] - relaxation[a, b]) / area for name, (a, b, raw) in TENSOR.items()}
     out = {**relaxed, **moduli(relaxed, measured["sigma_v"])}

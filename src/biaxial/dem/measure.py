@@ -10,6 +10,9 @@ overlap vector of a contact,
 Eq. 23 is symmetric in all four indices, so C1212 = C1122. From the C's:
 B = (C1111 + C2222 + 2 C1122)/4, A = (C1111 - C2222)/2, G = (C1111 + C2222 - 2 C1122)/4
 (eqs. 15-17) and A/2B = (C1111 - C2222)/(C1111 + C2222 + 2 C1212) (eq. 24).
+
+The kernels take the discs (``state.Discs``) and a pair list (``neighbours.Pairs``), the box
+lengths and the stiffness as numbers.
 """
 
 from __future__ import annotations
@@ -99,9 +102,12 @@ def _rattlers(contact_i, contact_j, n_c, n):  # pragma: no cover - compiled
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def _contact_list(x, y, r, pair_start, pair_j, pair_sx, pair_sy, Lx, Ly):  # pragma: no cover
-    """The pairs of the list that touch: (contact_i, contact_j, branch_x, branch_y, number of
-    contacts); the branch vector l = x_j - x_i (m) of each contact, with its periodic image."""
+def _contact_list(discs, pairs, Lx, Ly):  # pragma: no cover - compiled
+    """The pairs of ``pairs`` that touch in the box ``Lx, Ly`` (m): (contact_i, contact_j,
+    branch_x, branch_y, number of contacts); the branch vector l = x_j - x_i (m) of each
+    contact, with its periodic image."""
+    x, y, r = discs.x, discs.y, discs.r
+    pair_start, pair_j, pair_sx, pair_sy = pairs
     n = x.shape[0]
     n_pairs = pair_start[n]
     contact_i = np.empty(n_pairs, dtype=np.int64)
@@ -125,15 +131,16 @@ def _contact_list(x, y, r, pair_start, pair_j, pair_sx, pair_sy, Lx, Ly):  # pra
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def raw_sums(x, y, vx, vy, r, inv_mass, pair_start, pair_j, pair_sx, pair_sy, Lx, Ly, k):  # pragma: no cover
-    """Contact sums of a state (see ``RAW`` for their order); not divided by the area.
+def raw_sums(discs, pairs, Lx, Ly, k):  # pragma: no cover - compiled
+    """Contact sums of the discs over ``pairs`` in the box ``Lx, Ly`` (m) with stiffness ``k``
+    (N/m), see ``RAW`` for their order; not divided by the area.
 
     Rattlers: discs with fewer than 3 contacts, removed iteratively (see ``_rattlers``).
     """
-    n = x.shape[0]
+    r, vx, vy, inv_mass = discs.r, discs.vx, discs.vy, discs.inv_mass
+    n = r.shape[0]
     out = np.zeros(len(RAW))
-    contact_i, contact_j, branch_x, branch_y, n_c = _contact_list(
-        x, y, r, pair_start, pair_j, pair_sx, pair_sy, Lx, Ly)
+    contact_i, contact_j, branch_x, branch_y, n_c = _contact_list(discs, pairs, Lx, Ly)
     for c in range(n_c):
         i = contact_i[c]
         j = contact_j[c]
@@ -204,15 +211,16 @@ def derived(raw: np.ndarray, Lx: float, Ly: float, n_particles: int) -> dict[str
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def force_balance(x, y, r, fx, fy, pair_start, pair_j, pair_sx, pair_sy, Lx, Ly, k):  # pragma: no cover
-    """(largest net force on a non-rattler disc, mean contact force k Delta), N.
+def force_balance(discs, pairs, Lx, Ly, k):  # pragma: no cover - compiled
+    """(largest net force on a non-rattler disc, mean contact force k Delta), N, of the discs
+    over ``pairs`` in the box ``Lx, Ly`` (m) with stiffness ``k`` (N/m).
 
-    ``fx, fy`` must hold the conservative forces of the current positions. With no contact
-    both are 0.
+    ``discs.fx, discs.fy`` must hold the conservative forces of the current positions. With
+    no contact both are 0.
     """
-    n = x.shape[0]
-    contact_i, contact_j, branch_x, branch_y, n_c = _contact_list(
-        x, y, r, pair_start, pair_j, pair_sx, pair_sy, Lx, Ly)
+    r, fx, fy = discs.r, discs.fx, discs.fy
+    n = r.shape[0]
+    contact_i, contact_j, branch_x, branch_y, n_c = _contact_list(discs, pairs, Lx, Ly)
     if n_c == 0:
         return 0.0, 0.0
     total = 0.0

@@ -20,10 +20,12 @@ All discs carry one mass m (the smallest disc's): U has one stiffness k for ever
 so equal masses condition the iteration best, and the stability bound of the time step is
 that of the dynamic method's smallest pair (dt in units of t_c).
 
-The kernel works on the engine's arrays like ``integrator.advance``: it returns early with
-``REBUILD`` when the neighbour list might miss a contact, and the caller rebuilds, evaluates
-the forces again and calls it once more; the FIRE state (dt, alpha, counters) lives in a small
-array so the minimisation continues where it stopped.
+The kernel takes the engine's groups like ``integrator.advance`` (the discs, the box array,
+the pair list and its reference, the contact law, here without damping) and its
+:class:`FireSettings`: it returns early with ``REBUILD`` when the neighbour list might miss a
+contact, and the caller rebuilds, evaluates the forces again and calls it once more; the FIRE
+state (dt, alpha, counters) lives in a small array so the minimisation continues where it
+stopped.
 
 Two limits of the iteration are the caller's to handle. The forces cannot be resolved below
 the rounding of the positions: a disc placed within one unit in the last place of its
@@ -35,6 +37,8 @@ at the last progress within ``STALL_WINDOW`` iterations.
 """
 
 from __future__ import annotations
+
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
@@ -73,6 +77,20 @@ MAX_RESTARTS = 3  # restarts of a stalled minimisation, each at half the previou
 FIRE_SLOTS = 8
 
 
+class FireSettings(NamedTuple):
+    """One call of :func:`fire_iterate`: the inverse mass ``inv_mass`` (1/kg) of every disc,
+    the steps ``dt_start`` and ``dt_max`` (s), the net force ``force_limit`` (N) every disc
+    must fall below, the iteration budget ``max_iterations`` and the largest move of a disc in
+    one iteration ``max_move`` (m)."""
+
+    inv_mass: float
+    dt_start: float
+    dt_max: float
+    force_limit: float
+    max_iterations: int
+    max_move: float
+
+
 def fire_state(dt_start: float, counted: np.ndarray | None = None) -> np.ndarray:
     """A fresh FIRE state: dt = dt_start (s), alpha = alpha0, no progress recorded yet; the
     iteration and evaluation counters at 0 or, for a restart, those of ``counted``."""
@@ -93,20 +111,24 @@ def force_resolution(k: float, Lx: float, Ly: float) -> float:
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def fire_iterate(x, y, vx, vy, r, fx, fy, box, pair_start, pair_j, pair_sx, pair_sy,
-                 x_ref, y_ref, Lx_ref, Ly_ref, r_max, skin, k, inv_mass, dt_start, dt_max,
-                 force_limit, max_iterations, max_move, fire):  # pragma: no cover - compiled
-    """FIRE iterations at the fixed box ``box[LX], box[LY]``; returns a status.
+def fire_iterate(discs, box, pairs, reference, law, settings, fire):  # pragma: no cover - compiled
+    """FIRE iterations at the fixed box ``box[LX], box[LY]`` with the ``settings`` (a
+    :class:`FireSettings`) and the state ``fire``; returns a status.
 
-    On entry ``fx, fy`` hold the conservative forces of the current positions. Stops with
-    ``CONVERGED`` when every disc's net force is below ``force_limit`` (N), ``REBUILD``
-    (positions moved, forces not yet evaluated), ``NOT_CONVERGED`` after ``max_iterations``
+    On entry ``discs.fx, discs.fy`` hold the forces of the current positions under ``law``
+    (undamped). Stops with ``CONVERGED`` when every disc's net force is below
+    ``force_limit`` (N), ``REBUILD`` (positions moved, forces not yet evaluated),
+    ``NOT_CONVERGED`` after ``max_iterations``
     (counted in ``fire[ITERATIONS]``), ``STUCK`` after ``MAX_NONPOSITIVE`` successive
     non-positive powers, ``STALLED`` when the largest net force has not fallen below
     ``STALL_PROGRESS`` times its value at the last progress (``fire[PROGRESS_FORCE_SQ]``,
     squared, at iteration ``fire[PROGRESS_AT]``) for ``STALL_WINDOW`` iterations, or an
     ``UNSTABLE_*`` code of the integrator.
     """
+    x, y, vx, vy, fx, fy = discs.x, discs.y, discs.vx, discs.vy, discs.fx, discs.fy
+    inv_mass, dt_start, dt_max, force_limit, max_iterations, max_move = settings
+    Lx_ref, Ly_ref = reference.Lx, reference.Ly
+    x_ref, y_ref = reference.x, reference.y
     n = x.shape[0]
     Lx = box[LX]
     Ly = box[LY]
@@ -163,8 +185,7 @@ def fire_iterate(x, y, vx, vy, r, fx, fy, box, pair_start, pair_j, pair_sx, pair
                     y[i] -= 0.5 * dt * vy[i]
                     vx[i] = 0.0
                     vy[i] = 0.0
-                evaluate_forces(x, y, vx, vy, r, fx, fy, box, pair_start, pair_j, pair_sx,
-                                pair_sy, k, 0.0)
+                evaluate_forces(discs, box, pairs, law)
                 fire[EVALUATIONS] += 1
             keep = 1.0
             toward = 0.0
@@ -191,10 +212,9 @@ def fire_iterate(x, y, vx, vy, r, fx, fy, box, pair_start, pair_j, pair_sx, pair
             dy = y[i] - y_ref[i] * scale_y
             max_disp_sq = max(max_disp_sq, dx * dx + dy * dy)
         fire[ITERATIONS] += 1
-        if needs_rebuild(max_disp_sq, Lx, Ly, Lx_ref, Ly_ref, r_max, skin):
+        if needs_rebuild(max_disp_sq, Lx, Ly, reference):
             return REBUILD
-        max_rel = evaluate_forces(x, y, vx, vy, r, fx, fy, box, pair_start, pair_j, pair_sx,
-                                  pair_sy, k, 0.0)
+        max_rel = evaluate_forces(discs, box, pairs, law)
         fire[EVALUATIONS] += 1
         if max_rel > MAX_REL_OVERLAP:
             return UNSTABLE_OVERLAP

@@ -14,15 +14,45 @@ When to rebuild (rigorous): a pair absent from the list had |l0| > r_i + r_j + s
 box has stretched by s = L/L_ref per axis and particles have moved by their peculiar
 displacements d (relative to the affine map), |l| >= s_min |l0| - 2 max|d|. No contact can be
 missed while 2 max|d| + (1 - s_min) 2 r_max < s_min skin; see :func:`needs_rebuild`.
+
+The kernels take the list as two groups (numba compiles named tuples of arrays and scalars):
+:class:`Pairs`, the list itself, and :class:`ListReference`, the state it was built for, which
+the rebuild criterion needs. :meth:`NeighbourList.rebuild` makes both once per build.
 """
 
 from __future__ import annotations
+
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
 
 from biaxial.dem.state import State
 from biaxial.errors import SimulationError
+
+
+class Pairs(NamedTuple):
+    """A half Verlet list in CSR form: the partners of disc i are ``j[start[i]:start[i+1]]``
+    (int32, each j > i), with the integer periodic images ``sx, sy`` (float64) of their
+    branch vectors; ``start`` (int64) has N + 1 entries."""
+
+    start: np.ndarray
+    j: np.ndarray
+    sx: np.ndarray
+    sy: np.ndarray
+
+
+class ListReference(NamedTuple):
+    """The state a list was built for: positions ``x, y`` (m, arrays of length N), box
+    ``Lx, Ly`` (m), and the largest radius ``r_max`` and the ``skin`` (m) of the criterion of
+    :func:`needs_rebuild`."""
+
+    x: np.ndarray
+    y: np.ndarray
+    Lx: float
+    Ly: float
+    r_max: float
+    skin: float
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
@@ -162,18 +192,20 @@ def build_all_pairs(x, y, r, Lx, Ly, skin):  # pragma: no cover - compiled
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def needs_rebuild(max_disp_sq, Lx, Ly, Lx_ref, Ly_ref, r_max, skin):  # pragma: no cover
-    """True when a contact could be missing from the list (see the module docstring)."""
-    s_min = min(Lx / Lx_ref, Ly / Ly_ref)
-    return 2.0 * np.sqrt(max_disp_sq) + (1.0 - s_min) * 2.0 * r_max >= s_min * skin
+def needs_rebuild(max_disp_sq, Lx, Ly, reference):  # pragma: no cover - compiled
+    """True when a contact could be missing from the list built for ``reference`` (a
+    :class:`ListReference`), the box now ``Lx, Ly`` (m) and the largest squared peculiar
+    displacement since the build ``max_disp_sq`` (m^2); see the module docstring."""
+    s_min = min(Lx / reference.Lx, Ly / reference.Ly)
+    return 2.0 * np.sqrt(max_disp_sq) + (1.0 - s_min) * 2.0 * reference.r_max >= s_min * reference.skin
 
 
 class NeighbourList:
     """Half Verlet list with skin, rebuilt from a cell list on demand.
 
     Parameters: ``skin`` (m), the largest radius ``r_max`` (m).
-    :meth:`rebuild` wraps the particles, re-sorts the state by cell and builds. Afterwards ``pair_start``, ``pair_j``,
-    ``pair_sx``, ``pair_sy`` hold the list, ``x_ref``, ``y_ref``, ``Lx_ref``, ``Ly_ref`` the
+    :meth:`rebuild` wraps the particles, re-sorts the state by cell and builds. Afterwards
+    ``pairs`` (:class:`Pairs`) holds the list, ``reference`` (:class:`ListReference`) the
     state it was built for, and ``n_builds`` counts rebuilds.
     """
 
@@ -202,11 +234,11 @@ class NeighbourList:
             )
         else:
             lists = build_all_pairs(state.x, state.y, state.r, Lx, Ly, self.skin)
-        self.pair_start, self.pair_j, self.pair_sx, self.pair_sy = lists
-        self.x_ref, self.y_ref = state.x.copy(), state.y.copy()
-        self.Lx_ref, self.Ly_ref = float(Lx), float(Ly)
+        self.pairs = Pairs(*lists)
+        self.reference = ListReference(state.x.copy(), state.y.copy(), float(Lx), float(Ly),
+                                       self.r_max, self.skin)
         self.n_builds += 1
 
     @property
     def n_pairs(self) -> int:
-        return int(self.pair_start[-1])
+        return int(self.pairs.start[-1])

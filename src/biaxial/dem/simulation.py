@@ -2,6 +2,9 @@
 
 Python-level bookkeeping only (rebuild loop, status handling, timing); all per-particle work
 happens in the numba kernels of ``forces``, ``integrator``, ``neighbours`` and ``measure``.
+The simulation holds the kernels' argument groups: ``discs`` (rebuilt with the neighbour list,
+whose re-sort replaces the arrays), ``box``, the contact ``law`` and its undamped ``elastic``
+form, and ``motion``; the neighbour list holds ``pairs`` and ``reference``.
 """
 
 from __future__ import annotations
@@ -13,6 +16,7 @@ import numpy as np
 from biaxial.dem import integrator as kernel
 from biaxial.dem import minimise as fire
 from biaxial.dem import scales
+from biaxial.dem.forces import ContactLaw
 from biaxial.dem.measure import derived, force_balance, raw_sums
 from biaxial.dem.neighbours import NeighbourList, needs_rebuild
 from biaxial.dem.state import State
@@ -36,30 +40,41 @@ class Simulation:
     Attributes: ``state`` (current, re-sorted at neighbour rebuilds), ``dt`` (s), ``time``
     (s simulated), ``n_steps`` (time steps, or force evaluations of the minimiser, taken),
     ``neighbours`` (the :class:`NeighbourList`), ``n_restarts`` (restarts of stalled
-    minimisations, :meth:`minimise`).
+    minimisations, :meth:`minimise`), and the kernels' groups (see the module docstring).
     """
 
     def __init__(self, state: State, p: dict[str, Any], dt: float | None = None):
         self.state = state
         self.p = p
-        self.k = float(p["k"])
-        self.gamma_p = float(p["gamma_p"])
-        self.gamma_b = float(p["gamma_b"])
-        self.dt = float(scales.time_step(p) if dt is None else dt)
-        self.r_max = float(state.r.max())
-        self.skin = float(p["verlet_skin"] * p["r_min"])
-        self.max_step = 0.25 * float(state.r.min())
+        self.law = ContactLaw(float(p["k"]), float(p["gamma_p"]))
+        self.elastic = self.law._replace(gamma_p=0.0)
+        self.motion = kernel.Motion(float(scales.time_step(p) if dt is None else dt),
+                                    float(p["gamma_b"]), 0.25 * float(state.r.min()))
         self.box = np.zeros(kernel.BOX_SLOTS)
         self.box[kernel.LX] = state.Lx
         self.box[kernel.LY] = state.Ly
         self.fx = np.zeros(state.n)
         self.fy = np.zeros(state.n)
-        self.neighbours = NeighbourList(self.skin, self.r_max)
+        self.neighbours = NeighbourList(float(p["verlet_skin"] * p["r_min"]), float(state.r.max()))
         self.time = 0.0
         self.n_steps = 0
         self.n_restarts = 0
         self._rebuild()
         self.evaluate_forces()
+
+    @property
+    def k(self) -> float:
+        """Contact stiffness, N/m."""
+        return self.law.k
+
+    @property
+    def dt(self) -> float:
+        """Time step, s."""
+        return self.motion.dt
+
+    @dt.setter
+    def dt(self, dt: float) -> None:
+        self.motion = self.motion._replace(dt=float(dt))
 
     # --- internals ------------------------------------------------------------------------
 
@@ -70,27 +85,20 @@ class Simulation:
     def _rebuild(self) -> None:
         self._sync_box()
         self.neighbours.rebuild(self.state)
+        self.discs = self.state.discs(self.fx, self.fy)
 
     def evaluate_forces(self) -> None:
         """Recompute forces and stress (eq. 22) of the current positions and velocities."""
-        s, nl = self.state, self.neighbours
-        kernel.evaluate_forces(s.x, s.y, s.vx, s.vy, s.r, self.fx, self.fy, self.box,
-                               nl.pair_start, nl.pair_j, nl.pair_sx, nl.pair_sy,
-                               self.k, self.gamma_p)
+        kernel.evaluate_forces(self.discs, self.box, self.neighbours.pairs, self.law)
 
-    def _advance(self, n_steps: int, wall_x: bool, wall_y: bool, path_x: np.ndarray,
-                 path_y: np.ndarray, wall: tuple[float, float, float, float]) -> None:
+    def _advance(self, n_steps: int, control: kernel.BoxControl) -> None:
         done_total = 0
         resume = False
         while done_total < n_steps:
-            s, nl = self.state, self.neighbours
-            done, status = kernel.advance(
-                s.x, s.y, s.vx, s.vy, s.r, s.inv_mass, self.fx, self.fy, self.box,
-                nl.pair_start, nl.pair_j, nl.pair_sx, nl.pair_sy, nl.x_ref, nl.y_ref,
-                nl.Lx_ref, nl.Ly_ref, self.r_max, self.skin,
-                self.k, self.gamma_p, self.gamma_b, self.dt, n_steps - done_total, resume,
-                wall_x, wall_y, path_x, path_y, done_total, wall[0], wall[1], wall[2], wall[3],
-                self.max_step)
+            nl = self.neighbours
+            done, status = kernel.advance(self.discs, self.box, nl.pairs, nl.reference, self.law,
+                                          self.motion, control, done_total, n_steps - done_total,
+                                          resume)
             done_total += done
             if status == kernel.REBUILD:
                 # the interrupted step has drifted; its forces and second kick follow the
@@ -138,14 +146,16 @@ class Simulation:
         if not given:
             raise ValueError("a mixed path needs a prescribed path on one axis at least")
         empty = np.empty(0)
-        self._advance(len(given[0]) - 1, paths[0] is None, paths[1] is None,
-                      empty if paths[0] is None else paths[0], empty if paths[1] is None else paths[1],
-                      (wall_mass, gamma_w, targets[0], targets[1]))
+        self._advance(len(given[0]) - 1, kernel.BoxControl(
+            paths[0] is None, paths[1] is None, empty if paths[0] is None else paths[0],
+            empty if paths[1] is None else paths[1], float(wall_mass), float(gamma_w),
+            float(targets[0]), float(targets[1])))
 
     def run_walls(self, n_steps: int, wall_mass: float, gamma_w: float, p0: float) -> None:
         """Take ``n_steps`` steps with the stress-controlled walls of eqs. 7-8 on both axes."""
         empty = np.empty(0)
-        self._advance(n_steps, True, True, empty, empty, (wall_mass, gamma_w, p0, p0))
+        self._advance(n_steps, kernel.BoxControl(True, True, empty, empty, float(wall_mass),
+                                                 float(gamma_w), float(p0), float(p0)))
 
     def stop_walls(self) -> None:
         """Bring the box to rest (wall velocities zero)."""
@@ -170,14 +180,14 @@ class Simulation:
         Velocities are set to zero and the conservative forces of the new positions are
         evaluated (the state of an athermal quasi-static increment before its minimisation).
         """
-        s, nl = self.state, self.neighbours
+        reference = self.neighbours.reference
         scale_x, scale_y = Lx / self.box[kernel.LX], Ly / self.box[kernel.LY]
-        disp_sq, _ = kernel._drift(s.x, s.y, s.vx, s.vy, 0.0, scale_x, scale_y, nl.x_ref, nl.y_ref,
-                                   Lx / nl.Lx_ref, Ly / nl.Ly_ref)
+        disp_sq, _ = kernel._drift(self.discs, 0.0, scale_x, scale_y, reference,
+                                   Lx / reference.Lx, Ly / reference.Ly)
         self.box[kernel.LX], self.box[kernel.LY] = Lx, Ly
         self._sync_box()
         self._come_to_rest()
-        if needs_rebuild(disp_sq, Lx, Ly, nl.Lx_ref, nl.Ly_ref, self.r_max, self.skin):
+        if needs_rebuild(disp_sq, Lx, Ly, reference):
             self._rebuild()
         self._evaluate_elastic_forces()
 
@@ -188,16 +198,12 @@ class Simulation:
         self.box[kernel.VLY] = 0.0
 
     def _evaluate_elastic_forces(self) -> None:
-        s, nl = self.state, self.neighbours
-        kernel.evaluate_forces(s.x, s.y, s.vx, s.vy, s.r, self.fx, self.fy, self.box,
-                               nl.pair_start, nl.pair_j, nl.pair_sx, nl.pair_sy, self.k, 0.0)
+        kernel.evaluate_forces(self.discs, self.box, self.neighbours.pairs, self.elastic)
 
     def force_balance(self) -> tuple[float, float]:
         """(largest net force on a non-rattler disc, mean contact force), N, of the forces of
         the last evaluation."""
-        s, nl = self.state, self.neighbours
-        return force_balance(s.x, s.y, s.r, self.fx, self.fy, nl.pair_start, nl.pair_j,
-                             nl.pair_sx, nl.pair_sy, float(self.box[kernel.LX]),
+        return force_balance(self.discs, self.neighbours.pairs, float(self.box[kernel.LX]),
                              float(self.box[kernel.LY]), self.k)
 
     def minimise(self, force_tol: float, max_iterations: int, dt_max: float, where: str) -> tuple[int, int, float]:
@@ -228,14 +234,13 @@ class Simulation:
             if mean_force < floor:  # unjammed: no load to balance
                 residual = 0.0
                 break
-            s, nl = self.state, self.neighbours
+            nl = self.neighbours
             step_max = dt_max / 2**restarts
-            status = fire.fire_iterate(
-                s.x, s.y, s.vx, s.vy, s.r, self.fx, self.fy, self.box,
-                nl.pair_start, nl.pair_j, nl.pair_sx, nl.pair_sy, nl.x_ref, nl.y_ref,
-                nl.Lx_ref, nl.Ly_ref, self.r_max, self.skin, self.k, inv_mass, 0.1 * step_max,
-                step_max, self._stopping_force(force_tol, mean_force), max_iterations, max_move,
-                progress)
+            settings = fire.FireSettings(inv_mass, 0.1 * step_max, step_max,
+                                         self._stopping_force(force_tol, mean_force),
+                                         max_iterations, max_move)
+            status = fire.fire_iterate(self.discs, self.box, nl.pairs, nl.reference, self.elastic,
+                                       settings, progress)
             if status == fire.REBUILD:
                 self._rebuild()
                 self._evaluate_elastic_forces()
@@ -280,8 +285,6 @@ class Simulation:
 
     def measure(self) -> dict[str, float]:
         """All measured quantities of the current state (see ``measure.VARIABLES``)."""
-        s, nl = self.state, self.neighbours
         Lx, Ly = float(self.box[kernel.LX]), float(self.box[kernel.LY])
-        raw = raw_sums(s.x, s.y, s.vx, s.vy, s.r, s.inv_mass, nl.pair_start, nl.pair_j,
-                       nl.pair_sx, nl.pair_sy, Lx, Ly, self.k)
-        return derived(raw, Lx, Ly, s.n)
+        raw = raw_sums(self.discs, self.neighbours.pairs, Lx, Ly, self.k)
+        return derived(raw, Lx, Ly, self.state.n)

@@ -5,6 +5,9 @@ box, v_affine(x) = (dLx/dt / Lx * x, dLy/dt / Ly * y). The box deformation carri
 affinely (x -> x Lx'/Lx), the integrator moves them by the peculiar velocity, background
 damping acts on the peculiar velocity and the kinetic energy is the peculiar one. Contact
 damping sees the full relative velocity, the affine part included.
+
+The kernels take the per-disc arrays as one group, :class:`Discs` (a named tuple, which numba
+compiles), built by :meth:`State.discs` with the force arrays beside them.
 """
 
 from __future__ import annotations
@@ -12,7 +15,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 from numba import njit
@@ -25,6 +28,21 @@ from biaxial.files import Columns
 initialise_target()  # before any kernel loads: cached kernels load with numba's runtime only
 
 PARTICLE_KEYS = ("n_particles", "r_min", "r_max", "density")
+
+
+class Discs(NamedTuple):
+    """The per-disc arrays of the kernels, float64 of length N: positions ``x, y`` (m),
+    peculiar velocities ``vx, vy`` (m/s), radii ``r`` (m), inverse masses ``inv_mass``
+    (1/kg) and the forces ``fx, fy`` (N) the force kernels fill."""
+
+    x: np.ndarray
+    y: np.ndarray
+    vx: np.ndarray
+    vy: np.ndarray
+    r: np.ndarray
+    inv_mass: np.ndarray
+    fx: np.ndarray
+    fy: np.ndarray
 
 
 @dataclass
@@ -52,6 +70,11 @@ class State:
     @property
     def n(self) -> int:
         return int(self.x.shape[0])
+
+    def discs(self, fx: np.ndarray, fy: np.ndarray) -> Discs:
+        """The kernels' view of the current arrays, with the force arrays ``fx, fy`` (N); valid
+        until :meth:`permute` replaces the arrays."""
+        return Discs(self.x, self.y, self.vx, self.vy, self.r, self.inv_mass, fx, fy)
 
     def permute(self, order: np.ndarray) -> None:
         """Re-index every per-particle array: new particle k is old particle order[k]."""
@@ -242,12 +265,13 @@ def piled_up_discs(state: State) -> str | None:
         return f"{fullest} disc centres lie within one {a:.3g} m x {b:.3g} m cell (discs piled up)"
     copy = make_state(state.x, state.y, state.vx, state.vy, state.r, state.Lx, state.Ly, 1.0)
     copy.ids = state.ids.copy()
-    pairs = NeighbourList(0.0, r_max)
-    pairs.rebuild(copy)
-    i = np.repeat(np.arange(copy.n), np.diff(pairs.pair_start))
-    j = pairs.pair_j
-    distance = np.hypot(copy.x[j] + pairs.pair_sx * copy.Lx - copy.x[i],
-                        copy.y[j] + pairs.pair_sy * copy.Ly - copy.y[i])
+    neighbours = NeighbourList(0.0, r_max)
+    neighbours.rebuild(copy)
+    pairs = neighbours.pairs
+    i = np.repeat(np.arange(copy.n), np.diff(pairs.start))
+    j = pairs.j
+    distance = np.hypot(copy.x[j] + pairs.sx * copy.Lx - copy.x[i],
+                        copy.y[j] + pairs.sy * copy.Ly - copy.y[i])
     inside = np.flatnonzero(distance < np.maximum(copy.r[i], copy.r[j]))
     if inside.size == 0:
         return None
