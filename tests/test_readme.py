@@ -312,3 +312,63 @@ def test_a_missing_repository_path_is_named(tmp_path):
     document = tmp_path / "doc.md"
     document.write_text("see `config/config.yaml` and `docs/nothing.md`, not results/x.nc\n")
     assert missing_paths(document) == ["doc.md: docs/nothing.md"]
+
+
+# Measured figures live in dated docs tables (docs/performance.md and the manual's pages), not
+# in the package's docstrings, comments and schemas or the configs' comments, where they go stale.
+MEASURED_TIME = re.compile(r"\b\d+(?:\.\d+)? ?(?:ns|ms|CPU s|CPU seconds|min|minutes)\b")
+SOURCE_TEXT = [*sorted((ROOT / "src").rglob("*.py")), *sorted((ROOT / "src").rglob("*.yaml")),
+               *sorted((ROOT / "config").glob("*.yaml")), *sorted((ROOT / "workflow" / "schemas").glob("*.yaml"))]
+DATE = re.compile(r"\b20\d\d-\d\d-\d\d\b")
+TABLE_DELIMITER = re.compile(r"^\|(?: *:?-{3,}:? *\|)+ *$")  # the row under a table's header
+
+
+def measured_times(path: Path) -> list[str]:
+    """'<file>:<line>: <figure>' for every time figure (ns, ms, CPU s, min) written in ``path``."""
+    name = path.relative_to(ROOT) if ROOT in path.parents else path.name
+    return [f"{name}:{number}: {match.group(0)}"
+            for number, line in enumerate(path.read_text().splitlines(), start=1)
+            for match in MEASURED_TIME.finditer(line)]
+
+
+def undated_tables(text: str) -> list[int]:
+    """Line numbers of the Markdown tables (a header row, then its delimiter row) of ``text``
+    whose section (from the heading before the table to the table's end) names no date of
+    measurement (YYYY-MM-DD)."""
+    found = []
+    lines = text.splitlines()
+    section_start = 0
+    inside_code = False
+    for number, line in enumerate(lines):
+        if line.lstrip().startswith("```"):
+            inside_code = not inside_code
+        elif not inside_code and re.match(r"#{1,6} ", line):
+            section_start = number
+        elif (not inside_code and line.startswith("|") and number + 1 < len(lines)
+              and TABLE_DELIMITER.match(lines[number + 1])):
+            end = number
+            while end < len(lines) and lines[end].startswith("|"):
+                end += 1
+            if not DATE.search("\n".join(lines[section_start:end])):
+                found.append(number + 1)
+    return found
+
+
+@pytest.mark.parametrize("path", SOURCE_TEXT, ids=lambda p: str(p.relative_to(ROOT)))
+def test_source_and_configs_quote_no_measured_times(path):
+    assert measured_times(path) == []
+
+
+def test_every_table_of_the_performance_page_is_dated():
+    assert undated_tables((ROOT / "docs" / "performance.md").read_text()) == []
+
+
+def test_a_measured_time_or_an_undated_table_is_named(tmp_path):
+    source = tmp_path / "module.py"
+    source.write_text('"""Steps in 21.3 ns each; prepares in about 2 min."""\nSAMPLING_S = 0.5  # s\n'
+                      'print(f"{ns:.1f} CPU ns")\n')
+    assert measured_times(source) == ["module.py:1: 21.3 ns", "module.py:1: 2 min"]
+    text = ("# Page\n\n## Dated\n\nMeasured 2026-12-20:\n\n| a | b |\n| --- | --- |\n| 1 | 2 |\n\n"
+            "## Undated\n\n| a | b |\n| --- | --- |\n| 1 | 2 |\n\n```\n| x |\n| --- |\n```\n"
+            "a sentence wrapped before\n|x| < 1 is prose\n")
+    assert undated_tables(text) == [13]
