@@ -146,12 +146,12 @@ properties:
     type: number
     exclusiveMinimum: 0
     default: 0.001
-    description: "mass of the wall of an axis that holds a stress in a dynamic path (eqs. 7-8), kg: box mode sqrt(C2222/m) about 2500 rad/s, below the contact frequency pi/t_c (4800 rad/s at Table 1), so any stable time step is stable for it"
+    description: "mass of the wall of an axis that holds a stress in a dynamic path (eqs. 7-8), kg: light enough for the box mode sqrt(C2222/m) to stay below the contact frequency pi/t_c, so any stable time step is stable for it (the figures: docs/engine.md, Dynamic hold)"
   hold.gamma_w:
     type: number
     minimum: 0
     default: 3.0
-    description: "damping of that wall, N s/m: damping ratio about 0.6 (the preparation's walls: 0.65) and a lag of the held stress of about gamma_w times the strain rate, 0.3 % of p0 at the default peak rate (the preparation's 10 N s/m would lag 1 %)"
+    description: "damping of that wall, N s/m: a damping ratio about that of the preparation's walls; the held stress lags its target by about gamma_w times the strain rate (measured: docs/engine.md, Dynamic hold)"
   custom.segments:
     type: string
     default: ""
