@@ -235,7 +235,7 @@ def test_malformed_manifest_names_the_study(tmp_path):
 
 
 def test_the_accuracy_study_results_answer_which_settings_meet_a_target(tmp_path):
-    from biaxial.accuracy.report import ACCURACY_COLUMNS
+    from biaxial.accuracy.presentation import ACCURACY_COLUMNS
     from biaxial.report.tables import write_csv
 
     manifest, _ = make_results(tmp_path / "results")

@@ -15,8 +15,6 @@ from biaxial import LAYERS
 
 # (importing module, imported module) -> why the arrow still runs up.
 KNOWN_UPWARD = {
-    ("biaxial.accuracy.plan", "biaxial.commands.inprocess"):
-        "a job's fixed cost is measured by running biaxial commands as the workflow does",
 }
 
 

@@ -42,7 +42,7 @@ says which points each study holds, under which names, and with which seed set. 
   interval and the fit's ``reason``; ``reason`` is NULL for the others.
 - ``accuracy``  (knob, point, label, value, method, quantity, deviation, ci_low, ci_high,
   total, target, meets_target, cost, ...): the accuracy study's results, one row per knob
-  setting and fitted quantity (``biaxial.accuracy.database``), from ``accuracy/accuracy.csv``
+  setting and fitted quantity (``biaxial.accuracy.presentation``), from ``accuracy/accuracy.csv``
   beside the manifest when the accuracy study has run; empty otherwise.
 
 A point that belongs to two studies appears once per study in ``runs``, ``ensembles`` and
@@ -254,7 +254,7 @@ def build(manifest_path: str | Path, out: str | Path) -> dict[str, int]:
     ``points/<id>/<seed_set>/ensemble_<protocol>.nc`` and ``fit.json``. Returns the number
     of rows of each table.
     """
-    from biaxial.accuracy import database as accuracy_table
+    from biaxial.accuracy import presentation as accuracy_table
     from biaxial.files import atomic_path
     from biaxial.params.points import preparation_id
 
@@ -315,8 +315,8 @@ def build(manifest_path: str | Path, out: str | Path) -> dict[str, int]:
             insert(con, "packings", [
                 _packing_row(packing, int(seed), root / "packings" / packing / f"seed{seed}.nc")
                 for packing in sorted(packing_seeds) for seed in sorted(packing_seeds[packing])])
-            con.execute(accuracy_table.CREATE)
-            insert(con, "accuracy", accuracy_table.rows(root / "accuracy")[1])
+            con.execute(accuracy_table.DATABASE_CREATE)
+            insert(con, "accuracy", accuracy_table.database_rows(root / "accuracy")[1])
             con.commit()
             counts = {table: con.execute(f"SELECT COUNT(*) FROM {table}").fetchone()[0]
                       for table in ("studies", "seed_sets", "points", "packings", "runs",

@@ -8,7 +8,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import pytest  # noqa: E402
 
-from biaxial.accuracy.charts import _log_ticks  # noqa: E402
+from biaxial.accuracy.presentation import _log_ticks  # noqa: E402
 
 
 @pytest.mark.parametrize(("low", "high"), [(8e-5, 2.7e-3), (7e-5, 1.4e-2), (2e-4, 9e-4),

@@ -9,25 +9,30 @@ import math
 import numpy as np
 import pytest
 
-from biaxial.accuracy import compare
-from biaxial.accuracy.analysis import compose, seeds_needed
-from biaxial.accuracy.pareto import pareto_front
-from biaxial.accuracy.recommend import cheapest, realizations_needed
-from biaxial.accuracy.settings import QUANTITIES
-from biaxial.accuracy.statistics import Z95, fit_constant, slope
+from biaxial.accuracy import analysis
+from biaxial.accuracy.analysis import (
+    cheapest,
+    compose,
+    fit_constant,
+    pareto_front,
+    realizations_needed,
+    seeds_needed,
+    slope,
+)
+from biaxial.accuracy.plan import QUANTITIES, Z95
 from biaxial.fit.settings import FitSettings
 from synthetic_ensembles import TRUE_PARAMETERS, model_ensemble
 
 SETTINGS = FitSettings.from_options({})
 
 
-def ensembles(parameters=TRUE_PARAMETERS, seed=0, name="", **kwargs) -> compare.Ensembles:
-    return compare.Ensembles(model_ensemble("isotropic", parameters, seed=seed, **kwargs),
+def ensembles(parameters=TRUE_PARAMETERS, seed=0, name="", **kwargs) -> analysis.Ensembles:
+    return analysis.Ensembles(model_ensemble("isotropic", parameters, seed=seed, **kwargs),
                              model_ensemble("shear", parameters, seed=seed + 1, **kwargs), name)
 
 
 def correlated_pair(rho: float, n: int = 16, stiffer: float = 1.02, noise: float = 1.0,
-                    seed: int = 0) -> tuple[compare.Ensembles, compare.Ensembles]:
+                    seed: int = 0) -> tuple[analysis.Ensembles, analysis.Ensembles]:
     """Two ensembles on 'shared packings': the reference's noise is common to both, scaled by
     sqrt(rho); the point adds its own noise of the rest of the variance and a 2B larger by
     ``stiffer``. The seed-by-seed correlation of their curves is rho."""
@@ -43,14 +48,14 @@ def correlated_pair(rho: float, n: int = 16, stiffer: float = 1.02, noise: float
             other[variable] = (other[variable] - other[variable].values.mean(0)) + factor * \
                 other[variable].values.mean(0) + own
         reference[protocol], point[protocol] = ds, other
-    return (compare.Ensembles(point["isotropic"], point["shear"], "point"),
-            compare.Ensembles(reference["isotropic"], reference["shear"], "reference"))
+    return (analysis.Ensembles(point["isotropic"], point["shear"], "point"),
+            analysis.Ensembles(reference["isotropic"], reference["shear"], "reference"))
 
 
 def test_pairing_on_shared_packings_narrows_the_interval():
     point, reference = correlated_pair(rho=0.95)
-    paired = compare.deviation(point, reference, SETTINGS, 120, 1, paired=True)
-    unpaired = compare.deviation(point, reference, SETTINGS, 120, 1, paired=False)
+    paired = analysis.deviation(point, reference, SETTINGS, 120, 1, paired=True)
+    unpaired = analysis.deviation(point, reference, SETTINGS, 120, 1, paired=False)
     assert paired.paired and not unpaired.paired and paired.n_seeds == 16
     for q in ("2B", "s_max", "A_max_over_2B", "beta_A"):
         # width ratio sqrt(1 - rho) = 0.22 expected
@@ -59,14 +64,14 @@ def test_pairing_on_shared_packings_narrows_the_interval():
     assert delta == pytest.approx(0.02, abs=2e-3) and low > 0 and low <= delta <= high
     # uncorrelated ensembles gain nothing from pairing
     point, reference = correlated_pair(rho=0.0, seed=5)
-    paired = compare.deviation(point, reference, SETTINGS, 120, 1, paired=True)
-    unpaired = compare.deviation(point, reference, SETTINGS, 120, 1, paired=False)
+    paired = analysis.deviation(point, reference, SETTINGS, 120, 1, paired=True)
+    unpaired = analysis.deviation(point, reference, SETTINGS, 120, 1, paired=False)
     assert paired.width("s_max") == pytest.approx(unpaired.width("s_max"), rel=0.35)
 
 
 def test_a_point_against_itself_has_zero_deviation_and_width():
     reference = ensembles(name="ref")
-    result = compare.deviation(reference, reference, SETTINGS, n_bootstrap=20, seed=1)
+    result = analysis.deviation(reference, reference, SETTINGS, n_bootstrap=20, seed=1)
     for q in QUANTITIES:
         assert result.deviation[q] == (0.0, 0.0, 0.0)  # the same seeds drawn for both
 
@@ -74,16 +79,16 @@ def test_a_point_against_itself_has_zero_deviation_and_width():
 def test_pairing_uses_the_shared_seeds_only():
     reference = ensembles(n_realizations=8, seeds=list(range(1, 9)), name="ref")
     point = ensembles(n_realizations=5, seeds=[1, 2, 3, 4, 5], seed=3, name="p")
-    result = compare.deviation(point, reference, SETTINGS, 20, 1)
+    result = analysis.deviation(point, reference, SETTINGS, 20, 1)
     assert result.paired and result.n_seeds == 5
-    same = compare.deviation(reference.subset([1, 2, 3, 4, 5]), reference, SETTINGS, 20, 1)
+    same = analysis.deviation(reference.subset([1, 2, 3, 4, 5]), reference, SETTINGS, 20, 1)
     assert same.deviation["2B"] == (0.0, 0.0, 0.0)
 
 
 def test_a_stiffer_point_deviates_in_2B_only():
     reference = ensembles()
     stiffer = ensembles(dataclasses.replace(TRUE_PARAMETERS, B=1.05 * TRUE_PARAMETERS.B), seed=10)
-    result = compare.deviation(stiffer, reference, SETTINGS, n_bootstrap=40, seed=1)
+    result = analysis.deviation(stiffer, reference, SETTINGS, n_bootstrap=40, seed=1)
     assert result.cause == ""
     delta, low, high = result.deviation["2B"]
     assert delta == pytest.approx(0.05, abs=0.005)
@@ -95,8 +100,8 @@ def test_a_stiffer_point_deviates_in_2B_only():
 def test_short_shear_ramp_is_reported_as_a_failed_fit_with_its_cause():
     reference = ensembles()
     short = ensembles(strain=0.02, seed=20)  # beta_A * gamma_max = 1.4 < 3
-    short = compare.Ensembles(reference.isotropic, short.shear)
-    result = compare.deviation(short, reference, SETTINGS, n_bootstrap=5, seed=1)
+    short = analysis.Ensembles(reference.isotropic, short.shear)
+    result = analysis.deviation(short, reference, SETTINGS, n_bootstrap=5, seed=1)
     assert "beta_A" in result.cause and "too short" in result.cause
     for q in ("beta_A", "A_max_over_2B"):
         assert all(math.isnan(x) for x in result.deviation[q])
@@ -106,8 +111,8 @@ def test_short_shear_ramp_is_reported_as_a_failed_fit_with_its_cause():
 def test_relative_spread_shrinks_as_one_over_sqrt_realizations():
     small = ensembles(n_realizations=4, stress_noise=2.0, anisotropy_noise=2e-3, seed=3)
     large = ensembles(n_realizations=36, stress_noise=2.0, anisotropy_noise=2e-3, seed=3)
-    a = compare.relative_spread(small, SETTINGS, 200, 4)
-    b = compare.relative_spread(large, SETTINGS, 200, 4)
+    a = analysis.relative_spread(small, SETTINGS, 200, 4)
+    b = analysis.relative_spread(large, SETTINGS, 200, 4)
     for q in ("2B", "2G_S0"):
         assert a[q] / b[q] == pytest.approx(3.0, rel=0.35)
 
@@ -116,7 +121,7 @@ def test_curve_errors_see_an_offset_of_the_shear_stress():
     reference = ensembles(stress_noise=0.0)
     shear = reference.shear.copy(deep=True)
     shear["tau"] = shear["tau"] + 1.0  # N/m, p0 = 100 N/m
-    rows = compare.curve_errors(compare.Ensembles(reference.isotropic, shear), reference)
+    rows = analysis.curve_errors(analysis.Ensembles(reference.isotropic, shear), reference)
     found = {(r["protocol"], r["quantity"]): r for r in rows}
     assert found[("shear", "tau")]["rms_over_p0"] == pytest.approx(0.01, rel=1e-9)
     assert found[("shear", "sigma_v")]["rms_over_p0"] == pytest.approx(0.0, abs=1e-12)

@@ -8,14 +8,15 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from planning import STUDY_RATES, rates_file
 
 from biaxial import params
 from biaxial.accuracy import plan
-from biaxial.accuracy.costs import (
+from biaxial.accuracy.analysis import calibrate
+from biaxial.accuracy.plan import (
     QUASISTATIC_EVALUATIONS,
     STAGES,
     PlanningRates,
-    calibrate,
     estimated_seconds,
     estimated_steps,
     quasistatic_increments,
@@ -23,7 +24,6 @@ from biaxial.accuracy.costs import (
 from biaxial.dem import scales
 from biaxial.files import read_yaml_mapping
 from cli_runner import run_cli
-from planning import STUDY_RATES, rates_file
 
 REPO = Path(__file__).resolve().parents[2]
 
@@ -98,10 +98,8 @@ def test_plan_command_prints_seeds_and_the_budget_at_the_given_rates(monkeypatch
 
 
 def manifest_of(config: Path) -> dict:
-    from biaxial.accuracy import settings, study
-
     loaded = read_yaml_mapping(config, "config")
-    return study.build_manifest(settings.from_config(loaded), loaded.get("fit") or {})
+    return plan.build_manifest(plan.from_config(loaded), loaded.get("fit") or {})
 
 
 def test_plan_accuracy_compares_the_measured_jobs_with_their_plan():
@@ -128,33 +126,39 @@ def test_plan_accuracy_compares_the_measured_jobs_with_their_plan():
     assert "planned / measured" in plan.accuracy_text(found)
 
 
+def no_job(repeats: int) -> float:
+    """A job-cost measurer the planner must not call in these tests (they replace its bench)."""
+    raise AssertionError("the job cost was measured")
+
+
 def test_the_rates_are_measured_once_per_machine_and_then_read(monkeypatch, tmp_path):
     measured = []
 
-    def bench():
+    def bench(job_seconds):
+        assert job_seconds is no_job  # the caller's job-cost measurer, passed on
         measured.append(RATES)
         return RATES
 
     monkeypatch.setattr(plan, "measure_rates", bench)
     path = tmp_path / "cache" / "rates.json"
-    rates, source = plan.machine_rates(path)
+    rates, source = plan.machine_rates(no_job, path)
     assert rates == RATES and len(measured) == 1 and "measured now" in source
-    rates, source = plan.machine_rates(path)  # read back, not measured
+    rates, source = plan.machine_rates(no_job, path)  # read back, not measured
     assert rates == RATES and len(measured) == 1 and str(path) in source
     monkeypatch.setattr(plan, "machine_key", lambda: "another host | another CPU")
-    plan.machine_rates(path)  # another machine: measured, beside the first one's entry
+    plan.machine_rates(no_job, path)  # another machine: measured, beside the first one's entry
     assert len(measured) == 2 and len(json.loads(path.read_text())) == 2
-    plan.machine_rates(path, recalibrate=True)
+    plan.machine_rates(no_job, path, recalibrate=True)
     assert len(measured) == 3
     path.write_text("{not json")  # a broken cache is measured anew and rewritten
-    assert plan.machine_rates(path)[0] == RATES and len(measured) == 4
+    assert plan.machine_rates(no_job, path)[0] == RATES and len(measured) == 4
     assert json.loads(path.read_text())["another host | another CPU"]["seconds_per_job"] == 0.8
 
 
 def test_rates_that_cannot_be_cached_are_still_measured(monkeypatch, tmp_path):
-    monkeypatch.setattr(plan, "measure_rates", lambda: RATES)
+    monkeypatch.setattr(plan, "measure_rates", lambda job_seconds: RATES)
     (tmp_path / "a file").write_text("")
-    rates, source = plan.machine_rates(tmp_path / "a file" / "rates.json")
+    rates, source = plan.machine_rates(no_job, tmp_path / "a file" / "rates.json")
     assert rates == RATES and "not cached" in source
 
 

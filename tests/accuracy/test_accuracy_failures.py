@@ -8,8 +8,7 @@ from dataclasses import replace
 import pytest
 
 from biaxial import params
-from biaxial.accuracy.analysis import quasi_static_verdicts
-from biaxial.accuracy.compare import Ensembles
+from biaxial.accuracy.analysis import Ensembles, quasi_static_verdicts
 from biaxial.dem.protocols import prepare, run_protocol
 from biaxial.ensemble import stack
 from biaxial.errors import SimulationError

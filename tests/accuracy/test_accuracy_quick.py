@@ -17,10 +17,9 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from biaxial.accuracy import database, plan
-from biaxial.accuracy.costs import STAGES, PlanningRates
-from biaxial.accuracy.study import read_manifest
-from biaxial.accuracy.tablefiles import read_rows
+from biaxial.accuracy import plan, presentation
+from biaxial.accuracy.plan import STAGES, PlanningRates, read_manifest
+from biaxial.accuracy.presentation import read_rows
 
 REPO = Path(__file__).resolve().parents[2]
 
@@ -106,7 +105,7 @@ def test_cost_table_and_the_machines_planning_rates(quick):
 
 
 def test_database_rows_of_the_quick_study(quick):
-    columns, rows = database.rows(quick)
+    columns, rows = presentation.database_rows(quick)
     manifest = read_manifest(quick / "study.yaml")
     expected = sum(len(k["points"]) for k in manifest["knobs"]) * 5
     assert len(rows) == expected

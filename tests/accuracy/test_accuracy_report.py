@@ -9,15 +9,15 @@ import math
 import sqlite3
 
 import pytest
+from planning import STUDY_RATES, rates_file
 
 from biaxial import params
-from biaxial.accuracy import database, plan, settings, study
-from biaxial.accuracy.stability import LIMIT_COLUMNS, PROBE_COLUMNS
-from biaxial.accuracy.tablefiles import read_rows
+from biaxial.accuracy import plan, presentation
+from biaxial.accuracy.execution import LIMIT_COLUMNS, PROBE_COLUMNS
+from biaxial.accuracy.presentation import read_rows
 from biaxial.files import write_netcdf, write_text
 from biaxial.report.tables import write_csv
 from cli_runner import run_cli
-from planning import STUDY_RATES, rates_file
 from synthetic_ensembles import TRUE_PARAMETERS, model_ensemble
 
 SEEDS = [1, 2, 3, 4, 5, 6]
@@ -55,10 +55,10 @@ def write_point(files, p, parameters, quasistatic, fast=False):
 
 
 def test_report_finds_the_known_errors_and_writes_everything(tmp_path, monkeypatch, capsys):
-    def namer(kind, point, seed):
+    def namer(kind, point, group, seed):
         return str(tmp_path / "files" / point / kind / f"seed{seed}")
 
-    manifest = study.build_manifest(settings.from_config(CONFIG), {}, namer)
+    manifest = plan.build_manifest(plan.from_config(CONFIG), {}, namer)
     baseline, quasistatic = manifest["baseline"], manifest["quasistatic"]
     (knob,) = manifest["knobs"]
     fast = next(e["point"] for e in knob["points"] if not e["baseline"])
@@ -70,7 +70,7 @@ def test_report_finds_the_known_errors_and_writes_everything(tmp_path, monkeypat
         write_point(entry["files"], entry["parameters"], truth[pid], pid == quasistatic,
                     pid == fast)
     manifest_path = tmp_path / "accuracy" / "study.yaml"
-    write_text(study.manifest_text(manifest), manifest_path)
+    write_text(plan.manifest_text(manifest), manifest_path)
     probes = tmp_path / "accuracy" / "stability.csv"
     write_csv(PROBE_COLUMNS, [{"system": "two discs", "damping": "damped", "dt_fraction": f, "stable": f < 0.5,
                                "error": f if f < 0.5 else float("nan"), "cause": "" if f < 0.5 else "boom"}
@@ -119,10 +119,10 @@ def test_report_finds_the_known_errors_and_writes_everything(tmp_path, monkeypat
         assert heading in report
     for name in ("error_vs_cost", "rate_dependence", "stability_map"):
         assert (out / f"{name}.png").stat().st_size > 0
-    columns, rows = database.rows(out)
+    columns, rows = presentation.database_rows(out)
     assert columns[:6] == ["knob", "point", "label", "value", "method", "quantity"]
     with sqlite3.connect(":memory:") as con:
-        con.execute(database.CREATE)
+        con.execute(presentation.DATABASE_CREATE)
         con.executemany(f"INSERT INTO accuracy VALUES ({', '.join('?' * len(columns))})", rows)
         (count,) = con.execute("SELECT COUNT(*) FROM accuracy WHERE knob = 'rate'").fetchone()
         (meets,) = con.execute("SELECT meets_target FROM accuracy WHERE point = ? AND "

@@ -8,12 +8,14 @@ from pathlib import Path
 import jsonschema
 import pytest
 import yaml
+from planning import STUDY_RATES
 
 from biaxial import params
-from biaxial.accuracy import plan, settings, study
+from biaxial.accuracy import plan
 from biaxial.errors import ParameterError
 from biaxial.params import points
-from planning import STUDY_RATES
+from biaxial.vocabulary.protocols import PROTOCOLS
+from biaxial.vocabulary.strain_paths import duration_at_inertial_number, peak_inertial_number
 
 REPO = Path(__file__).resolve().parents[2]
 FULL = REPO / "config" / "accuracy.yaml"
@@ -26,7 +28,7 @@ def load(path: Path) -> dict:
 
 
 def manifest_of(config: dict) -> dict:
-    return study.build_manifest(settings.from_config(config), config.get("fit") or {})
+    return plan.build_manifest(plan.from_config(config), config.get("fit") or {})
 
 
 def knob_values(manifest: dict, name: str) -> list:
@@ -39,8 +41,8 @@ def test_configs_pass_the_workflow_and_accuracy_schemas(path):
     config = load(path)
     schema = yaml.safe_load((REPO / "workflow" / "schemas" / "config.schema.yaml").read_text())
     jsonschema.validate(config, schema)
-    jsonschema.validate(config["accuracy"], settings.schema())
-    settings.from_config(config)
+    jsonschema.validate(config["accuracy"], plan.schema())
+    plan.from_config(config)
 
 
 def test_full_study_runs_at_the_papers_scale_and_spans_the_ranges():
@@ -48,17 +50,17 @@ def test_full_study_runs_at_the_papers_scale_and_spans_the_ranges():
     baseline = manifest["points"][manifest["baseline"]]["parameters"]
     assert baseline == params.defaults()  # the paper's settings, N = 1000
     knob, rate = knob_values(manifest, "rate")
-    inertial = sorted(settings.peak_inertial_numbers(p)["shear"] for p in rate)
+    inertial = sorted(peak_inertial_number("shear", p) for p in rate)
     assert inertial[0] == pytest.approx(1e-4, rel=1e-9) and inertial[-1] == pytest.approx(1e-2)
     assert knob["reference"] == manifest["quasistatic"]
     for p in rate:  # both ramps at the same I, except the paper's own point
-        numbers = settings.peak_inertial_numbers(p)
+        numbers = {protocol: peak_inertial_number(protocol, p) for protocol in PROTOCOLS}
         if p != baseline:
             assert numbers["isotropic"] == pytest.approx(numbers["shear"], rel=1e-9)
     _, dt = knob_values(manifest, "dt_fraction")
     fractions = sorted(p["dt_fraction"] for p in dt)
     assert fractions[0] == pytest.approx(1 / 200) and fractions[-1] == pytest.approx(1 / 10)
-    assert len({study.packing_group(p) for p in dt + rate}) == 1  # shared packings
+    assert len({plan.packing_group(p) for p in dt + rate}) == 1  # shared packings
     for name, key in (("strain_step", "quasistatic.strain_step"),
                       ("force_tol", "quasistatic.force_tol")):
         knob, values = knob_values(manifest, name)
@@ -88,18 +90,18 @@ def test_planned_cpu_time_is_within_budget_at_the_full_studys_rates(path, budget
 
 def test_ramp_duration_inverts_the_inertial_number():
     p = params.defaults()
-    duration = settings.ramp_duration(3e-4, p["shear.strain"], p)
+    duration = duration_at_inertial_number(3e-4, p["shear.strain"], p)
     p["shear.duration"] = duration
-    assert settings.peak_inertial_numbers(p)["shear"] == pytest.approx(3e-4, rel=1e-12)
+    assert peak_inertial_number("shear", p) == pytest.approx(3e-4, rel=1e-12)
     # T = strain (pi/2) / (I / (d_mean sqrt(rho/p0))), d_mean = r_min + r_max
     scale = (p["r_min"] + p["r_max"]) * math.sqrt(p["density"] / p["p0"])
     assert duration == pytest.approx(0.1 * math.pi / 2 * scale / 3e-4)
-    assert settings.peak_inertial_numbers(params.defaults())["shear"] == pytest.approx(4.9e-4, rel=0.01)
+    assert peak_inertial_number("shear", params.defaults()) == pytest.approx(4.9e-4, rel=0.01)
 
 
 def test_knob_studies_are_workflow_studies_with_their_own_seeds():
     config = load(FULL)
-    made = settings.studies(settings.from_config(config))
+    made = plan.studies(plan.from_config(config))
     assert set(made) >= {"acc_baseline", "acc_quasistatic", "acc_rate", "acc_dt_fraction"}
     found, members = points.expand_studies(config["parameters"], made)
     manifest = manifest_of(config)
@@ -147,13 +149,13 @@ def test_bad_accuracy_blocks_name_the_key(change, message):
     config = load(QUICK)
     config["accuracy"].update(change)
     with pytest.raises(ParameterError, match=message.replace("(", r"\(")):
-        settings.from_config(config)
+        plan.from_config(config)
 
 
 def test_targets_default_to_the_studys_values():
     config = load(QUICK)
     config["accuracy"].pop("targets", None)
-    targets = settings.from_config(config).targets
+    targets = plan.from_config(config).targets
     assert targets == {"2B": 0.01, "2G_S0": 0.05, "s_max": 0.05, "A_max_over_2B": 0.10,
                        "beta_A": 0.10}
 

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import yaml
 
-from biaxial.accuracy import settings, study
+from biaxial.accuracy import plan
 
 REPO = Path(__file__).resolve().parents[2]
 
@@ -27,12 +27,12 @@ def job_counts(stdout: str) -> dict[str, int]:
 
 def test_full_accuracy_target_runs_each_job_once_on_shared_packings(tmp_path):
     config = yaml.safe_load((REPO / "config" / "accuracy.yaml").read_text())
-    manifest = study.build_manifest(settings.from_config(config), {})
+    manifest = plan.build_manifest(plan.from_config(config), {})
     result = dry_run(tmp_path, REPO / "config" / "accuracy.yaml")
     assert result.returncode == 0, result.stderr[-2000:]
     counts = job_counts(result.stdout)
     runs = sum(len(e["seeds"]) for e in manifest["points"].values())
-    packings = {(study.packing_group(e["parameters"]), s)
+    packings = {(plan.packing_group(e["parameters"]), s)
                 for e in manifest["points"].values() for s in e["seeds"]}
     assert counts["run"] == 2 * runs
     assert counts["prepare"] == len(packings)  # protocol knobs never prepare again

@@ -7,8 +7,7 @@ import math
 import pytest
 
 from biaxial import params
-from biaxial.accuracy.settings import StabilitySettings
-from biaxial.accuracy.stability import (
+from biaxial.accuracy.execution import (
     dense_prober,
     limits,
     minimiser_map,
@@ -16,6 +15,7 @@ from biaxial.accuracy.stability import (
     quasistatic_stress,
     two_disc_probe,
 )
+from biaxial.accuracy.plan import StabilitySettings
 from biaxial.dem.protocols import prepare
 from biaxial.errors import SimulationError
 

@@ -4,15 +4,14 @@ import pytest
 from helpers import engine_params
 
 from biaxial import params
-from biaxial.accuracy import stability
-from biaxial.accuracy.stability import analytic_collision
-from biaxial.dem import scales
+from biaxial.dem import collision, scales
+from biaxial.dem.collision import analytic_collision
 
 
 def collide(p, dt):
     """The head-on collision of two smallest discs at time step ``dt`` (s)."""
     t_c = scales.time_step({**p, "dt_fraction": 1.0})
-    return stability.collide(params.validate({**p, "dt_fraction": dt / t_c}))
+    return collision.collide(params.validate({**p, "dt_fraction": dt / t_c}))
 
 
 def test_defaults_give_the_papers_restitution():

@@ -15,25 +15,35 @@
 
 
 rule accuracy_manifest:
-    """Knobs, their points, references, seeds and files: the report's index."""
+    """Knobs, their points, references, seeds and files: the report's index (made again
+    when the config's parameters, seeds, fit or accuracy blocks change)."""
     output:
-        "results/accuracy/study.yaml",
+        ACCURACY_MANIFEST,
     log:
         "results/logs/accuracy/manifest.log",
     params:
-        content=ACCURACY_CONTENT,
+        # a function: the patterns' {wildcards} are not this rule's
+        command=lambda wildcards: [
+            "accuracy",
+            "manifest",
+            "--config-json",
+            accuracy_manifest_config(),
+            "--packing",
+            PACKING,
+            "--run",
+            RUN,
+            "--out",
+            ACCURACY_MANIFEST,
+        ],
     run:
-        from biaxial.accuracy.study import manifest_text
-        from biaxial.files import write_text
-
-        write_text(manifest_text(params.content), output[0])
+        run_biaxial([params.command], log[0], "the accuracy manifest", "the study")
 
 
 rule accuracy_stability:
     """Largest stable and accurate steps: dt of the dynamic method (two discs, a dense
     packing), dt_max and the strain step of the minimiser."""
     input:
-        manifest="results/accuracy/study.yaml",
+        manifest=ACCURACY_MANIFEST,
         warm=ancient(WARM),
     output:
         probes="results/accuracy/stability.csv",
@@ -55,7 +65,7 @@ rule accuracy_report:
     """Paired deviations, totals against the quasi-static limit, cost, charts, the
     cheapest settings per target, REPORT.md."""
     input:
-        manifest="results/accuracy/study.yaml",
+        manifest=ACCURACY_MANIFEST,
         stability="results/accuracy/stability.csv",
         files=ACCURACY_INPUTS,
     output:

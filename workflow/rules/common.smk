@@ -52,11 +52,11 @@ def accuracy_studies(config):
     (None, {})."""
     if "accuracy" not in config:
         return None, {}
-    from biaxial.accuracy import settings as accuracy_settings
+    from biaxial.accuracy import plan as accuracy_plan
 
     try:
-        settings = accuracy_settings.from_config(config)
-        return settings, accuracy_settings.studies(settings)
+        settings = accuracy_plan.from_config(config)
+        return settings, accuracy_plan.studies(settings)
     except ParameterError as exc:
         raise WorkflowError(f"config: {exc}") from None
 
@@ -456,27 +456,14 @@ def relative_link(target, path):
     os.replace(tmp, path)
 
 
-def accuracy_file(kind, point, seed):
-    """The file of a point and seed the accuracy report reads: a run (``kind`` its
-    protocol) or its packing (each records its simulation's CPU time)."""
-    if kind == "packing":
-        return PACKING.format(prep=PREPARATION[point], seed=seed)
-    return RUN.format(point=point, protocol=kind, seed=seed)
+def accuracy_manifest_config():
+    """What the accuracy manifest is made of (`biaxial accuracy manifest --config-json`):
+    the config's parameters, seeds, fit and accuracy blocks as JSON text, so that a change
+    of any of them makes the manifest again."""
+    import json
 
-
-def accuracy_manifest_content():
-    """The accuracy study's index (knobs, points, references, seeds, files); {} without an
-    ``accuracy:`` block."""
-    if ACCURACY_SETTINGS is None:
-        return {}
-    from biaxial.accuracy import study as accuracy_study
-
-    try:
-        return accuracy_study.build_manifest(
-            ACCURACY_SETTINGS, config.get("fit", {}), accuracy_file
-        )
-    except ParameterError as exc:
-        raise WorkflowError(f"config: {exc}") from None
+    parts = ("parameters", "seeds", "fit", "accuracy")
+    return json.dumps({key: config[key] for key in parts if key in config})
 
 
 def accuracy_report(wildcards):
@@ -553,13 +540,19 @@ def report_failed_realizations():
 
 ACCURACY_REPORT = "results/accuracy/REPORT.md"
 ACCURACY_TABLE = "results/accuracy/accuracy.csv"
-ACCURACY_CONTENT = accuracy_manifest_content()
-# The run and packing files the accuracy report stacks and refits itself.
+ACCURACY_MANIFEST = "results/accuracy/study.yaml"
+# The run and packing files the accuracy report stacks and refits itself: those of the
+# accuracy study's studies (the manifest lists the same, made by its rule).
 ACCURACY_INPUTS = sorted(
     {
         path
-        for entry in ACCURACY_CONTENT.get("points", {}).values()
-        for kind in ("isotropic", "shear", "packing")
-        for path in entry["files"][kind]
+        for study in ACCURACY_STUDIES
+        for p in STUDIES[study]
+        for kind in ("packing", *PROTOCOLS)
+        for path in (
+            packings_of(p, STUDY_SEEDS[study])
+            if kind == "packing"
+            else runs_of(p, kind, STUDY_SEEDS[study])
+        )
     }
 )

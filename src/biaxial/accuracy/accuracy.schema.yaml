@@ -1,5 +1,5 @@
 # Schema of the `accuracy:` block of a workflow config (config/accuracy.yaml). Checked with
-# jsonschema by biaxial.accuracy.settings.from_config before any job starts; the checks a
+# jsonschema by biaxial.accuracy.plan.from_config before any job starts; the checks a
 # schema cannot express (studies and parameters that must exist, seeds of the config) follow
 # it in the same function.
 $schema: "https://json-schema.org/draft/2020-12/schema"
@@ -65,7 +65,7 @@ properties:
     minimum: 10
   bootstrap_seed: {type: integer, minimum: 0}
   stability:
-    description: "the stability maps (biaxial.accuracy.stability)"
+    description: "the stability maps (biaxial.accuracy.execution)"
     type: object
     additionalProperties: false
     properties:

@@ -1,7 +1,11 @@
-"""The accuracy study from its files: every table the charts and the report are made of.
+"""Analyse: the accuracy study from its files (the third of its four parts, after ``plan`` and
+the runs): errors against the references with their intervals, the statistical error, the
+measured cost, thresholds, Pareto fronts and the cheapest settings, every table the
+presentation is made of.
 
 Reads the manifest (``study.yaml``: points, seeds, files, knobs and references), stacks the
-run files of every point (``biaxial.ensemble.stack``) and returns plain rows (CSV-ready):
+run files of every point (``biaxial.ensemble.stack``) and returns plain rows (CSV-ready,
+:func:`analyse`):
 
 - ``deviations``: per knob point and quantity, the deviation from the knob's reference (paired
   bootstrap over the shared seeds), the width of its 95 % interval beside the width wanted
@@ -10,15 +14,61 @@ run files of every point (``biaxial.ensemble.stack``) and returns plain rows (CS
   converged quasi-static point): measured directly (paired) for points on its packings,
   composed otherwise (deviation from the knob's reference + the reference's own total, the
   95 % half-widths added in quadrature);
-- ``cost``: CPU s per realization of every point, measured (benchmark files) and modelled;
+- ``cost``: CPU s per realization of every point, measured and modelled;
 - ``statistics``: relative standard error of each point's quantities and c = spread sqrt(nN);
 - ``realizations``: the c/sqrt(nN) model at each realization count (the realizations knob);
 - ``curves``: RMS deviation of the mean stress curves from the knob reference's;
 - ``failures``: every fit that failed and every run flagged as not quasi-static.
+
+**Errors against a reference.** Fitted quantities: 2B, 2G S0, s_max, A_max/2B, beta_A, each
+from ``biaxial.fit.estimate`` on the ensemble means with the workflow's fit settings. A
+deviation is (point - reference) / reference. Its 95 % interval is a *paired* bootstrap: both
+ensembles are restricted to the seeds they share, and ``biaxial.fit.bootstrap`` (the fit's
+own resampling of realizations) is run on each with the same bootstrap seed, so every
+resample draws the same seeds for the point and for the reference. Points that share packings
+(a protocol-only knob: ramp rate, time step, loading method) are strongly correlated seed by
+seed, and the pairing keeps that common realization-to-realization scatter out of the
+interval. Unpaired (``paired=False``), the reference is resampled independently (another
+bootstrap seed), as two unrelated ensembles would have to be. A quantity that cannot be
+identified at a point (e.g. beta_A from too short a shear ramp) gets no numbers and keeps the
+fit's cause; the other quantities are still compared.
+
+**Statistical error** against ensemble size: relative spread ~ c / sqrt(realizations N).
+
+**Cost, measured.** Every job of a point (the preparation of a seed, its isotropic and its
+shear run) runs in a thread of the workflow's Snakemake process, and its output records
+``cpu_seconds`` (the CPU time of its simulation's thread) and ``n_steps`` (time steps; for the
+quasi-static method its force evaluations). The study calibrates
+
+    CPU seconds of one job = a x particle-steps + b
+
+by least squares over the per-point means of its jobs of a kind (a: s per particle-step, b: a
+job's fixed cost inside its simulation: setting up, measuring the first sample), the kinds
+being preparations, dynamic runs and quasi-static runs (a force evaluation of the minimiser
+costs less than a time step); a kind with too few jobs takes the calibration of all jobs.
+Files written before ``cpu_seconds`` was recorded take the engine's own ``wall_seconds``
+instead. A realization (preparation + isotropic + shear) costs its three jobs: a point's
+cost per realization is the mean measured CPU time of its jobs when all were measured, the
+calibrated model otherwise. Points that share packings share the preparations in the
+workflow, but each point's cost per realization counts one (what a user of that setting pays).
+
+**The cheapest setting** that meets each target. A setting is a measured point (method, ramp
+rate or strain step, dt, N, preparation) with a number of realizations n. Its error in
+quantity q is bounded by
+
+    u_q + 1.96 c_q / sqrt(n N)
+
+with u_q the upper end of the 95 % interval of its total error against the quasi-static
+limit (the systematic part, conservatively including the study's own noise) and c_q the
+statistical constant of the c/sqrt(nN) model. The setting meets target t_q when u_q < t_q and
+n is at least n_q = (1.96 c_q / (t_q - u_q))^2 / N; its cost is n x its CPU s per realization.
+For each target (and for all of them together) the cheapest setting wins; the speed-up is
+against the paper's settings with the paper's realizations.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -26,11 +76,386 @@ from typing import Any
 
 import numpy as np
 
-from biaxial.accuracy import compare, costs, statistics
-from biaxial.accuracy.settings import QUANTITIES, peak_inertial_numbers
-from biaxial.fit.settings import FitSettings
+from biaxial.accuracy.plan import QUANTITIES, QUANTITY_LABELS, STAGES, Z95
+from biaxial.errors import FitError
+from biaxial.fit import estimators as fitting
+from biaxial.fit.estimators import FitSettings, Realizations, estimate
+from biaxial.vocabulary.protocols import DRIVING_STRAIN
+from biaxial.vocabulary.strain_paths import peak_inertial_number
 
+CURVE_QUANTITIES = ("sigma_v", "tau")
+_COLUMN = {name: i for i, name in enumerate(fitting.PARAMETERS)}
 PAPER_N = 1000
+
+
+def quantities(estimates: Mapping[str, float], S0: float = fitting.S0) -> dict[str, float]:
+    """The compared quantities (QUANTITIES) from a fit's parameters: 2B and 2G S0 in N/m."""
+    return {"2B": 2.0 * estimates["B"], "2G_S0": 2.0 * estimates["G"] * S0,
+            "s_max": estimates["s_max"], "A_max_over_2B": estimates["A_max_over_2B"],
+            "beta_A": estimates["beta_A"]}
+
+
+def quantity_table(table: np.ndarray) -> np.ndarray:
+    """Rows of ``biaxial.fit.PARAMETERS`` estimates as rows of QUANTITIES."""
+    columns = {name: table[:, i] for name, i in _COLUMN.items()}
+    return np.column_stack([quantities(columns)[q] for q in QUANTITIES])
+
+
+@dataclass
+class Ensembles:
+    """The isotropic and shear ensembles of one point, with their curves for fitting."""
+
+    isotropic: Any
+    shear: Any
+    name: str = ""  # the point id: what the resamples are cached under
+
+    def __post_init__(self) -> None:
+        iso = [int(s) for s in self.isotropic["seed"].values]
+        shear = [int(s) for s in self.shear["seed"].values]
+        common = sorted(set(iso) & set(shear))
+        if common != sorted(iso) or common != sorted(shear):
+            self.isotropic = self.isotropic.isel(realization=[iso.index(s) for s in common])
+            self.shear = self.shear.isel(realization=[shear.index(s) for s in common])
+        elif iso != shear:
+            self.shear = self.shear.isel(realization=[shear.index(s) for s in iso])
+        self.data = Realizations(self.isotropic, self.shear)
+        self.seeds = [int(s) for s in self.isotropic["seed"].values]
+
+    @property
+    def n_realizations(self) -> int:
+        return len(self.seeds)
+
+    def subset(self, seeds: list[int]) -> Ensembles:
+        """The realizations of these seeds, in this order."""
+        rows = [self.seeds.index(s) for s in seeds]
+        return Ensembles(self.isotropic.isel(realization=rows), self.shear.isel(realization=rows),
+                         self.name)
+
+    def parameters(self, settings: FitSettings) -> dict[str, float]:
+        """The model parameters (``biaxial.fit.PARAMETERS``) of all realizations; FitError."""
+        return estimate(self.data.everything(), settings)
+
+    def fit(self, settings: FitSettings) -> dict[str, float]:
+        """Quantities of the mean over all realizations (NaN where a fit fails)."""
+        return quantities(estimate(self.data.everything(), settings, strict=False))
+
+    def cause(self, settings: FitSettings) -> str:
+        """Why a parameter cannot be fitted ('' when every one can)."""
+        try:
+            estimate(self.data.everything(), settings)
+        except FitError as exc:
+            return str(exc)
+        return ""
+
+    def bootstrap(self, settings: FitSettings, n_bootstrap: int, seed: int) -> np.ndarray:
+        """Quantities (columns QUANTITIES) of ``n_bootstrap`` resamples of the realizations,
+        drawn by ``biaxial.fit.bootstrap`` with bootstrap seed ``seed``."""
+        resampling = dataclasses.replace(settings, n_bootstrap=n_bootstrap, bootstrap_seed=seed)
+        return quantity_table(fitting.bootstrap(self.data, resampling))
+
+
+def load_point(entry: Mapping[str, Any], name: str) -> Ensembles:
+    """The ensembles of a point from its run files (manifest ``files``)."""
+    from biaxial.ensemble import stack
+
+    return Ensembles(stack(entry["files"]["isotropic"]), stack(entry["files"]["shear"]),
+                             name)
+
+
+def method(p: Mapping[str, Any]) -> str:
+    return "quasistatic" if p.get("loading") == "quasistatic" else "dynamic"
+
+
+def _relative(value: Any, reference: Any) -> Any:
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return (np.asarray(value) - reference) / reference
+
+
+@dataclass
+class Deviation:
+    """Deviation of a point from a reference per quantity, and how it was measured."""
+
+    values: dict[str, float]  # the point's quantities (over the compared seeds)
+    reference: dict[str, float]
+    deviation: dict[str, tuple[float, float, float]]  # (delta, ci_low, ci_high); NaN: failed
+    sd: dict[str, float]  # standard deviation of the resampled deviation
+    n_seeds: int
+    paired: bool
+    cause: str
+    bootstrap_failures: int
+
+    def width(self, q: str) -> float:
+        _, low, high = self.deviation[q]
+        return high - low
+
+
+def deviation(point: Ensembles, reference: Ensembles, settings: FitSettings, n_bootstrap: int,
+              seed: int, paired: bool = True, cache: dict | None = None) -> Deviation:
+    """Relative deviation of each quantity from the reference with its 95 % bootstrap interval,
+    paired over the shared seeds (see the module docstring); ``cache`` (a dict) keeps the
+    resamples of ensembles compared more than once."""
+    common = sorted(set(point.seeds) & set(reference.seeds))
+    if paired and len(common) >= 2:
+        a, b = point.subset(common), reference.subset(common)
+        seeds = (seed, seed)
+    else:
+        a, b, paired = point, reference, False
+        seeds = (seed, seed + 1)
+    values, ref_values = a.fit(settings), b.fit(settings)
+    tables = []
+    for ensembles, boot_seed in ((a, seeds[0]), (b, seeds[1])):
+        key = (ensembles.name, tuple(ensembles.seeds), boot_seed, n_bootstrap)
+        if cache is not None and ensembles.name and key in cache:
+            tables.append(cache[key])
+            continue
+        table = ensembles.bootstrap(settings, n_bootstrap, boot_seed)
+        if cache is not None and ensembles.name:
+            cache[key] = table
+        tables.append(table)
+    resampled = _relative(tables[0], tables[1])
+    failures = int(np.sum(~np.all(np.isfinite(resampled), axis=1)))
+    cause = a.cause(settings) or (f"reference: {c}" if (c := b.cause(settings)) else "")
+    result = Deviation(values, ref_values, {}, {}, len(common) if paired else min(
+        a.n_realizations, b.n_realizations), paired, cause, failures)
+    for i, q in enumerate(QUANTITIES):
+        delta = float(_relative(values[q], ref_values[q]))
+        column = resampled[:, i][np.isfinite(resampled[:, i])]
+        if math.isfinite(delta) and column.size >= 2:
+            low, high = np.percentile(column, [2.5, 97.5])
+            result.deviation[q] = (delta, float(low), float(high))
+            result.sd[q] = float(np.std(column, ddof=1))
+        else:
+            result.deviation[q] = (math.nan,) * 3 if not math.isfinite(delta) else (
+                delta, math.nan, math.nan)
+            result.sd[q] = math.nan
+    return result
+
+
+def relative_spread(ensembles: Ensembles, settings: FitSettings, n_bootstrap: int,
+                    seed: int) -> dict[str, float]:
+    """Relative standard error of each quantity of the ensemble (bootstrap standard deviation
+    over the value): c / sqrt(nN) for n realizations of N discs."""
+    values = ensembles.fit(settings)
+    table = ensembles.bootstrap(settings, n_bootstrap, seed)
+    spread = {}
+    for i, q in enumerate(QUANTITIES):
+        column = table[:, i][np.isfinite(table[:, i])]
+        spread[q] = (float(np.std(column, ddof=1) / abs(values[q]))
+                     if column.size >= 2 and math.isfinite(values[q]) and values[q] != 0
+                     else math.nan)
+    return spread
+
+
+def curve_errors(point: Ensembles, reference: Ensembles) -> list[dict[str, Any]]:
+    """RMS and largest deviation of the ensemble-mean sigma_v and tau from the reference mean
+    along each ramp (on the reference's strain grid), over p0, with the statistical scale:
+    the RMS standard error of the difference of the two means, over p0."""
+    rows = []
+    for protocol in DRIVING_STRAIN:
+        ours, ref = getattr(point, protocol), getattr(reference, protocol)
+        strain = DRIVING_STRAIN[protocol]
+        x_ref, x_ours = ref[strain].values, ours[strain].values
+        p0 = float(ref.attrs["p0"])
+        for quantity in CURVE_QUANTITIES:
+            mean_ref = ref[quantity].mean("realization").values
+            mean = np.interp(x_ref, x_ours, ours[quantity].mean("realization").values)
+            diff = mean - mean_ref
+            variance = np.interp(x_ref, x_ours, _sem2(ours[quantity])) + _sem2(ref[quantity])
+            rows.append({"protocol": protocol, "quantity": quantity,
+                         "rms_over_p0": float(np.sqrt(np.mean(diff**2)) / p0),
+                         "max_over_p0": float(np.max(np.abs(diff)) / p0),
+                         "statistical_over_p0": float(np.sqrt(np.mean(variance)) / p0)})
+    return rows
+
+
+def _sem2(values: Any) -> np.ndarray:
+    """Squared standard error of the mean over realizations (0 for one realization)."""
+    n = values.sizes["realization"]
+    if n < 2:
+        return np.zeros(values.sizes["sample"])
+    return values.var("realization", ddof=1).values / n
+
+
+# --- intervals ---------------------------------------------------------------------------
+
+
+def _upper(low: float, high: float) -> float:
+    """Upper end of the 95 % interval of |deviation|."""
+    return max(abs(low), abs(high))
+
+
+def compose(first: tuple[float, float, float], second: tuple[float, float, float]
+            ) -> tuple[float, float, float]:
+    """Sum of two independent deviations with their 95 % intervals (half-widths in quadrature)."""
+    delta = first[0] + second[0]
+    low = math.hypot(first[0] - first[1], second[0] - second[1])
+    high = math.hypot(first[2] - first[0], second[2] - second[0])
+    return delta, delta - low, delta + high
+
+
+def seeds_needed(n_seeds: int, width: float, wanted: float) -> float:
+    """Seeds for a 95 % interval of width ``wanted``, from ``width`` at ``n_seeds`` (the
+    width shrinks as 1/sqrt(n))."""
+    if not (math.isfinite(width) and width > 0 and wanted > 0):
+        return math.nan
+    return float(max(2, math.ceil(n_seeds * (width / wanted) ** 2)))
+
+
+# --- statistical error against ensemble size: relative spread ~ c / sqrt(realizations N) ---
+
+
+def fit_constant(sizes: Sequence[float], spreads: Sequence[float]) -> float:
+    """c of spread = c / sqrt(size) (size = realizations x N), least squares in log space
+    (the geometric mean of spread x sqrt(size)); NaN without finite positive data."""
+    sizes, spreads = np.asarray(sizes, dtype=float), np.asarray(spreads, dtype=float)
+    ok = np.isfinite(spreads) & (spreads > 0) & (sizes > 0)
+    if not ok.any():
+        return math.nan
+    return float(np.exp(np.mean(np.log(spreads[ok] * np.sqrt(sizes[ok])))))
+
+
+def slope(sizes: Sequence[float], spreads: Sequence[float]) -> float:
+    """Measured exponent of spread ~ size^slope (-1/2 for independent statistical noise)."""
+    sizes, spreads = np.asarray(sizes, dtype=float), np.asarray(spreads, dtype=float)
+    ok = np.isfinite(spreads) & (spreads > 0) & (sizes > 0)
+    if ok.sum() < 2 or np.unique(sizes[ok]).size < 2:
+        return math.nan
+    return float(np.polyfit(np.log(sizes[ok]), np.log(spreads[ok]), 1)[0])
+
+
+# --- cost, measured -----------------------------------------------------------------------
+
+
+def calibrate(work: Sequence[float], seconds: Sequence[float]) -> tuple[float, float]:
+    """(ns per particle-step, s per job) of seconds = a work + b, least squares with b >= 0."""
+    x, y = np.asarray(work, dtype=float), np.asarray(seconds, dtype=float)
+    ok = np.isfinite(x) & np.isfinite(y)
+    x, y = x[ok], y[ok]
+    if np.unique(x).size >= 2:
+        a, b = np.polyfit(x, y, 1)
+        if a > 0 and b >= 0:
+            return float(a * 1e9), float(b)
+    return float(np.sum(x * y) / np.sum(x * x) * 1e9), 0.0
+
+
+def jobs(entries: Mapping[str, Mapping[str, Any]], loaded: Mapping[str, Any]
+         ) -> list[dict[str, Any]]:
+    """One row per job of every point: point, seed, stage, particle-steps, the engine's
+    wall seconds and its CPU seconds (``cpu_seconds`` of the packing and run files; NaN for a
+    file written before they were recorded)."""
+    from biaxial.files import open_netcdf, read_netcdf
+
+    rows = []
+    for pid, entry in entries.items():
+        n = int(entry["parameters"]["n_particles"])
+        files = entry["files"]
+        ensembles = loaded[pid]
+        for i, seed in enumerate(entry["seeds"]):
+            if seed not in ensembles.seeds:  # a failed realization: no cost to measure
+                continue
+            attrs = open_netcdf(files["packing"][i], "packing").attrs
+            steps = {"prepare": float(attrs["n_steps"])}
+            wall = {"prepare": float(attrs.get("wall_seconds", math.nan))}
+            cpu = {"prepare": float(attrs.get("cpu_seconds", math.nan))}
+            for protocol in ("isotropic", "shear"):
+                ensemble = getattr(ensembles, protocol)
+                row = list(ensemble["seed"].values).index(seed)
+                steps[protocol] = float(ensemble["n_steps"].values[row])
+                wall[protocol] = (float(ensemble["wall_seconds"].values[row])
+                                  if "wall_seconds" in ensemble.coords else math.nan)
+                run = read_netcdf(files[protocol][i], f"{protocol} run")[1]
+                cpu[protocol] = float(run.get("cpu_seconds", math.nan))
+            for stage in STAGES:
+                rows.append({"point": pid, "seed": seed, "stage": stage,
+                             "particle_steps": steps[stage] * n, "wall_s": wall[stage],
+                             "cpu_s": cpu[stage]})
+    return rows
+
+
+def _point_means(rows: Sequence[Mapping[str, Any]], key: str) -> list[dict[str, Any]]:
+    """The jobs of each point and stage as one row: mean particle-steps and mean ``key``.
+
+    The calibration fits these means: a job's CPU time is sampled in steps of Snakemake's
+    sampling interval (``biaxial.report.timings.SAMPLING_S``), and
+    within one point the steps of its seeds vary while their sampled times barely do, which
+    would flatten the slope of a fit over single jobs (and push its job cost below 0)."""
+    groups: dict[tuple[str, str], list[Mapping[str, Any]]] = {}
+    for row in rows:
+        groups.setdefault((row["point"], row["stage"]), []).append(row)
+    return [{"point": point, "stage": stage, "kind": group[0]["kind"],
+             "particle_steps": float(np.mean([r["particle_steps"] for r in group])),
+             key: float(np.mean([r[key] for r in group]))}
+            for (point, stage), group in groups.items()]
+
+
+def study_costs(entries: Mapping[str, Mapping[str, Any]], loaded: Mapping[str, Any]
+                ) -> tuple[list[dict[str, Any]], dict[str, float]]:
+    """Cost rows per point (CPU s per stage and per realization, measured and modelled) and
+    the calibration (``ns_per_particle_step``, ``seconds_per_job``, ``source``)."""
+    rows = jobs(entries, loaded)
+    for row in rows:
+        quasistatic = entries[row["point"]]["parameters"]["loading"] == "quasistatic"
+        row["kind"] = ("prepare" if row["stage"] == "prepare"
+                       else "quasistatic" if quasistatic else "dynamic")
+    measured = [r for r in rows if math.isfinite(r["cpu_s"]) and r["cpu_s"] > 0]
+    key, used = ("cpu_s", measured) if len(measured) >= 2 else ("wall_s", rows)
+    used = _point_means(used, key)
+    source = "engine cpu_seconds" if key == "cpu_s" else "engine wall_seconds"
+    rate, per_job = calibrate([r["particle_steps"] for r in used], [r[key] for r in used])
+    by_kind = {}
+    for kind in ("prepare", "dynamic", "quasistatic"):
+        mine = [r for r in used if r["kind"] == kind]
+        by_kind[kind] = (calibrate([r["particle_steps"] for r in mine], [r[key] for r in mine])
+                         if len({r["particle_steps"] for r in mine}) >= 2 else (rate, per_job))
+    table = []
+    for pid, entry in entries.items():
+        mine = [r for r in rows if r["point"] == pid]
+        row: dict[str, Any] = {"point": pid, "n_realizations": len(entry["seeds"])}
+        complete = True
+        for stage in STAGES:
+            stage_rows = [r for r in mine if r["stage"] == stage]
+            steps = float(np.mean([r["particle_steps"] for r in stage_rows]))
+            a, b = by_kind[stage_rows[0]["kind"]]
+            row[f"{stage}_model_s"] = a * 1e-9 * steps + b
+            cpu = [r["cpu_s"] for r in stage_rows]
+            row[f"{stage}_s"] = float(np.mean(cpu)) if all(math.isfinite(c) for c in cpu) \
+                else math.nan
+            complete &= math.isfinite(row[f"{stage}_s"])
+            row[f"{stage}_particle_steps"] = steps
+        row["model_per_realization_s"] = sum(row[f"{s}_model_s"] for s in STAGES)
+        row["measured_per_realization_s"] = (sum(row[f"{s}_s"] for s in STAGES) if complete
+                                             else math.nan)
+        row["per_realization_s"] = (row["measured_per_realization_s"] if complete
+                                    else row["model_per_realization_s"])
+        row["ns_per_particle_step"], row["seconds_per_job"] = rate, per_job
+        table.append(row)
+    calibration = {"ns_per_particle_step": rate, "seconds_per_job": per_job, "source": source}
+    for kind, (a, b) in by_kind.items():
+        calibration[f"{kind}_ns_per_particle_step"], calibration[f"{kind}_seconds_per_job"] = a, b
+    return table, calibration
+
+
+# --- the whole study ----------------------------------------------------------------------
+
+
+def quasi_static_verdicts(ensembles: Ensembles, p: Mapping[str, Any]) -> dict[str, str]:
+    """The engine's quasi-static verdict per protocol of a dynamic point ('' when
+    quasi-static): peak inertial number and the largest median kinetic/elastic energy."""
+    from biaxial.dem.protocols import quasi_static_warning
+
+    if method(p) == "quasistatic":
+        return {"isotropic": "", "shear": ""}
+    verdicts = {}
+    for protocol in ("isotropic", "shear"):
+        ensemble = getattr(ensembles, protocol)
+        if "kinetic_energy" not in ensemble or "elastic_energy" not in ensemble:
+            verdicts[protocol] = ""
+            continue
+        ratio = ensemble["kinetic_energy"].values / np.maximum(
+            ensemble["elastic_energy"].values, 1e-300)
+        verdicts[protocol] = quasi_static_warning(peak_inertial_number(protocol, p),
+                                                  float(np.median(ratio, axis=1).max()))
+    return verdicts
 
 
 @dataclass
@@ -49,61 +474,6 @@ class StudyResults:
     calibration: dict[str, float] = field(default_factory=dict)
 
 
-def load_point(entry: Mapping[str, Any], name: str) -> compare.Ensembles:
-    """The ensembles of a point from its run files (manifest ``files``)."""
-    from biaxial.ensemble import stack
-
-    return compare.Ensembles(stack(entry["files"]["isotropic"]), stack(entry["files"]["shear"]),
-                             name)
-
-
-def method(p: Mapping[str, Any]) -> str:
-    return "quasistatic" if p.get("loading") == "quasistatic" else "dynamic"
-
-
-def quasi_static_verdicts(ensembles: compare.Ensembles, p: Mapping[str, Any]) -> dict[str, str]:
-    """The engine's quasi-static verdict per protocol of a dynamic point ('' when
-    quasi-static): peak inertial number and the largest median kinetic/elastic energy."""
-    from biaxial.dem.protocols import quasi_static_warning
-
-    if method(p) == "quasistatic":
-        return {"isotropic": "", "shear": ""}
-    inertial = peak_inertial_numbers(p)
-    verdicts = {}
-    for protocol in ("isotropic", "shear"):
-        ensemble = getattr(ensembles, protocol)
-        if "kinetic_energy" not in ensemble or "elastic_energy" not in ensemble:
-            verdicts[protocol] = ""
-            continue
-        ratio = ensemble["kinetic_energy"].values / np.maximum(
-            ensemble["elastic_energy"].values, 1e-300)
-        verdicts[protocol] = quasi_static_warning(inertial[protocol],
-                                                  float(np.median(ratio, axis=1).max()))
-    return verdicts
-
-
-def seeds_needed(n_seeds: int, width: float, wanted: float) -> float:
-    """Seeds for a 95 % interval of width ``wanted``, from ``width`` at ``n_seeds`` (the
-    width shrinks as 1/sqrt(n))."""
-    if not (math.isfinite(width) and width > 0 and wanted > 0):
-        return math.nan
-    return float(max(2, math.ceil(n_seeds * (width / wanted) ** 2)))
-
-
-def _upper(low: float, high: float) -> float:
-    """Upper end of the 95 % interval of |deviation|."""
-    return max(abs(low), abs(high))
-
-
-def compose(first: tuple[float, float, float], second: tuple[float, float, float]
-            ) -> tuple[float, float, float]:
-    """Sum of two independent deviations with their 95 % intervals (half-widths in quadrature)."""
-    delta = first[0] + second[0]
-    low = math.hypot(first[0] - first[1], second[0] - second[1])
-    high = math.hypot(first[2] - first[0], second[2] - second[0])
-    return delta, delta - low, delta + high
-
-
 def analyse(manifest: Mapping[str, Any], n_bootstrap: int | None = None) -> StudyResults:
     """Every table of the study (see the module docstring)."""
     results = StudyResults(manifest=dict(manifest))
@@ -115,7 +485,7 @@ def analyse(manifest: Mapping[str, Any], n_bootstrap: int | None = None) -> Stud
     loaded = {pid: load_point(entry, pid) for pid, entry in entries.items()}
     cache: dict = {}
 
-    results.cost, results.calibration = costs.study_costs(entries, loaded)
+    results.cost, results.calibration = study_costs(entries, loaded)
     cost = {row["point"]: row for row in results.cost}
     for pid, ensembles in loaded.items():
         p = entries[pid]["parameters"]
@@ -127,7 +497,7 @@ def analyse(manifest: Mapping[str, Any], n_bootstrap: int | None = None) -> Stud
         if cause:
             results.failures.append({"kind": "fit failed", "point": pid, "where": "fit",
                                      "cause": cause})
-        spread = compare.relative_spread(ensembles, settings, n_boot, boot_seed)
+        spread = relative_spread(ensembles, settings, n_boot, boot_seed)
         size = ensembles.n_realizations * p["n_particles"]
         for q in QUANTITIES:
             results.statistics.append({
@@ -136,23 +506,23 @@ def analyse(manifest: Mapping[str, Any], n_bootstrap: int | None = None) -> Stud
                 "relative_spread": spread[q], "c": spread[q] * math.sqrt(size)})
     for q in QUANTITIES:
         rows = [r for r in results.statistics if r["quantity"] == q]
-        results.constants[q] = statistics.fit_constant([r["size"] for r in rows],
+        results.constants[q] = fit_constant([r["size"] for r in rows],
                                                        [r["relative_spread"] for r in rows])
     for n in manifest["realizations"]:
         for q in QUANTITIES:
-            error = statistics.Z95 * results.constants[q] / math.sqrt(n * PAPER_N)
+            error = Z95 * results.constants[q] / math.sqrt(n * PAPER_N)
             results.realizations.append({
                 "n_realizations": n, "n_particles": PAPER_N, "quantity": q,
                 "statistical_95": error, "target": targets[q],
                 "meets_target": bool(error < targets[q])})
 
-    def measure(pid: str, ref: str) -> compare.Deviation:
-        return compare.deviation(loaded[pid], loaded[ref], settings, n_boot, boot_seed,
+    def measure(pid: str, ref: str) -> Deviation:
+        return deviation(loaded[pid], loaded[ref], settings, n_boot, boot_seed,
                                  cache=cache)
 
     quasistatic = manifest["quasistatic"]
     qs_group = entries[quasistatic]["packing_group"]
-    direct: dict[str, compare.Deviation] = {}
+    direct: dict[str, Deviation] = {}
     for pid in entries:
         if entries[pid]["packing_group"] == qs_group:
             direct[pid] = measure(pid, quasistatic)
@@ -173,9 +543,9 @@ def analyse(manifest: Mapping[str, Any], n_bootstrap: int | None = None) -> Stud
             pid = entry["point"]
             p = entries[pid]["parameters"]
             found = measure(pid, ref)
-            unpaired = compare.deviation(loaded[pid], loaded[ref], settings, n_boot, boot_seed,
+            unpaired = deviation(loaded[pid], loaded[ref], settings, n_boot, boot_seed,
                                          paired=False, cache=cache)
-            x = (peak_inertial_numbers(p)["shear"] if knob["kind"] == "rate"
+            x = (peak_inertial_number("shear", p) if knob["kind"] == "rate"
                  and method(p) == "dynamic" else entry["value"])
             common = {"knob": knob["name"], "point": pid, "label": entry["label"],
                       "value": entry["value"], "x": x, "method": method(p),
@@ -197,7 +567,7 @@ def analyse(manifest: Mapping[str, Any], n_bootstrap: int | None = None) -> Stud
                     "seeds_needed": seeds_needed(found.n_seeds, width, wanted),
                     "width_unpaired": unpaired.width(q),
                     "resolved": bool(low > 0 or high < 0) if math.isfinite(low) else False})
-            for row in compare.curve_errors(loaded[pid], loaded[ref]):
+            for row in curve_errors(loaded[pid], loaded[ref]):
                 results.curves.append({**{k: common[k] for k in ("knob", "point", "label", "x",
                                                                   "is_reference")}, **row})
     for knob in [*manifest["knobs"], None]:
@@ -213,9 +583,9 @@ def analyse(manifest: Mapping[str, Any], n_bootstrap: int | None = None) -> Stud
                 results.totals.append({
                     "point": pid, "method": method(p), "n_particles": p["n_particles"],
                     "dt_fraction": p["dt_fraction"],
-                    "I_shear": peak_inertial_numbers(p)["shear"] if method(p) == "dynamic"
+                    "I_shear": peak_inertial_number("shear", p) if method(p) == "dynamic"
                     else math.nan,
-                    "I_isotropic": peak_inertial_numbers(p)["isotropic"]
+                    "I_isotropic": peak_inertial_number("isotropic", p)
                     if method(p) == "dynamic" else math.nan,
                     "strain_step": p["quasistatic.strain_step"] if method(p) == "quasistatic"
                     else math.nan,
@@ -250,6 +620,9 @@ def _bound_reference(totals: list[dict[str, Any]], quasistatic: str,
         row["how"] = "the reference: bounded by its nearest other quasi-static setting"
 
 
+# --- thresholds ---------------------------------------------------------------------------
+
+
 def rate_thresholds(totals: Sequence[Mapping[str, Any]], point_ids: Sequence[str]
                     ) -> dict[str, float]:
     """Per quantity, the largest peak shear I among the dynamic points ``point_ids`` such that
@@ -266,3 +639,93 @@ def rate_thresholds(totals: Sequence[Mapping[str, Any]], point_ids: Sequence[str
             best = row["I_shear"]
         found[q] = best
     return found
+
+
+# --- Pareto fronts and the cheapest settings -----------------------------------------------
+
+
+def pareto_front(cost: np.ndarray, error: np.ndarray) -> np.ndarray:
+    """Boolean mask of the points no other point beats in both cost and error.
+
+    A point is dominated when another is at most as costly and at most as wrong, and strictly
+    better in one of the two. NaN errors are never on the front.
+    """
+    cost, error = np.asarray(cost, dtype=float), np.asarray(error, dtype=float)
+    valid = np.isfinite(cost) & np.isfinite(error)
+    front = valid.copy()
+    for i in np.flatnonzero(valid):
+        others = valid & (cost <= cost[i]) & (error <= error[i]) & (
+            (cost < cost[i]) | (error < error[i]))
+        front[i] = not others.any()
+    return front
+
+
+CHEAPEST_COLUMNS = ("target", "goal", "point", "method", "I_shear", "I_isotropic", "strain_step",
+                    "force_tol", "dt_fraction", "n_particles", "seeds", "systematic_upper",
+                    "cpu_s_per_realization", "cpu_s", "paper_cpu_s", "speed_up")
+PAPER_COLUMNS = ("quantity", "paper_settings", "quasistatic", "deviation", "ci_low", "ci_high",
+                 "target", "within_target", "resolved", "seeds_needed_for_interval")
+
+
+def realizations_needed(upper: float, target: float, c: float, n_particles: int) -> float:
+    """Smallest n with upper + 1.96 c/sqrt(nN) <= target (NaN if upper >= target)."""
+    if not (math.isfinite(upper) and math.isfinite(c)) or upper >= target:
+        return math.nan
+    return float(max(1, math.ceil((Z95 * c / (target - upper)) ** 2 / n_particles)))
+
+
+def cheapest(totals: Sequence[Mapping[str, Any]], constants: Mapping[str, float],
+             targets: Mapping[str, float], paper_point: str, paper_seeds: int
+             ) -> list[dict[str, Any]]:
+    """Rows of CHEAPEST_COLUMNS: for each quantity's target and for all targets together, the
+    cheapest measured setting meeting it (or a row saying none does)."""
+    by_point: dict[str, dict[str, Mapping[str, Any]]] = {}
+    for row in totals:
+        by_point.setdefault(row["point"], {})[row["quantity"]] = row
+    paper_cost = by_point[paper_point][QUANTITIES[0]]["cost_s"] * paper_seeds
+    goals = [(QUANTITY_LABELS[q], f"{100 * targets[q]:g} %", (q,)) for q in QUANTITIES]
+    goals.append(("all", "every target", QUANTITIES))
+    found = []
+    for label, goal, qs in goals:
+        best: dict[str, Any] | None = None
+        for pid, rows in by_point.items():
+            first = rows[QUANTITIES[0]]
+            n_particles = int(first["n_particles"])
+            needed = [realizations_needed(rows[q]["upper"], targets[q], constants[q], n_particles)
+                      for q in qs]
+            if any(not math.isfinite(n) for n in needed):
+                continue
+            seeds = int(max(needed))
+            cost = seeds * first["cost_s"]
+            if best is None or cost < best["cpu_s"]:
+                best = {"target": label, "goal": goal, "point": pid, "method": first["method"],
+                        "I_shear": first["I_shear"], "I_isotropic": first["I_isotropic"],
+                        "strain_step": first["strain_step"], "force_tol": first["force_tol"],
+                        "dt_fraction": first["dt_fraction"], "n_particles": n_particles,
+                        "seeds": seeds,
+                        "systematic_upper": max(rows[q]["upper"] for q in qs),
+                        "cpu_s_per_realization": first["cost_s"], "cpu_s": cost,
+                        "paper_cpu_s": paper_cost, "speed_up": paper_cost / cost}
+        found.append(best or {"target": label, "goal": goal, "point": "none of the tested",
+                              "method": "", "paper_cpu_s": paper_cost})
+    return found
+
+
+def paper_error(deviations: Sequence[Mapping[str, Any]], paper_point: str, quasistatic: str,
+                targets: Mapping[str, float]) -> list[dict[str, Any]]:
+    """Rows of PAPER_COLUMNS: the paper's settings against the quasi-static limit, per
+    Table 2 quantity (the rate knob's paired comparison)."""
+    rows = []
+    for q in QUANTITIES:
+        found = [r for r in deviations if r["point"] == paper_point and r["quantity"] == q
+                 and r["reference"] == quasistatic]
+        if not found:
+            continue
+        r = found[0]
+        upper = max(abs(r["ci_low"]), abs(r["ci_high"])) if math.isfinite(r["ci_low"]) else math.nan
+        rows.append({"quantity": QUANTITY_LABELS[q], "paper_settings": r["fitted"],
+                     "quasistatic": r["reference_value"], "deviation": r["deviation"],
+                     "ci_low": r["ci_low"], "ci_high": r["ci_high"], "target": targets[q],
+                     "within_target": bool(upper < targets[q]) if math.isfinite(upper) else False,
+                     "resolved": r["resolved"], "seeds_needed_for_interval": r["seeds_needed"]})
+    return rows

@@ -1,34 +1,75 @@
-"""Planning an accuracy study: seeds per knob from a pilot's paired variance, and its CPU cost.
+"""Plan: the accuracy study from its config block to the points, the manifest, the seeds and
+the CPU time it will take (the first stage of ``biaxial.accuracy``).
 
-The pilot is the reduced study: the relative standard error of each quantity is c/sqrt(nN)
-with ``PILOT_CONSTANTS`` (measured at 100-400 discs and five seeds), and a deviation between
-two points on the same packings (a protocol-only knob) is correlated seed by seed with
-``PILOT_CORRELATION``, from the pairing table of ``config/accuracy-quick.yaml`` (rho = 1 -
-(paired / unpaired width)^2, medians over its rate and time-step deviations; 2B capped at
-0.99): strong at small strain (2B, 2G S0), weak in the critical state (s_max, A_max/2B,
-beta_A). Points loaded by different methods (a dynamic ramp against the quasi-static reference:
-the rate knob, every total error) pair much less: ``PILOT_CORRELATION_ACROSS_METHODS``, from a
-pilot at the paper's N = 1000 (six seeds, the paper's ramps and I = 1e-3 against the
-quasi-static reference; negative estimates taken as 0). The 95 % interval of a paired
-deviation of n seeds of N discs is then
+**The block.** The ``accuracy:`` block of a workflow config (knobs, references, seeds,
+targets) is checked against ``accuracy.schema.yaml`` (jsonschema), then against the config
+(parameters that must exist, seeds). Example (see ``config/accuracy.yaml``)::
+
+    accuracy:
+      label: full study
+      seeds: 8                              # default seeds of every knob study
+      quasistatic:                          # the converged quasi-static method: the reference
+        parameters: {quasistatic.strain_step: 5.0e-5, quasistatic.force_tol: 1.0e-7}
+        seeds: 12
+      knobs:
+        rate: {inertial_numbers: [1.0e-2, 1.0e-3, 1.0e-4], seeds: 12}   # both ramps at I
+        dt_fraction: {parameter: dt_fraction, values: [0.1, 0.01], reference: smallest}
+        strain_step: {parameter: quasistatic.strain_step, values: [4.0e-4, 1.0e-4],
+                      fixed: {loading: quasistatic}, reference: smallest}
+        n_particles: {parameter: n_particles, values: [250, 4000], reference: largest}
+        prepare: {points: [{prepare.pressure_tol: 1.0e-2}, {prepare.pressure_tol: 1.0e-4}]}
+      targets: {2B: 0.01, 2G_S0: 0.05}      # relative; omitted quantities keep the defaults
+
+**The points.** Each knob's points are the baseline (the config's ``parameters:`` plus
+``baseline:``) with the knob's value and its ``fixed`` parameters; the baseline itself (with
+``fixed``) is a point of every knob unless ``baseline: false``. A rate knob gives peak
+inertial numbers I = rate d_mean sqrt(rho/p0); both ramps get the half-cosine duration of that
+I (``vocabulary.strain_paths.duration_at_inertial_number``). References: ``quasistatic`` (the
+converged quasi-static point on the same packings; the rate knob's default), ``smallest`` /
+``largest`` value of the parameter, or the ``last`` explicit point (the default of
+``points``). Every knob point is an ordinary workflow point (same rules, same ids), in a study
+named ``acc_<knob>`` with the knob's seeds (:func:`studies`).
+
+**The manifest** (``results/accuracy/study.yaml``, :func:`build_manifest`) records all of it:
+the baseline and the quasi-static reference, the knobs with their points and references,
+every point's parameters, seeds, packing group and its run and packing files, for the later
+stages.
+
+**Seeds.** The pilot is the reduced study: the relative standard error of each quantity is
+c/sqrt(nN) with ``PILOT_CONSTANTS`` (measured at 100-400 discs and five seeds), and a
+deviation between two points on the same packings (a protocol-only knob) is correlated seed by
+seed with ``PILOT_CORRELATION``, from the pairing table of ``config/accuracy-quick.yaml``
+(rho = 1 - (paired / unpaired width)^2, medians over its rate and time-step deviations; 2B
+capped at 0.99): strong at small strain (2B, 2G S0), weak in the critical state (s_max,
+A_max/2B, beta_A). Points loaded by different methods (a dynamic ramp against the
+quasi-static reference: the rate knob, every total error) pair much less:
+``PILOT_CORRELATION_ACROSS_METHODS``, from a pilot at the paper's N = 1000 (six seeds, the
+paper's ramps and I = 1e-3 against the quasi-static reference; negative estimates taken as
+0). The 95 % interval of a paired deviation of n seeds of N discs is then
 
     width = 2 x 1.96 x c sqrt(2 (1 - rho)) / sqrt(n N)
 
 (rho = 0 for points on different packings), so a wanted width w takes
-n = (2 x 1.96 x c sqrt(2 (1 - rho)) / w)^2 / N seeds. The report measures the paired spread
-of every deviation itself and says, where the study's seeds fall short, how many it would take
-(``analysis.seeds_needed``).
+n = (2 x 1.96 x c sqrt(2 (1 - rho)) / w)^2 / N seeds. The analysis measures the paired
+spread of every deviation itself and says, where the study's seeds fall short, how many it
+would take (``analysis.seeds_needed``).
 
-The cost of a study counts every job once: one preparation per packing group and seed (points
-with the same preparation parameters share packings) and one run per point, protocol and seed,
-each ``costs.estimated_seconds`` at the planning rates of the machine that plans it.
+**The cost model.** Estimates before a run (:func:`estimated_seconds`) count the engine's
+time steps per dynamic ramp and, for the quasi-static method, its affine increments (each
+sample interval of the half-cosine ramp cut into pieces of at most ``strain_step``, as the
+engine cuts it) of ``QUASISTATIC_EVALUATIONS`` force evaluations each, at the
+:class:`PlanningRates` of the machine that runs them. The cost of a study
+(:func:`study_cost`) counts every job once: one preparation per packing group and seed
+(points with the same preparation parameters share packings) and one run per point, protocol
+and seed.
 
-The planning rates are calibrated where the plan is made (:func:`machine_rates`): a short
+**The planning rates** are calibrated where the plan is made (:func:`machine_rates`): a short
 engine bench in CPU time (:func:`measure_rates`: ``biaxial.dem.bench`` on a tiled 1000-disc
-packing for the time step and the minimiser's force evaluation, small ``biaxial run``
-commands for a job's fixed cost), cached per machine (host, CPU, biaxial and numba versions)
-in the user's cache folder. How well they plan is measured, not assumed:
-:func:`plan_accuracy` compares the plan with the CPU seconds a study's jobs took.
+packing for the time step and the minimiser's force evaluation; a job's fixed cost from the
+measurer its caller passes, ``biaxial.commands.accuracy`` running small ``biaxial run``
+commands), cached per machine (host, CPU, biaxial and numba versions) in the user's cache
+folder. How well they plan is measured, not assumed: :func:`plan_accuracy` compares the plan
+with the CPU seconds a study's jobs took.
 """
 
 from __future__ import annotations
@@ -37,24 +78,421 @@ import json
 import math
 import os
 import platform
-import statistics
 import time
-from collections.abc import Mapping, Sequence
-from dataclasses import asdict, fields
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import asdict, dataclass, field, fields
 from datetime import datetime, timezone
+from functools import cache
+from importlib import resources
 from pathlib import Path
 from typing import Any
 
-from biaxial.accuracy import costs
-from biaxial.accuracy.costs import PlanningRates
-from biaxial.accuracy.settings import QUANTITIES
-from biaxial.accuracy.statistics import Z95
+import numpy as np
+import yaml
+
+from biaxial import params
+from biaxial.errors import ParameterError
+from biaxial.files import read_yaml_mapping
+from biaxial.params import points
+from biaxial.vocabulary import scales
+from biaxial.vocabulary.protocols import PROTOCOLS
+from biaxial.vocabulary.strain_paths import (
+    HalfCosineRamp,
+    duration_at_inertial_number,
+    peak_inertial_number,
+)
+from biaxial.vocabulary.yamltext import parse_yaml
+
+QUANTITIES = ("2B", "2G_S0", "s_max", "A_max_over_2B", "beta_A")
+QUANTITY_LABELS = {"2B": "2B", "2G_S0": "2G·S0", "s_max": "s_max", "A_max_over_2B": "A_max/2B",
+                   "beta_A": "beta_A"}
+DEFAULT_TARGETS = {"2B": 0.01, "2G_S0": 0.05, "s_max": 0.05, "A_max_over_2B": 0.10,
+                   "beta_A": 0.10}
+# The 95 % interval of a deviation should be narrower than this fraction of the target.
+DEFAULT_INTERVAL_FRACTION = {"2B": 0.5, "2G_S0": 0.5, "s_max": 0.5, "A_max_over_2B": 1.0,
+                             "beta_A": 1.0}
+# Two-sided 95 % quantile of the normal distribution (scipy.stats.norm.ppf(0.975)), to the
+# 7 digits the study's intervals and seed counts use.
+Z95 = 1.959964
+STUDY_PREFIX = "acc_"
+BASELINE_STUDY = STUDY_PREFIX + "baseline"
+QUASISTATIC_STUDY = STUDY_PREFIX + "quasistatic"
+SCHEMA_RESOURCE = "accuracy.schema.yaml"
+
+
+
+@cache
+def schema() -> dict[str, Any]:
+    """The JSON schema of the ``accuracy:`` block."""
+    return parse_yaml(resources.files("biaxial.accuracy").joinpath(SCHEMA_RESOURCE).read_text())
+
+
+
+@dataclass(frozen=True)
+class Knob:
+    """One numerical knob: how its points are made and what they are measured against."""
+
+    name: str
+    kind: str  # "rate", "parameter" or "points"
+    values: tuple[Any, ...]  # inertial numbers, parameter values, or explicit point mappings
+    reference: str  # smallest, largest, last or quasistatic (the schema's enum)
+    seeds: tuple[int, ...]
+    parameter: str = ""  # the swept parameter ("parameter" kind)
+    fixed: dict[str, Any] = field(default_factory=dict)
+    include_baseline: bool = True
+
+
+
+@dataclass(frozen=True)
+class StabilitySettings:
+    """The stability maps (``biaxial.accuracy.execution``).
+
+    ``dt_fractions``: scan grid of the dynamic method's step; ``refine_steps``: bisections
+    between the last stable and the first unstable value; ``tolerance``: relative error that
+    still counts as accurate; ``n_particles``/``seed``: the dense packing; ``contact_times``:
+    length of the dense probe (an isotropic ramp of ``strain``) in contact times t_c;
+    ``dt_max`` and ``strain_steps``: scan grids of the minimiser's largest FIRE step (in t_c)
+    and of its strain increment; ``minimiser_strain``: the shear strain of its probes.
+    """
+
+    dt_fractions: tuple[float, ...] = (0.005, 0.01, 0.02, 0.05, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6,
+                                       0.7, 0.8, 1.0)
+    refine_steps: int = 6
+    tolerance: float = 0.01
+    n_particles: int = 100
+    seed: int = 1
+    contact_times: float = 60.0
+    strain: float = 1e-3
+    dt_max: tuple[float, ...] = (0.05, 0.1, 0.2, 0.4, 0.8, 1.6)
+    strain_steps: tuple[float, ...] = (2.5e-5, 1e-4, 4e-4, 1.6e-3)
+    minimiser_strain: float = 0.05
+
+
+
+@dataclass(frozen=True)
+class AccuracySettings:
+    """The validated ``accuracy:`` block."""
+
+    label: str
+    baseline: dict[str, Any]  # flat parameters (config parameters + accuracy.baseline)
+    knobs: tuple[Knob, ...]
+    quasistatic: dict[str, Any]  # parameters of the converged quasi-static reference
+    quasistatic_seeds: tuple[int, ...]
+    baseline_seeds: tuple[int, ...]
+    realizations: tuple[int, ...]
+    targets: dict[str, float]
+    interval_fraction: dict[str, float]
+    paper_seeds: int = 100
+    n_bootstrap: int = 200
+    bootstrap_seed: int = 5
+    stability: StabilitySettings = field(default_factory=StabilitySettings)
+
+
+
+def _fail(message: str) -> None:
+    raise ParameterError(f"accuracy: {message}")
+
+
+
+def _seeds(value: Any, default: Sequence[int]) -> tuple[int, ...]:
+    from biaxial.params.points import seed_list
+
+    return tuple(default) if value is None else tuple(seed_list(value))
+
+
+
+def _validate_schema(block: Any) -> None:
+    import jsonschema
+
+    if not isinstance(block, Mapping):
+        _fail("the config has no 'accuracy:' block (run with --configfile config/accuracy.yaml)")
+    validator = jsonschema.Draft202012Validator(schema())
+    errors = sorted(validator.iter_errors(dict(block)), key=lambda e: list(e.absolute_path))
+    if errors:
+        error = max(errors, key=lambda e: len(e.absolute_path))  # the most specific one
+        where = "/".join(str(p) for p in error.absolute_path) or "(block)"
+        _fail(f"{where}: {error.message}")
+
+
+
+def _check_parameters(what: str, values: Mapping[str, Any]) -> dict[str, Any]:
+    flat = params.flatten(values)
+    unknown = sorted(set(flat) - set(params.defaults()))
+    if unknown:
+        _fail(f"{what}: {unknown[0]!r} is not a run parameter")
+    return flat
+
+
+
+def from_config(config: Mapping[str, Any]) -> AccuracySettings:
+    """The accuracy settings of a workflow config; ParameterError naming the bad key."""
+    block = config.get("accuracy")
+    _validate_schema(block)
+    base = {**params.flatten(config.get("parameters") or {}),
+            **_check_parameters("baseline", block.get("baseline") or {})}
+    try:
+        params.validate(base)
+    except ParameterError as exc:
+        _fail(f"baseline: {exc}")
+    config_seeds = config.get("seeds", 1)
+    try:
+        default_seeds = _seeds(block.get("seeds"), _seeds(config_seeds, ()))
+    except ParameterError as exc:
+        _fail(f"seeds: {exc}")
+    knobs = []
+    for name, spec in block["knobs"].items():
+        fixed = _check_parameters(f"knob {name!r}: fixed", spec.get("fixed") or {})
+        if "inertial_numbers" in spec:
+            kind, values, parameter = "rate", tuple(float(i) for i in spec["inertial_numbers"]), ""
+            reference = spec.get("reference", "quasistatic")
+        elif "parameter" in spec:
+            kind, values, parameter = "parameter", tuple(spec["values"]), spec["parameter"]
+            if parameter not in params.defaults():
+                _fail(f"knob {name!r}: {parameter!r} is not a run parameter")
+            reference = spec.get("reference")
+            if reference is None:
+                _fail(f"knob {name!r}: say which value is the reference (reference: smallest, "
+                      "largest or quasistatic)")
+        else:
+            kind, parameter = "points", ""
+            values = tuple(_check_parameters(f"knob {name!r}: points", p) for p in spec["points"])
+            reference = spec.get("reference", "last")
+        if reference == "last" and kind != "points":
+            _fail(f"knob {name!r}: reference 'last' needs explicit points")
+        if reference in ("smallest", "largest") and kind != "parameter":
+            _fail(f"knob {name!r}: reference {reference!r} needs a parameter with values")
+        try:
+            seeds = _seeds(spec.get("seeds"), default_seeds)
+        except ParameterError as exc:
+            _fail(f"knob {name!r}: seeds: {exc}")
+        knobs.append(Knob(name=name, kind=kind, values=values, reference=reference,
+                          seeds=seeds, parameter=parameter, fixed=fixed,
+                          include_baseline=bool(spec.get("baseline", True))))
+    quasistatic_block = block.get("quasistatic") or {}
+    quasistatic = {**_check_parameters("quasistatic", quasistatic_block.get("parameters") or {}),
+                   "loading": "quasistatic"}
+    every_seed = tuple(sorted({s for k in knobs for s in k.seeds} or set(default_seeds)))
+    quasistatic_seeds = _seeds(quasistatic_block.get("seeds"), every_seed)
+    targets = {**DEFAULT_TARGETS, **{k: float(v) for k, v in (block.get("targets") or {}).items()}}
+    fraction = {**DEFAULT_INTERVAL_FRACTION, **(block.get("interval_fraction") or {})}
+    unknown = sorted(set(fraction) - set(QUANTITIES))
+    if unknown:
+        _fail(f"interval_fraction: unknown quantity {unknown[0]!r} (known: {', '.join(QUANTITIES)})")
+    stability = dict(block.get("stability") or {})
+    for key in ("dt_fractions", "dt_max", "strain_steps"):
+        if key in stability:
+            stability[key] = tuple(sorted(float(x) for x in stability[key]))
+    return AccuracySettings(
+        label=str(block.get("label", "accuracy study")), baseline=base, knobs=tuple(knobs),
+        quasistatic=quasistatic, quasistatic_seeds=quasistatic_seeds,
+        baseline_seeds=every_seed,
+        realizations=tuple(sorted(block.get("realizations") or (5, 10, 20, 50, 100))),
+        targets=targets, interval_fraction={q: float(fraction[q]) for q in QUANTITIES},
+        paper_seeds=int(block.get("paper_seeds", 100)),
+        n_bootstrap=int(block.get("n_bootstrap", 200)),
+        bootstrap_seed=int(block.get("bootstrap_seed", 5)),
+        stability=StabilitySettings(**stability),
+    )
+
+
+
+# --- the knobs' points and the workflow's studies ---------------------------------------
+
+
+@dataclass(frozen=True)
+class KnobPoint:
+    """One point of a knob: its flat parameters (unvalidated), its value and label."""
+
+    parameters: dict[str, Any]
+    value: Any  # rate: peak shear I; parameter: its value; points: index in the list
+    label: str
+    is_baseline: bool = False
+
+
+
+def _label(changes: Mapping[str, Any]) -> str:
+    return ", ".join(f"{k} = {v:g}" if isinstance(v, int | float) else f"{k} = {v}"
+                     for k, v in changes.items()) or "baseline"
+
+
+
+def knob_points(knob: Knob, baseline: Mapping[str, Any]) -> list[KnobPoint]:
+    """The points of a knob, the baseline (with ``fixed``) first if it is included."""
+    full = params.validate(dict(baseline))
+    fixed_base = {**baseline, **knob.fixed}
+    made: list[KnobPoint] = []
+    if knob.include_baseline:
+        value: Any = (peak_inertial_number("shear", full) if knob.kind == "rate"
+                      else params.validate(fixed_base).get(knob.parameter, -1)
+                      if knob.kind == "parameter" else -1)
+        made.append(KnobPoint(dict(fixed_base), value, "baseline" + (
+            f" ({_label(knob.fixed)})" if knob.fixed else ""), True))
+    for index, value in enumerate(knob.values):
+        if knob.kind == "rate":
+            change = {"isotropic.duration": duration_at_inertial_number(value, full["isotropic.strain"], full),
+                      "shear.duration": duration_at_inertial_number(value, full["shear.strain"], full)}
+            label = f"I = {value:g}"
+        elif knob.kind == "parameter":
+            change, label = {knob.parameter: value}, _label({knob.parameter: value})
+        else:
+            change, label, value = dict(value), _label(value), index
+        made.append(KnobPoint({**fixed_base, **change}, value, label))
+    return made
+
+
+
+def quasistatic_point(settings: AccuracySettings) -> dict[str, Any]:
+    """Flat parameters of the converged quasi-static reference (the baseline's packings)."""
+    return {**settings.baseline, **settings.quasistatic}
+
+
+
+def studies(settings: AccuracySettings) -> dict[str, dict[str, Any]]:
+    """The workflow studies of the accuracy study (``acc_<knob>``, ``acc_baseline``,
+    ``acc_quasistatic``), each as explicit points (parameters beyond the config's
+    ``parameters:``) with its ``seeds``."""
+    made = {BASELINE_STUDY: {"points": [dict(settings.baseline)],
+                             "seeds": list(settings.baseline_seeds)},
+            QUASISTATIC_STUDY: {"points": [quasistatic_point(settings)],
+                                "seeds": list(settings.quasistatic_seeds)}}
+    for knob in settings.knobs:
+        made[STUDY_PREFIX + knob.name] = {
+            "points": [dict(p.parameters) for p in knob_points(knob, settings.baseline)],
+            "seeds": list(knob.seeds)}
+    return made
+
+
+
+# --- the manifest ----------------------------------------------------------------------
+
+
+# (kind: a protocol or "packing", point, its packing group, seed) -> path of that file
+FileNamer = Callable[[str, str, str, int], str]
+FILE_KINDS = ("isotropic", "shear", "packing")
+
+
+
+def packing_group(p: Mapping[str, Any]) -> str:
+    """Points with the same preparation parameters share packings: the group is the packing id
+    of the validated set ``p``."""
+    return points.preparation_id(p)
+
+
+
+def _reference(rule: str, parameter: str, ids: Sequence[str], full: Mapping[str, Mapping[str, Any]],
+               quasistatic: str) -> str:
+    if rule == "quasistatic":
+        return quasistatic
+    if rule == "last":
+        return ids[-1]
+    def value(pid: str) -> Any:
+        return full[pid][parameter]
+
+    return min(ids, key=value) if rule == "smallest" else max(ids, key=value)
+
+
+
+def build_manifest(settings: AccuracySettings, fit_options: Mapping[str, Any],
+                   files: FileNamer | None = None) -> dict[str, Any]:
+    """The accuracy manifest (plain YAML types): baseline and quasi-static reference ids, the
+    knobs (points, values, labels, reference), every point's parameters, seeds, packing group
+    and files (``files(kind, point, packing group, seed)`` for each of ``FILE_KINDS``, e.g.
+    :func:`layout_files`; none without it)."""
+    full: dict[str, dict[str, Any]] = {}
+    seeds: dict[str, set[int]] = {}
+
+    def add(p: Mapping[str, Any], study_seeds: Sequence[int]) -> str:
+        complete = params.validate(dict(p))
+        pid = points.point_id(complete)
+        full[pid] = complete
+        seeds.setdefault(pid, set()).update(int(s) for s in study_seeds)
+        return pid
+
+    baseline = add(settings.baseline, settings.baseline_seeds)
+    quasistatic = add(quasistatic_point(settings), settings.quasistatic_seeds)
+    knobs = []
+    for knob in settings.knobs:
+        entries = []
+        for made in knob_points(knob, settings.baseline):
+            pid = add(made.parameters, knob.seeds)
+            if any(e["point"] == pid for e in entries):
+                continue
+            entries.append({"point": pid, "value": made.value, "label": made.label,
+                            "baseline": made.is_baseline})
+        ids = [e["point"] for e in entries]
+        if knob.kind == "parameter" and len({repr(full[i][knob.parameter]) for i in ids}) != len(ids):
+            raise ParameterError(f"accuracy: knob {knob.name!r}: its points must differ in "
+                                 f"{knob.parameter!r}")
+        knobs.append({"name": knob.name, "study": STUDY_PREFIX + knob.name, "kind": knob.kind,
+                      "parameter": knob.parameter, "reference_rule": knob.reference,
+                      "reference": _reference(knob.reference, knob.parameter, ids, full,
+                                              quasistatic),
+                      "seeds": list(knob.seeds), "points": entries})
+    stability = asdict(settings.stability)
+    manifest_points = {}
+    for pid in full:
+        entry: dict[str, Any] = {"parameters": full[pid], "seeds": sorted(seeds[pid]),
+                                 "packing_group": packing_group(full[pid])}
+        if files is not None:
+            entry["files"] = {kind: [files(kind, pid, entry["packing_group"], s)
+                                     for s in sorted(seeds[pid])]
+                              for kind in FILE_KINDS}
+        manifest_points[pid] = entry
+    return {
+        "label": settings.label,
+        "baseline": baseline,
+        "quasistatic": quasistatic,
+        "studies": [BASELINE_STUDY, QUASISTATIC_STUDY, *(k["study"] for k in knobs)],
+        "knobs": knobs,
+        "realizations": list(settings.realizations),
+        "targets": dict(settings.targets),
+        "interval_fraction": dict(settings.interval_fraction),
+        "paper_seeds": settings.paper_seeds,
+        "n_bootstrap": settings.n_bootstrap,
+        "bootstrap_seed": settings.bootstrap_seed,
+        "stability": {k: list(v) if isinstance(v, tuple) else v for k, v in stability.items()},
+        "fit": dict(fit_options),
+        "points": manifest_points,
+    }
+
+
+
+def layout_files(packing: str, run: str) -> FileNamer:
+    """The files of a results layout: ``packing`` a pattern of ``{prep}`` (the packing group)
+    and ``{seed}``, ``run`` one of ``{point}``, ``{protocol}`` and ``{seed}`` (the workflow's
+    ``PACKING`` and ``RUN``)."""
+    def files(kind: str, point: str, group: str, seed: int) -> str:
+        if kind == "packing":
+            return packing.format(prep=group, seed=seed)
+        return run.format(point=point, protocol=kind, seed=seed)
+
+    return files
+
+
+def manifest_text(manifest: Mapping[str, Any]) -> str:
+    """The manifest as YAML with a header line."""
+    return ("# accuracy study: knobs, their points and references, every point's seeds and files\n"
+            + yaml.safe_dump(dict(manifest), sort_keys=False))
+
+
+
+def read_manifest(path: str | Path) -> dict[str, Any]:
+    """Read ``study.yaml``; InputFileError naming the file and the missing key."""
+    return read_yaml_mapping(path, "accuracy manifest", (
+        "label", "baseline", "quasistatic", "knobs", "realizations", "targets",
+        "interval_fraction", "points", "fit", "stability"))
+
+
+
+# --- seeds -------------------------------------------------------------------------------
+
 
 PILOT_CONSTANTS = {"2B": 0.36, "2G_S0": 4.1, "s_max": 1.7, "A_max_over_2B": 3.9, "beta_A": 8.8}
 PILOT_CORRELATION = {"2B": 0.99, "2G_S0": 0.99, "s_max": 0.55, "A_max_over_2B": 0.55,
                      "beta_A": 0.75}
 PILOT_CORRELATION_ACROSS_METHODS = {"2B": 0.75, "2G_S0": 0.7, "s_max": 0.0,
                                     "A_max_over_2B": 0.3, "beta_A": 0.6}
+
 
 
 def interval_width(q: str, n_seeds: int, n_particles: int, shared_packings: bool,
@@ -65,6 +503,7 @@ def interval_width(q: str, n_seeds: int, n_particles: int, shared_packings: bool
     return 2 * Z95 * constants[q] * math.sqrt(2 * (1 - rho)) / math.sqrt(n_seeds * n_particles)
 
 
+
 def seeds_for_width(q: str, wanted: float, n_particles: int, shared_packings: bool,
                     constants: Mapping[str, float] = PILOT_CONSTANTS,
                     correlation: Mapping[str, float] = PILOT_CORRELATION) -> int:
@@ -72,35 +511,6 @@ def seeds_for_width(q: str, wanted: float, n_particles: int, shared_packings: bo
     one = interval_width(q, 1, n_particles, shared_packings, constants, correlation)
     return max(2, math.ceil((one / wanted) ** 2))
 
-
-def study_cost(manifest: Mapping[str, Any], rates: PlanningRates) -> dict[str, Any]:
-    """Estimated CPU seconds of the study's jobs at ``rates``, each job counted once (see the
-    module docstring): total, per study, and the number of jobs."""
-    prepared: set[tuple[str, int]] = set()
-    ran: set[tuple[str, int]] = set()
-    per_study: dict[str, float] = {}
-    total = 0.0
-    knob_studies = [(k["study"], [e["point"] for e in k["points"]], k["seeds"])
-                    for k in manifest["knobs"]]
-    entries = manifest["points"]
-    others = [("acc_baseline", [manifest["baseline"]], entries[manifest["baseline"]]["seeds"]),
-              ("acc_quasistatic", [manifest["quasistatic"]],
-               entries[manifest["quasistatic"]]["seeds"])]
-    for study, ids, seeds in [*others, *knob_studies]:
-        spent = 0.0
-        for pid in ids:
-            p, group = entries[pid]["parameters"], entries[pid]["packing_group"]
-            for seed in seeds:
-                if (group, seed) not in prepared:
-                    prepared.add((group, seed))
-                    spent += costs.estimated_seconds(p, rates, ("prepare",))
-                if (pid, seed) not in ran:
-                    ran.add((pid, seed))
-                    spent += costs.estimated_seconds(p, rates, ("isotropic", "shear"))
-        per_study[study] = spent
-        total += spent
-    return {"total_s": total, "per_study_s": per_study, "n_preparations": len(prepared),
-            "n_runs": 2 * len(ran)}
 
 
 def seeds_table(manifest: Mapping[str, Any]) -> list[dict[str, Any]]:
@@ -128,6 +538,118 @@ def seeds_table(manifest: Mapping[str, Any]) -> list[dict[str, Any]]:
     return rows
 
 
+
+# --- the cost model ----------------------------------------------------------------------
+
+
+STAGES = ("prepare", "isotropic", "shear")
+PREPARE_STEPS = 60_000  # a wall preparation of 1000 discs to p0 at prepare.dt_fraction 0.02
+# The minimiser on 1000-disc packings (docs/quasistatic.md): at its converged defaults
+# (strain_step 2e-4, force_tol 1e-5) about 590 force evaluations per increment of the shear
+# ramp and 300 of the isotropic ramp, and each tenfold tighter tolerance about 20 % more
+# (the full accuracy study's means; docs/accuracy.md, "Budget and seeds").
+QUASISTATIC_EVALUATIONS = {"isotropic": 300.0, "shear": 590.0}  # per increment, force_tol 1e-5
+
+
+
+@dataclass(frozen=True)
+class PlanningRates:
+    """CPU cost of a job on one machine: ``ns_per_particle_step`` (a dynamic time step of one
+    disc, ns; preparations and dynamic ramps), ``ns_per_evaluation`` (a force evaluation of
+    the minimiser per disc, ns; quasi-static ramps) and ``seconds_per_job`` (the fixed CPU
+    seconds of a job: interpreter, imports, cached kernels, files)."""
+
+    ns_per_particle_step: float
+    ns_per_evaluation: float
+    seconds_per_job: float
+
+
+
+def estimated_steps(p: Mapping[str, Any], prepare_steps: float = PREPARE_STEPS
+                    ) -> dict[str, float]:
+    """Steps (force evaluations) of one realization's jobs: a preparation of
+    ``prepare_steps`` steps at N = 1000 (scaled by prepare.dt_fraction) and both ramps, each
+    with the engine's time grid (``dem.protocols.RampSchedule``)."""
+    found = {"prepare": prepare_steps * 0.02 / p["prepare.dt_fraction"]}
+    for protocol in PROTOCOLS:
+        if p["loading"] == "quasistatic":
+            found[protocol] = (quasistatic_increments(p, protocol)
+                               * QUASISTATIC_EVALUATIONS[protocol]
+                               * max(1.0 + 0.2 * math.log10(1e-5 / p["quasistatic.force_tol"]),
+                                     0.5))
+        else:
+            found[protocol] = float(_ramp_schedule(p, protocol).n_steps)
+    return found
+
+
+
+def _ramp_schedule(p: Mapping[str, Any], protocol: str) -> Any:
+    """The engine's time grid of a fitted protocol's ramp (``dem.protocols.RampSchedule``)."""
+    from biaxial.dem.protocols import RampSchedule
+
+    return RampSchedule.for_ramp(p[f"{protocol}.duration"], scales.time_step(p), p["n_samples"])
+
+
+def quasistatic_increments(p: Mapping[str, Any], protocol: str) -> int:
+    """Affine increments of a quasi-static ramp as the engine cuts it: the half-cosine's
+    strains at the engine's sample times (``RampSchedule``), every interval between two
+    cut into pieces of at most ``quasistatic.strain_step``
+    (``dem.protocols.sample_increments``)."""
+    from biaxial.dem.protocols import sample_increments
+
+    schedule = _ramp_schedule(p, protocol)
+    ramp = HalfCosineRamp(p[f"{protocol}.strain"], p[f"{protocol}.duration"])
+    strains = ramp.value(schedule.sample_steps * schedule.dt)
+    return int(np.sum(sample_increments([strains], p["quasistatic.strain_step"])))
+
+
+
+def estimated_seconds(p: Mapping[str, Any], rates: PlanningRates,
+                      stages: Sequence[str] = STAGES,
+                      prepare_steps: float = PREPARE_STEPS) -> float:
+    """Estimated CPU seconds of the jobs ``stages`` of one realization of ``p`` at ``rates``:
+    per job, rate x n_particles x steps (:func:`estimated_steps`) + ``seconds_per_job``."""
+    steps = estimated_steps(p, prepare_steps)
+    total = 0.0
+    for stage in stages:
+        rate = (rates.ns_per_evaluation if stage != "prepare"
+                and p["loading"] == "quasistatic" else rates.ns_per_particle_step)
+        total += rate * 1e-9 * p["n_particles"] * steps[stage] + rates.seconds_per_job
+    return total
+
+
+
+def study_cost(manifest: Mapping[str, Any], rates: PlanningRates) -> dict[str, Any]:
+    """Estimated CPU seconds of the study's jobs at ``rates``, each job counted once (see the
+    module docstring): total, per study, and the number of jobs."""
+    prepared: set[tuple[str, int]] = set()
+    ran: set[tuple[str, int]] = set()
+    per_study: dict[str, float] = {}
+    total = 0.0
+    knob_studies = [(k["study"], [e["point"] for e in k["points"]], k["seeds"])
+                    for k in manifest["knobs"]]
+    entries = manifest["points"]
+    others = [("acc_baseline", [manifest["baseline"]], entries[manifest["baseline"]]["seeds"]),
+              ("acc_quasistatic", [manifest["quasistatic"]],
+               entries[manifest["quasistatic"]]["seeds"])]
+    for study, ids, seeds in [*others, *knob_studies]:
+        spent = 0.0
+        for pid in ids:
+            p, group = entries[pid]["parameters"], entries[pid]["packing_group"]
+            for seed in seeds:
+                if (group, seed) not in prepared:
+                    prepared.add((group, seed))
+                    spent += estimated_seconds(p, rates, ("prepare",))
+                if (pid, seed) not in ran:
+                    ran.add((pid, seed))
+                    spent += estimated_seconds(p, rates, ("isotropic", "shear"))
+        per_study[study] = spent
+        total += spent
+    return {"total_s": total, "per_study_s": per_study, "n_preparations": len(prepared),
+            "n_runs": 2 * len(ran)}
+
+
+
 def plan_accuracy(manifest: Mapping[str, Any], cost_rows: Sequence[Mapping[str, Any]],
                   rates: PlanningRates) -> dict[str, float] | None:
     """The plan at ``rates`` against the CPU seconds the study's jobs took: over every point of
@@ -143,10 +665,10 @@ def plan_accuracy(manifest: Mapping[str, Any], cost_rows: Sequence[Mapping[str, 
         if entry is None:
             continue
         n = int(row["n_realizations"])
-        for stage in costs.STAGES:
+        for stage in STAGES:
             mean = float(row[f"{stage}_s"])
             if math.isfinite(mean):
-                planned += n * costs.estimated_seconds(entry["parameters"], rates, (stage,))
+                planned += n * estimated_seconds(entry["parameters"], rates, (stage,))
                 measured += n * mean
                 n_jobs += n
     if not n_jobs:
@@ -155,19 +677,27 @@ def plan_accuracy(manifest: Mapping[str, Any], cost_rows: Sequence[Mapping[str, 
             "planned_over_measured": planned / measured}
 
 
+
+# --- the planning rates ------------------------------------------------------------------
+
+
+# A job's fixed CPU seconds measured over a number of repeats (``measure_rates``).
+JobCost = Callable[[int], float]
 BENCH_PARTICLES = 250  # the bench's packing, tiled 2 x 2 to the paper's 1000 discs
 BENCH_STEPS = 2000  # time steps per repeat of the dynamic bench
 BENCH_INCREMENTS = 4  # quasi-static shear increments of the minimiser bench
 
 
-def measure_rates(repeats: int = 3, seed: int = 1) -> PlanningRates:
+
+def measure_rates(job_seconds: JobCost, repeats: int = 3, seed: int = 1) -> PlanningRates:
     """This machine's planning rates in CPU time, measured now (a few seconds on one core):
     the median thread CPU ns per particle-step of ``repeats`` x ``BENCH_STEPS`` pure-shear
     steps and the ns per disc and force evaluation of ``BENCH_INCREMENTS`` minimised shear
     increments (its wall time times the thread's CPU share over that bench: on a busy
     machine wall time also counts the waits for a core), both at the default parameters on a
     1000-disc packing (``BENCH_PARTICLES`` discs prepared from ``seed``, tiled), and a job's
-    fixed cost (:func:`job_seconds`)."""
+    fixed cost, ``job_seconds(repeats)`` (its caller's measurer: the CPU seconds of a
+    small ``biaxial`` job run as the workflow runs it, ``biaxial.commands.accuracy``)."""
     from biaxial import params
     from biaxial.dem import bench
     from biaxial.dem.protocols import prepare
@@ -185,32 +715,6 @@ def measure_rates(repeats: int = 3, seed: int = 1) -> PlanningRates:
                          seconds_per_job=job_seconds(repeats))
 
 
-def job_seconds(repeats: int) -> float:
-    """A job's fixed CPU seconds as the workflow runs its jobs (a ``biaxial`` command in a
-    thread, ``biaxial.commands.inprocess``): the median thread CPU time of ``repeats``
-    ``biaxial run`` commands of ``bench.STARTUP_RUN`` (a ramp of a few hundred
-    particle-steps: parsing, reading the packing, the run, writing its file) on a packing of
-    ``bench.STARTUP_PREPARE``, after one that loads (or compiles) the kernels."""
-    import io
-    import tempfile
-
-    from biaxial.commands.inprocess import run_logged
-    from biaxial.dem import bench
-
-    with tempfile.TemporaryDirectory(prefix="biaxial-rates-") as folder:
-        packing = Path(folder) / "packing.nc"
-        commands = [["prepare", *bench.STARTUP_PREPARE, "--out", packing]]
-        commands += [["run", *bench.STARTUP_RUN, "--packing", packing, "--out",
-                      Path(folder) / f"run{k}.nc"] for k in range(repeats + 1)]
-        used = []
-        for argv in commands:
-            log = io.StringIO()
-            started = time.thread_time()
-            if run_logged(argv, log):
-                raise RuntimeError(f"the bench's biaxial {argv[0]} failed: {log.getvalue()}")
-            used.append(time.thread_time() - started)
-    return statistics.median(used[2:])
-
 
 def machine_key() -> str:
     """What the planning rates depend on: host, CPU model, biaxial and numba versions."""
@@ -227,6 +731,7 @@ def machine_key() -> str:
     return f"{platform.node()} | {cpu} | biaxial {__version__} | numba {version('numba')}"
 
 
+
 def default_rates_file() -> Path:
     """The per-machine cache of planning rates: ``$XDG_CACHE_HOME/biaxial/planning-rates.json``
     (``~/.cache`` without XDG_CACHE_HOME)."""
@@ -234,11 +739,13 @@ def default_rates_file() -> Path:
     return Path(base) / "biaxial" / "planning-rates.json"
 
 
-def machine_rates(path: Path | None = None, recalibrate: bool = False
+
+def machine_rates(job_seconds: JobCost, path: Path | None = None, recalibrate: bool = False
                   ) -> tuple[PlanningRates, str]:
     """This machine's planning rates and where they come from: the entry of
     :func:`machine_key` in the rates file ``path`` (:func:`default_rates_file` by default),
-    or, when it has none (or ``recalibrate``), :func:`measure_rates`, then written there
+    or, when it has none (or ``recalibrate``), :func:`measure_rates` with the job-cost
+    measurer ``job_seconds``, then written there
     beside the other machines' entries. A file that does not parse as rates is measured anew
     and rewritten, and one that cannot be written leaves the rates measured but not cached
     (it is a cache)."""
@@ -260,7 +767,7 @@ def machine_rates(path: Path | None = None, recalibrate: bool = False
             rates = None
         if rates is not None and all(math.isfinite(v) and v > 0 for v in asdict(rates).values()):
             return rates, f"{path}, measured {entry.get('measured', 'at an unknown date')}"
-    rates = measure_rates()
+    rates = measure_rates(job_seconds)
     measured = datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
     table[key] = {**asdict(rates), "measured": measured}
     try:
@@ -271,11 +778,13 @@ def machine_rates(path: Path | None = None, recalibrate: bool = False
     return rates, f"measured now on this machine, written to {path}"
 
 
+
 def rates_text(rates: PlanningRates) -> str:
     """The rates in one phrase."""
     return (f"{rates.ns_per_particle_step:.3g} ns per particle-step, "
             f"{rates.ns_per_evaluation:.3g} ns per disc and minimiser evaluation, "
             f"{rates.seconds_per_job:.3g} CPU s per job")
+
 
 
 def accuracy_text(found: Mapping[str, float] | None) -> str:

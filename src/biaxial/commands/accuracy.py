@@ -1,17 +1,31 @@
-"""``biaxial accuracy``: the stability maps, the accuracy report, and the study's plan."""
+"""``biaxial accuracy``: the study's manifest, the stability maps, the accuracy report, and
+the study's plan (``biaxial.accuracy``: plan, execution, analysis, presentation)."""
 
 from __future__ import annotations
 
 import argparse
+import json
 from pathlib import Path
 
-HELP = ("speed against accuracy: 'stability' maps the largest stable and accurate steps, "
-        "'report' compares the study points with their references (charts, tables, REPORT.md), "
-        "'plan' gives the seeds and CPU time of a config's accuracy study")
+HELP = ("speed against accuracy: 'manifest' writes the study's index, 'stability' maps the "
+        "largest stable and accurate steps, 'report' compares the study points with their "
+        "references (charts, tables, REPORT.md), 'plan' gives the seeds and CPU time of a "
+        "config's accuracy study")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     actions = parser.add_subparsers(dest="action", required=True, metavar="ACTION")
+    manifest = actions.add_parser("manifest", help="the study's knobs, points, references, "
+                                  "seeds and files (results/accuracy/study.yaml)")
+    config = manifest.add_mutually_exclusive_group(required=True)
+    config.add_argument("--config", type=Path, help="a workflow config with an 'accuracy:' block")
+    config.add_argument("--config-json", help="the same as JSON text (what the workflow passes: "
+                        "its config's parameters, seeds, fit and accuracy blocks)")
+    manifest.add_argument("--packing", required=True,
+                          help="path pattern of a packing file, of {prep} and {seed}")
+    manifest.add_argument("--run", required=True,
+                          help="path pattern of a run file, of {point}, {protocol} and {seed}")
+    manifest.add_argument("--out", type=Path, required=True, help="results/accuracy/study.yaml")
     stability = actions.add_parser("stability", help="stability maps of the time steps")
     stability.add_argument("--manifest", type=Path, required=True,
                            help="results/accuracy/study.yaml (its baseline and stability settings)")
@@ -37,104 +51,88 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                                  "by a short engine bench where this machine has none")
 
 
-def limits_path(probes: Path, suffix: str = "") -> Path:
-    return probes.with_name(f"{probes.stem}{suffix}_limits.csv")
-
-
-def minimiser_path(probes: Path) -> Path:
-    return probes.with_name(f"{probes.stem}_minimiser.csv")
-
-
 def main(args: argparse.Namespace) -> None:
-    {"stability": run_stability, "report": run_report, "plan": run_plan}[args.action](args)
+    {"manifest": run_manifest, "stability": run_stability, "report": run_report,
+     "plan": run_plan}[args.action](args)
+
+
+def job_seconds(repeats: int) -> float:
+    """A job's fixed CPU seconds as the workflow runs its jobs (a ``biaxial`` command in a
+    thread, ``biaxial.commands.inprocess``): the median thread CPU time of ``repeats``
+    ``biaxial run`` commands of ``bench.STARTUP_RUN`` (a ramp of a few hundred
+    particle-steps: parsing, reading the packing, the run, writing its file) on a packing of
+    ``bench.STARTUP_PREPARE``, after one that loads (or compiles) the kernels. The planner's
+    job-cost measurer (``biaxial.accuracy.plan.measure_rates``)."""
+    import io
+    import statistics
+    import tempfile
+    import time
+
+    from biaxial.commands.inprocess import run_logged
+    from biaxial.dem import bench
+
+    with tempfile.TemporaryDirectory(prefix="biaxial-rates-") as folder:
+        packing = Path(folder) / "packing.nc"
+        commands = [["prepare", *bench.STARTUP_PREPARE, "--out", packing]]
+        commands += [["run", *bench.STARTUP_RUN, "--packing", packing, "--out",
+                      Path(folder) / f"run{k}.nc"] for k in range(repeats + 1)]
+        used = []
+        for argv in commands:
+            log = io.StringIO()
+            started = time.thread_time()
+            if run_logged(argv, log):
+                raise RuntimeError(f"the bench's biaxial {argv[0]} failed: {log.getvalue()}")
+            used.append(time.thread_time() - started)
+    return statistics.median(used[2:])
+
+
+def run_manifest(args: argparse.Namespace) -> None:
+    from biaxial.accuracy import plan
+    from biaxial.errors import ParameterError
+    from biaxial.files import read_yaml_mapping, write_text
+
+    if args.config is not None:
+        config = read_yaml_mapping(args.config, "config")
+    else:
+        try:
+            config = json.loads(args.config_json)
+        except ValueError as exc:
+            raise ParameterError(f"--config-json: not valid JSON ({exc})") from None
+        if not isinstance(config, dict):
+            raise ParameterError("--config-json: expected a JSON object (the config)")
+    manifest = plan.build_manifest(plan.from_config(config), config.get("fit") or {},
+                                   plan.layout_files(args.packing, args.run))
+    write_text(plan.manifest_text(manifest), args.out)
+    print(f"biaxial accuracy manifest: {args.out}: {len(manifest['knobs'])} knobs, "
+          f"{len(manifest['points'])} points")
 
 
 def run_stability(args: argparse.Namespace) -> None:
-    from biaxial.accuracy.settings import StabilitySettings
-    from biaxial.accuracy.stability import (
-        LIMIT_COLUMNS,
-        MINIMISER_COLUMNS,
-        PROBE_COLUMNS,
-        minimiser_map,
-        stability_map,
-    )
-    from biaxial.accuracy.study import read_manifest
-    from biaxial.report.tables import write_csv
+    from biaxial.accuracy import execution, plan
 
-    manifest = read_manifest(args.manifest)
-    stability = {k: tuple(v) if isinstance(v, list) else v
-                 for k, v in manifest["stability"].items()}
-    settings = StabilitySettings(**stability)
-    p = manifest["points"][manifest["baseline"]]["parameters"]
-    limits, probes = stability_map(p, settings)
-    write_csv(PROBE_COLUMNS, probes, args.out)
-    write_csv(LIMIT_COLUMNS, limits, limits_path(args.out))
-    qs = manifest["points"][manifest["quasistatic"]]["parameters"]
-    m_limits, m_probes = minimiser_map(qs, settings)
-    write_csv(MINIMISER_COLUMNS, m_probes, minimiser_path(args.out))
-    write_csv(LIMIT_COLUMNS, m_limits, limits_path(args.out, "_minimiser"))
-    summary = "; ".join(f"{r['system']} {r['damping']}: stable <= {r['largest_stable']:.3g}, "
-                        f"accurate <= {r['largest_accurate']:.3g}" for r in [*limits, *m_limits])
-    print(f"biaxial accuracy stability: {args.out} ({len(probes) + len(m_probes)} probes): "
-          f"{summary}")
+    summary = execution.write_stability_maps(plan.read_manifest(args.manifest), args.out)
+    print(f"biaxial accuracy stability: {summary}")
 
 
 def run_report(args: argparse.Namespace) -> None:
-    from biaxial.accuracy import charts, plan, recommend, report, statistics
-    from biaxial.accuracy.analysis import analyse, rate_thresholds
-    from biaxial.accuracy.study import read_manifest
-    from biaxial.accuracy.tablefiles import read_rows
-    from biaxial.files import write_text
+    from biaxial.accuracy import execution, plan
 
-    manifest = read_manifest(args.manifest)
-    probes = read_rows(args.stability, ("system", "damping", "dt_fraction", "stable", "error"))
-    limits = read_rows(limits_path(args.stability), ("system", "damping", "largest_stable"))
-    m_probes = (read_rows(minimiser_path(args.stability))
-                if minimiser_path(args.stability).is_file() else [])
-    m_limits = (read_rows(limits_path(args.stability, "_minimiser"))
-                if limits_path(args.stability, "_minimiser").is_file() else [])
-    results = analyse(manifest)
-    out = args.outdir
-    baseline, quasistatic = manifest["baseline"], manifest["quasistatic"]
-    cheapest = recommend.cheapest(results.totals, results.constants, manifest["targets"],
-                                  baseline, int(manifest["paper_seeds"]))
-    paper = recommend.paper_error(results.deviations, baseline, quasistatic, manifest["targets"])
-    rate = [k for k in manifest["knobs"] if k["kind"] == "rate"]
-    rate_points = [e["point"] for k in rate for e in k["points"]]
-    thresholds = rate_thresholds(results.totals, rate_points)
-    report.write_tables(results, cheapest, paper, out)
-    seeds = sorted(len(e["seeds"]) for e in manifest["points"].values())
-    charts.error_vs_cost(results.totals, results.constants, manifest["targets"],
-                         (seeds[-1], max(seeds[-1], int(manifest["paper_seeds"]))),
-                         int(manifest["points"][baseline]["parameters"]["n_particles"]), out)
-    qs_half = {r["quantity"]: statistics.Z95 * r["relative_spread"] for r in results.statistics
-               if r["point"] == quasistatic}
-    charts.rate_dependence(results.deviations, results.totals, rate_points, quasistatic, qs_half,
-                           thresholds, manifest["targets"], out)
-    charts.stability_map(probes, limits, out)
-    charts.stability_map(m_probes, m_limits, out, "minimiser_stability", "value",
-                         "minimiser setting (dt_max in t_c, strain step)")
-    write_text(report.render(results, cheapest, paper, thresholds, limits, m_limits),
-               out / "REPORT.md")
-    overall = cheapest[-1]
-    verdict = (f"cheapest setting meeting every target: {overall['method']} at point "
-               f"{overall['point']}, {overall['seeds']} seeds, {overall['speed_up']:.3g} x "
-               "faster than the paper's" if overall.get("method")
-               else "no tested setting meets every target")
-    rates, _ = plan.machine_rates(args.rates)
+    manifest = plan.read_manifest(args.manifest)
+    results, verdict = execution.write_report(manifest, args.stability, args.outdir)
+    rates, _ = plan.machine_rates(job_seconds, args.rates)
     planned = plan.accuracy_text(plan.plan_accuracy(manifest, results.cost, rates))
-    print(f"biaxial accuracy report: {out / 'REPORT.md'}; {verdict}; the plan at this "
+    print(f"biaxial accuracy report: {args.outdir / 'REPORT.md'}; {verdict}; the plan at this "
           f"machine's rates: {planned}")
 
 
 def run_plan(args: argparse.Namespace) -> None:
-    from biaxial.accuracy import plan, settings, study
-    from biaxial.accuracy.tablefiles import read_rows
+    from biaxial.accuracy import plan
+    from biaxial.accuracy.presentation import read_rows
     from biaxial.files import read_yaml_mapping
 
     config = read_yaml_mapping(args.config, "config")
-    manifest = study.build_manifest(settings.from_config(config), config.get("fit") or {})
-    rates, source = plan.machine_rates(args.rates, args.recalibrate)
+    manifest = plan.build_manifest(plan.from_config(config), config.get("fit") or {})
+    rates, source = plan.machine_rates(job_seconds, args.rates, args.recalibrate)
     cost = plan.study_cost(manifest, rates)
     for row in plan.seeds_table(manifest):
         print(f"{row['knob']:>14} {row['quantity']:>14}: {row['seeds']:3d} seeds, interval "

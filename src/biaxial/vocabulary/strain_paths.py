@@ -13,6 +13,10 @@ Two segments compose: segments (d1, T1) and (d2, T2) of the same direction and t
 rate |d| pi/(2 T) visit exactly the box states of the single segment (d1 + d2, T1 + T2) at
 that peak rate, in the same order; they differ only in time (the two-segment path comes to
 rest at the junction). That is what "the same rate profile" means here.
+
+A ramp's peak inertial number (:func:`peak_inertial_number`) and its inverse, the duration
+that gives a ramp a wanted peak inertial number (:func:`duration_at_inertial_number`), join
+the peak rate to ``scales.inertial_number``.
 """
 
 from __future__ import annotations
@@ -25,6 +29,7 @@ from typing import Any
 
 import numpy as np
 
+from biaxial.vocabulary import scales
 from biaxial.vocabulary.protocols import PROTOCOLS, RUN_PROTOCOLS
 
 
@@ -205,6 +210,23 @@ def preset_path(protocol: str, p: Mapping[str, Any]) -> StrainPath:
     if protocol == "custom":
         return custom_path(json.loads(p["custom.segments"] or "[]"))
     raise ValueError(f"unknown protocol {protocol!r} (choose from {', '.join(RUN_PROTOCOLS)})")
+
+
+def peak_inertial_number(protocol: str, p: Mapping[str, Any]) -> float:
+    """Peak inertial number of the ``protocol`` path at the validated parameters ``p``
+    (dimensionless): its largest peak strain rate (:attr:`StrainPath.peak_rate`, 1/s) times
+    d_mean sqrt(density/p0) (``scales.inertial_number``), as the engine records it."""
+    return scales.inertial_number(preset_path(protocol, p).peak_rate, p)
+
+
+def duration_at_inertial_number(inertial_number: float, strain: float,
+                                p: Mapping[str, Any]) -> float:
+    """Duration T (s) of a half-cosine ramp of amplitude ``strain`` whose peak inertial number
+    is ``inertial_number``: the peak rate strain pi/(2T) (:attr:`HalfCosineRamp.peak_rate`)
+    and I = rate d_mean sqrt(density/p0), d_mean = r_min + r_max, give
+    T = strain (pi/2) d_mean sqrt(density/p0) / I."""
+    scale = scales.mean_diameter(p) * math.sqrt(p["density"] / p["p0"])
+    return strain * math.pi / 2.0 * scale / inertial_number
 
 
 def custom_path(spec: Sequence[Mapping[str, float]]) -> StrainPath:

@@ -7,7 +7,7 @@ from dataclasses import asdict
 from pathlib import Path
 
 from biaxial.accuracy import plan
-from biaxial.accuracy.costs import PlanningRates
+from biaxial.accuracy.plan import PlanningRates
 
 # the full accuracy study's own calibration of its jobs (docs/accuracy.md, "Budget and seeds")
 STUDY_RATES = PlanningRates(ns_per_particle_step=26.0, ns_per_evaluation=26.0,

@@ -1,4 +1,12 @@
-"""Stability map of the time step: where velocity Verlet with eq. 5 stays stable and accurate.
+"""Run: what the workflow's accuracy rules call beside the ordinary point rules (the second
+of the study's four parts, after ``plan``): the manifest, the stability maps, and the report
+(``analysis`` then ``presentation``).
+
+The knob points themselves are workflow points, run by the ordinary rules. What the study
+runs on its own are its stability maps, probes of the time step of the dynamic method and of
+the minimiser's settings.
+
+**The stability map of the time step**: where velocity Verlet with eq. 5 stays stable and accurate.
 
 Two systems, each with and without damping, probed over a grid of ``dt_fraction`` (dt in
 units of the contact time t_c of the smallest pair, eq. 6):
@@ -19,6 +27,11 @@ beyond the scheme's limit, 2 for undamped velocity Verlet, i.e. dt_fraction > 2/
 that never separate; for the packing a kinetic energy above the elastic energy at the end.
 Between the largest stable and the smallest unstable value of the grid (and likewise for
 accurate), the limit is refined by bisection in log dt_fraction.
+
+**The minimiser's map**: the same limits for the largest FIRE step ``quasistatic.dt_max``
+(in t_c) and the strain increment ``quasistatic.strain_step``, each probe a quasi-static shear
+of the dense packing compared with the run at the smallest value of its grid
+(:func:`minimiser_map`).
 """
 
 from __future__ import annotations
@@ -27,10 +40,11 @@ import copy
 import math
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import asdict, dataclass
+from pathlib import Path
 from typing import Any
 
 from biaxial import params
-from biaxial.accuracy.settings import StabilitySettings
+from biaxial.accuracy.plan import Z95, StabilitySettings
 from biaxial.dem.collision import analytic_collision, collide
 from biaxial.errors import SimulationError
 from biaxial.vocabulary import scales
@@ -181,7 +195,7 @@ def stability_map(p: Mapping[str, Any], settings: StabilitySettings
     return limit_rows, probe_rows
 
 
-# --- the minimiser ----------------------------------------------------------------------------
+# --- the minimiser's map ----------------------------------------------------------------------
 
 MINIMISER_SYSTEMS = {"minimiser dt_max": "quasistatic.dt_max",
                      "minimiser strain step": "quasistatic.strain_step"}
@@ -255,3 +269,87 @@ def minimiser_map(p: Mapping[str, Any], settings: StabilitySettings
             found["value"] = found.pop("dt_fraction")
             probe_rows.append(found)
     return limit_rows, probe_rows
+
+
+# --- the rules' entry points ------------------------------------------------------------------
+
+
+def limits_path(probes: Path, suffix: str = "") -> Path:
+    """The limits table beside a probes table: ``<stem><suffix>_limits.csv``."""
+    return probes.with_name(f"{probes.stem}{suffix}_limits.csv")
+
+
+def minimiser_path(probes: Path) -> Path:
+    """The minimiser's probes beside the time step's: ``<stem>_minimiser.csv``."""
+    return probes.with_name(f"{probes.stem}_minimiser.csv")
+
+
+def write_stability_maps(manifest: Mapping[str, Any], out: Path) -> str:
+    """Both maps of a manifest's settings (the dynamic method at the baseline point, the
+    minimiser at the quasi-static reference): the probes to ``out``, the limits beside it
+    (:func:`limits_path`), the minimiser's as :func:`minimiser_path` and its limits; returns
+    the limits in one line."""
+    from biaxial.report.tables import write_csv
+
+    stability = {k: tuple(v) if isinstance(v, list) else v
+                 for k, v in manifest["stability"].items()}
+    settings = StabilitySettings(**stability)
+    p = manifest["points"][manifest["baseline"]]["parameters"]
+    limit_rows, probes = stability_map(p, settings)
+    write_csv(PROBE_COLUMNS, probes, out)
+    write_csv(LIMIT_COLUMNS, limit_rows, limits_path(out))
+    qs = manifest["points"][manifest["quasistatic"]]["parameters"]
+    m_limits, m_probes = minimiser_map(qs, settings)
+    write_csv(MINIMISER_COLUMNS, m_probes, minimiser_path(out))
+    write_csv(LIMIT_COLUMNS, m_limits, limits_path(out, "_minimiser"))
+    summary = "; ".join(f"{r['system']} {r['damping']}: stable <= {r['largest_stable']:.3g}, "
+                        f"accurate <= {r['largest_accurate']:.3g}"
+                        for r in [*limit_rows, *m_limits])
+    return f"{out} ({len(probes) + len(m_probes)} probes): {summary}"
+
+
+def write_report(manifest: Mapping[str, Any], stability: Path, outdir: Path) -> tuple[Any, str]:
+    """The analysis of a manifest's study (``analysis.analyse``) and everything the
+    presentation makes of it under ``outdir``: the tables, the charts (with the stability
+    maps of ``stability``, the probes table of :func:`write_stability_maps`) and REPORT.md.
+    Returns the analysis and the verdict in one line."""
+    from biaxial.accuracy import analysis, presentation
+    from biaxial.files import write_text
+
+    probes = presentation.read_rows(stability, ("system", "damping", "dt_fraction", "stable",
+                                                "error"))
+    limit_rows = presentation.read_rows(limits_path(stability),
+                                        ("system", "damping", "largest_stable"))
+    m_probes = (presentation.read_rows(minimiser_path(stability))
+                if minimiser_path(stability).is_file() else [])
+    m_limits = (presentation.read_rows(limits_path(stability, "_minimiser"))
+                if limits_path(stability, "_minimiser").is_file() else [])
+    results = analysis.analyse(manifest)
+    baseline, quasistatic = manifest["baseline"], manifest["quasistatic"]
+    cheapest = analysis.cheapest(results.totals, results.constants, manifest["targets"],
+                                 baseline, int(manifest["paper_seeds"]))
+    paper = analysis.paper_error(results.deviations, baseline, quasistatic, manifest["targets"])
+    rate = [k for k in manifest["knobs"] if k["kind"] == "rate"]
+    rate_points = [e["point"] for k in rate for e in k["points"]]
+    thresholds = analysis.rate_thresholds(results.totals, rate_points)
+    presentation.write_tables(results, cheapest, paper, outdir)
+    seeds = sorted(len(e["seeds"]) for e in manifest["points"].values())
+    presentation.error_vs_cost(results.totals, results.constants, manifest["targets"],
+                               (seeds[-1], max(seeds[-1], int(manifest["paper_seeds"]))),
+                               int(manifest["points"][baseline]["parameters"]["n_particles"]),
+                               outdir)
+    qs_half = {r["quantity"]: Z95 * r["relative_spread"] for r in results.statistics
+               if r["point"] == quasistatic}
+    presentation.rate_dependence(results.deviations, results.totals, rate_points, quasistatic,
+                                 qs_half, thresholds, manifest["targets"], outdir)
+    presentation.stability_chart(probes, limit_rows, outdir)
+    presentation.stability_chart(m_probes, m_limits, outdir, "minimiser_stability", "value",
+                                 "minimiser setting (dt_max in t_c, strain step)")
+    write_text(presentation.render(results, cheapest, paper, thresholds, limit_rows, m_limits),
+               outdir / "REPORT.md")
+    overall = cheapest[-1]
+    verdict = (f"cheapest setting meeting every target: {overall['method']} at point "
+               f"{overall['point']}, {overall['seeds']} seeds, {overall['speed_up']:.3g} x "
+               "faster than the paper's" if overall.get("method")
+               else "no tested setting meets every target")
+    return results, verdict
