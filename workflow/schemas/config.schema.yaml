@@ -52,7 +52,7 @@ properties:
     minimum: 0
     maximum: 1
   accuracy:
-    description: "the accuracy study (workflow/rules/accuracy.smk); its keys are checked by biaxial.accuracy.settings"
+    description: "the accuracy study (workflow/rules/accuracy.smk); its keys are checked by biaxial.accuracy.plan"
     type: object
 $defs:
   seeds:

@@ -1,7 +1,7 @@
 """The head-on collision of two smallest discs: the engine against the analytic linear
 spring-dashpot (contact time pi/omega, restitution exp(-eta pi/omega), eqs. 5-6).
 
-The engine's time-step stability and accuracy are probed on this system (``accuracy.stability``)
+The engine's time-step stability and accuracy are probed on this system (``accuracy.execution``)
 and tested against the analytic result.
 """
 
