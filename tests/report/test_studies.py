@@ -2,6 +2,8 @@
 
 import json
 
+import yaml
+
 from biaxial import params
 from biaxial.fit.estimators import PARAMETERS
 from biaxial.params import points
@@ -71,3 +73,32 @@ def test_varied_keys_are_the_parameters_that_differ():
     a, b = params.validate({"k": 5000.0}), params.validate({"k": 5000, "p0": 50.0})
     assert studyindex.varied_keys([a, b]) == ["p0"]
     assert studyindex.varied_keys([a]) == []
+
+
+def test_biaxial_tables_of_a_study_reads_its_points_from_its_record(tmp_path, monkeypatch):
+    from cli_runner import run_cli
+
+    results = tmp_path / "results"
+    (tmp_path / "scratch").mkdir()
+    entries, _ = study(tmp_path / "scratch", [fit_record(100.0), fit_record(200.0)])
+    for entry, record in zip(entries, [fit_record(100.0), fit_record(200.0)], strict=True):
+        folder = results / "points" / entry["point"]
+        (folder / entry["seed_set"]).mkdir(parents=True)
+        record["settings"]["run_parameters"] = entry["parameters"]
+        (folder / entry["seed_set"] / "fit.json").write_text(json.dumps(record))
+        (folder / "params.yaml").write_text(yaml.safe_dump(dict(entry["parameters"])))
+    record = {"study": "s", "config": "c.yaml", "seed_set": "seeds-1-3",
+              "points": {entry["name"]: entry["point"] for entry in entries}}
+    out = results / "studies" / "s"
+    out.mkdir(parents=True)
+    (out / "study.yaml").write_text(yaml.safe_dump(record, sort_keys=False))  # as the workflow
+    args = ["tables", "--study", str(out / "study.yaml"), "--results", str(results),
+            "--out", str(out / "sweep.md"), "--index", str(out / "index.md")]
+    assert run_cli(monkeypatch, args) == 0
+    expected = tmp_path / "expected"
+    studyindex.write_study_tables("s", entries, [results / "points" / e["point"] / "seeds-1-3" / "fit.json"
+                                                 for e in entries],
+                                  expected / "sweep.md", expected / "sweep.csv", expected / "index.md")
+    for name in ("sweep.md", "sweep.csv", "index.md"):
+        assert (out / name).read_text() == (expected / name).read_text()
+    assert run_cli(monkeypatch, [*args[:2], str(out / "none.yaml"), *args[3:]]) == 2  # no record

@@ -274,7 +274,8 @@ def test_smoke_rerun_has_nothing_to_do_and_a_new_sweep_value_runs_only_its_point
     assert job_counts(result.stdout) == {"manifest": 1, "point_params": 1, "packing_params": 1,
                                          "prepare": n_seeds, "run": 2 * n_seeds, "gather": 2,
                                          "fit": 1, "predict": 1, "figures": 1, "study_tables": 1,
-                                         "study_point": 2, "database": 1, "all": 1}
+                                         "study_record": 1, "study_point": 2, "database": 1,
+                                         "all": 1}
     old, _ = smoke_point()
     assert not [path for path in job_outputs(result.stdout) if old in path]
 
@@ -307,8 +308,8 @@ def test_a_study_with_fewer_seeds_leaves_the_full_ensemble_and_fit_alone(smoke, 
     result = snakemake(workdir, "-n", configfile=few)
     assert result.returncode == 0, result.stderr
     assert job_counts(result.stdout) == {"manifest": 1, "gather": 4, "fit": 2, "predict": 2,
-                                         "figures": 2, "study_tables": 2, "study_point": 2,
-                                         "database": 1, "all": 1}
+                                         "figures": 2, "study_tables": 2, "study_record": 2,
+                                         "study_point": 2, "database": 1, "all": 1}
     _, ensemble_dir, _ = smoke_dirs(workdir)
     made = [path for path in job_outputs(result.stdout) if "/points/" in path]
     labels = {"seeds-1-2", points.seed_set_id([1, 3])}

@@ -327,19 +327,6 @@ def study_fits(study):
     return [FIT.format(point=p, seedset=SEED_SET[study]) for p in STUDIES[study]]
 
 
-def study_entries(study):
-    """Name, point id, seed set and parameters of each point of a study (sweep order)."""
-    return [
-        {
-            "name": POINT_NAMES[study][p],
-            "point": p,
-            "seed_set": SEED_SET[study],
-            "parameters": POINTS[p],
-        }
-        for p in STUDIES[study]
-    ]
-
-
 def study_point_target(study, name):
     """Where a study's point name leads, relative to the study's directory."""
     if study not in STUDIES or name not in POINT_BY_NAME[study]:
@@ -373,6 +360,7 @@ def study_record(study):
     """Where a study's links come from: the config files, the seed set and the point of
     each name (results/studies/<study>/study.yaml)."""
     return {
+        "study": study,
         "config": CONFIG_SOURCE,
         "seed_set": SEED_SET[study],
         "points": {POINT_NAMES[study][p]: p for p in STUDIES[study]},

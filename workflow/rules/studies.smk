@@ -6,7 +6,10 @@ rule study_tables:
     """One row per point of a study: the parameters that vary, then every fitted value with
     its interval (e.g. 2B against k for a stiffness sweep); and the study's index."""
     input:
+        # the study's names and seed set; any change of them changes the fits too
+        record=ancient(STUDY_RECORD),
         fits=lambda wc: study_fits(wc.study),
+        params=lambda wc: [PARAMS_FILE.format(point=p) for p in STUDIES[wc.study]],
     output:
         md=SWEEP_TABLE,
         csv=report(
@@ -22,10 +25,10 @@ rule study_tables:
         "results/benchmarks/studies/{study}/study_tables.tsv"
     conda:
         "../envs/biaxial.yaml"
-    params:
-        entries=lambda wc: study_entries(wc.study),
-    script:
-        "../scripts/study_tables.py"
+    shell:
+        "biaxial tables --study {input.record} --results results "
+        "--out {output.md} --index {output.index} > {log} 2>&1"
+        + on_failure("study tables", "study {wildcards.study}")
 
 
 rule study_point:
@@ -55,10 +58,13 @@ rule study_record:
     log:
         "results/logs/studies/{study}/study_record.log",
     params:
-        record=lambda wc: study_record(wc.study),
+        # the record's config files are not a parameter: another config that agrees with
+        # the study (the same seeds and points) leaves it as it is
+        seed_set=lambda wc: SEED_SET[wc.study],
+        points=lambda wc: study_record(wc.study)["points"],
     run:
         write_yaml(
-            dict(params.record),
+            study_record(wildcards.study),
             output[0],
             f"# the study {wildcards.study}: made by these config files, of these points\n",
         )

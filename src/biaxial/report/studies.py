@@ -96,3 +96,19 @@ def write_study_tables(study: str, entries: Sequence[Mapping[str, Any]],
     write_text(csv_text(columns, rows), sweep_csv)
     raw = [json.loads(Path(path).read_text()) for path in fits]
     write_text(index_markdown(study, entries, raw), index)
+
+
+def study_entries(record: Mapping[str, Any], results: str | Path
+                  ) -> tuple[list[dict[str, Any]], list[Path]]:
+    """The entries (name, point, seed_set, parameters) of a workflow study, in the study's
+    order, and their fit files, from its record (``results/studies/<study>/study.yaml``,
+    read: ``seed_set`` and ``points``, name -> point id); the parameters are each point's
+    ``<results>/points/<id>/params.yaml``."""
+    from biaxial.files import read_yaml_mapping
+
+    seed_set = record["seed_set"]
+    points = Path(results) / "points"
+    entries = [{"name": name, "point": point, "seed_set": seed_set,
+                "parameters": read_yaml_mapping(points / point / "params.yaml", "point parameters")}
+               for name, point in record["points"].items()]
+    return entries, [points / entry["point"] / seed_set / "fit.json" for entry in entries]
