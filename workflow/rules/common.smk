@@ -189,7 +189,7 @@ def threads_in_batches():
     The executor plugin starts a batch's Snakemake process in remote mode without
     --force-use-threads (it passes that only to single jobs), and Snakemake would then start
     each simulation job as another Snakemake process (its start-up and the package's imports
-    again, about 1 CPU s per job). Profiles are not read there, so the local executor of
+    again, per job). Profiles are not read there, so the local executor of
     such a process is told here; a Snakemake whose executor has no such setting is left as
     it is."""
     from snakemake.executors import local

@@ -2,7 +2,7 @@
 
 Loading a kernel from numba's on-disk cache (``numba.core.caching.Cache.load_overload``)
 first refreshes the whole CPU target: it imports and installs every typing and lowering
-registry, about 0.25 s per process, although a cached kernel is machine code that needs
+registry, a noticeable part of a process's start-up (docs/performance.md), although a cached kernel is machine code that needs
 only numba's runtime (NRT). :func:`initialise_target` makes the cache load initialise just
 that runtime; compiling a function (a cache miss, a new kernel) refreshes the target in
 numba's compiler pipeline as before (``numba.core.compiler.CompilerBase``), so nothing is
@@ -12,7 +12,7 @@ as in numba 0.68): a numba whose cache loader reads otherwise keeps its own, and
 kernels load with the full refresh, as slowly as before and as correctly.
 
 One of the registries, ``numba.np.arraymath``, also checks for a BLAS by importing
-``scipy.linalg`` (another 0.25 s), for no kernel of the engine: none calls ``np.dot`` or
+``scipy.linalg`` (as long again), for no kernel of the engine: none calls ``np.dot`` or
 ``np.linalg``. Cached kernels that use numpy's array functions import that module when
 they load, so :func:`initialise_target` imports it once with ``scipy.linalg`` unimportable:
 numba notes "no BLAS" (``np.dot`` of 1-D arrays in kernels compiled later in the process

@@ -12,8 +12,8 @@ latency-wait: 5
 force-use-threads: true
 # Snakemake's own process re-examines every ready job at each scheduling round, and its default
 # ILP scheduler starts a solver process for it. With these two settings it picks greedily among
-# 10 ready jobs drawn at random: on the paper's DAG (311 jobs), Snakemake with its job shells
-# took 82 CPU s instead of 97-155 s.
+# 10 ready jobs drawn at random, at a fraction of the CPU (docs/performance.md, "Snakemake's
+# scheduler").
 scheduler: greedy
 scheduler-subsample: 10
 default-resources:

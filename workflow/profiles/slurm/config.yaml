@@ -1,6 +1,6 @@
 # SLURM via snakemake-executor-plugin-slurm (pip install -e ".[slurm]"). Use it *instead of*
 # the default profile:   snakemake --workflow-profile workflow/profiles/slurm
-# Adapt `slurm_partition` and the limits below to your cluster (see README, "SLURM").
+# Adapt `slurm_partition` and the limits below to your cluster (docs/workflow.md, "SLURM").
 executor: slurm
 jobs: 50                      # SLURM jobs (batches) in flight at once
 cores: 2                      # CPUs of one batch: its jobs are stacked in layers of at most this
