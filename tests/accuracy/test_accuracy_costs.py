@@ -22,7 +22,7 @@ from biaxial.accuracy.plan import (
     quasistatic_increments,
 )
 from biaxial.dem import scales
-from biaxial.files import read_yaml_mapping
+from biaxial.files import read_netcdf, read_yaml_mapping
 from cli_runner import run_cli
 
 REPO = Path(__file__).resolve().parents[2]
@@ -166,3 +166,49 @@ def test_the_default_rates_file_is_in_the_user_cache(monkeypatch, tmp_path):
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
     assert plan.default_rates_file() == tmp_path / "biaxial" / "planning-rates.json"
     assert plan.machine_key().count(" | ") == 3
+
+
+@pytest.fixture(scope="module")
+def small_packing(tmp_path_factory):
+    path = tmp_path_factory.mktemp("planned-increments") / "packing.nc"
+    with pytest.MonkeyPatch.context() as monkeypatch:
+        assert run_cli(monkeypatch, ["prepare", "--seed", "1", "--set", "n_particles=64",
+                                     "--out", str(path)]) == 0
+    return path
+
+
+@pytest.mark.parametrize(("protocol", "settings"), [
+    ("shear", {"shear.strain": 0.002, "n_samples": 5}),  # up to 4 increments per interval
+    ("isotropic", {"isotropic.strain": 0.003, "n_samples": 7,
+                   "quasistatic.strain_step": 1.5e-4}),
+])
+def test_the_planned_increments_are_the_engines(small_packing, tmp_path, monkeypatch, protocol,
+                                                 settings):
+    p = params.validate({"n_particles": 64, "loading": "quasistatic", **settings})
+    out = tmp_path / "run.nc"
+    options = [item for key, value in {"loading": "quasistatic", **settings}.items()
+               for item in ("--set", f"{key}={value}")]
+    assert run_cli(monkeypatch, ["run", "--protocol", protocol, "--packing", str(small_packing),
+                                 "--set", "n_particles=64", *options, "--out", str(out)]) == 0
+    _, attrs = read_netcdf(out, "run")
+    assert quasistatic_increments(p, protocol) == attrs["n_increments"]
+
+
+def test_the_bench_takes_a_jobs_fixed_cost_from_its_caller():
+    asked = []
+
+    def job_seconds(repeats):
+        asked.append(repeats)
+        return 0.5
+
+    rates = plan.measure_rates(job_seconds, repeats=1)
+    assert asked == [1] and rates.seconds_per_job == 0.5
+    assert math.isfinite(rates.ns_per_particle_step) and rates.ns_per_particle_step > 0
+    assert math.isfinite(rates.ns_per_evaluation) and rates.ns_per_evaluation > 0
+
+
+def test_a_jobs_fixed_cost_is_measured_by_running_biaxial_commands():
+    from biaxial.commands.accuracy import job_seconds
+
+    seconds = job_seconds(1)
+    assert math.isfinite(seconds) and seconds > 0

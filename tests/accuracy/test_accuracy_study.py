@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import math
 from pathlib import Path
 
@@ -16,6 +17,7 @@ from biaxial.errors import ParameterError
 from biaxial.params import points
 from biaxial.vocabulary.protocols import PROTOCOLS
 from biaxial.vocabulary.strain_paths import duration_at_inertial_number, peak_inertial_number
+from cli_runner import run_cli
 
 REPO = Path(__file__).resolve().parents[2]
 FULL = REPO / "config" / "accuracy.yaml"
@@ -169,3 +171,35 @@ def test_planned_interval_width_follows_the_pilot_numbers():
     n = plan.seeds_for_width("s_max", 0.025, 1000, True)
     assert plan.interval_width("s_max", n, 1000, True) <= 0.025
     assert plan.interval_width("s_max", n - 1, 1000, True) > 0.025
+
+
+PACKING = "results/packings/{prep}/seed{seed}.nc"
+RUN = "results/points/{point}/runs/{protocol}/seed{seed}.nc"
+
+
+def test_the_manifest_command_writes_the_manifest_of_a_config_from_its_file_or_as_json(
+        tmp_path, monkeypatch, capsys):
+    config = load(QUICK)
+    layout = ["--packing", PACKING, "--run", RUN]
+    from_file, from_json = tmp_path / "file.yaml", tmp_path / "json.yaml"
+    assert run_cli(monkeypatch, ["accuracy", "manifest", "--config", str(QUICK), *layout,
+                                 "--out", str(from_file)]) == 0
+    assert run_cli(monkeypatch, ["accuracy", "manifest", "--config-json", json.dumps(config),
+                                 *layout, "--out", str(from_json)]) == 0
+    assert from_json.read_bytes() == from_file.read_bytes()
+    manifest = plan.read_manifest(from_file)
+    assert manifest == plan.build_manifest(plan.from_config(config), config["fit"],
+                                           plan.layout_files(PACKING, RUN))
+    base = manifest["points"][manifest["baseline"]]
+    assert base["files"]["packing"][0] == f"results/packings/{base['packing_group']}/seed1.nc"
+    assert base["files"]["shear"][0] == f"results/points/{manifest['baseline']}/runs/shear/seed1.nc"
+    assert f"{len(manifest['points'])} points" in capsys.readouterr().out
+
+
+def test_the_manifest_command_names_a_bad_json_config(tmp_path, monkeypatch, capsys):
+    out = tmp_path / "study.yaml"
+    assert run_cli(monkeypatch, ["accuracy", "manifest", "--config-json", "{not json",
+                                 "--packing", PACKING, "--run", RUN, "--out", str(out)]) != 0
+    error = capsys.readouterr().err.strip().splitlines()
+    assert len(error) == 1 and "--config-json" in error[0]
+    assert not out.exists()
