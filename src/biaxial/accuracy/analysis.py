@@ -1,5 +1,5 @@
 """Analyse: the accuracy study from its files (the third of its four parts, after ``plan`` and
-the runs): errors against the references with their intervals, the statistical error, the
+``execution``): errors against the references with their intervals, the statistical error, the
 measured cost, thresholds, Pareto fronts and the cheapest settings, every table the
 presentation is made of.
 

@@ -1,6 +1,6 @@
 """Run: what the workflow's accuracy rules call beside the ordinary point rules (the second
-of the study's four parts, after ``plan``): the manifest, the stability maps, and the report
-(``analysis`` then ``presentation``).
+of the study's four parts, after ``plan``, whose manifest it reads): the stability maps and
+the report (``analysis`` then ``presentation``).
 
 The knob points themselves are workflow points, run by the ordinary rules. What the study
 runs on its own are its stability maps, probes of the time step of the dynamic method and of

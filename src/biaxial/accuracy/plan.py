@@ -1,5 +1,5 @@
 """Plan: the accuracy study from its config block to the points, the manifest, the seeds and
-the CPU time it will take (the first stage of ``biaxial.accuracy``).
+the CPU time it will take (the first of the study's four parts).
 
 **The block.** The ``accuracy:`` block of a workflow config (knobs, references, seeds,
 targets) is checked against ``accuracy.schema.yaml`` (jsonschema), then against the config
