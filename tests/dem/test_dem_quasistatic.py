@@ -129,6 +129,8 @@ def test_bad_quasistatic_input_exits_2_with_one_line_naming_the_key(packing, tmp
          "quasistatic.force_tol"),
         (["run", "--protocol", "shear", "--packing", packing, "--set", "quasistatic.max_iterations=0"],
          "quasistatic.max_iterations"),
+        (["run", "--protocol", "shear", "--packing", packing, "--set", "quasistatic.between_samples_factor=0.5"],
+         "quasistatic.between_samples_factor"),
         (["prepare", "--seed", 1, "--set", "prepare.method=anneal"], "prepare.method"),
     ]
     for args, key in cases:

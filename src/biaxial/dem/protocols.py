@@ -398,14 +398,17 @@ def quasistatic_samples(state: State, p: dict[str, Any], schedule: PathSchedule,
     The packing is first relaxed to its nearest energy minimum (the first sample). Between
     two samples the strain-driven axes go in equal affine increments of at most
     ``quasistatic.strain_step``, each followed by a FIRE minimisation at fixed box
-    (``Simulation.minimise``); a stress-holding axis then follows by :func:`hold_stress`
-    (the enthalpy minimum of that axis). Where every sample interval is smaller than the step,
+    (``Simulation.minimise``): to ``quasistatic.force_tol`` where the increment ends at a
+    sample (a measured state), to ``quasistatic.between_samples_factor`` times that where it
+    ends between two; a stress-holding axis then follows by :func:`hold_stress` (the enthalpy minimum of
+    that axis, to ``quasistatic.force_tol``). Where every sample interval is smaller than the step,
     each interval is one increment; the attribute ``quasistatic_increments`` says which.
     Returns the simulation, the measurements, the per-sample minimiser variables and the run
     attributes.
     """
     strain_step = p["quasistatic.strain_step"]
     force_tol, max_iterations = p["quasistatic.force_tol"], p["quasistatic.max_iterations"]
+    between_tol = p["quasistatic.between_samples_factor"] * force_tol
     dt_max = scales.time_step(p, "quasistatic.dt_max")
     L0 = (state.Lx, state.Ly)
     sim = Simulation(state, p)
@@ -435,7 +438,8 @@ def quasistatic_samples(state: State, p: dict[str, Any], schedule: PathSchedule,
                 sim.deform_affinely(lengths[0], lengths[1])
                 where = (f"increment {increment} (eps_xx = {-np.log(lengths[0] / L0[0]):.6g}, "
                          f"eps_yy = {-np.log(lengths[1] / L0[1]):.6g})")
-                its, _, residual = sim.minimise(force_tol, max_iterations, dt_max, where)
+                tol = force_tol if fraction == 1.0 else between_tol  # a sample's state is measured
+                its, _, residual = sim.minimise(tol, max_iterations, dt_max, where)
                 for axis, target in held:
                     more, residual = hold_stress(sim, axis, target, p, where)
                     its += more
@@ -449,6 +453,7 @@ def quasistatic_samples(state: State, p: dict[str, Any], schedule: PathSchedule,
     attrs = {
         "strain_step": strain_step,
         "force_tol": force_tol,
+        "between_samples_tol": between_tol,
         "n_increments": increment,
         "quasistatic_increments": (
             "one per sample interval: every sample interval is smaller than quasistatic.strain_step"

@@ -171,6 +171,11 @@ properties:
     exclusiveMinimum: 0
     default: 1.0e-5
     description: "an energy minimisation has converged when the largest net force on a disc with three or more contacts is below this times the mean contact force (dimensionless)"
+  quasistatic.between_samples_factor:
+    type: number
+    minimum: 1
+    default: 1.0
+    description: "the minimisations of the increments that end between two samples (states that are not measured) stop at this times quasistatic.force_tol; those that end at a sample at quasistatic.force_tol itself"
   quasistatic.max_iterations:
     type: integer
     minimum: 1
