@@ -65,8 +65,9 @@ from biaxial import params
 from biaxial.errors import InputFileError, ParameterError
 from biaxial.failures import STATUS_FAILED, record_of_attrs
 from biaxial.files import decode_attrs, file_parameters, read_netcdf, read_yaml_mapping
+from biaxial.vocabulary import layout
 
-DEFAULT_PATH = Path("results/experiments.sqlite")
+DEFAULT_PATH = Path("results") / layout.DATABASE
 
 RUN_COLUMNS = (
     "run_id", "study", "seed_set", "point_id", "protocol", "seed", "status", "parameters",
@@ -239,8 +240,8 @@ def _fit_rows(study: str, seed_set: str, point: str, path: Path) -> list[tuple]:
     return rows
 
 
-def _point_parameters(point_dir: Path) -> dict[str, Any] | None:
-    path = point_dir / "params.yaml"
+def _point_parameters(root: Path, point: str) -> dict[str, Any] | None:
+    path = root / layout.PARAMS_FILE.format(point=point)
     if not path.is_file():
         return None
     return params.validate(params.read_config(path))
@@ -249,10 +250,9 @@ def _point_parameters(point_dir: Path) -> dict[str, Any] | None:
 def build(manifest_path: str | Path, out: str | Path) -> dict[str, int]:
     """Rebuild the database at ``out`` from the files under the manifest's directory.
 
-    Layout under that directory: ``points/<id>/params.yaml``, ``packings/<packing_id>/seed<k>.nc``,
-    ``points/<id>/runs/<protocol>/seed<k>.nc`` (shared by every seed set) and, per seed set,
-    ``points/<id>/<seed_set>/ensemble_<protocol>.nc`` and ``fit.json``. Returns the number
-    of rows of each table.
+    The files are where :mod:`biaxial.vocabulary.layout` puts them under that directory: a
+    point's ``params.yaml``, the packings, the runs (shared by every seed set) and, per seed
+    set, the ensembles and ``fit.json``. Returns the number of rows of each table.
     """
     from biaxial.accuracy import presentation as accuracy_table
     from biaxial.files import atomic_path
@@ -282,11 +282,11 @@ def build(manifest_path: str | Path, out: str | Path) -> dict[str, int]:
             packing_seeds: dict[str, set[int]] = {}
             point_packing: dict[str, str | None] = {}
             for point in sorted({p for entry in studies.values() for p in entry["points"].values()}):
-                point_dir = root / "points" / point
-                values = _point_parameters(point_dir)
+                values = _point_parameters(root, point)
                 point_packing[point] = preparation_id(values) if values else None
                 row = [point, point_packing[point],
-                       json.dumps(values, sort_keys=True) if values else None, str(point_dir)]
+                       json.dumps(values, sort_keys=True) if values else None,
+                       str(root / Path(layout.PARAMS_FILE.format(point=point)).parent)]
                 row += [values[key] if values else None for key in keys]
                 insert(con, "points", [row])
             for study, entry in studies.items():
@@ -294,29 +294,29 @@ def build(manifest_path: str | Path, out: str | Path) -> dict[str, int]:
                 seeds = manifest["seed_sets"][seed_set]
                 protocols = [*manifest["protocols"], *entry.get("protocols", [])]
                 for name, point in entry["points"].items():
-                    point_dir = root / "points" / point
                     if point_packing[point] is not None:
                         packing_seeds.setdefault(point_packing[point], set()).update(seeds)
                     insert(con, "studies", [(study, point, name, seed_set)])
                     insert(con, "runs", [
-                        _run_row(study, seed_set, point, protocol, seed,
-                                 point_dir / "runs" / protocol / f"seed{seed}.nc")
+                        _run_row(study, seed_set, point, protocol, seed, root / layout.RUN.format(
+                            point=point, protocol=protocol, seed=seed))
                         for protocol in protocols for seed in seeds])
                     for protocol in protocols:
-                        ensemble = point_dir / seed_set / f"ensemble_{protocol}.nc"
+                        ensemble = root / layout.ENSEMBLE.format(point=point, seedset=seed_set,
+                                                                 protocol=protocol)
                         if ensemble.is_file():
                             attrs = _netcdf_attrs(ensemble)
                             insert(con, "ensembles", [(
                                 study, seed_set, point, protocol, attrs.get("n_realizations"),
                                 attrs["_n_samples"], str(ensemble))])
-                    fit = point_dir / seed_set / "fit.json"
+                    fit = root / layout.FIT.format(point=point, seedset=seed_set)
                     if fit.is_file():
                         insert(con, "fits", _fit_rows(study, seed_set, point, fit))
             insert(con, "packings", [
-                _packing_row(packing, int(seed), root / "packings" / packing / f"seed{seed}.nc")
+                _packing_row(packing, int(seed), root / layout.PACKING.format(prep=packing, seed=seed))
                 for packing in sorted(packing_seeds) for seed in sorted(packing_seeds[packing])])
             con.execute(accuracy_table.DATABASE_CREATE)
-            insert(con, "accuracy", accuracy_table.database_rows(root / "accuracy")[1])
+            insert(con, "accuracy", accuracy_table.database_rows(root / layout.ACCURACY)[1])
             con.commit()
             counts = {table: con.execute(f"SELECT COUNT(*) FROM {table}").fetchone()[0]
                       for table in ("studies", "seed_sets", "points", "packings", "runs",

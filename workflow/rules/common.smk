@@ -13,6 +13,7 @@ from biaxial.dem.box import PATH_PROTOCOLS
 from biaxial.params import points as biaxial_points
 from biaxial.errors import InputFileError, ParameterError
 from biaxial.files import read_config_file, read_yaml_mapping
+from biaxial.vocabulary import layout
 
 
 def validation_summary(exc):
@@ -153,22 +154,24 @@ POINT_BY_NAME = {
     study: {name: p for p, name in POINT_NAMES[study].items()} for study in STUDIES
 }
 
-# Result paths (relative to the working directory; docs/workflow.md describes the layout).
-PACKING_PARAMS = "results/packings/{prep}/params.yaml"
-PACKING = "results/packings/{prep}/seed{seed}.nc"
-PARAMS_FILE = "results/points/{point}/params.yaml"
-RUN = "results/points/{point}/runs/{protocol}/seed{seed}.nc"
+# Result paths, relative to the working directory: the layout of biaxial.vocabulary.layout
+# under results/ (docs/workflow.md describes it).
+RESULTS = "results"
+PACKING_PARAMS = f"{RESULTS}/{layout.PACKING_PARAMS}"
+PACKING = f"{RESULTS}/{layout.PACKING}"
+PARAMS_FILE = f"{RESULTS}/{layout.PARAMS_FILE}"
+RUN = f"{RESULTS}/{layout.RUN}"
 MODULI_RUN = RUN.replace("{protocol}", MODULI)
-ENSEMBLE = "results/points/{point}/{seedset}/ensemble_{protocol}.nc"
-FIT = "results/points/{point}/{seedset}/fit.json"
-PREDICT = "results/points/{point}/{seedset}/predict.nc"
-MANIFEST = "results/studies.yaml"
-DATABASE = "results/experiments.sqlite"
-WARM = "results/warmup/shear.nc"  # the warm-up's last output
-SWEEP_TABLE = "results/studies/{study}/sweep.md"
-STUDY_INDEX = "results/studies/{study}/index.md"
-STUDY_POINT = "results/studies/{study}/{name}"
-STUDY_RECORD = "results/studies/{study}/study.yaml"
+ENSEMBLE = f"{RESULTS}/{layout.ENSEMBLE}"
+FIT = f"{RESULTS}/{layout.FIT}"
+PREDICT = f"{RESULTS}/{layout.PREDICT}"
+MANIFEST = f"{RESULTS}/{layout.MANIFEST}"
+DATABASE = f"{RESULTS}/{layout.DATABASE}"
+WARM = f"{RESULTS}/warmup/shear.nc"  # the warm-up's last output
+SWEEP_TABLE = f"{RESULTS}/{layout.SWEEP_TABLE}"
+STUDY_INDEX = f"{RESULTS}/{layout.STUDY_INDEX}"
+STUDY_POINT = f"{RESULTS}/{layout.STUDY_POINT}"
+STUDY_RECORD = f"{RESULTS}/{layout.STUDY_RECORD}"
 # The config files that define this workflow's studies (as given on the command line).
 CONFIG_SOURCE = ", ".join(str(path) for path in workflow.configfiles) or "--config"
 

@@ -105,10 +105,13 @@ def study_entries(record: Mapping[str, Any], results: str | Path
     read: ``seed_set`` and ``points``, name -> point id); the parameters are each point's
     ``<results>/points/<id>/params.yaml``."""
     from biaxial.files import read_yaml_mapping
+    from biaxial.vocabulary import layout
 
     seed_set = record["seed_set"]
-    points = Path(results) / "points"
+    results = Path(results)
     entries = [{"name": name, "point": point, "seed_set": seed_set,
-                "parameters": read_yaml_mapping(points / point / "params.yaml", "point parameters")}
+                "parameters": read_yaml_mapping(results / layout.PARAMS_FILE.format(point=point),
+                                                "point parameters")}
                for name, point in record["points"].items()]
-    return entries, [points / entry["point"] / seed_set / "fit.json" for entry in entries]
+    return entries, [results / layout.FIT.format(point=entry["point"], seedset=seed_set)
+                     for entry in entries]

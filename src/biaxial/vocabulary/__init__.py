@@ -5,5 +5,6 @@ share, importing nothing of the project but ``errors``.
 schema). ``yamltext``: the parser of the YAML they are written in. ``protocols``: the
 protocols by name and the strain each drives. ``strain_paths``: their strain paths
 (half-cosine ramps, segments, the presets). ``scales``: the physical scales of a parameter
-set (mass, contact time, time step).
+set (mass, contact time, time step). ``layout``: where each file of a workflow's results
+lives.
 """
