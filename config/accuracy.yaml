@@ -9,14 +9,7 @@
 # report says, from the study's own spreads, where the seeds fall short (docs/accuracy.md).
 # Run time on 2 cores, measured: docs/performance.md, "Run times".
 
-parameters:            # the baseline: the paper (config/config.yaml)
-  n_particles: 1000
-  dt_fraction: 0.02
-  n_samples: 201
-  isotropic.strain: 0.01
-  isotropic.duration: 0.32   # s, peak I = 2.5e-4
-  shear.strain: 0.1
-  shear.duration: 1.6        # s, peak I = 4.9e-4
+parameters: {}         # the baseline: the paper (every parameter at its default, Table 1)
 
 seeds: 10
 

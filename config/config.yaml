@@ -5,26 +5,11 @@
 # here and in the studies. The workflow refuses n_particles above 200000 and other sizes beyond
 # their bounds (docs/workflow.md, "Bounds").
 
-parameters:
-  # Table 1 and section 2.4 of the paper
-  n_particles: 1000
-  r_min: 3.7e-3          # m
-  r_max: 7.4e-3          # m, radii uniform in [r_min, r_max]
-  density: 20.0          # kg/m^2
-  k: 10000.0             # N/m, contact stiffness
-  gamma_p: 0.2938        # N s/m, contact damping (restitution 0.8 for the smallest pair)
-  gamma_b: 0.0294        # N s/m, background damping
-  gamma_w: 10.0          # N s/m, wall damping of the preparation
-  p0: 100.0              # N/m, preparation pressure
-  dt_fraction: 0.02      # dt = t_c/50 (eq. 6)
-  # what the paper leaves open (documented choices)
-  wall_mass: 0.01        # kg, wall mass of the stress-controlled preparation (eqs. 7-8)
-  n_samples: 201         # measurement points per ramp
-  # protocols: half-cosine ramps from the prepared packing
-  isotropic.strain: 0.01     # final eps_v
-  isotropic.duration: 0.32   # s
-  shear.strain: 0.1          # final gamma (x compressed, y extended, constant area)
-  shear.duration: 1.6        # s
+# Every parameter takes its default: Table 1 and section 2.4 of the paper, and the choices it
+# leaves open (wall mass, samples per ramp, the ramps' strains and durations), each with its
+# unit, range and reason in src/biaxial/params/params.schema.yaml (`biaxial prepare --help`
+# lists them). A value set here changes it for every study, e.g. `k: 5000.0`.
+parameters: {}
 
 # realizations: a count n means seeds 1..n; or a list, e.g. [1, 2, 3]. The default of every
 # study; a study's own `seeds:` replaces it for that study.

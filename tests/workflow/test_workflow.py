@@ -90,7 +90,8 @@ def test_paper_config_dry_run_is_the_full_study(tmp_path):
     counts = job_counts(result.stdout)
     assert counts == {"manifest": 1, "point_params": 1, "packing_params": 1, "warmup": 1,
                       "prepare": 100, "run": 200, "gather": 2, "fit": 1, "predict": 1,
-                      "figures": 1, "study_tables": 1, "study_point": 1, "database": 1, "all": 1}
+                      "figures": 1, "study_tables": 1, "study_record": 1, "study_point": 1, "database": 1,
+                      "all": 1}
     assert "results/points/" in result.stdout and "/seeds-1-100/fit.json" in result.stdout
 
 

@@ -38,10 +38,10 @@ LINEAR_RESPONSE_DESCRIPTION = {
     "A0": "initial anisotropy from the linear response of the packings (A = dtau/deps_v, eq. 16)",
     "A0_over_2B": "initial A/2B from the linear response of the packings (eq. 24)",
 }
-# Table 1 and sec. 2.4 of the paper.
-PAPER_RUN = {"n_particles": 1000, "r_min": 3.7e-3, "r_max": 7.4e-3, "density": 20.0,
-             "k": 10000.0, "gamma_p": 0.2938, "gamma_b": 0.0294, "gamma_w": 10.0, "p0": 100.0,
-             "dt_fraction": 0.02}
+# Table 1 and sec. 2.4 of the paper: the parameters' defaults (the parameter schema), for
+# the parameters the paper gives.
+PAPER_RUN_KEYS = ("n_particles", "r_min", "r_max", "density", "k", "gamma_p", "gamma_b",
+                  "gamma_w", "p0", "dt_fraction")
 _UNIT = re.compile(r"^(N|m|s|kg|J)(\^-?\d+)?(/(N|m|s|kg)(\^-?\d+)?)?$")
 
 Row = Mapping[str, Any]
@@ -120,8 +120,10 @@ TABLE2_COLUMNS = ("parameter", "value", "ci_low", "ci_high", "spread", "unit", "
 
 def table1(run_parameters: Mapping[str, Any]) -> list[dict[str, Any]]:
     """Table 1: each run parameter with its unit, the paper's value if it gives one, meaning."""
+    defaults = run_params.defaults()
+    paper_run = {key: defaults[key] for key in PAPER_RUN_KEYS}
     return [
-        {"parameter": key, "value": value, "unit": unit_of(key), "paper": PAPER_RUN.get(key),
+        {"parameter": key, "value": value, "unit": unit_of(key), "paper": paper_run.get(key),
          "description": run_params.describe(key)}
         for key, value in run_parameters.items()
     ]
