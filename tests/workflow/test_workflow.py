@@ -74,6 +74,8 @@ def job_outputs(output: str) -> list[str]:
     ({"studies": {"smoke": {"seeds": [1, 1]}}}, "instance['studies']['smoke']['seeds']"),
     ({"studies": {"smoke": {"seeds": 0}}}, "instance['studies']['smoke']['seeds']"),
     ({"studies": {"smoke": {"shear": {"durations": [0.2]}}}}, "'shear.durations'"),
+    ({"fit": {"n_bootstrap": 0}}, "config: fit option 'n_bootstrap' (--n-bootstrap) must be >= 1, got 0"),
+    ({"fit": {"plateau": 0.3}}, "config: fit: unknown option 'plateau'"),
 ])
 def test_bad_config_stops_before_any_job_naming_the_key(tmp_path, change, named):
     result = snakemake(tmp_path, "-n", configfile=write_config(tmp_path / "bad.yaml", **change))

@@ -39,11 +39,18 @@ def check_config_files(paths):
 
 
 def validate_config(config):
-    """The workflow config against workflow/schemas/config.schema.yaml (one-line error)."""
+    """The workflow config against workflow/schemas/config.schema.yaml, and its `fit:`
+    options against biaxial fit's own (one-line errors)."""
+    from biaxial.fit.settings import FitSettings
+
     try:
         validate(config, "../schemas/config.schema.yaml")
     except WorkflowError as exc:
         raise WorkflowError(f"config: {validation_summary(exc)}") from None
+    try:
+        FitSettings.from_options(config.get("fit", {}))
+    except ParameterError as exc:
+        raise WorkflowError(f"config: {exc}") from None
 
 
 def accuracy_studies(config):

@@ -23,23 +23,8 @@ properties:
     propertyNames: {pattern: "^[A-Za-z][A-Za-z0-9_-]*$"}
     additionalProperties: {$ref: "#/$defs/study"}
   fit:
-    description: "options of `biaxial fit` (see `biaxial fit --help`); omitted ones keep their defaults"
+    description: "options of `biaxial fit` (see `biaxial fit --help`; names, ranges and defaults are those of biaxial.fit.settings, checked before the DAG); omitted ones keep their defaults"
     type: object
-    additionalProperties: false
-    properties:
-      bulk_window:
-        type: array
-        items: {type: number, minimum: 0, maximum: 1}
-        minItems: 2
-        maxItems: 2
-      shear_window: {type: number, exclusiveMinimum: 0}
-      shear_slope_degree: {enum: [1, 2]}
-      plateau_fraction: {type: number, exclusiveMinimum: 0, maximum: 1}
-      plateau_end: {type: number, exclusiveMinimum: 0, maximum: 1}
-      anisotropy_end: {type: number, exclusiveMinimum: 0, maximum: 1}
-      plateau_tolerance: {type: number, exclusiveMinimum: 0}
-      n_bootstrap: {type: integer, minimum: 1}
-      bootstrap_seed: {type: integer, minimum: 0}
   paths:
     description: "strain paths beyond the fitted two, run for every point of every study with the study's seeds, gathered and predicted by the model fitted on isotropic compression and pure shear (`biaxial paths`); none by default"
     type: array
