@@ -43,7 +43,7 @@ def test_least_model_is_the_generating_variant(protocol, generating):
 def test_phi_verdict_picks_the_generating_phi_on_a_large_ensemble(protocol, phi):
     ensemble = path_ensemble(protocol, variant_parameters(f"full_phi_{phi}"), n_realizations=64,
                              seed=5)
-    rows = phi_verdict(ensemble, predict_path(fit_record(), ensemble), n_bootstrap=200)
+    rows = phi_verdict(ensemble, predict_path(fit_record(), ensemble), n_bootstrap=200, seed=0)
     overall = next(row for row in rows if row["quantity"] == "all")
     assert overall["verdict"] == f"Phi = {phi}"
     assert overall["ci_low"] <= overall["difference"] <= overall["ci_high"]
@@ -56,7 +56,7 @@ def test_phi_verdict_is_undecided_when_phi_1_and_phi_S_coincide():
     A_max = TRUE_PARAMETERS.A_max
     ensemble = path_ensemble("biaxial", n_realizations=32, A0=A_max, seed=2)
     prediction = predict_path(fit_record(A0=A_max), ensemble)
-    rows = phi_verdict(ensemble, prediction, n_bootstrap=100)
+    rows = phi_verdict(ensemble, prediction, n_bootstrap=100, seed=0)
     for row in rows:
         assert row["verdict"] == "undecided"
         assert row["difference"] == row["ci_low"] == row["ci_high"] == 0.0
@@ -85,7 +85,7 @@ def test_one_realization_has_no_scatter_to_compare_with():
     prediction = predict_path(fit_record(), ensemble)
     (least,) = least_model(error_rows(ensemble, prediction))
     assert least["least_model"] == "" and "one realization" in least["note"]
-    verdicts = phi_verdict(ensemble, prediction)
+    verdicts = phi_verdict(ensemble, prediction, n_bootstrap=200, seed=0)
     assert all(row["verdict"] == "undecided" and math.isnan(row["ci_low"]) for row in verdicts)
 
 

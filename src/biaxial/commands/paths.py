@@ -12,6 +12,8 @@ HELP = ("predict reversal, cyclic and biaxial ensembles with the model fitted on
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
+    from biaxial.fit.settings import FitSettings
+
     parser.add_argument("--fit", metavar="FIT.json", type=Path, required=True,
                         help="fit record from biaxial fit; if it leaves a model parameter "
                         "unidentified, the figures show the ensembles alone and the tables say why")
@@ -21,10 +23,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         "gather (repeatable, one per protocol)")
     parser.add_argument("--outdir", metavar="DIR", type=Path, required=True,
                         help="directory of the tables; the figures go to DIR/figures")
-    parser.add_argument("--n-bootstrap", type=int, default=200,
-                        help="resamples of the realizations for the Phi verdict's interval")
-    parser.add_argument("--bootstrap-seed", type=int, default=0,
-                        help="seed of the bootstrap resampling")
+    fit_defaults = FitSettings()
+    parser.add_argument("--n-bootstrap", type=int, default=fit_defaults.n_bootstrap,
+                        help="resamples of the realizations for the Phi verdict's interval "
+                        "(the fit's default)")
+    parser.add_argument("--bootstrap-seed", type=int, default=fit_defaults.bootstrap_seed,
+                        help="seed of the bootstrap resampling (the fit's default)")
     parser.add_argument("--substeps", type=int, default=8,
                         help="RK4 steps between two samples of the path")
     parser.add_argument("--dpi", type=int, default=300, help="resolution of the PNG files")

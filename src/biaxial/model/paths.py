@@ -271,8 +271,8 @@ def _phi_scores(values: Mapping[str, np.ndarray], prediction: xr.Dataset, quanti
     return differences
 
 
-def phi_verdict(ensemble: xr.Dataset, prediction: xr.Dataset, n_bootstrap: int = 200,
-                seed: int = 0) -> list[dict[str, Any]]:
+def phi_verdict(ensemble: xr.Dataset, prediction: xr.Dataset, n_bootstrap: int,
+                seed: int) -> list[dict[str, Any]]:
     """Phi = 1 or Phi = S on one path (``VERDICT_COLUMNS``; see the module docstring)."""
     protocol = ensemble.attrs["protocol"]
     quantities = PATH_QUANTITIES[protocol]
