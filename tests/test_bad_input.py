@@ -205,12 +205,12 @@ def test_a_path_beyond_the_fitted_two_is_bounded_before_its_packing_is_read(tmp_
     from biaxial.dem import state as state_module
 
     def not_read(*args, **kwargs):
-        raise AssertionError("the packing was loaded before the path was checked")
+        raise AssertionError("the packing's state was made before the path was checked")
 
     state = dilute_state(200, 3)
     path = tmp_path / "packing.nc"
     write_packing(path, state.x, state.y, state.r, state.Lx, state.Ly)
-    monkeypatch.setattr(state_module, "load_packing", not_read)
+    monkeypatch.setattr(state_module, "packing_state", not_read)
     code = run_cli(monkeypatch, ["run", "--protocol", "cyclic", "--packing", str(path), "--set", "n_particles=200",
                                  "--set", "cyclic.cycles=1000", "--set", "cyclic.duration=20",
                                  "--out", str(tmp_path / "run.nc")])

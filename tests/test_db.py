@@ -295,6 +295,15 @@ def test_packings_table_holds_what_each_preparation_reached(tmp_path):
     with sqlite3.connect(root / "again.sqlite") as con:
         assert con.execute("SELECT status FROM packings WHERE packing_id = ? AND seed = 3",
                            (prep[base],)).fetchone() == ("unreadable",)
+    from biaxial.failures import Failure, write_record
+
+    (root / "packings" / prep[base] / "seed3.nc").unlink()
+    write_record(root / "packings" / prep[base] / "seed3.nc", Failure("prepare", 3, 3, "stalled"),
+                 point_values[base])
+    db.build(manifest, root / "third.sqlite")
+    with sqlite3.connect(root / "third.sqlite") as con:
+        assert con.execute("SELECT status, failure FROM packings WHERE packing_id = ? AND seed = 3",
+                           (prep[base],)).fetchone() == ("failed", "prepare failed (exit 3): stalled")
 
 
 @pytest.fixture(scope="module")

@@ -71,13 +71,13 @@ from typing import Any
 
 import numpy as np
 
-from biaxial.commands.run import run_parameters
+from biaxial import params
 from biaxial.dem import scales
 from biaxial.dem.box import preset_path
 from biaxial.dem.protocols import PathSchedule, RampSchedule
-from biaxial.dem.state import State, load_packing
+from biaxial.dem.state import State, packing_state
 from biaxial.errors import BiaxialError, ParameterError
-from biaxial.files import read_netcdf, write_texts
+from biaxial.files import read_netcdf, read_packing_file, write_texts
 from biaxial.fit.settings import FitSettings
 
 DATA_NAME = "packing.data"
@@ -101,10 +101,11 @@ def shear_case(packing: Path, overrides: Sequence[str] = ()) -> ShearCase:
     ``KEY=VALUE``, as ``biaxial run --set``) and the time grid of its shear ramp.
 
     ParameterError for a quasi-static loading (LAMMPS runs the dynamic ramp only)."""
-    p = run_parameters(packing, None, list(overrides))
+    packing_file = read_packing_file(packing)
+    p = params.inherited_parameters(packing_file.attrs, None, list(overrides), packing)
     if p["loading"] != "dynamic":
         raise ParameterError(f"parameter 'loading' = {p['loading']!r}: LAMMPS runs the dynamic ramp only")
-    state, _ = load_packing(packing, p)
+    state = packing_state(packing_file, p)
     schedule = PathSchedule.for_path(preset_path("shear", p), scales.time_step(p), p["n_samples"])
     return ShearCase(state=state, p=p, ramp=schedule.ramps[0])
 

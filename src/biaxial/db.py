@@ -64,7 +64,12 @@ import numpy as np
 from biaxial import params
 from biaxial.errors import InputFileError, ParameterError
 from biaxial.failures import STATUS_FAILED, record_of_attrs
-from biaxial.files import decode_attrs, file_parameters, read_netcdf, read_yaml_mapping
+from biaxial.files import (
+    decode_attrs,
+    file_parameters,
+    read_packing_file,
+    read_yaml_mapping,
+)
 from biaxial.vocabulary import layout
 
 DEFAULT_PATH = Path("results") / layout.DATABASE
@@ -200,7 +205,8 @@ def _packing_row(packing: str, seed: int, path: Path) -> tuple:
     if not path.is_file():
         return tuple(row[c] for c in PACKING_COLUMNS)
     try:
-        arrays, attrs = read_netcdf(path, "packing", variables=("r",))
+        packing_file = read_packing_file(path)
+        arrays, attrs = packing_file.arrays, packing_file.attrs
     except InputFileError:
         arrays, attrs = {}, {}
     failure = record_of_attrs(attrs)

@@ -453,11 +453,13 @@ def open_netcdf(path: str | Path, what: str, required: tuple[str, ...] = ()) -> 
 
 
 def read_netcdf(path: str | Path, what: str, variables: tuple[str, ...] = (),
-                required: tuple[str, ...] = ()) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+                required: tuple[str, ...] = (), variables_required: bool = True
+                ) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
     """The ``variables`` (arrays) and the decoded global attributes (:func:`decode_attrs`) of
     a netCDF file, read with netCDF4 alone: no xarray import, for the engine's start-up (a
-    packing's particles, a run's ``wall_seconds``). Every name of ``variables`` and
-    ``required`` must be a variable or an attribute of the file.
+    packing's particles, a run's ``wall_seconds``). Every name of ``required`` (and of
+    ``variables``, unless not ``variables_required``: then the arrays hold those the file
+    has) must be a variable or an attribute of the file.
 
     Raises :class:`InputFileError` naming the file and the cause.
     """
@@ -470,9 +472,39 @@ def read_netcdf(path: str | Path, what: str, variables: tuple[str, ...] = (),
         names = set(nc.variables)
         arrays = {name: np.asarray(nc.variables[name][...]) for name in variables if name in names}
     attrs = _decoded_netcdf_attrs(attrs, path, what)
-    _check_netcdf_holds([name for name in dict.fromkeys((*variables, *required))
+    wanted = (*variables, *required) if variables_required else required
+    _check_netcdf_holds([name for name in dict.fromkeys(wanted)
                          if name not in names and name not in attrs], path, what)
     return arrays, attrs
+
+
+# A packing file's per-particle variables: name -> (units, long_name).
+PACKING_VARIABLES = {
+    "x": ("m", "x position"),
+    "y": ("m", "y position"),
+    "r": ("m", "radius"),
+    "vx": ("m/s", "x peculiar velocity"),
+    "vy": ("m/s", "y peculiar velocity"),
+}
+
+
+@dataclass(frozen=True)
+class PackingFile:
+    """A packing file as read once (:func:`read_packing_file`): its per-particle arrays (none
+    for a failure record) and its decoded attributes."""
+
+    path: Path
+    arrays: dict[str, np.ndarray]
+    attrs: dict[str, Any]
+
+
+def read_packing_file(path: str | Path) -> PackingFile:
+    """A packing file's ``PACKING_VARIABLES`` and attributes, in one reading; InputFileError
+    for a file netCDF cannot read. What the arrays must hold is checked where they become a
+    state (``biaxial.dem.state.packing_state``), so that a failure record reads too."""
+    arrays, attrs = read_netcdf(path, "packing", variables=tuple(PACKING_VARIABLES),
+                                variables_required=False)
+    return PackingFile(Path(path), arrays, attrs)
 
 
 def read_yaml_mapping(path: str | Path, what: str, required: tuple[str, ...] = ()) -> dict[str, Any]:

@@ -1,13 +1,18 @@
-"""`biaxial run` takes the preparation parameters from its packing (no simulation here)."""
+"""`biaxial run` takes the preparation parameters from its packing (params.inherited_parameters;
+no simulation here)."""
 
 import pytest
 
 from biaxial import params
-from biaxial.commands.run import run_parameters
 from biaxial.errors import ParameterError
-from biaxial.files import write_netcdf
+from biaxial.files import read_packing_file, write_netcdf
 from cli_runner import run_cli
 from filesystems import READ_ONLY, mounted_tmpfs
+
+
+def run_parameters(packing, config, overrides):
+    """The parameters `biaxial run` takes from the packing file and its options."""
+    return params.inherited_parameters(read_packing_file(packing).attrs, config, overrides, packing)
 
 
 @pytest.fixture

@@ -104,11 +104,13 @@ def test_cached_kernels_load_without_the_compiler_registries_and_compiling_still
 
 
 def test_a_packing_file_round_trips_without_xarray(tmp_path, small_packing, small_params):
-    from biaxial.dem.state import load_packing
+    from biaxial.dem.state import packing_state
+    from biaxial.files import read_packing_file
 
     path = tmp_path / "p.nc"
     write_netcdf(packing_dataset(small_packing.state, {**small_params, "seed": 11}), path)
-    state, attrs = load_packing(path, small_params)
+    packing = read_packing_file(path)
+    state, attrs = packing_state(packing, small_params), packing.attrs
     original = small_packing.state.in_label_order()
     again = state.in_label_order()
     for name in ("x", "y", "vx", "vy", "r"):

@@ -104,14 +104,26 @@ def record_failure(args: argparse.Namespace, failure: Any, parameters: dict[str,
     print(f"{failure.describe()}; failure record -> {args.out}")
 
 
-def packing_failed(args: argparse.Namespace, parameters: dict[str, Any],
+def read_packing(args: argparse.Namespace) -> tuple[Any, dict[str, Any]]:
+    """``args.packing`` read once (``biaxial.files.read_packing_file``) and the parameters a
+    run or linear response of it takes (``params.inherited_parameters``: the packing's,
+    ``--config`` and ``--set`` on top)."""
+    from biaxial import params
+    from biaxial.files import read_packing_file
+
+    packing = read_packing_file(args.packing)
+    return packing, params.inherited_parameters(packing.attrs, args.config, args.overrides,
+                                                args.packing)
+
+
+def packing_failed(args: argparse.Namespace, packing: Any, parameters: dict[str, Any],
                    protocol: str) -> bool:
-    """Whether ``args.packing`` is a failure record: then, with ``--failure-record``, its
+    """Whether the read ``packing`` is a failure record: then, with ``--failure-record``, its
     failure is recorded at ``args.out`` for this ``protocol`` (True); without, InputFileError."""
     from biaxial.errors import InputFileError
-    from biaxial.failures import read_record
+    from biaxial.failures import record_of_attrs
 
-    failure = read_record(args.packing) if args.packing.is_file() else None
+    failure = record_of_attrs(packing.attrs)
     if failure is None:
         return False
     if not args.failure_record:

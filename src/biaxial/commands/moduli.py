@@ -10,6 +10,7 @@ from biaxial.commands import (
     add_out_option,
     add_param_options,
     packing_failed,
+    read_packing,
     simulate_or_record,
 )
 
@@ -29,19 +30,19 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def main(args: argparse.Namespace) -> None:
-    from biaxial.commands.run import run_parameters
     from biaxial.failures import note_success
     from biaxial.params.points import MODULI
 
-    p = run_parameters(args.packing, args.config, args.overrides)
-    if packing_failed(args, p, MODULI):
+    packing, p = read_packing(args)
+    if packing_failed(args, packing, p, MODULI):
         return
 
     from biaxial.dem.linear_response import linear_response, write_moduli
-    from biaxial.dem.state import load_packing
+    from biaxial.dem.state import packing_state
     from biaxial.files import check_writable, provenance
 
-    state, packing_attrs = load_packing(args.packing, p)
+    state = packing_state(packing, p)
+    packing_attrs = packing.attrs
     check_writable(args.out)  # before the calculation, not after it
     seed = int(packing_attrs.get("seed", -1))
     result = simulate_or_record(args, lambda: linear_response(state, p), MODULI, seed, p, MODULI)

@@ -4,16 +4,15 @@ saved packing."""
 from __future__ import annotations
 
 import argparse
-import math
 from dataclasses import replace
 from pathlib import Path
-from typing import Any
 
 from biaxial.commands import (
     add_failure_option,
     add_out_option,
     add_param_options,
     packing_failed,
+    read_packing,
     simulate_or_record,
 )
 from biaxial.vocabulary.protocols import RUN_DRIVING_STRAIN, RUN_PROTOCOLS
@@ -40,41 +39,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_failure_option(parser)
 
 
-def _same(a: Any, b: Any) -> bool:
-    if isinstance(a, float) and isinstance(b, float):
-        return math.isclose(a, b, rel_tol=1e-12, abs_tol=0.0)
-    return a == b
-
-
-def run_parameters(packing: Path, config: str | None, overrides: list[str]) -> dict[str, Any]:
-    """The run's validated parameters: the packing's preparation parameters (those of
-    ``params.preparation_parameters`` that its attributes record), then ``config`` and
-    ``overrides`` on top, the defaults for everything else. Repeating a preparation parameter
-    with the packing's value is fine; a different value is a ParameterError naming the key
-    and both values."""
-    from biaxial import params
-    from biaxial.errors import InputFileError, ParameterError
-    from biaxial.files import file_parameters, read_netcdf
-
-    recorded = file_parameters(read_netcdf(packing, "packing")[1])
-    try:
-        as_prepared = params.validate(recorded)
-    except ParameterError as exc:
-        raise InputFileError(f"packing file {str(packing)!r} records invalid parameters "
-                             f"({exc})") from None
-    prepared = {key: as_prepared[key] for key in params.preparation_parameters(as_prepared)
-                if key in recorded}
-    explicit = params.read_config(config) if config is not None else {}
-    explicit.update(params.parse_overrides(overrides))
-    full = params.validate({**prepared, **explicit})
-    for key, value in prepared.items():
-        if key in explicit and not _same(full[key], value):
-            raise ParameterError(
-                f"parameter {key!r} = {full[key]!r} contradicts the packing {str(packing)!r}, "
-                f"prepared with {key} = {value!r} (leave it out to take the packing's value)")
-    return full
-
-
 def main(args: argparse.Namespace) -> None:
     from biaxial.errors import ParameterError
     from biaxial.failures import note_success
@@ -82,21 +46,22 @@ def main(args: argparse.Namespace) -> None:
     if args.protocol not in RUN_PROTOCOLS:
         raise ParameterError(f"argument --protocol: invalid choice {args.protocol!r} (choose from "
                              f"{', '.join(RUN_PROTOCOLS)})")
-    p = run_parameters(args.packing, args.config, args.overrides)
+    packing, p = read_packing(args)
     if args.protocol == "custom" and not p["custom.segments"]:
         raise ParameterError("parameter 'custom.segments': the custom protocol needs one segment at least")
     from biaxial.params.limits import check_path
 
     check_path(p, args.protocol)  # steps, increments and memory of this path (the fitted two: in validate)
 
-    if packing_failed(args, p, args.protocol):
+    if packing_failed(args, packing, p, args.protocol):
         return
 
     from biaxial.dem.protocols import run_protocol
-    from biaxial.dem.state import load_packing
+    from biaxial.dem.state import packing_state
     from biaxial.files import check_writable, provenance, write_netcdf
 
-    state, packing_attrs = load_packing(args.packing, p)
+    state = packing_state(packing, p)
+    packing_attrs = packing.attrs
     check_writable(args.out)  # before the simulation, not after it
     simulated = simulate_or_record(args, lambda: run_protocol(state, p, args.protocol),
                                    f"run {args.protocol}", int(packing_attrs.get("seed", -1)), p,

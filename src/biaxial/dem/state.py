@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -23,7 +22,7 @@ from numba import njit
 from biaxial.dem import scales
 from biaxial.dem.numba_start import initialise_target
 from biaxial.errors import InputFileError, SimulationError
-from biaxial.files import Columns
+from biaxial.files import PACKING_VARIABLES, Columns, PackingFile
 
 initialise_target()  # before any kernel loads: cached kernels load with numba's runtime only
 
@@ -182,15 +181,6 @@ def tile(state: State, n_x: int, n_y: int, density: float) -> State:
 
 # --- packing files --------------------------------------------------------------------------
 
-PACKING_VARIABLES = {
-    "x": ("m", "x position"),
-    "y": ("m", "y position"),
-    "r": ("m", "radius"),
-    "vx": ("m/s", "x peculiar velocity"),
-    "vy": ("m/s", "y peculiar velocity"),
-}
-
-
 def packing_dataset(state: State, attrs: dict[str, Any]) -> Columns:
     """The packing netCDF content: per-particle arrays on ``particle``, box in attributes."""
     arrays = state.in_label_order()
@@ -203,20 +193,21 @@ def packing_dataset(state: State, attrs: dict[str, Any]) -> Columns:
         attrs={**attrs, "Lx": state.Lx, "Ly": state.Ly})
 
 
-def load_packing(path: str | Path, p: dict[str, Any]) -> tuple[State, dict[str, Any]]:
-    """Read a packing file; check it is well-formed (1-D arrays of one length, finite values,
-    positive radii and box, no discs piled on one another: :func:`piled_up_discs`) and
-    matches the particle parameters.
-
-    Returns the state and the file's attributes. Raises :class:`InputFileError` naming the
+def packing_state(packing: PackingFile, p: dict[str, Any]) -> State:
+    """The state of a packing file read by ``biaxial.files.read_packing_file``, checked: it
+    holds the particle variables and the box, well-formed (1-D arrays of one length, finite
+    values, positive radii and box, no discs piled on one another: :func:`piled_up_discs`),
+    and matches the particle parameters of ``p``. Raises :class:`InputFileError` naming the
     file and the cause.
     """
-    from biaxial.files import file_parameters, read_netcdf
+    from biaxial.files import file_parameters
 
-    values, attrs = read_netcdf(path, "packing", variables=tuple(PACKING_VARIABLES),
-                                required=("Lx", "Ly"))
+    values, attrs = packing.arrays, packing.attrs
+    name = str(packing.path)
+    missing = [key for key in (*PACKING_VARIABLES, "Lx", "Ly") if key not in values and key not in attrs]
+    if missing:
+        raise InputFileError(f"packing file {name!r} lacks {', '.join(missing)}")
     recorded = file_parameters(attrs)
-    name = str(path)
     arrays = {k: np.asarray(values[k], dtype=np.float64) for k in PACKING_VARIABLES}
     n = arrays["x"].shape[0]
     if any(a.ndim != 1 or a.shape[0] != n for a in arrays.values()) or n < 2:
@@ -238,7 +229,7 @@ def load_packing(path: str | Path, p: dict[str, Any]) -> tuple[State, dict[str, 
     piled = piled_up_discs(state)
     if piled is not None:
         raise InputFileError(f"packing file {name!r} is not a packing: {piled}")
-    return state, attrs
+    return state
 
 
 def piled_up_discs(state: State) -> str | None:

@@ -9,6 +9,7 @@ the expansion of the workflow's studies into points.
 
 from biaxial.params.loading import (
     flatten,
+    inherited_parameters,
     load,
     parse_overrides,
     parse_value,
@@ -18,6 +19,6 @@ from biaxial.params.loading import (
 )
 from biaxial.vocabulary.parameters import defaults, describe, schema, schema_path
 
-__all__ = ["defaults", "describe", "flatten", "load", "parse_overrides",
+__all__ = ["defaults", "describe", "flatten", "inherited_parameters", "load", "parse_overrides",
            "parse_value", "preparation_parameters", "read_config", "schema", "schema_path",
            "validate"]

@@ -184,3 +184,39 @@ def load(config: str | Path | None = None, overrides: Iterable[str] = ()) -> dic
         params.update(read_config(config))
     params.update(parse_overrides(overrides))
     return validate(params)
+
+
+def _same(a: Any, b: Any) -> bool:
+    if isinstance(a, float) and isinstance(b, float):
+        return math.isclose(a, b, rel_tol=1e-12, abs_tol=0.0)
+    return a == b
+
+
+def inherited_parameters(attrs: Mapping[str, Any], config: str | Path | None,
+                         overrides: Iterable[str], packing: str | Path) -> dict[str, Any]:
+    """The validated parameters of a run or a linear response of the packing whose decoded
+    attributes are ``attrs`` (file ``packing``): its preparation parameters (those of
+    :func:`preparation_parameters` that it records), then ``config`` and ``overrides`` on
+    top, the defaults for everything else. Repeating a preparation parameter with the
+    packing's value is fine; a different value is a ParameterError naming the key and both
+    values; a packing recording invalid parameters, an InputFileError."""
+    from biaxial.errors import InputFileError
+    from biaxial.files import file_parameters
+
+    recorded = file_parameters(attrs)
+    try:
+        as_prepared = validate(recorded)
+    except ParameterError as exc:
+        raise InputFileError(f"packing file {str(packing)!r} records invalid parameters "
+                             f"({exc})") from None
+    prepared = {key: as_prepared[key] for key in preparation_parameters(as_prepared)
+                if key in recorded}
+    explicit = read_config(config) if config is not None else {}
+    explicit.update(parse_overrides(overrides))
+    full = validate({**prepared, **explicit})
+    for key, value in prepared.items():
+        if key in explicit and not _same(full[key], value):
+            raise ParameterError(
+                f"parameter {key!r} = {full[key]!r} contradicts the packing {str(packing)!r}, "
+                f"prepared with {key} = {value!r} (leave it out to take the packing's value)")
+    return full
