@@ -43,19 +43,9 @@ def main(args: argparse.Namespace) -> None:
                                  f"got {getattr(args, option)}")
 
     from biaxial.fit.record import read_fit
-    from biaxial.model.paths import (
-        ERROR_COLUMNS,
-        LEAST_COLUMNS,
-        VERDICT_COLUMNS,
-        error_rows,
-        least_model,
-        load_path_ensemble,
-        phi_verdict,
-        predict_path,
-    )
+    from biaxial.model.paths import analyse_paths, load_path_ensemble
     from biaxial.model.predict import missing_parameters, not_predicted
-    from biaxial.report.paths import draw_paths, save_all
-    from biaxial.report.tables import write_table
+    from biaxial.report.paths import draw_paths, save_all, write_path_tables
 
     record = read_fit(args.fit)
     missing = missing_parameters(record)
@@ -67,34 +57,14 @@ def main(args: argparse.Namespace) -> None:
             raise InputFileError(f"ensemble files {str(sources[protocol])!r} and {str(path)!r} "
                                  f"hold the same protocol {protocol!r}")
         ensembles[protocol], sources[protocol] = ensemble, path
-    predictions = {} if missing else {
-        protocol: predict_path(record, ensemble, substeps=args.substeps)
-        for protocol, ensemble in ensembles.items()}
-    errors = [row for protocol, ensemble in ensembles.items() if protocol in predictions
-              for row in error_rows(ensemble, predictions[protocol])]
-    least = least_model(errors)
-    verdicts = [row for protocol, ensemble in ensembles.items() if protocol in predictions
-                for row in phi_verdict(ensemble, predictions[protocol], args.n_bootstrap,
-                                       args.bootstrap_seed)]
-    figures = draw_paths(ensembles, predictions)
-
+    analysis = analyse_paths(record, ensembles, args.substeps, args.n_bootstrap,
+                             args.bootstrap_seed)
+    figures = draw_paths(ensembles, analysis.predictions)
     fitted = ("model fitted on isotropic compression and monotonic pure shear "
               f"({args.fit.name}); the reductions switch terms off and are not refitted")
     if missing:
         fitted = f"no prediction: {not_predicted(missing)}"
-    paths = list(write_table(ERROR_COLUMNS, errors, args.outdir / "paths_error.md",
-                             title="RMS error of the model variants from the ensemble mean on "
-                             f"paths the model was not fitted to: in the quantity's unit, in p0 "
-                             f"(stresses) and over the RMS ensemble std; {fitted}"))
-    paths += write_table(LEAST_COLUMNS, least, args.outdir / "least_model.md",
-                         title="The least model per path: the simplest variant (elastic < "
-                         "no_anisotropy < no_saturation < full_phi_1 < full_phi_S) with RMS "
-                         f"error below one RMS ensemble std for every quantity; {fitted}")
-    paths += write_table(VERDICT_COLUMNS, verdicts, args.outdir / "phi_verdict.md",
-                         title="Phi = 1 or Phi = S: RMS error of the full model with Phi = S "
-                         "minus that with Phi = 1 (> 0: Phi = 1 is closer), 95 % bootstrap "
-                         f"interval over realizations (seed {args.bootstrap_seed}); 'all': "
-                         "RMS over the quantities of the error in ensemble stds")
+    paths = write_path_tables(analysis, fitted, args.bootstrap_seed, args.outdir)
     paths += save_all(figures, args.outdir / "figures", args.dpi)
     if missing:
         import sys
@@ -104,6 +74,7 @@ def main(args: argparse.Namespace) -> None:
         return
     summary = "; ".join(
         f"{row['path']}: least model {row['least_model'] or 'none'}, "
-        + next(v["verdict"] for v in verdicts if v["path"] == row["path"] and v["quantity"] == "all")
-        for row in least)
+        + next(v["verdict"] for v in analysis.verdicts
+               if v["path"] == row["path"] and v["quantity"] == "all")
+        for row in analysis.least)
     print(f"biaxial paths: {len(paths)} files in {args.outdir}; {summary}")

@@ -54,9 +54,7 @@ import xarray as xr
 from biaxial.ensemble import load_ensemble, strain_path
 from biaxial.errors import InputFileError
 from biaxial.model.equations import ModelParameters, Phi, integrate, integrate_mixed
-from biaxial.model.predict import (
-    model_parameters,
-)
+from biaxial.model.predict import missing_parameters, model_parameters
 from biaxial.vocabulary.protocols import PATH_PROTOCOLS, PROTOCOLS
 
 STRAIN_CONTROLLED = ("reversal", "cyclic")
@@ -319,3 +317,32 @@ def phi_verdict(ensemble: xr.Dataset, prediction: xr.Dataset, n_bootstrap: int,
                      "ci_high": float(high), "verdict": verdict,
                      "n_bootstrap": n_bootstrap if n_realizations > 1 else 0, "note": note})
     return rows
+
+
+@dataclass(frozen=True)
+class PathAnalysis:
+    """The model on the paths of a set of ensembles (:func:`analyse_paths`): the predictions
+    (none when the fit leaves a model parameter unidentified), the error rows
+    (``ERROR_COLUMNS``), the least model per path (``LEAST_COLUMNS``) and the Phi verdicts
+    (``VERDICT_COLUMNS``)."""
+
+    predictions: dict[str, xr.Dataset]
+    errors: list[dict[str, Any]]
+    least: list[dict[str, Any]]
+    verdicts: list[dict[str, Any]]
+
+
+def analyse_paths(fit_record: Mapping[str, Any], ensembles: Mapping[str, xr.Dataset],
+                  substeps: int, n_bootstrap: int, seed: int) -> PathAnalysis:
+    """The model of ``fit_record`` on each path ensemble (protocol -> ensemble): its
+    predictions (``substeps`` RK4 steps between samples), their errors, the least model
+    and the Phi verdicts (``n_bootstrap`` resamples from ``seed``); no predictions, and so
+    no rows, when the fit leaves a model parameter unidentified."""
+    predictions = {} if missing_parameters(fit_record) else {
+        protocol: predict_path(fit_record, ensemble, substeps=substeps)
+        for protocol, ensemble in ensembles.items()}
+    errors = [row for protocol, prediction in predictions.items()
+              for row in error_rows(ensembles[protocol], prediction)]
+    verdicts = [row for protocol, prediction in predictions.items()
+                for row in phi_verdict(ensembles[protocol], prediction, n_bootstrap, seed)]
+    return PathAnalysis(predictions, errors, least_model(errors), verdicts)

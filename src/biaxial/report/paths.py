@@ -19,7 +19,7 @@ import xarray as xr
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
-from biaxial.model.paths import STRAIN_CONTROLLED, realizations
+from biaxial.model.paths import STRAIN_CONTROLLED, PathAnalysis, realizations
 from biaxial.report.figures import (
     EPS_V,
     GAMMA,
@@ -132,3 +132,27 @@ def save_all(figures: Mapping[str, Figure], directory: Path, dpi: int = 300) -> 
     """Write each figure as ``directory``/<name>.png and .pdf (atomically); returns the paths."""
     return [path for name, figure in figures.items() for path in save(figure, directory / name, dpi)]
 
+
+
+def write_path_tables(analysis: PathAnalysis, fitted: str, seed: int, outdir: Path) -> list[Path]:
+    """The tables of a path analysis under ``outdir`` (Markdown and CSV each): the model
+    variants' errors (``paths_error``), the least model per path (``least_model``) and the
+    Phi verdicts (``phi_verdict``, bootstrap ``seed``), titled with ``fitted`` (what the
+    model was fitted on, or why there is no prediction). Returns the files written."""
+    from biaxial.model.paths import ERROR_COLUMNS, LEAST_COLUMNS, VERDICT_COLUMNS
+    from biaxial.report.tables import write_table
+
+    paths = list(write_table(ERROR_COLUMNS, analysis.errors, outdir / "paths_error.md",
+                             title="RMS error of the model variants from the ensemble mean on "
+                             f"paths the model was not fitted to: in the quantity's unit, in p0 "
+                             f"(stresses) and over the RMS ensemble std; {fitted}"))
+    paths += write_table(LEAST_COLUMNS, analysis.least, outdir / "least_model.md",
+                         title="The least model per path: the simplest variant (elastic < "
+                         "no_anisotropy < no_saturation < full_phi_1 < full_phi_S) with RMS "
+                         f"error below one RMS ensemble std for every quantity; {fitted}")
+    paths += write_table(VERDICT_COLUMNS, analysis.verdicts, outdir / "phi_verdict.md",
+                         title="Phi = 1 or Phi = S: RMS error of the full model with Phi = S "
+                         "minus that with Phi = 1 (> 0: Phi = 1 is closer), 95 % bootstrap "
+                         f"interval over realizations (seed {seed}); 'all': "
+                         "RMS over the quantities of the error in ensemble stds")
+    return paths
