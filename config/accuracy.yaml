@@ -55,7 +55,6 @@ accuracy:
   realizations: [5, 10, 20, 50, 100]
   targets: {2B: 0.01, 2G_S0: 0.05, s_max: 0.05, A_max_over_2B: 0.10, beta_A: 0.10}
   paper_seeds: 100
-  n_bootstrap: 200
   stability:
     n_particles: 200
     dt_fractions: [0.005, 0.01, 0.02, 0.05, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 1.0]

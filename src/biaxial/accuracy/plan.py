@@ -93,7 +93,9 @@ import yaml
 from biaxial import params
 from biaxial.errors import ParameterError
 from biaxial.files import read_yaml_mapping
+from biaxial.fit.settings import FitSettings
 from biaxial.params import points
+from biaxial.params.points import MODULI
 from biaxial.vocabulary import scales
 from biaxial.vocabulary.protocols import PROTOCOLS
 from biaxial.vocabulary.strain_paths import (
@@ -118,6 +120,14 @@ STUDY_PREFIX = "acc_"
 BASELINE_STUDY = STUDY_PREFIX + "baseline"
 QUASISTATIC_STUDY = STUDY_PREFIX + "quasistatic"
 SCHEMA_RESOURCE = "accuracy.schema.yaml"
+# How a knob's points give the quantities: fitted to the isotropic and shear ramps (every
+# quantity), or the linear response of each packing (``biaxial moduli``: 2B and 2G S0 only).
+RAMPS = "ramps"
+LINEAR_RESPONSE = "linear_response"
+LINEAR_RESPONSE_QUANTITIES = ("2B", "2G_S0")
+# A key of a knob's explicit points: the peak inertial number I of both ramps, made into
+# their durations as the rate knob makes them.
+INERTIAL_NUMBER = "inertial_number"
 
 
 
@@ -140,6 +150,8 @@ class Knob:
     parameter: str = ""  # the swept parameter ("parameter" kind)
     fixed: dict[str, Any] = field(default_factory=dict)
     include_baseline: bool = True
+    method: str = RAMPS  # RAMPS or LINEAR_RESPONSE (the schema's enum)
+    fit: dict[str, Any] = field(default_factory=dict)  # fit options of its points
 
 
 
@@ -183,8 +195,9 @@ class AccuracySettings:
     targets: dict[str, float]
     interval_fraction: dict[str, float]
     paper_seeds: int = 100
-    n_bootstrap: int = 200
-    bootstrap_seed: int = 5
+    # the paired bootstrap of the deviations resamples as the fit's bootstrap does by default
+    n_bootstrap: int = FitSettings.n_bootstrap
+    bootstrap_seed: int = FitSettings.bootstrap_seed
     stability: StabilitySettings = field(default_factory=StabilitySettings)
 
 
@@ -224,6 +237,21 @@ def _check_parameters(what: str, values: Mapping[str, Any]) -> dict[str, Any]:
 
 
 
+def _point_changes(knob: str, changes: Mapping[str, Any]) -> dict[str, Any]:
+    """An explicit point's parameters, checked; ``inertial_number`` (a number in (0, 1])
+    kept as it is, made into ramp durations by :func:`knob_points`."""
+    rest = {k: v for k, v in changes.items() if k != INERTIAL_NUMBER}
+    found = _check_parameters(f"knob {knob!r}: points", rest)
+    if INERTIAL_NUMBER in changes:
+        value = changes[INERTIAL_NUMBER]
+        if isinstance(value, bool) or not isinstance(value, int | float) or not 0 < value <= 1:
+            _fail(f"knob {knob!r}: points: {INERTIAL_NUMBER} must be a number in (0, 1], "
+                  f"not {value!r}")
+        found[INERTIAL_NUMBER] = float(value)
+    return found
+
+
+
 def from_config(config: Mapping[str, Any]) -> AccuracySettings:
     """The accuracy settings of a workflow config; ParameterError naming the bad key."""
     block = config.get("accuracy")
@@ -240,23 +268,35 @@ def from_config(config: Mapping[str, Any]) -> AccuracySettings:
     except ParameterError as exc:
         _fail(f"seeds: {exc}")
     knobs = []
+    fit_options = dict(config.get("fit") or {})
     for name, spec in block["knobs"].items():
         fixed = _check_parameters(f"knob {name!r}: fixed", spec.get("fixed") or {})
+        method = spec.get("method", RAMPS)
+        knob_fit = dict(spec.get("fit") or {})
+        try:
+            FitSettings.from_options({**fit_options, **knob_fit})
+        except ParameterError as exc:
+            _fail(f"knob {name!r}: fit: {exc}")
         if "inertial_numbers" in spec:
+            if method == LINEAR_RESPONSE:
+                _fail(f"knob {name!r}: the linear response has no ramp rate (method: "
+                      f"{LINEAR_RESPONSE} needs parameter values or points)")
             kind, values, parameter = "rate", tuple(float(i) for i in spec["inertial_numbers"]), ""
             reference = spec.get("reference", "quasistatic")
         elif "parameter" in spec:
             kind, values, parameter = "parameter", tuple(spec["values"]), spec["parameter"]
             if parameter not in params.defaults():
                 _fail(f"knob {name!r}: {parameter!r} is not a run parameter")
-            reference = spec.get("reference")
+            reference = spec.get("reference", "quasistatic" if method == LINEAR_RESPONSE
+                                 else None)
             if reference is None:
                 _fail(f"knob {name!r}: say which value is the reference (reference: smallest, "
                       "largest or quasistatic)")
         else:
             kind, parameter = "points", ""
-            values = tuple(_check_parameters(f"knob {name!r}: points", p) for p in spec["points"])
-            reference = spec.get("reference", "last")
+            values = tuple(_point_changes(name, p) for p in spec["points"])
+            reference = spec.get("reference", "quasistatic" if method == LINEAR_RESPONSE
+                                 else "last")
         if reference == "last" and kind != "points":
             _fail(f"knob {name!r}: reference 'last' needs explicit points")
         if reference in ("smallest", "largest") and kind != "parameter":
@@ -267,7 +307,8 @@ def from_config(config: Mapping[str, Any]) -> AccuracySettings:
             _fail(f"knob {name!r}: seeds: {exc}")
         knobs.append(Knob(name=name, kind=kind, values=values, reference=reference,
                           seeds=seeds, parameter=parameter, fixed=fixed,
-                          include_baseline=bool(spec.get("baseline", True))))
+                          include_baseline=bool(spec.get("baseline", True)), method=method,
+                          fit=knob_fit))
     quasistatic_block = block.get("quasistatic") or {}
     quasistatic = {**_check_parameters("quasistatic", quasistatic_block.get("parameters") or {}),
                    "loading": "quasistatic"}
@@ -289,8 +330,8 @@ def from_config(config: Mapping[str, Any]) -> AccuracySettings:
         realizations=tuple(sorted(block.get("realizations") or (5, 10, 20, 50, 100))),
         targets=targets, interval_fraction={q: float(fraction[q]) for q in QUANTITIES},
         paper_seeds=int(block.get("paper_seeds", 100)),
-        n_bootstrap=int(block.get("n_bootstrap", 200)),
-        bootstrap_seed=int(block.get("bootstrap_seed", 5)),
+        n_bootstrap=int(block.get("n_bootstrap", AccuracySettings.n_bootstrap)),
+        bootstrap_seed=int(block.get("bootstrap_seed", AccuracySettings.bootstrap_seed)),
         stability=StabilitySettings(**stability),
     )
 
@@ -329,15 +370,27 @@ def knob_points(knob: Knob, baseline: Mapping[str, Any]) -> list[KnobPoint]:
             f" ({_label(knob.fixed)})" if knob.fixed else ""), True))
     for index, value in enumerate(knob.values):
         if knob.kind == "rate":
-            change = {"isotropic.duration": duration_at_inertial_number(value, full["isotropic.strain"], full),
-                      "shear.duration": duration_at_inertial_number(value, full["shear.strain"], full)}
-            label = f"I = {value:g}"
+            change, label = _at_inertial_number(value, full), f"I = {value:g}"
         elif knob.kind == "parameter":
             change, label = {knob.parameter: value}, _label({knob.parameter: value})
         else:
-            change, label, value = dict(value), _label(value), index
+            change = {k: v for k, v in value.items() if k != INERTIAL_NUMBER}
+            label = _label({**({"I": value[INERTIAL_NUMBER]} if INERTIAL_NUMBER in value
+                               else {}), **change})
+            if INERTIAL_NUMBER in value:
+                # the ramps' durations at their own strains (a point may change the strain)
+                change = {**change, **_at_inertial_number(
+                    value[INERTIAL_NUMBER], params.validate({**fixed_base, **change}))}
+            value = index
         made.append(KnobPoint({**fixed_base, **change}, value, label))
     return made
+
+
+
+def _at_inertial_number(inertial: float, p: Mapping[str, Any]) -> dict[str, float]:
+    """Durations of both ramps of ``p`` at peak inertial number ``inertial``."""
+    return {f"{protocol}.duration": duration_at_inertial_number(
+        inertial, p[f"{protocol}.strain"], p) for protocol in ("isotropic", "shear")}
 
 
 
@@ -358,7 +411,8 @@ def studies(settings: AccuracySettings) -> dict[str, dict[str, Any]]:
     for knob in settings.knobs:
         made[STUDY_PREFIX + knob.name] = {
             "points": [dict(p.parameters) for p in knob_points(knob, settings.baseline)],
-            "seeds": list(knob.seeds)}
+            "seeds": list(knob.seeds),
+            **({"protocols": [MODULI]} if knob.method == LINEAR_RESPONSE else {})}
     return made
 
 
@@ -368,7 +422,7 @@ def studies(settings: AccuracySettings) -> dict[str, dict[str, Any]]:
 
 # (kind: a protocol or "packing", point, its packing group, seed) -> path of that file
 FileNamer = Callable[[str, str, str, int], str]
-FILE_KINDS = ("isotropic", "shear", "packing")
+FILE_KINDS = ("isotropic", "shear", "packing", MODULI)
 
 
 
@@ -395,26 +449,39 @@ def _reference(rule: str, parameter: str, ids: Sequence[str], full: Mapping[str,
 def build_manifest(settings: AccuracySettings, fit_options: Mapping[str, Any],
                    files: FileNamer | None = None) -> dict[str, Any]:
     """The accuracy manifest (plain YAML types): baseline and quasi-static reference ids, the
-    knobs (points, values, labels, reference), every point's parameters, seeds, packing group
-    and files (``files(kind, point, packing group, seed)`` for each of ``FILE_KINDS``, e.g.
-    :func:`layout_files`; none without it)."""
+    knobs (method, fit options, points, values, labels, reference), every point's parameters,
+    seeds, packing group, the methods it is evaluated with (``methods``: RAMPS,
+    LINEAR_RESPONSE), its fit options beyond the study's (``fit``, from its knob) and files
+    (``files(kind, point, packing group, seed)`` for the packing, the ramps of a RAMPS point
+    and the MODULI file of a LINEAR_RESPONSE one, e.g. :func:`layout_files`; none without
+    it). ParameterError where two knobs fit one point with different options."""
     full: dict[str, dict[str, Any]] = {}
-    seeds: dict[str, set[int]] = {}
+    seeds: dict[str, dict[str, set[int]]] = {}
+    point_fit: dict[str, tuple[str, dict[str, Any]]] = {}
 
-    def add(p: Mapping[str, Any], study_seeds: Sequence[int]) -> str:
+    def add(p: Mapping[str, Any], study_seeds: Sequence[int], method: str = RAMPS) -> str:
         complete = params.validate(dict(p))
         pid = points.point_id(complete)
         full[pid] = complete
-        seeds.setdefault(pid, set()).update(int(s) for s in study_seeds)
+        seeds.setdefault(pid, {}).setdefault(method, set()).update(int(s) for s in study_seeds)
         return pid
 
     baseline = add(settings.baseline, settings.baseline_seeds)
     quasistatic = add(quasistatic_point(settings), settings.quasistatic_seeds)
+    for pid in (baseline, quasistatic):
+        point_fit[pid] = ("the study", {})
     knobs = []
     for knob in settings.knobs:
         entries = []
         for made in knob_points(knob, settings.baseline):
-            pid = add(made.parameters, knob.seeds)
+            pid = add(made.parameters, knob.seeds, knob.method)
+            if knob.method == RAMPS:
+                owner, options = point_fit.setdefault(pid, (f"knob {knob.name!r}", knob.fit))
+                if options != knob.fit:
+                    raise ParameterError(
+                        f"accuracy: knob {knob.name!r}: its point {made.label!r} is fitted by "
+                        f"{owner} with other fit options ({options or 'none'}); give it "
+                        "other parameters or the same fit")
             if any(e["point"] == pid for e in entries):
                 continue
             entries.append({"point": pid, "value": made.value, "label": made.label,
@@ -424,6 +491,7 @@ def build_manifest(settings: AccuracySettings, fit_options: Mapping[str, Any],
             raise ParameterError(f"accuracy: knob {knob.name!r}: its points must differ in "
                                  f"{knob.parameter!r}")
         knobs.append({"name": knob.name, "study": STUDY_PREFIX + knob.name, "kind": knob.kind,
+                      "method": knob.method, "fit": dict(knob.fit),
                       "parameter": knob.parameter, "reference_rule": knob.reference,
                       "reference": _reference(knob.reference, knob.parameter, ids, full,
                                               quasistatic),
@@ -431,12 +499,20 @@ def build_manifest(settings: AccuracySettings, fit_options: Mapping[str, Any],
     stability = asdict(settings.stability)
     manifest_points = {}
     for pid in full:
-        entry: dict[str, Any] = {"parameters": full[pid], "seeds": sorted(seeds[pid]),
-                                 "packing_group": packing_group(full[pid])}
+        by_method = {m: sorted(seeds[pid][m]) for m in (RAMPS, LINEAR_RESPONSE)
+                     if m in seeds[pid]}
+        every = sorted(set().union(*seeds[pid].values()))
+        entry: dict[str, Any] = {"parameters": full[pid], "seeds": every,
+                                 "method_seeds": by_method,
+                                 "packing_group": packing_group(full[pid]),
+                                 "methods": list(by_method),
+                                 "fit": dict(point_fit.get(pid, ("", {}))[1])}
         if files is not None:
-            entry["files"] = {kind: [files(kind, pid, entry["packing_group"], s)
-                                     for s in sorted(seeds[pid])]
-                              for kind in FILE_KINDS}
+            group = entry["packing_group"]
+            entry["files"] = {"packing": [files("packing", pid, group, s) for s in every]}
+            for method, kinds in ((RAMPS, PROTOCOLS), (LINEAR_RESPONSE, (MODULI,))):
+                for kind in kinds if method in by_method else ():
+                    entry["files"][kind] = [files(kind, pid, group, s) for s in by_method[method]]
         manifest_points[pid] = entry
     return {
         "label": settings.label,
