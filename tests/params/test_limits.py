@@ -102,3 +102,14 @@ def test_realizations_are_counted_once_per_point_and_seed():
     points.check_workflow_size(found, members, {"a": list(range(half + 1)), "b": list(range(1, half + 2))})
     with pytest.raises(ParameterError, match=f"^seeds: the studies ask for {limits.MAX_REALIZATIONS + 1} realizations"):
         points.check_workflow_size(found, members, {"a": list(range(half + 1)), "b": list(range(half + 1, 2 * half + 1))})
+
+
+@pytest.mark.parametrize("protocol", ["shear", "reversal", "cyclic", "biaxial"])
+def test_the_bound_counts_the_samples_the_engine_records(protocol):
+    from biaxial.dem.protocols import PathSchedule
+
+    full = params.validate({"n_samples": 51, "cyclic.cycles": 2})
+    path = preset_path(protocol, full)
+    schedule = PathSchedule.for_path(path, scales.time_step(full), full["n_samples"])
+    durations = [segment.duration for segment in path.segments]
+    assert limits.path_samples(durations, full["n_samples"]) == schedule.sample_times.size

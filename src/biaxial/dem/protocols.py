@@ -30,6 +30,7 @@ from biaxial.dem.simulation import MinimisationError, Simulation
 from biaxial.dem.state import State, random_state
 from biaxial.errors import ParameterError, SimulationError
 from biaxial.files import Columns
+from biaxial.vocabulary.strain_paths import segment_samples
 
 CONSECUTIVE_CHECKS = 2  # the stop criteria must hold at this many successive checks
 # Beyond these a ramp is flagged as not quasi-static (attribute ``quasi_static_warning``):
@@ -215,10 +216,9 @@ class RampSchedule:
 class PathSchedule:
     """Time grids of the segments of a path, one :class:`RampSchedule` each.
 
-    Sample grid: segment k is sampled at equally spaced times, both ends included, with
-    round((n_samples - 1) T_k / T_min) intervals (T_min the shortest segment's duration), so
-    a one-segment path has ``n_samples`` samples and every segment the same sample density in
-    time; successive segments share their junction sample.
+    Sample grid: segment k is sampled at equally spaced times, both ends included, as densely
+    in time as the shortest segment (``strain_paths.segment_samples``), so a one-segment path
+    has ``n_samples`` samples; successive segments share their junction sample.
     """
 
     ramps: list[RampSchedule]
@@ -226,10 +226,9 @@ class PathSchedule:
 
     @classmethod
     def for_path(cls, path: StrainPath, dt_max: float, n_samples: int) -> PathSchedule:
-        shortest = min(segment.duration for segment in path.segments)
-        ramps = [RampSchedule.for_ramp(segment.duration, dt_max,
-                                       round((n_samples - 1) * segment.duration / shortest) + 1)
-                 for segment in path.segments]
+        counts = segment_samples([segment.duration for segment in path.segments], n_samples)
+        ramps = [RampSchedule.for_ramp(segment.duration, dt_max, count)
+                 for segment, count in zip(path.segments, counts, strict=True)]
         return cls(ramps=ramps, starts=path.start_times)
 
     @property

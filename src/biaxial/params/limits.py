@@ -36,9 +36,11 @@ BYTES_PER_SAMPLE = 2048
 
 
 def path_samples(durations: Sequence[float], n_samples: int) -> int:
-    """About how many samples a path of segments of ``durations`` (s) records: every segment
-    sampled as densely in time as the shortest, which has ``n_samples`` (``PathSchedule``)."""
-    return round((n_samples - 1) * sum(durations) / min(durations)) + 1
+    """How many samples a path of segments of ``durations`` (s) records
+    (``strain_paths.segment_samples``, the junctions counted once)."""
+    from biaxial.vocabulary.strain_paths import segment_samples
+
+    return sum(segment_samples(durations, n_samples)) - (len(durations) - 1)
 
 
 def job_bytes(n_particles: int, n_samples: int) -> int:

@@ -157,6 +157,16 @@ class StrainPath:
         return Lx0 * np.exp(-eps_xx), Ly0 * np.exp(-eps_yy)
 
 
+def segment_samples(durations: Sequence[float], n_samples: int) -> list[int]:
+    """The samples of each segment of a path whose segments last ``durations`` (s), both
+    ends included: every segment sampled as densely in time as the shortest, which has
+    ``n_samples``, so segment k has round((n_samples - 1) T_k / T_min) + 1; successive
+    segments share their junction sample, so the path records their sum less the
+    junctions."""
+    shortest = min(durations)
+    return [round((n_samples - 1) * duration / shortest) + 1 for duration in durations]
+
+
 def protocol_path(protocol: str, strain: float, duration: float) -> StrainPath:
     """Isotropic compression (eps_xx = eps_yy = eps_v) or pure shear (eps_xx = -eps_yy = gamma),
     one segment. ``strain`` is the final eps_v (isotropic) or gamma (shear)."""
