@@ -34,6 +34,7 @@ from typing import Any
 import numpy as np
 
 from biaxial.dem import scales
+from biaxial.dem.box import preset_path
 from biaxial.dem.protocols import RampSchedule, prepare, run_protocol
 from biaxial.dem.simulation import Simulation
 from biaxial.dem.state import State, make_state, tile
@@ -71,7 +72,7 @@ class BenchResult:
 
 def time_shear(state: State, p: dict[str, Any], steps: int, repeats: int, sample_every: int) -> BenchResult:
     """Time ``repeats`` x ``steps`` steps of pure shear at the peak rate of the shear ramp."""
-    rate = math.pi * p["shear.strain"] / (2.0 * p["shear.duration"])  # peak d gamma/dt, 1/s
+    rate = preset_path("shear", p).peak_rate  # peak d gamma/dt, 1/s
     dt = scales.time_step(p)
     seconds, measuring, cpu = [], [], []
     for _ in range(repeats):
