@@ -58,3 +58,23 @@ def test_the_workflow_cpu_holds_its_simulations_threads(tmp_path):
     # the process tree's CPU time counts the simulations that ran in Snakemake's threads
     assert run.cpu_seconds > sum(job.cpu_seconds for job in simulations) > 0
     assert run.wall_seconds > 0
+
+
+def test_the_engine_on_several_threads_at_once_is_the_median_of_each_threads_own_figure(monkeypatch):
+    import threading
+    from types import SimpleNamespace
+
+    from biaxial.commands import bench as bench_command
+    from biaxial.dem import bench
+
+    barrier = threading.Barrier(3)  # all three benches must run at the same time
+    figures = iter([30.0, 10.0, 20.0])
+    lock = threading.Lock()
+
+    def one_bench(p, seed, tilings, steps, repeats):
+        barrier.wait(timeout=10)
+        with lock:
+            return [SimpleNamespace(cpu_ns_per_particle_step=next(figures))]
+
+    monkeypatch.setattr(bench, "run_benchmark", one_bench)
+    assert bench_command.concurrent_cpu_ns({}, 1, 10, 1, 3) == 20.0

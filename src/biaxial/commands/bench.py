@@ -117,3 +117,23 @@ def bench_workflow(args: argparse.Namespace) -> None:
           f"wall {engine.ns_per_particle_step[1]:.1f} ns)")
     print(f"overhead ratio: {overhead.cpu_seconds:.1f} CPU s / ({overhead.particle_steps:.4g} particle-steps "
           f"x {ns:.1f} ns = {overhead.physics_seconds:.1f} s) = {overhead.ratio:.3f}")
+    if args.cores > 1:
+        busy = concurrent_cpu_ns(p, args.seed, args.steps, args.repeats, args.cores)
+        beside = overhead_ratio(jobs, busy, run.cpu_seconds)
+        print(f"engine on {args.cores} threads at once (as the workflow runs its simulations): "
+              f"{busy:.1f} CPU ns per particle-step, {busy / ns:.2f} times one alone; the overhead "
+              f"ratio against it: {beside.ratio:.3f}")
+
+
+def concurrent_cpu_ns(p: dict, seed: int, steps: int, repeats: int, threads: int) -> float:
+    """The engine bench (N = n_particles) run in ``threads`` threads at once, as the
+    workflow's simulation jobs run side by side: the median of the threads' CPU ns per
+    particle-step (the kernels release the GIL, so the threads run on as many cores)."""
+    import statistics
+    from concurrent.futures import ThreadPoolExecutor
+
+    from biaxial.dem.bench import run_benchmark
+
+    with ThreadPoolExecutor(max_workers=threads) as pool:
+        runs = [pool.submit(run_benchmark, p, seed, (1,), steps, repeats) for _ in range(threads)]
+        return statistics.median(run.result()[0].cpu_ns_per_particle_step for run in runs)
