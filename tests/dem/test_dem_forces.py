@@ -78,11 +78,12 @@ def test_cell_list_and_all_pairs_build_the_same_list():
     state = dense_random_state(n, 1.3 * L, L / 1.3, 4, p)
     nl = neighbours.NeighbourList(0.3 * p["r_min"], state.r.max())
     nl.rebuild(state)
-    assert nl.pairs.start[-1] > n
+    listed_start, listed_j, _, _ = nl.pairs
+    assert listed_start[-1] > n
     pairs_cells = set()
     for i in range(n):
-        for q in range(nl.pairs.start[i], nl.pairs.start[i + 1]):
-            a, b = state.ids[i], state.ids[nl.pairs.j[q]]
+        for q in range(listed_start[i], listed_start[i + 1]):
+            a, b = state.ids[i], state.ids[listed_j[q]]
             pairs_cells.add((min(a, b), max(a, b)))
     start, js, _, _ = neighbours.build_all_pairs(state.x, state.y, state.r, state.Lx, state.Ly, nl.skin)
     pairs_all = {(min(state.ids[i], state.ids[j]), max(state.ids[i], state.ids[j]))

@@ -265,8 +265,7 @@ def test_the_kernel_reports_a_stall_when_the_largest_net_force_stops_falling(pac
         before = sim.fx.copy()
         nl = sim.neighbours
         progress = minimise.fire_state(0.1 * dt_max)
-        settings = minimise.FireSettings(1.0 / scales.mass(p["r_min"], p["density"]), 0.1 * dt_max,
-                                         dt_max, 0.0, budget, 0.0)
+        settings = (1.0 / scales.mass(p["r_min"], p["density"]), 0.1 * dt_max, dt_max, 0.0, budget, 0.0)
         status = minimise.fire_iterate(sim.discs, sim.box, nl.pairs, nl.reference, sim.elastic,
                                        settings, progress)
         assert status == expected

@@ -12,7 +12,6 @@ from biaxial.dem import hessian as second
 from biaxial.dem import scales
 from biaxial.dem.linear_response import linear_response
 from biaxial.dem.measure import _contact_list
-from biaxial.dem.neighbours import Pairs
 from biaxial.dem.protocols import prepare
 from biaxial.dem.simulation import Simulation
 from biaxial.dem.state import make_state, random_state
@@ -266,4 +265,4 @@ def _all_pairs(state):
     sx = -np.round((state.x[j] - state.x[i]) / state.Lx)
     sy = -np.round((state.y[j] - state.y[i]) / state.Ly)
     start = np.concatenate([[0], np.cumsum(np.bincount(i, minlength=n))]).astype(np.int64)
-    return Pairs(start, j.astype(np.int64), sx, sy)
+    return start, j.astype(np.int64), sx, sy

@@ -14,35 +14,26 @@ No tangential force, no rotation.
 The same loop accumulates the elastic stress sums of eq. 22, k sum Delta n_i l_j (N m; divide
 by the box area for the stress), and the largest overlap relative to r_p + r_q.
 
-The kernel takes the discs (``state.Discs``), the pair list (``neighbours.Pairs``), the box
-and its affine rates as numbers, and the :class:`ContactLaw`.
+The kernel takes the discs group (``State.discs``), the pairs group (``neighbours``), the box
+and its affine rates as numbers, and the contact law (k, gamma_p): the stiffness (N/m) and
+damping (N s/m) of eq. 5 (gamma_p = 0: the elastic forces, -dU/dx of U = sum_c k Delta^2 / 2).
 """
 
 from __future__ import annotations
-
-from typing import NamedTuple
 
 import numpy as np
 from numba import njit
 
 
-class ContactLaw(NamedTuple):
-    """The normal contact of eq. 5: stiffness ``k`` (N/m) and damping ``gamma_p`` (N s/m);
-    ``gamma_p = 0`` gives the elastic forces, -dU/dx of U = sum_c k Delta^2 / 2."""
-
-    k: float
-    gamma_p: float
-
-
 @njit(cache=True, nogil=True, error_model="numpy", fastmath={"contract", "arcp", "nsz"})
 def contact_forces(discs, pairs, Lx, Ly, rate_x, rate_y, law):  # pragma: no cover - compiled
-    """Fill ``discs.fx, discs.fy`` (N) with the contact forces of the discs over ``pairs`` in
+    """Fill the forces ``fx, fy`` (N) of ``discs`` with the contact forces over ``pairs`` in
     the box ``Lx, Ly`` (m) deforming at the affine rates ``rate_x, rate_y`` (1/s), with the
     contact ``law``; return (S_xx, S_yy, S_xy, max_rel_overlap).
 
     S_ij = k sum_c Delta n_i l_j over contacts (N m), so sigma_ij = S_ij / (Lx Ly) (eq. 22).
     """
-    x, y, vx, vy, r, fx, fy = discs.x, discs.y, discs.vx, discs.vy, discs.r, discs.fx, discs.fy
+    x, y, vx, vy, r, inv_mass, fx, fy = discs
     pair_start, pair_j, pair_sx, pair_sy = pairs
     k, gamma_p = law
     n = x.shape[0]

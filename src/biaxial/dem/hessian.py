@@ -32,14 +32,15 @@ STRAINS = ("xx", "yy", "xy")  # the box strains of the mixed derivatives, in col
 
 @njit(cache=True, nogil=True, error_model="numpy")
 def contact_derivatives(discs, pairs, Lx, Ly, k):  # pragma: no cover - compiled
-    """The contacts of the discs (``state.Discs``) over a half pair list (``neighbours.Pairs``)
-    in the box ``Lx, Ly`` (m) and their second derivatives of U, with stiffness ``k`` (N/m).
+    """The contacts of the discs group (``State.discs``) over a pairs group (a half pair list,
+    ``neighbours``) in the box ``Lx, Ly`` (m) and their second derivatives of U, with
+    stiffness ``k`` (N/m).
 
     Returns (contact_i, contact_j, block, mixed): for each contact its discs, ``block[c]`` =
     (K_xx, K_xy, K_yy) of its Hessian block (N/m) and ``mixed[c, s]`` = (Xi_x, Xi_y) of the
     strain ``STRAINS[s]`` (N), both with respect to the branch vector x_j - x_i.
     """
-    r = discs.r
+    x, y, vx, vy, r, inv_mass, fx, fy = discs
     contact_i, contact_j, branch_x, branch_y, n_c = _contact_list(discs, pairs, Lx, Ly)
     block = np.empty((n_c, 3))
     mixed = np.empty((n_c, 3, 2))

@@ -20,16 +20,16 @@ which completes the interrupted step first. It also returns early, with a status
 cause, when the motion becomes unphysical (``UNSTABLE_*``), so that nothing unstable is
 ever measured or written.
 
-The kernels take their arguments grouped by what they hold, as named tuples (which numba
-compiles): the discs (``state.Discs``: positions, velocities, radii, inverse masses, forces),
-the box array (``box[LX:]``, below), the pair list and the state it was built for
-(``neighbours.Pairs``, ``neighbours.ListReference``), the contact law (``forces.ContactLaw``),
-the time stepping (:class:`Motion`) and how each axis of the box moves (:class:`BoxControl`).
+The kernels take their arguments grouped by what they hold, as plain tuples (numba compiles
+tuples of arrays and scalars and passes them to a kernel as fast as single arrays; a named
+tuple would cost a few microseconds more per call): the discs (``State.discs``), the box
+array (slots below), the pairs and their reference (``neighbours``), the contact law
+(``forces``), the motion (dt, gamma_b, max_step): time step (s), background damping of
+eq. 2 (N s/m) and the largest displacement of a disc in one step (m) before the motion counts
+as unstable, and how each axis of the box moves (:func:`box_control`).
 """
 
 from __future__ import annotations
-
-from typing import NamedTuple
 
 import numpy as np
 from numba import njit
@@ -57,36 +57,23 @@ BOX_SLOTS = 7
 MAX_REL_OVERLAP = 0.5
 
 
-class Motion(NamedTuple):
-    """The time stepping of eq. 2: time step ``dt`` (s), background damping ``gamma_b``
-    (N s/m) on the peculiar velocity, and ``max_step`` (m), the largest displacement of a disc
-    in one step before the motion counts as unstable."""
-
-    dt: float
-    gamma_b: float
-    max_step: float
-
-
-class BoxControl(NamedTuple):
-    """How each box axis moves: ``wall_x`` (``wall_y``) selects the stress-controlled wall of
-    eqs. 7-8 (mass ``wall_mass`` kg, damping ``gamma_w`` N s/m, target stress ``target_xx``,
-    ``target_yy`` N/m) for that axis instead of its prescribed lengths ``path_x`` (``path_y``,
-    m, one per step boundary; may be empty for a wall axis)."""
-
-    wall_x: bool
-    wall_y: bool
-    path_x: np.ndarray
-    path_y: np.ndarray
-    wall_mass: float
-    gamma_w: float
-    target_xx: float
-    target_yy: float
+def box_control(path_x: np.ndarray | None, path_y: np.ndarray | None, wall_mass: float,
+                gamma_w: float, target_xx: float, target_yy: float) -> tuple:
+    """The control group of :func:`advance`, (wall_x, wall_y, path_x, path_y, wall_mass,
+    gamma_w, target_xx, target_yy): each axis follows its prescribed lengths ``path_x``
+    (``path_y``, m, one per step boundary) or, where that is None, is driven by its
+    stress-controlled wall of eqs. 7-8 (mass ``wall_mass`` kg, damping ``gamma_w`` N s/m)
+    toward its target stress ``target_xx`` (``target_yy``, N/m)."""
+    empty = np.empty(0)
+    return (path_x is None, path_y is None, empty if path_x is None else path_x,
+            empty if path_y is None else path_y, float(wall_mass), float(gamma_w),
+            float(target_xx), float(target_yy))
 
 
 @njit(cache=True, nogil=True, error_model="numpy", fastmath={"contract", "arcp", "nsz"})
 def _kick(discs, gamma_b, half_dt):  # pragma: no cover - compiled
     """Half kick of the peculiar velocities, v += half_dt (f - gamma_b v) / m."""
-    vx, vy, fx, fy, inv_mass = discs.vx, discs.vy, discs.fx, discs.fy, discs.inv_mass
+    x, y, vx, vy, r, inv_mass, fx, fy = discs
     for i in range(vx.shape[0]):
         c = half_dt * inv_mass[i]
         vx[i] += c * (fx[i] - gamma_b * vx[i])
@@ -98,8 +85,8 @@ def _drift(discs, dt, scale_x, scale_y, reference, ref_scale_x, ref_scale_y):  #
     """Move by ``dt`` v, map affinely by ``scale_x, scale_y``; return (max squared peculiar
     displacement since the list build of ``reference``, whose positions map by
     ``ref_scale_x, ref_scale_y`` to the new box, max squared step), m^2."""
-    x, y, vx, vy = discs.x, discs.y, discs.vx, discs.vy
-    x_ref, y_ref = reference.x, reference.y
+    x, y, vx, vy, r, inv_mass, fx, fy = discs
+    x_ref, y_ref, Lx_ref, Ly_ref, r_max, skin = reference
     max_disp_sq = 0.0
     max_step_sq = 0.0
     for i in range(x.shape[0]):
@@ -119,17 +106,18 @@ def _drift(discs, dt, scale_x, scale_y, reference, ref_scale_x, ref_scale_y):  #
 @njit(cache=True, nogil=True, error_model="numpy")
 def _wall_kick(box, control, half_dt):  # pragma: no cover - compiled
     """Half kick of the velocities of the walls of eqs. 7-8 on the wall axes of ``control``."""
-    c = half_dt / control.wall_mass
-    if control.wall_x:
-        box[VLX] += c * ((box[SXX] - control.target_xx) * box[LY] - control.gamma_w * box[VLX])
-    if control.wall_y:
-        box[VLY] += c * ((box[SYY] - control.target_yy) * box[LX] - control.gamma_w * box[VLY])
+    wall_x, wall_y, path_x, path_y, wall_mass, gamma_w, target_xx, target_yy = control
+    c = half_dt / wall_mass
+    if wall_x:
+        box[VLX] += c * ((box[SXX] - target_xx) * box[LY] - gamma_w * box[VLX])
+    if wall_y:
+        box[VLY] += c * ((box[SYY] - target_yy) * box[LX] - gamma_w * box[VLY])
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
 def evaluate_forces(discs, box, pairs, law):  # pragma: no cover - compiled
-    """Forces and stress (eq. 22) of the current state with the contact ``law`` into
-    ``discs.fx, discs.fy`` and ``box[SXX:]``; returns the largest overlap ratio."""
+    """Forces and stress (eq. 22) of the current state with the contact ``law`` into the
+    forces of ``discs`` and ``box[SXX:]``; returns the largest overlap ratio."""
     Lx = box[LX]
     Ly = box[LY]
     s_xx, s_yy, s_xy, max_rel = contact_forces(discs, pairs, Lx, Ly, box[VLX] / Lx, box[VLY] / Ly, law)
@@ -144,30 +132,29 @@ def advance(discs, box, pairs, reference, law, motion, control, step0, n_steps, 
     """Advance up to ``n_steps`` steps; return (completed steps, status).
 
     The prescribed lengths of ``control`` are indexed by the global step number ``step0 +
-    completed``. On entry ``discs.fx, discs.fy`` and ``box[SXX:]`` must hold the forces and
+    completed``. On entry the forces of ``discs`` and ``box[SXX:]`` must hold the forces and
     stress of the current positions; ``resume`` completes a step interrupted by ``REBUILD``.
     """
-    dt = motion.dt
-    gamma_b = motion.gamma_b
-    wall_x = control.wall_x
-    wall_y = control.wall_y
+    dt, gamma_b, max_step = motion
+    wall_x, wall_y, path_x, path_y, wall_mass, gamma_w, target_xx, target_yy = control
+    x_ref, y_ref, Lx_ref, Ly_ref, r_max, skin = reference
     half_dt = 0.5 * dt
     done = 0
-    max_step_sq = motion.max_step * motion.max_step
+    max_step_sq = max_step * max_step
     while done < n_steps:
         Lx = box[LX]
         Ly = box[LY]
         if not resume:
             _kick(discs, gamma_b, half_dt)
             _wall_kick(box, control, half_dt)
-            Lx_new = Lx + dt * box[VLX] if wall_x else control.path_x[step0 + done + 1]
-            Ly_new = Ly + dt * box[VLY] if wall_y else control.path_y[step0 + done + 1]
+            Lx_new = Lx + dt * box[VLX] if wall_x else path_x[step0 + done + 1]
+            Ly_new = Ly + dt * box[VLY] if wall_y else path_y[step0 + done + 1]
             if not (0.0 < Lx_new < 1e6 and 0.0 < Ly_new < 1e6):
                 return done, UNSTABLE_BOX
             scale_x = Lx_new / Lx
             scale_y = Ly_new / Ly
             disp_sq, step_sq = _drift(discs, dt, scale_x, scale_y, reference,
-                                      Lx_new / reference.Lx, Ly_new / reference.Ly)
+                                      Lx_new / Lx_ref, Ly_new / Ly_ref)
             box[LX] = Lx_new
             box[LY] = Ly_new
             if not wall_x:

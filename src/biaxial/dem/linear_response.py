@@ -45,7 +45,7 @@ import scipy.sparse.linalg
 from biaxial.dem import hessian as second
 from biaxial.dem import scales
 from biaxial.dem.measure import RAW, _contact_list, _rattlers, raw_sums
-from biaxial.dem.neighbours import NeighbourList, Pairs
+from biaxial.dem.neighbours import NeighbourList
 from biaxial.dem.simulation import UNJAMMED_FORCE, Simulation
 from biaxial.dem.state import State
 from biaxial.errors import SimulationError
@@ -103,20 +103,20 @@ def moduli(C: dict[str, float], sigma_v: float) -> dict[str, float]:
     return {"B": B, "G": G, "A": A, "anisotropy": A / (2.0 * B)}
 
 
-def _backbone_pairs(nl: NeighbourList, rattler: np.ndarray) -> Pairs:
+def _backbone_pairs(nl: NeighbourList, rattler: np.ndarray) -> tuple[np.ndarray, ...]:
     """The half pair list of ``nl`` without the pairs that touch a rattler."""
-    every = nl.pairs
-    owner = np.repeat(np.arange(rattler.size), np.diff(every.start))
-    keep = ~rattler[owner] & ~rattler[every.j]
+    every_start, j, sx, sy = nl.pairs
+    owner = np.repeat(np.arange(rattler.size), np.diff(every_start))
+    keep = ~rattler[owner] & ~rattler[j]
     start = np.concatenate([[0], np.cumsum(np.bincount(owner[keep], minlength=rattler.size))])
-    return Pairs(start.astype(np.int64), every.j[keep], every.sx[keep], every.sy[keep])
+    return start.astype(np.int64), j[keep], sx[keep], sy[keep]
 
 
 class _Factorised:
     """The Hessian of U over the pairs ``pairs`` at the current positions, restricted to the
     degrees of freedom ``free`` (mask of length 2n) and factorised."""
 
-    def __init__(self, sim: Simulation, pairs: Pairs, free: np.ndarray,
+    def __init__(self, sim: Simulation, pairs: tuple[np.ndarray, ...], free: np.ndarray,
                  tether: np.ndarray | None = None):
         s = sim.state
         self.contacts = second.contact_derivatives(sim.discs, pairs, s.Lx, s.Ly, sim.k)

@@ -11,7 +11,7 @@ Eq. 23 is symmetric in all four indices, so C1212 = C1122. From the C's:
 B = (C1111 + C2222 + 2 C1122)/4, A = (C1111 - C2222)/2, G = (C1111 + C2222 - 2 C1122)/4
 (eqs. 15-17) and A/2B = (C1111 - C2222)/(C1111 + C2222 + 2 C1212) (eq. 24).
 
-The kernels take the discs (``state.Discs``) and a pair list (``neighbours.Pairs``), the box
+The kernels take the discs group (``State.discs``) and a pairs group (``neighbours``), the box
 lengths and the stiffness as numbers.
 """
 
@@ -106,7 +106,7 @@ def _contact_list(discs, pairs, Lx, Ly):  # pragma: no cover - compiled
     """The pairs of ``pairs`` that touch in the box ``Lx, Ly`` (m): (contact_i, contact_j,
     branch_x, branch_y, number of contacts); the branch vector l = x_j - x_i (m) of each
     contact, with its periodic image."""
-    x, y, r = discs.x, discs.y, discs.r
+    x, y, vx, vy, r, inv_mass, fx, fy = discs
     pair_start, pair_j, pair_sx, pair_sy = pairs
     n = x.shape[0]
     n_pairs = pair_start[n]
@@ -137,8 +137,8 @@ def raw_sums(discs, pairs, Lx, Ly, k):  # pragma: no cover - compiled
 
     Rattlers: discs with fewer than 3 contacts, removed iteratively (see ``_rattlers``).
     """
-    r, vx, vy, inv_mass = discs.r, discs.vx, discs.vy, discs.inv_mass
-    n = r.shape[0]
+    x, y, vx, vy, r, inv_mass, fx, fy = discs
+    n = x.shape[0]
     out = np.zeros(len(RAW))
     contact_i, contact_j, branch_x, branch_y, n_c = _contact_list(discs, pairs, Lx, Ly)
     for c in range(n_c):
@@ -215,11 +215,11 @@ def force_balance(discs, pairs, Lx, Ly, k):  # pragma: no cover - compiled
     """(largest net force on a non-rattler disc, mean contact force k Delta), N, of the discs
     over ``pairs`` in the box ``Lx, Ly`` (m) with stiffness ``k`` (N/m).
 
-    ``discs.fx, discs.fy`` must hold the conservative forces of the current positions. With
+    The forces of ``discs`` must hold the conservative forces of the current positions. With
     no contact both are 0.
     """
-    r, fx, fy = discs.r, discs.fx, discs.fy
-    n = r.shape[0]
+    x, y, vx, vy, r, inv_mass, fx, fy = discs
+    n = x.shape[0]
     contact_i, contact_j, branch_x, branch_y, n_c = _contact_list(discs, pairs, Lx, Ly)
     if n_c == 0:
         return 0.0, 0.0

@@ -21,9 +21,8 @@ so equal masses condition the iteration best, and the stability bound of the tim
 that of the dynamic method's smallest pair (dt in units of t_c).
 
 The kernel takes the engine's groups like ``integrator.advance`` (the discs, the box array,
-the pair list and its reference, the contact law, here without damping) and its
-:class:`FireSettings`: it returns early with ``REBUILD`` when the neighbour list might miss a
-contact, and the caller rebuilds, evaluates the forces again and calls it once more; the FIRE
+the pairs and their reference, the contact law, here without damping) and its settings: it
+returns early with ``REBUILD`` when the neighbour list might miss a contact, and the caller rebuilds, evaluates the forces again and calls it once more; the FIRE
 state (dt, alpha, counters) lives in a small array so the minimisation continues where it
 stopped.
 
@@ -37,8 +36,6 @@ at the last progress within ``STALL_WINDOW`` iterations.
 """
 
 from __future__ import annotations
-
-from typing import NamedTuple
 
 import numpy as np
 from numba import njit
@@ -77,20 +74,6 @@ MAX_RESTARTS = 3  # restarts of a stalled minimisation, each at half the previou
 FIRE_SLOTS = 8
 
 
-class FireSettings(NamedTuple):
-    """One call of :func:`fire_iterate`: the inverse mass ``inv_mass`` (1/kg) of every disc,
-    the steps ``dt_start`` and ``dt_max`` (s), the net force ``force_limit`` (N) every disc
-    must fall below, the iteration budget ``max_iterations`` and the largest move of a disc in
-    one iteration ``max_move`` (m)."""
-
-    inv_mass: float
-    dt_start: float
-    dt_max: float
-    force_limit: float
-    max_iterations: int
-    max_move: float
-
-
 def fire_state(dt_start: float, counted: np.ndarray | None = None) -> np.ndarray:
     """A fresh FIRE state: dt = dt_start (s), alpha = alpha0, no progress recorded yet; the
     iteration and evaluation counters at 0 or, for a restart, those of ``counted``."""
@@ -112,10 +95,13 @@ def force_resolution(k: float, Lx: float, Ly: float) -> float:
 
 @njit(cache=True, nogil=True, error_model="numpy")
 def fire_iterate(discs, box, pairs, reference, law, settings, fire):  # pragma: no cover - compiled
-    """FIRE iterations at the fixed box ``box[LX], box[LY]`` with the ``settings`` (a
-    :class:`FireSettings`) and the state ``fire``; returns a status.
+    """FIRE iterations at the fixed box ``box[LX], box[LY]`` from the state ``fire``; returns
+    a status. ``settings`` = (inv_mass, dt_start, dt_max, force_limit, max_iterations,
+    max_move): the inverse mass of every disc (1/kg), the first and the largest step (s), the
+    net force every disc must fall below (N), the iteration budget and the largest move of a
+    disc in one iteration (m).
 
-    On entry ``discs.fx, discs.fy`` hold the forces of the current positions under ``law``
+    On entry the forces of ``discs`` hold those of the current positions under ``law``
     (undamped). Stops with ``CONVERGED`` when every disc's net force is below
     ``force_limit`` (N), ``REBUILD`` (positions moved, forces not yet evaluated),
     ``NOT_CONVERGED`` after ``max_iterations``
@@ -125,10 +111,9 @@ def fire_iterate(discs, box, pairs, reference, law, settings, fire):  # pragma: 
     squared, at iteration ``fire[PROGRESS_AT]``) for ``STALL_WINDOW`` iterations, or an
     ``UNSTABLE_*`` code of the integrator.
     """
-    x, y, vx, vy, fx, fy = discs.x, discs.y, discs.vx, discs.vy, discs.fx, discs.fy
+    x, y, vx, vy, r, disc_inv_mass, fx, fy = discs
     inv_mass, dt_start, dt_max, force_limit, max_iterations, max_move = settings
-    Lx_ref, Ly_ref = reference.Lx, reference.Ly
-    x_ref, y_ref = reference.x, reference.y
+    x_ref, y_ref, Lx_ref, Ly_ref, r_max, skin = reference
     n = x.shape[0]
     Lx = box[LX]
     Ly = box[LY]

@@ -15,44 +15,22 @@ box has stretched by s = L/L_ref per axis and particles have moved by their pecu
 displacements d (relative to the affine map), |l| >= s_min |l0| - 2 max|d|. No contact can be
 missed while 2 max|d| + (1 - s_min) 2 r_max < s_min skin; see :func:`needs_rebuild`.
 
-The kernels take the list as two groups (numba compiles named tuples of arrays and scalars):
-:class:`Pairs`, the list itself, and :class:`ListReference`, the state it was built for, which
-the rebuild criterion needs. :meth:`NeighbourList.rebuild` makes both once per build.
+The kernels take the list as two groups, plain tuples (numba compiles tuples of arrays and
+scalars and passes them to a kernel as fast as single arrays): the pairs (start, j, sx, sy),
+the list itself in CSR form (the partners of disc i are ``j[start[i]:start[i+1]]``, int32,
+each j > i, with the images ``sx, sy``, float64; ``start``, int64, has N + 1 entries), and the
+reference (x_ref, y_ref, Lx_ref, Ly_ref, r_max, skin), the positions and box (m) it was built
+for with the largest radius and the skin (m) of the rebuild criterion.
+:meth:`NeighbourList.rebuild` makes both once per build.
 """
 
 from __future__ import annotations
-
-from typing import NamedTuple
 
 import numpy as np
 from numba import njit
 
 from biaxial.dem.state import State
 from biaxial.errors import SimulationError
-
-
-class Pairs(NamedTuple):
-    """A half Verlet list in CSR form: the partners of disc i are ``j[start[i]:start[i+1]]``
-    (int32, each j > i), with the integer periodic images ``sx, sy`` (float64) of their
-    branch vectors; ``start`` (int64) has N + 1 entries."""
-
-    start: np.ndarray
-    j: np.ndarray
-    sx: np.ndarray
-    sy: np.ndarray
-
-
-class ListReference(NamedTuple):
-    """The state a list was built for: positions ``x, y`` (m, arrays of length N), box
-    ``Lx, Ly`` (m), and the largest radius ``r_max`` and the ``skin`` (m) of the criterion of
-    :func:`needs_rebuild`."""
-
-    x: np.ndarray
-    y: np.ndarray
-    Lx: float
-    Ly: float
-    r_max: float
-    skin: float
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
@@ -141,7 +119,7 @@ def _scan_cells(x, y, r, Lx, Ly, skin, n_cells_x, n_cells_y, cell_start,
 
 @njit(cache=True, nogil=True, error_model="numpy")
 def build_cell_list_pairs(x, y, r, Lx, Ly, skin, n_cells_x, n_cells_y, cell_start):  # pragma: no cover
-    """Half Verlet list (CSR) from a cell list; particles must be sorted by cell."""
+    """The pairs group (CSR half Verlet list) from a cell list; particles must be sorted by cell."""
     n = x.shape[0]
     pair_start = np.zeros(n + 1, dtype=np.int64)
     empty_i = np.empty(0, dtype=np.int32)
@@ -161,7 +139,7 @@ def build_cell_list_pairs(x, y, r, Lx, Ly, skin, n_cells_x, n_cells_y, cell_star
 
 @njit(cache=True, nogil=True, error_model="numpy")
 def build_all_pairs(x, y, r, Lx, Ly, skin):  # pragma: no cover - compiled
-    """Half Verlet list by checking all pairs (minimum image): for boxes under 3 cells wide."""
+    """The pairs group by checking all pairs (minimum image): for boxes under 3 cells wide."""
     n = x.shape[0]
     pair_start = np.zeros(n + 1, dtype=np.int64)
     js = []
@@ -193,11 +171,12 @@ def build_all_pairs(x, y, r, Lx, Ly, skin):  # pragma: no cover - compiled
 
 @njit(cache=True, nogil=True, error_model="numpy")
 def needs_rebuild(max_disp_sq, Lx, Ly, reference):  # pragma: no cover - compiled
-    """True when a contact could be missing from the list built for ``reference`` (a
-    :class:`ListReference`), the box now ``Lx, Ly`` (m) and the largest squared peculiar
-    displacement since the build ``max_disp_sq`` (m^2); see the module docstring."""
-    s_min = min(Lx / reference.Lx, Ly / reference.Ly)
-    return 2.0 * np.sqrt(max_disp_sq) + (1.0 - s_min) * 2.0 * reference.r_max >= s_min * reference.skin
+    """True when a contact could be missing from the list built for ``reference`` (see the
+    module docstring), the box now ``Lx, Ly`` (m) and the largest squared peculiar
+    displacement since the build ``max_disp_sq`` (m^2)."""
+    x_ref, y_ref, Lx_ref, Ly_ref, r_max, skin = reference
+    s_min = min(Lx / Lx_ref, Ly / Ly_ref)
+    return 2.0 * np.sqrt(max_disp_sq) + (1.0 - s_min) * 2.0 * r_max >= s_min * skin
 
 
 class NeighbourList:
@@ -205,8 +184,8 @@ class NeighbourList:
 
     Parameters: ``skin`` (m), the largest radius ``r_max`` (m).
     :meth:`rebuild` wraps the particles, re-sorts the state by cell and builds. Afterwards
-    ``pairs`` (:class:`Pairs`) holds the list, ``reference`` (:class:`ListReference`) the
-    state it was built for, and ``n_builds`` counts rebuilds.
+    ``pairs`` holds the list and ``reference`` the state it was built for (the groups of the
+    module docstring), and ``n_builds`` counts rebuilds.
     """
 
     def __init__(self, skin: float, r_max: float):
@@ -234,11 +213,6 @@ class NeighbourList:
             )
         else:
             lists = build_all_pairs(state.x, state.y, state.r, Lx, Ly, self.skin)
-        self.pairs = Pairs(*lists)
-        self.reference = ListReference(state.x.copy(), state.y.copy(), float(Lx), float(Ly),
-                                       self.r_max, self.skin)
+        self.pairs = lists
+        self.reference = (state.x.copy(), state.y.copy(), float(Lx), float(Ly), self.r_max, self.skin)
         self.n_builds += 1
-
-    @property
-    def n_pairs(self) -> int:
-        return int(self.pairs.start[-1])

@@ -2,9 +2,10 @@
 
 Python-level bookkeeping only (rebuild loop, status handling, timing); all per-particle work
 happens in the numba kernels of ``forces``, ``integrator``, ``neighbours`` and ``measure``.
-The simulation holds the kernels' argument groups: ``discs`` (rebuilt with the neighbour list,
-whose re-sort replaces the arrays), ``box``, the contact ``law`` and its undamped ``elastic``
-form, and ``motion``; the neighbour list holds ``pairs`` and ``reference``.
+The simulation holds the kernels' argument groups (tuples, see ``integrator``): ``discs``
+(rebuilt with the neighbour list, whose re-sort replaces the arrays), ``box``, the contact
+``law`` (k, gamma_p) and its undamped form ``elastic`` (k, 0), and ``motion`` (dt, gamma_b,
+max_step); the neighbour list holds ``pairs`` and ``reference``.
 """
 
 from __future__ import annotations
@@ -16,7 +17,6 @@ import numpy as np
 from biaxial.dem import integrator as kernel
 from biaxial.dem import minimise as fire
 from biaxial.dem import scales
-from biaxial.dem.forces import ContactLaw
 from biaxial.dem.measure import derived, force_balance, raw_sums
 from biaxial.dem.neighbours import NeighbourList, needs_rebuild
 from biaxial.dem.state import State
@@ -46,10 +46,11 @@ class Simulation:
     def __init__(self, state: State, p: dict[str, Any], dt: float | None = None):
         self.state = state
         self.p = p
-        self.law = ContactLaw(float(p["k"]), float(p["gamma_p"]))
-        self.elastic = self.law._replace(gamma_p=0.0)
-        self.motion = kernel.Motion(float(scales.time_step(p) if dt is None else dt),
-                                    float(p["gamma_b"]), 0.25 * float(state.r.min()))
+        self.k = float(p["k"])
+        self.law = (self.k, float(p["gamma_p"]))
+        self.elastic = (self.k, 0.0)
+        self.motion = (float(scales.time_step(p) if dt is None else dt), float(p["gamma_b"]),
+                       0.25 * float(state.r.min()))
         self.box = np.zeros(kernel.BOX_SLOTS)
         self.box[kernel.LX] = state.Lx
         self.box[kernel.LY] = state.Ly
@@ -63,18 +64,14 @@ class Simulation:
         self.evaluate_forces()
 
     @property
-    def k(self) -> float:
-        """Contact stiffness, N/m."""
-        return self.law.k
-
-    @property
     def dt(self) -> float:
-        """Time step, s."""
-        return self.motion.dt
+        """Time step, s (the first entry of ``motion``)."""
+        return self.motion[0]
 
     @dt.setter
     def dt(self, dt: float) -> None:
-        self.motion = self.motion._replace(dt=float(dt))
+        _, gamma_b, max_step = self.motion
+        self.motion = (float(dt), gamma_b, max_step)
 
     # --- internals ------------------------------------------------------------------------
 
@@ -91,7 +88,7 @@ class Simulation:
         """Recompute forces and stress (eq. 22) of the current positions and velocities."""
         kernel.evaluate_forces(self.discs, self.box, self.neighbours.pairs, self.law)
 
-    def _advance(self, n_steps: int, control: kernel.BoxControl) -> None:
+    def _advance(self, n_steps: int, control: tuple) -> None:
         done_total = 0
         resume = False
         while done_total < n_steps:
@@ -145,17 +142,11 @@ class Simulation:
         given = [path for path in paths if path is not None]
         if not given:
             raise ValueError("a mixed path needs a prescribed path on one axis at least")
-        empty = np.empty(0)
-        self._advance(len(given[0]) - 1, kernel.BoxControl(
-            paths[0] is None, paths[1] is None, empty if paths[0] is None else paths[0],
-            empty if paths[1] is None else paths[1], float(wall_mass), float(gamma_w),
-            float(targets[0]), float(targets[1])))
+        self._advance(len(given[0]) - 1, kernel.box_control(*paths, wall_mass, gamma_w, *targets))
 
     def run_walls(self, n_steps: int, wall_mass: float, gamma_w: float, p0: float) -> None:
         """Take ``n_steps`` steps with the stress-controlled walls of eqs. 7-8 on both axes."""
-        empty = np.empty(0)
-        self._advance(n_steps, kernel.BoxControl(True, True, empty, empty, float(wall_mass),
-                                                 float(gamma_w), float(p0), float(p0)))
+        self._advance(n_steps, kernel.box_control(None, None, wall_mass, gamma_w, p0, p0))
 
     def stop_walls(self) -> None:
         """Bring the box to rest (wall velocities zero)."""
@@ -181,9 +172,9 @@ class Simulation:
         evaluated (the state of an athermal quasi-static increment before its minimisation).
         """
         reference = self.neighbours.reference
+        _, _, Lx_ref, Ly_ref, _, _ = reference
         scale_x, scale_y = Lx / self.box[kernel.LX], Ly / self.box[kernel.LY]
-        disp_sq, _ = kernel._drift(self.discs, 0.0, scale_x, scale_y, reference,
-                                   Lx / reference.Lx, Ly / reference.Ly)
+        disp_sq, _ = kernel._drift(self.discs, 0.0, scale_x, scale_y, reference, Lx / Lx_ref, Ly / Ly_ref)
         self.box[kernel.LX], self.box[kernel.LY] = Lx, Ly
         self._sync_box()
         self._come_to_rest()
@@ -236,9 +227,8 @@ class Simulation:
                 break
             nl = self.neighbours
             step_max = dt_max / 2**restarts
-            settings = fire.FireSettings(inv_mass, 0.1 * step_max, step_max,
-                                         self._stopping_force(force_tol, mean_force),
-                                         max_iterations, max_move)
+            settings = (inv_mass, 0.1 * step_max, step_max,
+                        self._stopping_force(force_tol, mean_force), max_iterations, max_move)
             status = fire.fire_iterate(self.discs, self.box, nl.pairs, nl.reference, self.elastic,
                                        settings, progress)
             if status == fire.REBUILD:

@@ -6,15 +6,16 @@ affinely (x -> x Lx'/Lx), the integrator moves them by the peculiar velocity, ba
 damping acts on the peculiar velocity and the kinetic energy is the peculiar one. Contact
 damping sees the full relative velocity, the affine part included.
 
-The kernels take the per-disc arrays as one group, :class:`Discs` (a named tuple, which numba
-compiles), built by :meth:`State.discs` with the force arrays beside them.
+The kernels take the per-disc arrays as one group, the discs (a plain tuple: numba compiles
+it, and passes it to a kernel as fast as one array), built by :meth:`State.discs` with the
+force arrays beside them.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any, NamedTuple
+from typing import Any
 
 import numpy as np
 from numba import njit
@@ -27,21 +28,6 @@ from biaxial.files import PACKING_VARIABLES, Columns, PackingFile
 initialise_target()  # before any kernel loads: cached kernels load with numba's runtime only
 
 PARTICLE_KEYS = ("n_particles", "r_min", "r_max", "density")
-
-
-class Discs(NamedTuple):
-    """The per-disc arrays of the kernels, float64 of length N: positions ``x, y`` (m),
-    peculiar velocities ``vx, vy`` (m/s), radii ``r`` (m), inverse masses ``inv_mass``
-    (1/kg) and the forces ``fx, fy`` (N) the force kernels fill."""
-
-    x: np.ndarray
-    y: np.ndarray
-    vx: np.ndarray
-    vy: np.ndarray
-    r: np.ndarray
-    inv_mass: np.ndarray
-    fx: np.ndarray
-    fy: np.ndarray
 
 
 @dataclass
@@ -70,10 +56,11 @@ class State:
     def n(self) -> int:
         return int(self.x.shape[0])
 
-    def discs(self, fx: np.ndarray, fy: np.ndarray) -> Discs:
-        """The kernels' view of the current arrays, with the force arrays ``fx, fy`` (N); valid
-        until :meth:`permute` replaces the arrays."""
-        return Discs(self.x, self.y, self.vx, self.vy, self.r, self.inv_mass, fx, fy)
+    def discs(self, fx: np.ndarray, fy: np.ndarray) -> tuple[np.ndarray, ...]:
+        """The kernels' discs group, (x, y, vx, vy, r, inv_mass, fx, fy): the current arrays
+        with the force arrays ``fx, fy`` (N) the force kernels fill; valid until
+        :meth:`permute` replaces the arrays."""
+        return (self.x, self.y, self.vx, self.vy, self.r, self.inv_mass, fx, fy)
 
     def permute(self, order: np.ndarray) -> None:
         """Re-index every per-particle array: new particle k is old particle order[k]."""
@@ -258,11 +245,9 @@ def piled_up_discs(state: State) -> str | None:
     copy.ids = state.ids.copy()
     neighbours = NeighbourList(0.0, r_max)
     neighbours.rebuild(copy)
-    pairs = neighbours.pairs
-    i = np.repeat(np.arange(copy.n), np.diff(pairs.start))
-    j = pairs.j
-    distance = np.hypot(copy.x[j] + pairs.sx * copy.Lx - copy.x[i],
-                        copy.y[j] + pairs.sy * copy.Ly - copy.y[i])
+    start, j, sx, sy = neighbours.pairs
+    i = np.repeat(np.arange(copy.n), np.diff(start))
+    distance = np.hypot(copy.x[j] + sx * copy.Lx - copy.x[i], copy.y[j] + sy * copy.Ly - copy.y[i])
     inside = np.flatnonzero(distance < np.maximum(copy.r[i], copy.r[j]))
     if inside.size == 0:
         return None
