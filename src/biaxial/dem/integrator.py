@@ -21,12 +21,12 @@ cause, when the motion becomes unphysical (``UNSTABLE_*``), so that nothing unst
 ever measured or written.
 
 The kernels take their arguments grouped by what they hold, as plain tuples (numba compiles
-tuples of arrays and scalars and passes them to a kernel as fast as single arrays; a named
-tuple would cost a few microseconds more per call): the discs (``State.discs``), the box
-array (slots below), the pairs and their reference (``neighbours``), the contact law
-(``forces``), the motion (dt, gamma_b, max_step): time step (s), background damping of
-eq. 2 (N s/m) and the largest displacement of a disc in one step (m) before the motion counts
-as unstable, and how each axis of the box moves (:func:`box_control`).
+tuples of arrays and scalars and types a plain one in its compiled dispatcher, as it does a
+single array; a named tuple it types in Python on every call): the discs (``State.discs``),
+the box array (slots below), the pairs and their reference (``neighbours``), the contact law
+(``forces``), the motion (dt, gamma_b, max_step): time step (s), background damping of eq. 2
+(N s/m) and the largest displacement of a disc in one step (m) before the motion counts as
+unstable, and how each axis of the box moves (:func:`box_control`).
 """
 
 from __future__ import annotations
