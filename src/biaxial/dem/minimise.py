@@ -22,9 +22,9 @@ that of the dynamic method's smallest pair (dt in units of t_c).
 
 The kernel takes the engine's groups like ``integrator.advance`` (the discs, the box array,
 the pairs and their reference, the contact law, here without damping) and its settings: it
-returns early with ``REBUILD`` when the neighbour list might miss a contact, and the caller rebuilds, evaluates the forces again and calls it once more; the FIRE
-state (dt, alpha, counters) lives in a small array so the minimisation continues where it
-stopped.
+returns early with ``REBUILD`` when the neighbour list might miss a contact, and the caller
+rebuilds, evaluates the forces again and calls it once more; the FIRE state (dt, alpha,
+counters) lives in a small array so the minimisation continues where it stopped.
 
 Two limits of the iteration are the caller's to handle. The forces cannot be resolved below
 the rounding of the positions: a disc placed within one unit in the last place of its
@@ -104,12 +104,11 @@ def fire_iterate(discs, box, pairs, reference, law, settings, fire):  # pragma: 
     On entry the forces of ``discs`` hold those of the current positions under ``law``
     (undamped). Stops with ``CONVERGED`` when every disc's net force is below
     ``force_limit`` (N), ``REBUILD`` (positions moved, forces not yet evaluated),
-    ``NOT_CONVERGED`` after ``max_iterations``
-    (counted in ``fire[ITERATIONS]``), ``STUCK`` after ``MAX_NONPOSITIVE`` successive
-    non-positive powers, ``STALLED`` when the largest net force has not fallen below
-    ``STALL_PROGRESS`` times its value at the last progress (``fire[PROGRESS_FORCE_SQ]``,
-    squared, at iteration ``fire[PROGRESS_AT]``) for ``STALL_WINDOW`` iterations, or an
-    ``UNSTABLE_*`` code of the integrator.
+    ``NOT_CONVERGED`` after ``max_iterations`` (counted in ``fire[ITERATIONS]``), ``STUCK``
+    after ``MAX_NONPOSITIVE`` successive non-positive powers, ``STALLED`` when the largest net
+    force has not fallen below ``STALL_PROGRESS`` times its value at the last progress
+    (``fire[PROGRESS_FORCE_SQ]``, squared, at iteration ``fire[PROGRESS_AT]``) for
+    ``STALL_WINDOW`` iterations, or an ``UNSTABLE_*`` code of the integrator.
     """
     x, y, vx, vy, r, disc_inv_mass, fx, fy = discs
     inv_mass, dt_start, dt_max, force_limit, max_iterations, max_move = settings
