@@ -15,8 +15,8 @@ def shear_run(packing, q):
 
 
 def test_loose_minimisations_between_samples_reach_the_same_sample_states_in_the_elastic_range(small_packing):
-    """Over gamma = 4e-4 of a 200-disc packing in increments of 2e-5 (5 or more between two
-    samples; no rearrangement, so each state has one nearest minimum), minimising the
+    """Over gamma = 4e-4 of a 200-disc packing in increments of at most 2e-5 (3 to 8 per
+    sample interval; no rearrangement, so each state has one nearest minimum), minimising the
     increments between samples to 1e-2 of the mean contact force instead of 1e-6 ends every
     sample at the same minimum: each sample's residual force meets quasistatic.force_tol, the
     stresses agree to 1e-5 p0 and the contacts in number, and the loose run takes fewer force
