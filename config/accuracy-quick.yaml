@@ -40,6 +40,14 @@ accuracy:
       fixed: {loading: quasistatic, quasistatic.strain_step: 2.0e-4, quasistatic.force_tol: 1.0e-6}
       reference: smallest
     n_particles: {parameter: n_particles, values: [100], reference: largest}
+    linear_response:          # 2B and 2G·S0 of each packing (biaxial moduli), N = 200 and 100
+      method: linear_response
+      parameter: n_particles
+      values: [100]
+    rate_dt:                  # a faster ramp at a larger step: rate x time step
+      points: [{inertial_number: 1.0e-3, dt_fraction: 0.05}]
+      reference: quasistatic
+      baseline: false
     prepare:
       points:
         - {prepare.pressure_tol: 1.0e-2, prepare.shear_tol: 1.0e-2, prepare.kinetic_tol: 1.0e-6}

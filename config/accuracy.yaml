@@ -1,13 +1,15 @@
-# The accuracy study at the paper's scale (N = 1000 discs): each numerical knob swept one at a
-# time around the paper's settings (Table 1; shear ramp at peak I = 4.9e-4, isotropic 2.5e-4,
-# dt = t_c/50), every deviation paired seed by seed against its reference on the same
-# packings; the rate knob and every total error against the converged quasi-static method.
+# The accuracy study at the paper's scale (N = 1000 discs): the numerical knobs around the
+# paper's settings (Table 1; shear ramp at peak I = 4.9e-4, isotropic 2.5e-4, dt = t_c/50),
+# the joint settings where knobs interact (rate x time step, strain step x tolerance, N x
+# seeds), the critical-state window and the linear response, every total error against the
+# converged quasi-static method, each deviation paired seed by seed on shared packings.
+#   biaxial accuracy plan --config config/accuracy.yaml     # its CPU and wall time first
 #   snakemake --cores 2 accuracy --configfile config/accuracy.yaml
-# Seeds per knob: 20 for the rate knob and its quasi-static reference, 8 for the numerical
-# knobs, 4 for the system size. `biaxial accuracy plan --config config/accuracy.yaml` prints
-# the interval each knob's seeds give and the seeds each wanted interval would take; the
-# report says, from the study's own spreads, where the seeds fall short (docs/accuracy.md).
-# Run time on 2 cores, measured: docs/performance.md, "Run times".
+# Seeds per knob: 20 where a method's systematic error is compared against the quasi-static
+# reference (rate, the joint dynamic settings, the window, the linear response), 8 for the
+# numerical knobs that pair strongly on shared packings, fewer at the larger N (the same n x N).
+# The plan prints the interval each knob's seeds give and the seeds each wanted interval would
+# take; the report says, from the study's own spreads, where they fall short (docs/accuracy.md).
 
 parameters: {}         # the baseline: the paper (every parameter at its default, Table 1)
 
@@ -21,14 +23,14 @@ accuracy:
   seeds: 8
   quasistatic:               # converged quasi-static method (docs/quasistatic.md): the reference
     parameters: {quasistatic.strain_step: 2.0e-4, quasistatic.force_tol: 1.0e-5}
-    seeds: 20
+    seeds: 40
   knobs:
     rate:                    # both ramps at each peak inertial number I
       inertial_numbers: [1.0e-2, 3.0e-3, 1.0e-3, 3.0e-4, 1.0e-4]
-      seeds: 20
+      seeds: 40
     dt_fraction:             # ramps' step on shared packings, 1/10 .. 1/200
       parameter: dt_fraction
-      values: [0.1, 0.05, 0.01, 0.005]
+      values: [0.1, 0.05, 0.005]
       reference: smallest
       seeds: 8
     strain_step:             # around the quasi-static reference, against its half step
@@ -41,11 +43,62 @@ accuracy:
       values: [1.0e-4, 1.0e-6]
       fixed: {loading: quasistatic, quasistatic.strain_step: 2.0e-4, quasistatic.force_tol: 1.0e-5}
       reference: smallest
-    n_particles:
+    rate_dt:                 # rate x time step: slower ramps at larger steps, same packings
+      points:
+        - {inertial_number: 1.0e-4, dt_fraction: 0.1}
+        - {inertial_number: 1.0e-4, dt_fraction: 0.05}
+        - {inertial_number: 2.0e-4, dt_fraction: 0.05}
+        - {inertial_number: 2.0e-4, dt_fraction: 0.1}
+      reference: quasistatic
+      baseline: false
+      seeds: 40
+    step_tol:                # strain step x tolerance of the minimiser, coarser together
+      points:
+        - {quasistatic.strain_step: 4.0e-4, quasistatic.force_tol: 1.0e-4}
+        - {quasistatic.strain_step: 8.0e-4, quasistatic.force_tol: 1.0e-5}
+        - {quasistatic.strain_step: 8.0e-4, quasistatic.force_tol: 1.0e-4}
+      fixed: {loading: quasistatic}
+      reference: quasistatic
+      baseline: false
+    n_particles:             # N x seeds, dynamic: the finite-size effect against N = 1000
       parameter: n_particles
-      values: [250, 500, 2000, 4000]
-      reference: largest
-      seeds: 4
+      values: [4000]
+      reference: smallest
+      seeds: 16
+    n_particles_16000:
+      parameter: n_particles
+      values: [16000]
+      reference: smallest
+      seeds: 8
+    n_particles_quasistatic:  # N x seeds, quasi-static
+      parameter: n_particles
+      values: [4000]
+      fixed: {loading: quasistatic, quasistatic.strain_step: 2.0e-4, quasistatic.force_tol: 1.0e-5}
+      reference: smallest
+      seeds: 8
+    window_02:               # the critical state to gamma = 0.2 at the paper's peak rate,
+      points: [{shear.strain: 0.2, inertial_number: 4.9e-4, n_samples: 401}]
+      fit: {plateau_fraction: 0.5, plateau_end: 0.8}    # s_max over 0.06-0.16
+      reference: quasistatic
+      baseline: false
+      seeds: 40
+    window_03:               # ... and to gamma = 0.3
+      points: [{shear.strain: 0.3, inertial_number: 4.9e-4, n_samples: 601}]
+      fit: {plateau_fraction: 0.6, plateau_end: 0.8}    # s_max over 0.06-0.24
+      reference: quasistatic
+      baseline: false
+      seeds: 40
+    linear_response:         # 2B and 2G·S0 of each packing (biaxial moduli), N = 1000, 4000
+      method: linear_response
+      parameter: n_particles
+      values: [4000]
+      seeds: 40
+    linear_response_16000:
+      method: linear_response
+      parameter: n_particles
+      values: [16000]
+      baseline: false
+      seeds: 8
     prepare:                 # preparation: loose and tight stop tolerances, the minimiser
       seeds: 8
       points:

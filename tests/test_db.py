@@ -253,6 +253,36 @@ def test_the_accuracy_study_results_answer_which_settings_meet_a_target(tmp_path
     assert con.execute("SELECT ci_low FROM accuracy LIMIT 1").fetchone() == (None,)
 
 
+def test_the_accuracy_table_names_each_settings_method_size_and_joint_parameters(tmp_path):
+    from biaxial.accuracy.presentation import ACCURACY_COLUMNS
+    from biaxial.report.tables import write_csv
+
+    manifest, _ = make_results(tmp_path / "results")
+    nan = float("nan")
+    settings = [  # knob, method, N, I, dt_fraction, strain step, force_tol, CPU to the target
+        ("rate_dt", "dynamic", 1000, 1e-4, 0.1, nan, nan, 900.0),
+        ("step_tol", "quasistatic", 1000, nan, nan, 8e-4, 1e-4, 400.0),
+        ("linear_response", "linear_response", 16000, nan, nan, nan, nan, 300.0),
+        ("n_particles", "dynamic", 16000, 4.9e-4, 0.02, nan, nan, nan)]
+    rows = [{**{c: "" for c in ACCURACY_COLUMNS}, "knob": knob, "method": how, "n_particles": n,
+             "I_shear": rate, "dt_fraction": dt, "strain_step": step, "force_tol": tol,
+             "quantity": "2B", "cpu_to_target": cpu, "meets_target": int(cpu == cpu)}
+            for knob, how, n, rate, dt, step, tol, cpu in settings]
+    write_csv(list(ACCURACY_COLUMNS), rows, tmp_path / "results" / "accuracy" / "accuracy.csv")
+    out = tmp_path / "results" / "experiments.sqlite"
+    assert db.build(manifest, out)["accuracy"] == 4
+    con = sqlite3.connect(out)
+    cheapest = con.execute("SELECT method, n_particles FROM accuracy WHERE meets_target = 1 "
+                           "ORDER BY cpu_to_target LIMIT 1").fetchone()
+    assert cheapest == ("linear_response", 16000)
+    joint = con.execute("SELECT I_shear, dt_fraction FROM accuracy WHERE knob = 'rate_dt'").fetchone()
+    assert joint == (1e-4, 0.1)
+    assert con.execute("SELECT strain_step, force_tol, I_shear FROM accuracy WHERE method = "
+                       "'quasistatic'").fetchone() == (8e-4, 1e-4, None)
+    types = {row[1]: row[2] for row in con.execute("PRAGMA table_info(accuracy)")}
+    assert types["n_particles"] == "INTEGER" and types["cpu_to_target"] == "REAL"
+
+
 def test_packings_table_holds_what_each_preparation_reached(tmp_path):
     import numpy as np
 

@@ -40,9 +40,11 @@ says which points each study holds, under which names, and with which seed set. 
   ``parameter = 'B'`` is the dynamic fit's as before; NaN is stored as NULL. A
   parameter the fit could not identify (``"value": null`` in fit.json) has a NULL value and
   interval and the fit's ``reason``; ``reason`` is NULL for the others.
-- ``accuracy``  (knob, point, label, value, method, quantity, deviation, ci_low, ci_high,
-  total, target, meets_target, cost, ...): the accuracy study's results, one row per knob
-  setting and fitted quantity (``biaxial.accuracy.presentation``), from ``accuracy/accuracy.csv``
+- ``accuracy``  (knob, point, label, value, method, n_particles, I_shear, dt_fraction,
+  strain_step, force_tol, shear_strain, quantity, deviation, ci_low, ci_high, total, target,
+  meets_target, cost, cpu_to_target, ...): the accuracy study's results, one row per knob
+  setting (a point and its method: dynamic or quasi-static ramps, or the linear response)
+  and fitted quantity (``biaxial.accuracy.presentation``), from ``accuracy/accuracy.csv``
   beside the manifest when the accuracy study has run; empty otherwise.
 
 A point that belongs to two studies appears once per study in ``runs``, ``ensembles`` and

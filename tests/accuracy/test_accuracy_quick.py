@@ -17,8 +17,8 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from biaxial.accuracy import plan, presentation
-from biaxial.accuracy.plan import STAGES, PlanningRates, read_manifest
+from biaxial.accuracy import analysis, plan, presentation
+from biaxial.accuracy.plan import PlanningRates, read_manifest
 from biaxial.accuracy.presentation import read_rows
 
 REPO = Path(__file__).resolve().parents[2]
@@ -49,6 +49,10 @@ def test_quick_study_writes_its_report_charts_and_tables(quick):
     assert abs(paper[0]["deviation"]) < 0.02  # 2B barely depends on the ramp rate
     cheapest = read_rows(quick / "cheapest.csv")
     assert cheapest[-1]["target"] == "all"
+    # the linear response of the packings: 2B and 2G·S0 against the quasi-static reference
+    linear = [r for r in read_rows(quick / "totals.csv") if r["method"] == plan.LINEAR_RESPONSE]
+    assert {r["n_particles"] for r in linear} == {100, 200}
+    assert all(math.isfinite(r["total"]) == (r["quantity"] in ("2B", "2G_S0")) for r in linear)
 
 
 def test_quasistatic_runs_compare_sample_by_sample_with_the_dynamic_ones(quick):
@@ -82,13 +86,16 @@ def test_cost_table_and_the_machines_planning_rates(quick):
     with the measured jobs (a figure the report prints, not a bound: it is this machine's)."""
     manifest = read_manifest(quick / "study.yaml")
     cost = read_rows(quick / "cost.csv")
-    assert {r["point"] for r in cost} == set(manifest["points"])
+    assert {(r["point"], r["method"]) for r in cost} == {
+        (pid, analysis.method(e["parameters"], how)) for pid, e in manifest["points"].items()
+        for how in e["methods"]}
     measured = 0
     for row in cost:
-        stages = [row[f"{stage}_s"] for stage in STAGES]
+        how = plan.LINEAR_RESPONSE if row["method"] == plan.LINEAR_RESPONSE else plan.RAMPS
+        stages = [row[f"{stage}_s"] for stage in analysis.setting_stages(how)]
         measured += sum(math.isfinite(s) for s in stages)
         assert row["model_per_realization_s"] == pytest.approx(
-            sum(row[f"{stage}_model_s"] for stage in STAGES), rel=1e-9)
+            sum(row[f"{stage}_model_s"] for stage in analysis.setting_stages(how)), rel=1e-9)
         assert row["model_per_realization_s"] > 0
         complete = all(math.isfinite(s) for s in stages)
         assert row["per_realization_s"] == pytest.approx(

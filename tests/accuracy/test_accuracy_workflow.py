@@ -31,10 +31,13 @@ def test_full_accuracy_target_runs_each_job_once_on_shared_packings(tmp_path):
     result = dry_run(tmp_path, REPO / "config" / "accuracy.yaml")
     assert result.returncode == 0, result.stderr[-2000:]
     counts = job_counts(result.stdout)
-    runs = sum(len(e["seeds"]) for e in manifest["points"].values())
+    runs = sum(len(e["method_seeds"].get(plan.RAMPS, [])) for e in manifest["points"].values())
+    moduli = sum(len(e["method_seeds"].get(plan.LINEAR_RESPONSE, []))
+                 for e in manifest["points"].values())
     packings = {(plan.packing_group(e["parameters"]), s)
                 for e in manifest["points"].values() for s in e["seeds"]}
     assert counts["run"] == 2 * runs
+    assert moduli > 0 and counts["moduli"] == moduli  # the linear response: no ramps of its own
     assert counts["prepare"] == len(packings)  # protocol knobs never prepare again
     assert counts["point_params"] == len(manifest["points"])
     for rule in ("accuracy_manifest", "accuracy_stability", "accuracy_report", "accuracy"):

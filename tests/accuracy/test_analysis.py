@@ -179,3 +179,74 @@ def test_cheapest_setting_per_target_counts_the_realizations_it_needs():
     assert best["speed_up"] == pytest.approx(1000.0 / 20.0)
     strict = cheapest(totals, constants, dict.fromkeys(QUANTITIES, 1e-4), "paper", 100)
     assert strict[-1]["point"] == "none of the tested"
+
+
+def test_the_linear_response_of_the_same_point_competes_for_2b_and_2g_only():
+    targets = dict.fromkeys(QUANTITIES, 0.05)
+    constants = dict.fromkeys(QUANTITIES, 1.0)
+    totals = [_total("paper", q, 0.01, 10.0) for q in QUANTITIES]
+    # the paper's packings' linear response: cheaper and as close, but no critical state
+    totals += [{**_total("paper", q, 0.01 if q in ("2B", "2G_S0") else math.nan, 1.0,
+                         method=analysis.LINEAR_RESPONSE), "c": 1.0} for q in QUANTITIES]
+    rows = {r["target"]: r for r in cheapest(totals, constants, targets, "paper", 100)}
+    for label in ("2B", "2G·S0"):
+        assert rows[label]["method"] == analysis.LINEAR_RESPONSE
+        assert rows[label]["cpu_s"] == realizations_needed(0.01, 0.05, 1.0, 1000) * 1.0
+    for label in ("s_max", "A_max/2B", "beta_A", "all"):
+        assert rows[label]["method"] == "dynamic"
+    assert rows["all"]["paper_cpu_s"] == 1000.0  # the paper's ramps, not its linear response
+    # a row's own constant counts: a noisier linear response needs more packings
+    noisy = [{**r, "c": 3.0} if r["method"] == analysis.LINEAR_RESPONSE else r for r in totals]
+    found = {r["target"]: r for r in cheapest(noisy, constants, targets, "paper", 100)}
+    assert found["2B"]["seeds"] == realizations_needed(0.01, 0.05, 3.0, 1000)
+
+
+def _moduli(B, G, seeds):
+    import xarray as xr
+
+    return xr.Dataset({"B": ("realization", np.asarray(B, dtype=float)),
+                       "G": ("realization", np.asarray(G, dtype=float))},
+                      coords={"seed": ("realization", np.asarray(seeds))})
+
+
+def test_the_linear_response_gives_2b_and_2g_of_the_mean_packing_and_nothing_critical():
+    rng = np.random.default_rng(3)
+    B, G = 4800 + 80 * rng.standard_normal(12), 640 + 100 * rng.standard_normal(12)
+    response = analysis.LinearResponse(_moduli(B, G, range(1, 13)), "lr")
+    values = response.fit(SETTINGS)
+    assert values["2B"] == pytest.approx(2 * B.mean()) and values["2G_S0"] == pytest.approx(2 * G.mean())
+    assert all(math.isnan(values[q]) for q in ("s_max", "A_max_over_2B", "beta_A"))
+    itself = analysis.deviation(response, response, SETTINGS, 40, 1)
+    assert itself.deviation["2B"] == (0.0, 0.0, 0.0) and itself.paired
+    # a response stiffer by 2 % on the same packings: exactly 2 % in every resample
+    stiffer = analysis.LinearResponse(_moduli(1.02 * B, G, range(1, 13)), "stiffer")
+    found = analysis.deviation(stiffer, response, SETTINGS, 40, 1)
+    assert found.deviation["2B"] == pytest.approx((0.02, 0.02, 0.02))
+    assert found.deviation["2G_S0"] == pytest.approx((0.0, 0.0, 0.0), abs=1e-12)
+    assert math.isnan(found.deviation["s_max"][0])
+    # the bootstrap's interval of the mean against the spread of the packings
+    spread = analysis.relative_spread(response, SETTINGS, 400, 2)
+    assert spread["2G_S0"] == pytest.approx(G.std(ddof=1) / math.sqrt(12) / G.mean(), rel=0.2)
+
+
+def test_the_linear_response_draws_the_seeds_the_fits_bootstrap_draws(monkeypatch):
+    """Paired with a fitted ensemble of the same seeds, every resample holds the same seeds."""
+    from biaxial.fit import estimators
+
+    drawn = []
+
+    class Recorder:
+        n_isotropic = n_shear = 7
+        paired = True
+
+        def mean(self, iso_rows, shear_rows):
+            drawn.append(np.array(iso_rows))
+            return None
+
+    monkeypatch.setattr(estimators, "_collect", lambda curve_sets, settings: curve_sets)
+    estimators.bootstrap(Recorder(), dataclasses.replace(SETTINGS, n_bootstrap=25,
+                                                         bootstrap_seed=9))
+    ours = analysis.resampled_rows(7, 25, 9)
+    assert len(drawn) == len(ours) == 25
+    for theirs, mine in zip(drawn, ours, strict=True):
+        np.testing.assert_array_equal(theirs, mine)

@@ -22,7 +22,7 @@ from cli_runner import run_cli
 REPO = Path(__file__).resolve().parents[2]
 FULL = REPO / "config" / "accuracy.yaml"
 QUICK = REPO / "config" / "accuracy-quick.yaml"
-BUDGET_CPU_S = 7000.0  # 60 min on two cores
+BUDGET_WALL_S = 90 * 60.0  # the full study's budget on two cores
 
 
 def load(path: Path) -> dict:
@@ -72,22 +72,44 @@ def test_full_study_runs_at_the_papers_scale_and_spans_the_ranges():
         assert manifest["quasistatic"] in [e["point"] for e in knob["points"]]
         reference = manifest["points"][knob["reference"]]["parameters"]
         assert reference[key] == min(p[key] for p in values)
-    _, sizes = knob_values(manifest, "n_particles")
-    assert (min(p["n_particles"] for p in sizes), max(p["n_particles"] for p in sizes)) == (250, 4000)
+    # N x seeds for both methods: the paper's 1000 discs against 4000 and 16000
+    sizes = {(p["n_particles"], p["loading"]) for name in ("n_particles", "n_particles_16000",
+                                                           "n_particles_quasistatic")
+             for p in knob_values(manifest, name)[1]}
+    assert sizes == {(1000, "dynamic"), (4000, "dynamic"), (16000, "dynamic"),
+                     (1000, "quasistatic"), (4000, "quasistatic")}
+    # the linear response on the same packings as the ramps of those sizes
+    groups = {manifest["points"][e["point"]]["packing_group"]
+              for name in ("linear_response", "linear_response_16000")
+              for e in knob_values(manifest, name)[0]["points"]}
+    ramps = {manifest["points"][e["point"]]["packing_group"]
+             for name in ("n_particles", "n_particles_16000")
+             for e in knob_values(manifest, name)[0]["points"]}
+    assert groups == ramps and len(groups) == 3
+    # the critical-state windows: the paper's peak rate, s_max fitted over the longer plateau
+    paper_rate = peak_inertial_number("shear", baseline)
+    for name, strain in (("window_02", 0.2), ("window_03", 0.3)):
+        knob, (p,) = knob_values(manifest, name)
+        assert p["shear.strain"] == strain
+        assert peak_inertial_number("shear", p) == pytest.approx(paper_rate, rel=0.01)
+        fit = manifest["points"][knob["points"][0]["point"]]["fit"]
+        assert (fit["plateau_end"] - fit["plateau_fraction"]) * strain == pytest.approx(0.06)  # start
     _, prepared = knob_values(manifest, "prepare")
     assert {p["prepare.method"] for p in prepared} == {"walls", "minimise"}
     qs = manifest["points"][manifest["quasistatic"]]
     assert len(qs["seeds"]) >= len(knob_values(manifest, "rate")[0]["seeds"])
 
 
-@pytest.mark.parametrize("path, budget, rest", [(FULL, BUDGET_CPU_S, 600.0),
-                                                (QUICK, 2 * 150.0, 30.0)], ids=["full", "quick"])
-def test_planned_cpu_time_is_within_budget_at_the_full_studys_rates(path, budget, rest):
-    """The configs are sized for their budget at the rates the full study calibrated (the
-    planner's arithmetic on given rates: what another machine takes, it prints)."""
+@pytest.mark.parametrize("path, budget, rest", [(FULL, BUDGET_WALL_S, 900.0),
+                                                (QUICK, 150.0, 30.0)], ids=["full", "quick"])
+def test_planned_wall_time_is_within_budget_at_the_full_studys_rates(path, budget, rest):
+    """The configs are sized for their budget of wall time on two cores at the rates the full
+    study calibrated (the planner's arithmetic on given rates: what another machine takes,
+    it prints)."""
     cost = plan.study_cost(manifest_of(load(path)), STUDY_RATES)
-    # the jobs, leaving ``rest`` for the stability maps and the report
-    assert 0.3 * budget < cost["total_s"] < budget - rest
+    # the jobs, leaving ``rest`` for the stability maps, the report and the workflow
+    assert 0.3 * budget < cost["wall_s"] < budget - rest
+    assert cost["total_s"] / 2 <= cost["wall_s"] * (1 + 1e-12)
 
 
 def test_ramp_duration_inverts_the_inertial_number():
@@ -203,3 +225,68 @@ def test_the_manifest_command_names_a_bad_json_config(tmp_path, monkeypatch, cap
     error = capsys.readouterr().err.strip().splitlines()
     assert len(error) == 1 and "--config-json" in error[0]
     assert not out.exists()
+
+
+def _config(knobs: dict, **fit) -> dict:
+    return {"parameters": {"n_particles": 200}, "seeds": 4, "fit": fit,
+            "accuracy": {"knobs": knobs}}
+
+
+def test_a_linear_response_knob_runs_moduli_on_its_packings_and_no_ramps():
+    config = _config({"lr": {"method": "linear_response", "parameter": "n_particles",
+                             "values": [100], "seeds": 6},
+                      "dt": {"parameter": "dt_fraction", "values": [0.05], "reference": "smallest"}})
+    settings = plan.from_config(config)
+    made = plan.studies(settings)
+    assert points.study_protocols(made["acc_lr"]) == [points.MODULI]
+    assert "protocols" not in made["acc_dt"]
+    files = plan.layout_files("pk/{prep}/{seed}.nc", "runs/{point}/{protocol}/{seed}.nc")
+    manifest = plan.build_manifest(settings, {}, files)
+    knob, values = knob_values(manifest, "lr")
+    assert knob["method"] == plan.LINEAR_RESPONSE and knob["reference"] == manifest["quasistatic"]
+    small = next(e["point"] for e, p in zip(knob["points"], values, strict=True)
+                 if p["n_particles"] == 100)
+    entry = manifest["points"][small]
+    assert entry["methods"] == [plan.LINEAR_RESPONSE]  # only evaluated by its packings
+    assert set(entry["files"]) == {"packing", points.MODULI}
+    assert entry["files"][points.MODULI] == [f"runs/{small}/moduli/{s}.nc" for s in range(1, 7)]
+    baseline = manifest["points"][manifest["baseline"]]
+    assert baseline["methods"] == [plan.RAMPS, plan.LINEAR_RESPONSE]
+    # the baseline's ramps on every seed of the study, the other points' on their knob's
+    dt_point = knob_values(manifest, "dt")[0]["points"][1]["point"]
+    assert manifest["points"][dt_point]["method_seeds"] == {plan.RAMPS: [1, 2, 3, 4]}
+    assert baseline["method_seeds"] == {plan.RAMPS: list(range(1, 7)),
+                                        plan.LINEAR_RESPONSE: list(range(1, 7))}
+    assert len(baseline["files"]["shear"]) == len(baseline["files"][points.MODULI]) == 6
+
+
+def test_an_explicit_point_at_an_inertial_number_gets_both_ramps_at_that_rate():
+    config = _config({"window": {"points": [{"shear.strain": 0.3, "inertial_number": 4.0e-4},
+                                            {"inertial_number": 1e-4, "dt_fraction": 0.1}],
+                                 "reference": "quasistatic", "baseline": False,
+                                 "fit": {"plateau_fraction": 0.5}}})
+    manifest = manifest_of(config)
+    knob, values = knob_values(manifest, "window")
+    assert [p["shear.strain"] for p in values] == [0.3, 0.1] and values[1]["dt_fraction"] == 0.1
+    for p, inertial in zip(values, (4e-4, 1e-4), strict=True):
+        for protocol in PROTOCOLS:
+            assert peak_inertial_number(protocol, p) == pytest.approx(inertial, rel=1e-9)
+    assert knob["points"][0]["label"] == "I = 0.0004, shear.strain = 0.3"
+    assert [manifest["points"][e["point"]]["fit"] for e in knob["points"]] == [{"plateau_fraction": 0.5}] * 2
+    assert manifest["points"][manifest["baseline"]]["fit"] == {}
+
+
+@pytest.mark.parametrize("knobs, message", [
+    ({"lr": {"method": "linear_response", "inertial_numbers": [1e-3]}},
+     "knob 'lr': the linear response has no ramp rate"),
+    ({"k": {"points": [{"inertial_number": 2.0}]}}, "knob 'k': points: inertial_number must be"),
+    ({"k": {"points": [{"dt_fraction": 0.05}], "fit": {"plateau_end": 2.0}}}, "knob 'k': fit:"),
+    ({"a": {"points": [{"dt_fraction": 0.05}], "fit": {"plateau_fraction": 0.4}, "baseline": False},
+      "b": {"points": [{"dt_fraction": 0.05}]}},
+     "knob 'b': its point 'dt_fraction = 0.05' is fitted by knob 'a' with other fit options"),
+    ({"a": {"points": [{"dt_fraction": 0.05}], "fit": {"plateau_fraction": 0.4}}},
+     "knob 'a': its point 'baseline' is fitted by the study with other fit options"),
+])
+def test_bad_joint_settings_are_one_line_naming_the_knob(knobs, message):
+    with pytest.raises(ParameterError, match=message.replace("(", r"\(")):
+        manifest_of(_config(knobs))

@@ -93,6 +93,9 @@ def test_plan_command_prints_seeds_and_the_budget_at_the_given_rates(monkeypatch
     total = float(out.split("about ")[1].split(" CPU s")[0])
     expected = plan.study_cost(manifest_of(config), STUDY_RATES)["total_s"]
     assert total == round(expected)
+    wall = float(out.split("CPU s, ")[1].split(" min of wall time on 2 cores")[0])
+    expected_wall = plan.study_cost(manifest_of(config), STUDY_RATES)["wall_s"] / 60
+    assert wall == pytest.approx(expected_wall, rel=5e-3)
     assert "planning rates: 26 ns per particle-step" in out and "measured given" in out
     assert "no measured jobs of this study" in out
 
@@ -212,3 +215,40 @@ def test_a_jobs_fixed_cost_is_measured_by_running_biaxial_commands():
 
     seconds = job_seconds(1)
     assert math.isfinite(seconds) and seconds > 0
+
+
+def test_a_linear_response_costs_its_preparations_and_one_moduli_job_per_packing():
+    config = {"parameters": {"n_particles": 200}, "seeds": 3,
+              "accuracy": {"knobs": {"lr": {"method": "linear_response", "parameter": "n_particles",
+                                            "values": [400]}}}}
+    manifest = plan.build_manifest(plan.from_config(config), {})
+    cost = plan.study_cost(manifest, STUDY_RATES)
+    big = params.validate({"n_particles": 400})
+    base = params.validate({"n_particles": 200})
+    # its study: the 400-disc packings and every packing's linear response (the baseline's
+    # packings are the baseline study's), no ramps
+    expected = 3 * (estimated_seconds(big, STUDY_RATES, ("prepare", plan.MODULI))
+                    + estimated_seconds(base, STUDY_RATES, (plan.MODULI,)))
+    assert cost["per_study_s"]["acc_lr"] == pytest.approx(expected)
+    assert cost["n_moduli"] == 6 and cost["n_runs"] == 2 * 3 * 2  # baseline and quasi-static
+    assert estimated_seconds(big, STUDY_RATES, (plan.MODULI,)) == pytest.approx(
+        26e-9 * 400 * plan.MODULI_EVALUATIONS + 0.95)
+
+
+def _best_split(chains: list[float], cores: int) -> float:
+    """The least makespan of independent chains on ``cores`` cores, by trying every split."""
+    import itertools
+
+    return min(max(sum(c for c, k in zip(chains, split, strict=True) if k == core)
+                   for core in range(cores))
+               for split in itertools.product(range(cores), repeat=len(chains)))
+
+
+@pytest.mark.parametrize("seed", range(6))
+@pytest.mark.parametrize("cores", [1, 2, 3])
+def test_the_planned_wall_time_is_within_four_thirds_of_the_best_schedule(seed, cores):
+    chains = list(np.random.default_rng(seed).uniform(1.0, 100.0, 7))
+    best = _best_split(chains, cores)
+    wall = plan.wall_seconds(chains, cores)
+    assert best * (1 - 1e-12) <= wall <= (4 / 3 - 1 / (3 * cores)) * best * (1 + 1e-12)
+    assert wall >= max(sum(chains) / cores, max(chains)) * (1 - 1e-12)

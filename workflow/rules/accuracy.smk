@@ -13,6 +13,8 @@
 # config's `fit:` settings), because a fit that fails at a careless setting is a result, not
 # an error.
 
+from biaxial.accuracy import plan as accuracy_plan
+
 
 rule accuracy_manifest:
     """Knobs, their points, references, seeds and files: the report's index (made again
@@ -67,7 +69,11 @@ rule accuracy_report:
     input:
         manifest=ACCURACY_MANIFEST,
         stability="results/accuracy/stability.csv",
-        files=ACCURACY_INPUTS,
+        # the manifest's files: each point's packings, the ramps of the points fitted to
+        # them, the moduli files of those evaluated by their linear response
+        files=lambda wildcards: accuracy_plan.study_files(
+            ACCURACY_SETTINGS, config.get("fit") or {}, PACKING, RUN
+        ),
     output:
         report=ACCURACY_REPORT,
         charts=expand(

@@ -539,18 +539,3 @@ def report_failed_realizations():
 ACCURACY_REPORT = "results/accuracy/REPORT.md"
 ACCURACY_TABLE = "results/accuracy/accuracy.csv"
 ACCURACY_MANIFEST = "results/accuracy/study.yaml"
-# The run and packing files the accuracy report stacks and refits itself: those of the
-# accuracy study's studies (the manifest lists the same, made by its rule).
-ACCURACY_INPUTS = sorted(
-    {
-        path
-        for study in ACCURACY_STUDIES
-        for p in STUDIES[study]
-        for kind in ("packing", *PROTOCOLS)
-        for path in (
-            packings_of(p, STUDY_SEEDS[study])
-            if kind == "packing"
-            else runs_of(p, kind, STUDY_SEEDS[study])
-        )
-    }
-)

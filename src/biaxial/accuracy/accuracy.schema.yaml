@@ -106,10 +106,24 @@ $defs:
         minItems: 1
         items: {type: [number, string]}
       points:
+        description: >-
+          parameter mappings, each one point; `inertial_number` sets the peak I of both
+          ramps (their durations at their strains, as the rate knob does)
         type: array
         minItems: 1
         items: {type: object}
       fixed: {type: object}
+      method:
+        description: >-
+          how its points give the quantities: `ramps` (the default: fitted to the isotropic
+          and shear ramps) or `linear_response` (`biaxial moduli` on each packing: 2B and
+          2G·S0 only, against the quasi-static reference by default)
+        enum: [ramps, linear_response]
+      fit:
+        description: >-
+          fit options of its points beyond the config's `fit:` (e.g. the plateau window of a
+          longer shear ramp: plateau_fraction, plateau_end, anisotropy_end)
+        type: object
       reference: {enum: [smallest, largest, last, quasistatic]}
       seeds: {$ref: "#/$defs/seeds"}
       baseline:

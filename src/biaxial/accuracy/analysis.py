@@ -76,14 +76,25 @@ from typing import Any
 
 import numpy as np
 
-from biaxial.accuracy.plan import QUANTITIES, QUANTITY_LABELS, STAGES, Z95
+from biaxial.accuracy.plan import (
+    LINEAR_RESPONSE,
+    LINEAR_RESPONSE_QUANTITIES,
+    LINEAR_RESPONSE_STAGES,
+    QUANTITIES,
+    QUANTITY_LABELS,
+    RAMPS,
+    STAGES,
+    Z95,
+)
 from biaxial.errors import FitError
 from biaxial.fit import estimators as fitting
 from biaxial.fit.estimators import FitSettings, Realizations, estimate
+from biaxial.params.points import MODULI
 from biaxial.vocabulary.protocols import DRIVING_STRAIN
 from biaxial.vocabulary.strain_paths import peak_inertial_number
 
 CURVE_QUANTITIES = ("sigma_v", "tau")
+NOT_GIVEN = "not given by the method"  # status of the linear response's critical-state rows
 _COLUMN = {name: i for i, name in enumerate(fitting.PARAMETERS)}
 PAPER_N = 1000
 
@@ -108,6 +119,7 @@ class Ensembles:
     isotropic: Any
     shear: Any
     name: str = ""  # the point id: what the resamples are cached under
+    own_settings: FitSettings | None = None  # fit options of this point (its knob's), if any
 
     def __post_init__(self) -> None:
         iso = [int(s) for s in self.isotropic["seed"].values]
@@ -129,20 +141,25 @@ class Ensembles:
         """The realizations of these seeds, in this order."""
         rows = [self.seeds.index(s) for s in seeds]
         return Ensembles(self.isotropic.isel(realization=rows), self.shear.isel(realization=rows),
-                         self.name)
+                         self.name, self.own_settings)
+
+    def _settings(self, settings: FitSettings) -> FitSettings:
+        """The study's fit ``settings``, or this point's own where it has them."""
+        return self.own_settings or settings
 
     def parameters(self, settings: FitSettings) -> dict[str, float]:
         """The model parameters (``biaxial.fit.PARAMETERS``) of all realizations; FitError."""
-        return estimate(self.data.everything(), settings)
+        return estimate(self.data.everything(), self._settings(settings))
 
     def fit(self, settings: FitSettings) -> dict[str, float]:
         """Quantities of the mean over all realizations (NaN where a fit fails)."""
-        return quantities(estimate(self.data.everything(), settings, strict=False))
+        return quantities(estimate(self.data.everything(), self._settings(settings),
+                                   strict=False))
 
     def cause(self, settings: FitSettings) -> str:
         """Why a parameter cannot be fitted ('' when every one can)."""
         try:
-            estimate(self.data.everything(), settings)
+            estimate(self.data.everything(), self._settings(settings))
         except FitError as exc:
             return str(exc)
         return ""
@@ -150,19 +167,84 @@ class Ensembles:
     def bootstrap(self, settings: FitSettings, n_bootstrap: int, seed: int) -> np.ndarray:
         """Quantities (columns QUANTITIES) of ``n_bootstrap`` resamples of the realizations,
         drawn by ``biaxial.fit.bootstrap`` with bootstrap seed ``seed``."""
-        resampling = dataclasses.replace(settings, n_bootstrap=n_bootstrap, bootstrap_seed=seed)
+        resampling = dataclasses.replace(self._settings(settings), n_bootstrap=n_bootstrap,
+                                         bootstrap_seed=seed)
         return quantity_table(fitting.bootstrap(self.data, resampling))
 
 
-def load_point(entry: Mapping[str, Any], name: str) -> Ensembles:
-    """The ensembles of a point from its run files (manifest ``files``)."""
+def resampled_rows(n_realizations: int, n_bootstrap: int, seed: int) -> list[np.ndarray]:
+    """The realizations each resample of ``biaxial.fit.bootstrap`` draws (``n_bootstrap``
+    draws of ``n_realizations`` rows with replacement from bootstrap seed ``seed``), so that a
+    linear response resampled with them pairs with a fitted ensemble of the same seeds."""
+    rng = np.random.default_rng(seed)
+    return [rng.integers(0, n_realizations, n_realizations) for _ in range(n_bootstrap)]
+
+
+@dataclass
+class LinearResponse:
+    """The linear response of a point's packings (``biaxial moduli`` files): 2B and 2G S0 of
+    each packing (S0 = 1), the quantities of a set of packings their means; the quantities of
+    the critical state (s_max, A_max/2B, beta_A) are not given by it (NaN). The same interface
+    as :class:`Ensembles`, so :func:`deviation` compares either with either."""
+
+    moduli: Any  # the stacked moduli files: B, G on realization, coordinate seed
+    name: str = ""
+
+    def __post_init__(self) -> None:
+        self.seeds = [int(s) for s in self.moduli["seed"].values]
+        own = {"2B": 2.0 * np.asarray(self.moduli["B"].values, dtype=float),
+               "2G_S0": 2.0 * np.asarray(self.moduli["G"].values, dtype=float) * fitting.S0}
+        self.values = np.column_stack([own[q] if q in own else np.full(len(self.seeds), np.nan)
+                                       for q in QUANTITIES])
+
+    @property
+    def n_realizations(self) -> int:
+        return len(self.seeds)
+
+    def subset(self, seeds: list[int]) -> LinearResponse:
+        """The packings of these seeds, in this order."""
+        return LinearResponse(self.moduli.isel(realization=[self.seeds.index(s) for s in seeds]),
+                              self.name)
+
+    def fit(self, settings: FitSettings) -> dict[str, float]:
+        """Quantities of the packings' mean (NaN: not given by the linear response)."""
+        return dict(zip(QUANTITIES, (float(v) for v in self.values.mean(axis=0)), strict=True))
+
+    def cause(self, settings: FitSettings) -> str:
+        """Nothing is fitted: '' always."""
+        return ""
+
+    def bootstrap(self, settings: FitSettings, n_bootstrap: int, seed: int) -> np.ndarray:
+        """Quantities of resamples drawn as ``biaxial.fit.bootstrap`` draws them
+        (:func:`resampled_rows`)."""
+        rows = resampled_rows(self.n_realizations, n_bootstrap, seed)
+        return np.array([self.values[r].mean(axis=0) for r in rows])
+
+
+def load_point(entry: Mapping[str, Any], name: str, fit_options: Mapping[str, Any] | None = None
+               ) -> Ensembles:
+    """The ensembles of a point from its run files (manifest ``files``), fitted with the
+    study's ``fit_options`` and the point's own (manifest ``fit``)."""
     from biaxial.ensemble import stack
 
+    own = entry.get("fit") or {}
+    settings = FitSettings.from_options({**(fit_options or {}), **own}) if own else None
     return Ensembles(stack(entry["files"]["isotropic"]), stack(entry["files"]["shear"]),
-                             name)
+                     name, settings)
 
 
-def method(p: Mapping[str, Any]) -> str:
+def load_linear_response(entry: Mapping[str, Any], name: str) -> LinearResponse:
+    """The linear response of a point's packings from its moduli files (manifest ``files``)."""
+    from biaxial.ensemble import stack
+
+    return LinearResponse(stack(entry["files"][MODULI]), name)
+
+
+def method(p: Mapping[str, Any], how: str = RAMPS) -> str:
+    """The method of a setting: ``dynamic`` or ``quasistatic`` ramps (by the point's
+    loading), or ``linear_response``."""
+    if how == LINEAR_RESPONSE:
+        return LINEAR_RESPONSE
     return "quasistatic" if p.get("loading") == "quasistatic" else "dynamic"
 
 
@@ -338,82 +420,100 @@ def calibrate(work: Sequence[float], seconds: Sequence[float]) -> tuple[float, f
     return float(np.sum(x * y) / np.sum(x * x) * 1e9), 0.0
 
 
-def jobs(entries: Mapping[str, Mapping[str, Any]], loaded: Mapping[str, Any]
+def method_seeds(entry: Mapping[str, Any], how: str) -> list[int]:
+    """The seeds a manifest point is evaluated on by ``how`` (all its seeds in a manifest
+    that does not say)."""
+    return list((entry.get("method_seeds") or {}).get(how, entry["seeds"]))
+
+
+def setting_stages(how: str) -> tuple[str, ...]:
+    """The jobs of one realization of a setting evaluated by ``how`` (RAMPS or
+    LINEAR_RESPONSE)."""
+    return STAGES if how == RAMPS else LINEAR_RESPONSE_STAGES
+
+
+def jobs(entries: Mapping[str, Mapping[str, Any]], loaded: Mapping[tuple[str, str], Any]
          ) -> list[dict[str, Any]]:
-    """One row per job of every point: point, seed, stage, particle-steps, the engine's
-    wall seconds and its CPU seconds (``cpu_seconds`` of the packing and run files; NaN for a
-    file written before they were recorded)."""
-    from biaxial.files import open_netcdf, read_netcdf
+    """One row per job of every setting ``(point, how)`` of ``loaded``: point, method, seed,
+    stage, particle-steps (force evaluations for the quasi-static runs and the linear
+    response), the engine's wall seconds and its CPU seconds (``n_steps``, ``wall_seconds``,
+    ``cpu_seconds`` of the packing, run and moduli files; NaN for a file written before they
+    were recorded)."""
+    from biaxial.files import read_netcdf
 
     rows = []
-    for pid, entry in entries.items():
+    for (pid, how), found in loaded.items():
+        entry = entries[pid]
         n = int(entry["parameters"]["n_particles"])
         files = entry["files"]
-        ensembles = loaded[pid]
-        for i, seed in enumerate(entry["seeds"]):
-            if seed not in ensembles.seeds:  # a failed realization: no cost to measure
-                continue
-            attrs = open_netcdf(files["packing"][i], "packing").attrs
-            steps = {"prepare": float(attrs["n_steps"])}
-            wall = {"prepare": float(attrs.get("wall_seconds", math.nan))}
-            cpu = {"prepare": float(attrs.get("cpu_seconds", math.nan))}
-            for protocol in ("isotropic", "shear"):
-                ensemble = getattr(ensembles, protocol)
-                row = list(ensemble["seed"].values).index(seed)
-                steps[protocol] = float(ensemble["n_steps"].values[row])
-                wall[protocol] = (float(ensemble["wall_seconds"].values[row])
-                                  if "wall_seconds" in ensemble.coords else math.nan)
-                run = read_netcdf(files[protocol][i], f"{protocol} run")[1]
-                cpu[protocol] = float(run.get("cpu_seconds", math.nan))
-            for stage in STAGES:
-                rows.append({"point": pid, "seed": seed, "stage": stage,
-                             "particle_steps": steps[stage] * n, "wall_s": wall[stage],
-                             "cpu_s": cpu[stage]})
+        for stage in setting_stages(how):
+            seeds = entry["seeds"] if stage == "prepare" else method_seeds(entry, how)
+            for path, seed in zip(files[stage if stage != "prepare" else "packing"], seeds,
+                                  strict=True):
+                if seed not in found.seeds:  # a failed realization: no cost to measure
+                    continue
+                attrs = read_netcdf(path, stage)[1]
+                rows.append({"point": pid, "method": method(entry["parameters"], how),
+                             "seed": seed, "stage": stage,
+                             "particle_steps": float(attrs["n_steps"]) * n,
+                             "wall_s": float(attrs.get("wall_seconds", math.nan)),
+                             "cpu_s": float(attrs.get("cpu_seconds", math.nan))})
     return rows
 
 
 def _point_means(rows: Sequence[Mapping[str, Any]], key: str) -> list[dict[str, Any]]:
-    """The jobs of each point and stage as one row: mean particle-steps and mean ``key``.
+    """The jobs of each point, method and stage as one row: mean particle-steps and mean
+    ``key``.
 
     The calibration fits these means: a job's CPU time is sampled in steps of Snakemake's
     sampling interval (``biaxial.report.timings.SAMPLING_S``), and
     within one point the steps of its seeds vary while their sampled times barely do, which
     would flatten the slope of a fit over single jobs (and push its job cost below 0)."""
-    groups: dict[tuple[str, str], list[Mapping[str, Any]]] = {}
+    groups: dict[tuple[str, str, str], list[Mapping[str, Any]]] = {}
     for row in rows:
-        groups.setdefault((row["point"], row["stage"]), []).append(row)
-    return [{"point": point, "stage": stage, "kind": group[0]["kind"],
+        groups.setdefault((row["point"], row["method"], row["stage"]), []).append(row)
+    return [{"point": point, "method": how, "stage": stage, "kind": group[0]["kind"],
              "particle_steps": float(np.mean([r["particle_steps"] for r in group])),
              key: float(np.mean([r[key] for r in group]))}
-            for (point, stage), group in groups.items()]
+            for (point, how, stage), group in groups.items()]
 
 
-def study_costs(entries: Mapping[str, Mapping[str, Any]], loaded: Mapping[str, Any]
+COST_KINDS = ("prepare", "dynamic", "quasistatic", LINEAR_RESPONSE)
+
+
+def study_costs(entries: Mapping[str, Mapping[str, Any]], loaded: Mapping[tuple[str, str], Any]
                 ) -> tuple[list[dict[str, Any]], dict[str, float]]:
-    """Cost rows per point (CPU s per stage and per realization, measured and modelled) and
-    the calibration (``ns_per_particle_step``, ``seconds_per_job``, ``source``)."""
+    """Cost rows per setting ``(point, how)`` of ``loaded`` (CPU s per stage and per
+    realization, measured and modelled; NaN for the stages it has not) and the calibration
+    (``ns_per_particle_step``, ``seconds_per_job``, ``source``, and per kind of job)."""
     rows = jobs(entries, loaded)
     for row in rows:
-        quasistatic = entries[row["point"]]["parameters"]["loading"] == "quasistatic"
-        row["kind"] = ("prepare" if row["stage"] == "prepare"
-                       else "quasistatic" if quasistatic else "dynamic")
+        row["kind"] = "prepare" if row["stage"] == "prepare" else row["method"]
     measured = [r for r in rows if math.isfinite(r["cpu_s"]) and r["cpu_s"] > 0]
     key, used = ("cpu_s", measured) if len(measured) >= 2 else ("wall_s", rows)
     used = _point_means(used, key)
     source = "engine cpu_seconds" if key == "cpu_s" else "engine wall_seconds"
     rate, per_job = calibrate([r["particle_steps"] for r in used], [r[key] for r in used])
     by_kind = {}
-    for kind in ("prepare", "dynamic", "quasistatic"):
+    for kind in COST_KINDS:
         mine = [r for r in used if r["kind"] == kind]
         by_kind[kind] = (calibrate([r["particle_steps"] for r in mine], [r[key] for r in mine])
                          if len({r["particle_steps"] for r in mine}) >= 2 else (rate, per_job))
     table = []
-    for pid, entry in entries.items():
-        mine = [r for r in rows if r["point"] == pid]
-        row: dict[str, Any] = {"point": pid, "n_realizations": len(entry["seeds"])}
+    for (pid, how), found in loaded.items():
+        p = entries[pid]["parameters"]
+        mine = [r for r in rows if r["point"] == pid and r["method"] == method(p, how)]
+        row: dict[str, Any] = {"point": pid, "method": method(p, how),
+                               "n_realizations": found.n_realizations}
         complete = True
-        for stage in STAGES:
+        stages = setting_stages(how)
+        for stage in (*STAGES, MODULI):
             stage_rows = [r for r in mine if r["stage"] == stage]
+            if stage not in stages or not stage_rows:
+                row[f"{stage}_model_s"] = row[f"{stage}_s"] = math.nan
+                row[f"{stage}_particle_steps"] = math.nan
+                complete &= stage not in stages
+                continue
             steps = float(np.mean([r["particle_steps"] for r in stage_rows]))
             a, b = by_kind[stage_rows[0]["kind"]]
             row[f"{stage}_model_s"] = a * 1e-9 * steps + b
@@ -422,8 +522,8 @@ def study_costs(entries: Mapping[str, Mapping[str, Any]], loaded: Mapping[str, A
                 else math.nan
             complete &= math.isfinite(row[f"{stage}_s"])
             row[f"{stage}_particle_steps"] = steps
-        row["model_per_realization_s"] = sum(row[f"{s}_model_s"] for s in STAGES)
-        row["measured_per_realization_s"] = (sum(row[f"{s}_s"] for s in STAGES) if complete
+        row["model_per_realization_s"] = sum(row[f"{s}_model_s"] for s in stages)
+        row["measured_per_realization_s"] = (sum(row[f"{s}_s"] for s in stages) if complete
                                              else math.nan)
         row["per_realization_s"] = (row["measured_per_realization_s"] if complete
                                     else row["model_per_realization_s"])
@@ -470,44 +570,65 @@ class StudyResults:
     realizations: list[dict[str, Any]] = field(default_factory=list)
     curves: list[dict[str, Any]] = field(default_factory=list)
     failures: list[dict[str, Any]] = field(default_factory=list)
-    constants: dict[str, float] = field(default_factory=dict)
+    constants: dict[str, float] = field(default_factory=dict)  # c of the ramps' settings
+    linear_constants: dict[str, float] = field(default_factory=dict)  # of the linear response
     calibration: dict[str, float] = field(default_factory=dict)
 
 
 def analyse(manifest: Mapping[str, Any], n_bootstrap: int | None = None) -> StudyResults:
-    """Every table of the study (see the module docstring)."""
+    """Every table of the study (see the module docstring). A setting is a point and how it
+    is evaluated (its ramps fitted, or its packings' linear response); the tables' ``point``
+    and ``method`` columns name it."""
     results = StudyResults(manifest=dict(manifest))
-    settings = FitSettings.from_options(manifest.get("fit") or {})
+    fit_options = manifest.get("fit") or {}
+    settings = FitSettings.from_options(fit_options)
     n_boot = int(n_bootstrap or manifest["n_bootstrap"])
     boot_seed = int(manifest["bootstrap_seed"])
     targets, fraction = manifest["targets"], manifest["interval_fraction"]
     entries = manifest["points"]
-    loaded = {pid: load_point(entry, pid) for pid, entry in entries.items()}
+    loaded: dict[tuple[str, str], Any] = {}
+    for pid, entry in entries.items():
+        hows = entry.get("methods", [RAMPS])
+        if RAMPS in hows:
+            loaded[pid, RAMPS] = load_point(entry, pid, fit_options)
+        if LINEAR_RESPONSE in hows:
+            loaded[pid, LINEAR_RESPONSE] = load_linear_response(
+                entry, f"{pid}/{LINEAR_RESPONSE}")
     cache: dict = {}
 
     results.cost, results.calibration = study_costs(entries, loaded)
-    cost = {row["point"]: row for row in results.cost}
-    for pid, ensembles in loaded.items():
+    cost = {(row["point"], row["method"]): row for row in results.cost}
+
+    def name(key: tuple[str, str]) -> tuple[str, str]:
+        """(point, method column) of a setting."""
+        return key[0], method(entries[key[0]]["parameters"], key[1])
+
+    for key, found in loaded.items():
+        pid, how = key
         p = entries[pid]["parameters"]
-        for protocol, verdict in quasi_static_verdicts(ensembles, p).items():
-            if verdict:
-                results.failures.append({"kind": "not quasi-static", "point": pid,
-                                         "where": protocol, "cause": verdict})
-        cause = ensembles.cause(settings)
-        if cause:
-            results.failures.append({"kind": "fit failed", "point": pid, "where": "fit",
-                                     "cause": cause})
-        spread = relative_spread(ensembles, settings, n_boot, boot_seed)
-        size = ensembles.n_realizations * p["n_particles"]
-        for q in QUANTITIES:
+        if how == RAMPS:
+            for protocol, verdict in quasi_static_verdicts(found, p).items():
+                if verdict:
+                    results.failures.append({"kind": "not quasi-static", "point": pid,
+                                             "where": protocol, "cause": verdict})
+            cause = found.cause(settings)
+            if cause:
+                results.failures.append({"kind": "fit failed", "point": pid, "where": "fit",
+                                         "cause": cause})
+        spread = relative_spread(found, settings, n_boot, boot_seed)
+        size = found.n_realizations * p["n_particles"]
+        for q in QUANTITIES if how == RAMPS else LINEAR_RESPONSE_QUANTITIES:
             results.statistics.append({
-                "point": pid, "n_realizations": ensembles.n_realizations,
+                "point": pid, "method": name(key)[1], "n_realizations": found.n_realizations,
                 "n_particles": p["n_particles"], "size": size, "quantity": q,
                 "relative_spread": spread[q], "c": spread[q] * math.sqrt(size)})
-    for q in QUANTITIES:
-        rows = [r for r in results.statistics if r["quantity"] == q]
-        results.constants[q] = fit_constant([r["size"] for r in rows],
-                                                       [r["relative_spread"] for r in rows])
+    for family, constants in ((RAMPS, results.constants),
+                              (LINEAR_RESPONSE, results.linear_constants)):
+        for q in QUANTITIES:
+            rows = [r for r in results.statistics if r["quantity"] == q
+                    and (r["method"] == LINEAR_RESPONSE) == (family == LINEAR_RESPONSE)]
+            constants[q] = fit_constant([r["size"] for r in rows],
+                                        [r["relative_spread"] for r in rows])
     for n in manifest["realizations"]:
         for q in QUANTITIES:
             error = Z95 * results.constants[q] / math.sqrt(n * PAPER_N)
@@ -516,50 +637,59 @@ def analyse(manifest: Mapping[str, Any], n_bootstrap: int | None = None) -> Stud
                 "statistical_95": error, "target": targets[q],
                 "meets_target": bool(error < targets[q])})
 
-    def measure(pid: str, ref: str) -> Deviation:
-        return deviation(loaded[pid], loaded[ref], settings, n_boot, boot_seed,
-                                 cache=cache)
+    def measure(key: tuple[str, str], ref: tuple[str, str]) -> Deviation:
+        return deviation(loaded[key], loaded[ref], settings, n_boot, boot_seed, cache=cache)
 
     quasistatic = manifest["quasistatic"]
+    qs_key = (quasistatic, RAMPS)
     qs_group = entries[quasistatic]["packing_group"]
-    direct: dict[str, Deviation] = {}
-    for pid in entries:
-        if entries[pid]["packing_group"] == qs_group:
-            direct[pid] = measure(pid, quasistatic)
+    direct: dict[tuple[str, str], Deviation] = {}
+    for key in loaded:
+        # the linear response is measured against the reference on every packing: it
+        # pairs on the seeds they share, and gains or loses nothing on other packings
+        if key[1] == LINEAR_RESPONSE or entries[key[0]]["packing_group"] == qs_group:
+            direct[key] = measure(key, qs_key)
 
-    def total(pid: str, knob: Mapping[str, Any] | None) -> tuple[dict[str, tuple], str]:
-        if pid in direct:
-            return direct[pid].deviation, "paired against the quasi-static reference"
-        ref = knob["reference"] if knob else manifest["baseline"]
-        via = ref if ref in direct else manifest["baseline"]
-        own = measure(pid, ref).deviation
+    def total(key: tuple[str, str], ref: tuple[str, str] | None
+              ) -> tuple[dict[str, tuple], str]:
+        if key in direct:
+            return direct[key].deviation, "paired against the quasi-static reference"
+        ref = ref or (manifest["baseline"], RAMPS)
+        via = ref if ref in direct else (manifest["baseline"], RAMPS)
+        own = measure(key, ref).deviation
         return ({q: compose(own[q], direct[via].deviation[q]) for q in QUANTITIES},
-                f"composed: against {ref} + {via} against the quasi-static reference")
+                f"composed: against {ref[0]} + {via[0]} against the quasi-static reference")
 
-    done_totals: set[str] = set()
+    knob_reference: dict[tuple[str, str], tuple[str, str]] = {}
     for knob in manifest["knobs"]:
-        ref = knob["reference"]
+        how = knob.get("method", RAMPS)
+        ref = ((knob["reference"], RAMPS) if knob["reference_rule"] == "quasistatic"
+               else (knob["reference"], how))
         for entry in knob["points"]:
             pid = entry["point"]
+            key = (pid, how)
+            knob_reference.setdefault(key, ref)
             p = entries[pid]["parameters"]
-            found = measure(pid, ref)
-            unpaired = deviation(loaded[pid], loaded[ref], settings, n_boot, boot_seed,
-                                         paired=False, cache=cache)
+            found = measure(key, ref)
+            unpaired = deviation(loaded[key], loaded[ref], settings, n_boot, boot_seed,
+                                 paired=False, cache=cache)
             x = (peak_inertial_number("shear", p) if knob["kind"] == "rate"
                  and method(p) == "dynamic" else entry["value"])
             common = {"knob": knob["name"], "point": pid, "label": entry["label"],
-                      "value": entry["value"], "x": x, "method": method(p),
-                      "reference": ref, "is_reference": pid == ref,
+                      "value": entry["value"], "x": x, "method": method(p, how),
+                      "reference": ref[0], "is_reference": key == ref,
                       "baseline": entry["baseline"], "n_seeds": found.n_seeds,
                       "paired": found.paired, "cause": found.cause,
-                      "cost_s": cost[pid]["per_realization_s"]}
+                      "cost_s": cost[name(key)]["per_realization_s"]}
             for q in QUANTITIES:
                 delta, low, high = found.deviation[q]
                 wanted = fraction[q] * targets[q]
                 width = found.width(q)
+                given = how == RAMPS or q in LINEAR_RESPONSE_QUANTITIES
                 results.deviations.append({
                     **common, "quantity": q,
-                    "status": "ok" if math.isfinite(delta) else "failed",
+                    "status": ("ok" if math.isfinite(delta) else "failed") if given
+                    else NOT_GIVEN,
                     "fitted": found.values[q], "reference_value": found.reference[q],
                     "deviation": delta, "ci_low": low, "ci_high": high, "sd": found.sd[q],
                     "width": width, "width_wanted": wanted,
@@ -567,36 +697,42 @@ def analyse(manifest: Mapping[str, Any], n_bootstrap: int | None = None) -> Stud
                     "seeds_needed": seeds_needed(found.n_seeds, width, wanted),
                     "width_unpaired": unpaired.width(q),
                     "resolved": bool(low > 0 or high < 0) if math.isfinite(low) else False})
-            for row in curve_errors(loaded[pid], loaded[ref]):
-                results.curves.append({**{k: common[k] for k in ("knob", "point", "label", "x",
-                                                                  "is_reference")}, **row})
-    for knob in [*manifest["knobs"], None]:
-        for pid in ([e["point"] for e in knob["points"]] if knob else list(entries)):
-            if pid in done_totals:
-                continue
-            done_totals.add(pid)
-            p = entries[pid]["parameters"]
-            errors, how = total(pid, knob)
-            for q in QUANTITIES:
-                delta, low, high = errors[q]
-                upper = _upper(low, high) if math.isfinite(low) else math.nan
-                results.totals.append({
-                    "point": pid, "method": method(p), "n_particles": p["n_particles"],
-                    "dt_fraction": p["dt_fraction"],
-                    "I_shear": peak_inertial_number("shear", p) if method(p) == "dynamic"
-                    else math.nan,
-                    "I_isotropic": peak_inertial_number("isotropic", p)
-                    if method(p) == "dynamic" else math.nan,
-                    "strain_step": p["quasistatic.strain_step"] if method(p) == "quasistatic"
-                    else math.nan,
-                    "force_tol": p["quasistatic.force_tol"] if method(p) == "quasistatic"
-                    else math.nan,
-                    "is_paper": pid == manifest["baseline"], "is_quasistatic": pid == quasistatic,
-                    "quantity": q, "total": delta, "total_low": low, "total_high": high,
-                    "upper": upper, "target": targets[q],
-                    "meets_target": bool(upper < targets[q]) if math.isfinite(upper) else False,
-                    "how": how, "cost_s": cost[pid]["per_realization_s"]})
+            if how == RAMPS:
+                for row in curve_errors(loaded[key], loaded[ref]):
+                    results.curves.append({**{k: common[k] for k in (
+                        "knob", "point", "label", "x", "is_reference")}, **row})
+    for key in loaded:
+        pid, how = key
+        p = entries[pid]["parameters"]
+        errors, how_measured = total(key, knob_reference.get(key))
+        ramps_of = method(p, how) if how == RAMPS else ""
+        c = results.constants if how == RAMPS else results.linear_constants
+        for q in QUANTITIES:
+            delta, low, high = errors[q]
+            upper = _upper(low, high) if math.isfinite(low) else math.nan
+            per_realization = cost[name(key)]["per_realization_s"]
+            results.totals.append({
+                "point": pid, "method": method(p, how), "n_particles": p["n_particles"],
+                "dt_fraction": p["dt_fraction"] if ramps_of == "dynamic" else math.nan,
+                "I_shear": peak_inertial_number("shear", p) if ramps_of == "dynamic"
+                else math.nan,
+                "I_isotropic": peak_inertial_number("isotropic", p)
+                if ramps_of == "dynamic" else math.nan,
+                "strain_step": p["quasistatic.strain_step"] if ramps_of == "quasistatic"
+                else math.nan,
+                "force_tol": p["quasistatic.force_tol"] if ramps_of == "quasistatic"
+                else math.nan,
+                "shear_strain": p["shear.strain"] if how == RAMPS else math.nan,
+                "is_paper": key == (manifest["baseline"], RAMPS), "is_quasistatic": key == qs_key,
+                "quantity": q, "total": delta, "total_low": low, "total_high": high,
+                "upper": upper, "target": targets[q],
+                "meets_target": bool(upper < targets[q]) if math.isfinite(upper) else False,
+                "how": how_measured, "cost_s": per_realization, "c": c[q]})
     _bound_reference(results.totals, quasistatic, entries)
+    for row in results.totals:
+        n = realizations_needed(row["upper"], row["target"], row["c"], int(row["n_particles"]))
+        row["realizations_to_target"] = n
+        row["cpu_to_target_s"] = n * row["cost_s"]
     return results
 
 
@@ -609,7 +745,7 @@ def _bound_reference(totals: list[dict[str, Any]], quasistatic: str,
     meets a target) without another quasi-static setting."""
     group = entries[quasistatic]["packing_group"]
     for row in totals:
-        if row["point"] != quasistatic:
+        if row["point"] != quasistatic or row["method"] != "quasistatic":
             continue
         coarser = [r["upper"] for r in totals if r["quantity"] == row["quantity"]
                    and r["method"] == "quasistatic" and r["point"] != quasistatic
@@ -661,7 +797,8 @@ def pareto_front(cost: np.ndarray, error: np.ndarray) -> np.ndarray:
 
 
 CHEAPEST_COLUMNS = ("target", "goal", "point", "method", "I_shear", "I_isotropic", "strain_step",
-                    "force_tol", "dt_fraction", "n_particles", "seeds", "systematic_upper",
+                    "force_tol", "dt_fraction", "shear_strain", "n_particles", "seeds",
+                    "systematic_upper",
                     "cpu_s_per_realization", "cpu_s", "paper_cpu_s", "speed_up")
 PAPER_COLUMNS = ("quantity", "paper_settings", "quasistatic", "deviation", "ci_low", "ci_high",
                  "target", "within_target", "resolved", "seeds_needed_for_interval")
@@ -678,20 +815,26 @@ def cheapest(totals: Sequence[Mapping[str, Any]], constants: Mapping[str, float]
              targets: Mapping[str, float], paper_point: str, paper_seeds: int
              ) -> list[dict[str, Any]]:
     """Rows of CHEAPEST_COLUMNS: for each quantity's target and for all targets together, the
-    cheapest measured setting meeting it (or a row saying none does)."""
-    by_point: dict[str, dict[str, Mapping[str, Any]]] = {}
+    cheapest measured setting (point and method) meeting it (or a row saying none does); a
+    row's statistical constant is its own ``c`` where it has one (its method's), else
+    ``constants``. A linear response, NaN in the critical state, competes for 2B and 2G S0
+    only."""
+    by_point: dict[tuple[str, str], dict[str, Mapping[str, Any]]] = {}
     for row in totals:
-        by_point.setdefault(row["point"], {})[row["quantity"]] = row
-    paper_cost = by_point[paper_point][QUANTITIES[0]]["cost_s"] * paper_seeds
+        by_point.setdefault((row["point"], row["method"]), {})[row["quantity"]] = row
+    paper = next(rows for (pid, how), rows in by_point.items()
+                 if pid == paper_point and how != LINEAR_RESPONSE)
+    paper_cost = paper[QUANTITIES[0]]["cost_s"] * paper_seeds
     goals = [(QUANTITY_LABELS[q], f"{100 * targets[q]:g} %", (q,)) for q in QUANTITIES]
     goals.append(("all", "every target", QUANTITIES))
     found = []
     for label, goal, qs in goals:
         best: dict[str, Any] | None = None
-        for pid, rows in by_point.items():
+        for (pid, _), rows in by_point.items():
             first = rows[QUANTITIES[0]]
             n_particles = int(first["n_particles"])
-            needed = [realizations_needed(rows[q]["upper"], targets[q], constants[q], n_particles)
+            needed = [realizations_needed(rows[q]["upper"], targets[q],
+                                          rows[q].get("c", constants[q]), n_particles)
                       for q in qs]
             if any(not math.isfinite(n) for n in needed):
                 continue
@@ -701,7 +844,9 @@ def cheapest(totals: Sequence[Mapping[str, Any]], constants: Mapping[str, float]
                 best = {"target": label, "goal": goal, "point": pid, "method": first["method"],
                         "I_shear": first["I_shear"], "I_isotropic": first["I_isotropic"],
                         "strain_step": first["strain_step"], "force_tol": first["force_tol"],
-                        "dt_fraction": first["dt_fraction"], "n_particles": n_particles,
+                        "dt_fraction": first["dt_fraction"],
+                        "shear_strain": first.get("shear_strain", math.nan),
+                        "n_particles": n_particles,
                         "seeds": seeds,
                         "systematic_upper": max(rows[q]["upper"] for q in qs),
                         "cpu_s_per_realization": first["cost_s"], "cpu_s": cost,

@@ -333,11 +333,7 @@ def write_report(manifest: Mapping[str, Any], stability: Path, outdir: Path) -> 
     rate_points = [e["point"] for k in rate for e in k["points"]]
     thresholds = analysis.rate_thresholds(results.totals, rate_points)
     presentation.write_tables(results, cheapest, paper, outdir)
-    seeds = sorted(len(e["seeds"]) for e in manifest["points"].values())
-    presentation.error_vs_cost(results.totals, results.constants, manifest["targets"],
-                               (seeds[-1], max(seeds[-1], int(manifest["paper_seeds"]))),
-                               int(manifest["points"][baseline]["parameters"]["n_particles"]),
-                               outdir)
+    presentation.error_vs_cost(results.totals, manifest["targets"], outdir)
     qs_half = {r["quantity"]: Z95 * r["relative_spread"] for r in results.statistics
                if r["point"] == quasistatic}
     presentation.rate_dependence(results.deviations, results.totals, rate_points, quasistatic,

@@ -545,6 +545,17 @@ def layout_files(packing: str, run: str) -> FileNamer:
     return files
 
 
+def study_files(settings: AccuracySettings, fit_options: Mapping[str, Any], packing: str,
+                run: str) -> list[str]:
+    """Every file of the study's manifest in the results layout of ``packing`` and ``run``
+    (:func:`layout_files`), sorted: each point's packings, the ramps of the points fitted to
+    them and the moduli files of those evaluated by their linear response (what the report
+    reads; the workflow builds nothing else for it)."""
+    manifest = build_manifest(settings, fit_options, layout_files(packing, run))
+    return sorted({path for entry in manifest["points"].values()
+                   for paths in entry["files"].values() for path in paths})
+
+
 def manifest_text(manifest: Mapping[str, Any]) -> str:
     """The manifest as YAML with a header line."""
     return ("# accuracy study: knobs, their points and references, every point's seeds and files\n"
@@ -564,6 +575,9 @@ def read_manifest(path: str | Path) -> dict[str, Any]:
 
 
 PILOT_CONSTANTS = {"2B": 0.36, "2G_S0": 4.1, "s_max": 1.7, "A_max_over_2B": 3.9, "beta_A": 8.8}
+# The linear response's packing-to-packing spread at N = 1000 (docs/linear-response.md: 1.8 %
+# of 2B, 19 % of 2G over 100 packings) as c = spread sqrt(N).
+LINEAR_RESPONSE_CONSTANTS = {"2B": 0.57, "2G_S0": 6.0}
 PILOT_CORRELATION = {"2B": 0.99, "2G_S0": 0.99, "s_max": 0.55, "A_max_over_2B": 0.55,
                      "beta_A": 0.75}
 PILOT_CORRELATION_ACROSS_METHODS = {"2B": 0.75, "2G_S0": 0.7, "s_max": 0.0,
@@ -600,17 +614,21 @@ def seeds_table(manifest: Mapping[str, Any]) -> list[dict[str, Any]]:
         shared = all(e["packing_group"] == reference["packing_group"] for e in others)
         across = any(e["parameters"]["loading"] != reference["parameters"]["loading"]
                      for e in others)
+        linear = knob.get("method", RAMPS) == LINEAR_RESPONSE
+        across = across or (linear and knob["reference"] not in
+                            [e["point"] for e in knob["points"]])
         correlation = PILOT_CORRELATION_ACROSS_METHODS if across else PILOT_CORRELATION
+        constants = LINEAR_RESPONSE_CONSTANTS if linear else PILOT_CONSTANTS
         n_particles = min(e["parameters"]["n_particles"] for e in [reference, *others])
         n = len(knob["seeds"])
-        for q in QUANTITIES:
+        for q in LINEAR_RESPONSE_QUANTITIES if linear else QUANTITIES:
             wanted = manifest["interval_fraction"][q] * manifest["targets"][q]
-            width = interval_width(q, n, n_particles, shared, correlation=correlation)
+            width = interval_width(q, n, n_particles, shared, constants, correlation)
             rows.append({"knob": knob["name"], "quantity": q, "seeds": n,
                          "shared_packings": shared, "across_methods": across, "width": width,
                          "width_wanted": wanted,
                          "seeds_needed": seeds_for_width(q, wanted, n_particles, shared,
-                                                         correlation=correlation)})
+                                                         constants, correlation)})
     return rows
 
 
@@ -619,12 +637,18 @@ def seeds_table(manifest: Mapping[str, Any]) -> list[dict[str, Any]]:
 
 
 STAGES = ("prepare", "isotropic", "shear")
+LINEAR_RESPONSE_STAGES = ("prepare", MODULI)  # the jobs of a linear-response realization
+PLAN_CORES = 2  # the cores the plan's wall time is given for (the development machine's)
 PREPARE_STEPS = 60_000  # a wall preparation of 1000 discs to p0 at prepare.dt_fraction 0.02
 # The minimiser on 1000-disc packings (docs/quasistatic.md): at its converged defaults
 # (strain_step 2e-4, force_tol 1e-5) about 590 force evaluations per increment of the shear
 # ramp and 300 of the isotropic ramp, and each tenfold tighter tolerance about 20 % more
 # (the full accuracy study's means; docs/accuracy.md, "Budget and seeds").
 QUASISTATIC_EVALUATIONS = {"isotropic": 300.0, "shear": 590.0}  # per increment, force_tol 1e-5
+# A linear response (``biaxial moduli``: the FIRE relaxation to 1e-8 of the mean contact
+# force, 600-900 evaluations at N = 1000-4000, then the sparse factorisation) costs about as
+# much as this many minimiser evaluations of every disc (docs/accuracy.md, "Budget").
+MODULI_EVALUATIONS = 2000.0
 
 
 
@@ -646,7 +670,8 @@ def estimated_steps(p: Mapping[str, Any], prepare_steps: float = PREPARE_STEPS
     """Steps (force evaluations) of one realization's jobs: a preparation of
     ``prepare_steps`` steps at N = 1000 (scaled by prepare.dt_fraction) and both ramps, each
     with the engine's time grid (``dem.protocols.RampSchedule``)."""
-    found = {"prepare": prepare_steps * 0.02 / p["prepare.dt_fraction"]}
+    found = {"prepare": prepare_steps * 0.02 / p["prepare.dt_fraction"],
+             MODULI: MODULI_EVALUATIONS}
     for protocol in PROTOCOLS:
         if p["loading"] == "quasistatic":
             found[protocol] = (quasistatic_increments(p, protocol)
@@ -688,41 +713,73 @@ def estimated_seconds(p: Mapping[str, Any], rates: PlanningRates,
     steps = estimated_steps(p, prepare_steps)
     total = 0.0
     for stage in stages:
-        rate = (rates.ns_per_evaluation if stage != "prepare"
-                and p["loading"] == "quasistatic" else rates.ns_per_particle_step)
+        rate = (rates.ns_per_evaluation if stage == MODULI or (
+            stage != "prepare" and p["loading"] == "quasistatic") else rates.ns_per_particle_step)
         total += rate * 1e-9 * p["n_particles"] * steps[stage] + rates.seconds_per_job
     return total
 
 
 
-def study_cost(manifest: Mapping[str, Any], rates: PlanningRates) -> dict[str, Any]:
+def study_cost(manifest: Mapping[str, Any], rates: PlanningRates, cores: int = PLAN_CORES
+               ) -> dict[str, Any]:
     """Estimated CPU seconds of the study's jobs at ``rates``, each job counted once (see the
-    module docstring): total, per study, and the number of jobs."""
+    module docstring): total, per study, the number of jobs, and the wall time on ``cores``
+    cores (:func:`wall_seconds`)."""
     prepared: set[tuple[str, int]] = set()
-    ran: set[tuple[str, int]] = set()
+    ran: set[tuple[str, str, int]] = set()
     per_study: dict[str, float] = {}
+    realizations: dict[tuple[str, int], float] = {}  # CPU s of each packing's jobs
     total = 0.0
-    knob_studies = [(k["study"], [e["point"] for e in k["points"]], k["seeds"])
-                    for k in manifest["knobs"]]
+    knob_studies = [(k["study"], [e["point"] for e in k["points"]], k["seeds"],
+                     k.get("method", RAMPS)) for k in manifest["knobs"]]
     entries = manifest["points"]
-    others = [("acc_baseline", [manifest["baseline"]], entries[manifest["baseline"]]["seeds"]),
+    others = [("acc_baseline", [manifest["baseline"]], entries[manifest["baseline"]]["seeds"],
+               RAMPS),
               ("acc_quasistatic", [manifest["quasistatic"]],
-               entries[manifest["quasistatic"]]["seeds"])]
-    for study, ids, seeds in [*others, *knob_studies]:
+               entries[manifest["quasistatic"]]["seeds"], RAMPS)]
+    for study, ids, seeds, method in [*others, *knob_studies]:
         spent = 0.0
+        stages = ("isotropic", "shear") if method == RAMPS else (MODULI,)
         for pid in ids:
             p, group = entries[pid]["parameters"], entries[pid]["packing_group"]
             for seed in seeds:
+                cost = 0.0
                 if (group, seed) not in prepared:
                     prepared.add((group, seed))
-                    spent += estimated_seconds(p, rates, ("prepare",))
-                if (pid, seed) not in ran:
-                    ran.add((pid, seed))
-                    spent += estimated_seconds(p, rates, ("isotropic", "shear"))
+                    cost += estimated_seconds(p, rates, ("prepare",))
+                if (pid, method, seed) not in ran:
+                    ran.add((pid, method, seed))
+                    cost += estimated_seconds(p, rates, stages)
+                realizations[group, seed] = realizations.get((group, seed), 0.0) + cost
+                spent += cost
         per_study[study] = spent
         total += spent
+    n_moduli = sum(1 for _, method, _ in ran if method == LINEAR_RESPONSE)
     return {"total_s": total, "per_study_s": per_study, "n_preparations": len(prepared),
-            "n_runs": 2 * len(ran)}
+            "n_runs": 2 * (len(ran) - n_moduli), "n_moduli": n_moduli,
+            "wall_s": wall_seconds(list(realizations.values()), cores)}
+
+
+
+def wall_seconds(chains: Sequence[float], cores: int) -> float:
+    """Wall seconds of independent job chains (a packing and the runs on it, CPU s each) on
+    ``cores`` cores: the longest chain first to the least loaded core (LPT scheduling: at most
+    4/3 of the optimum, which is at least the total over ``cores`` and the longest chain).
+    A chain's runs may run in parallel after its preparation, so this is an upper bound on
+    the jobs' wall time without the workflow's own overhead."""
+    loads = [0.0] * max(int(cores), 1)
+    for chain in sorted(chains, reverse=True):
+        loads[loads.index(min(loads))] += chain
+    return max(loads)
+
+
+
+def cost_text(cost: Mapping[str, Any], cores: int = PLAN_CORES) -> str:
+    """The cost of a study (:func:`study_cost`) in one phrase: its jobs, CPU and wall time."""
+    return (f"{cost['n_preparations']} preparations, {cost['n_runs']} runs and "
+            f"{cost['n_moduli']} linear responses: about {cost['total_s']:.0f} CPU s, "
+            f"{cost['wall_s'] / 60:.3g} min of wall time on {cores} cores (the jobs only: "
+            "without the report, the stability maps and the workflow's own overhead)")
 
 
 
@@ -741,8 +798,8 @@ def plan_accuracy(manifest: Mapping[str, Any], cost_rows: Sequence[Mapping[str, 
         if entry is None:
             continue
         n = int(row["n_realizations"])
-        for stage in STAGES:
-            mean = float(row[f"{stage}_s"])
+        for stage in (*STAGES, MODULI):
+            mean = float(row.get(f"{stage}_s", math.nan))
             if math.isfinite(mean):
                 planned += n * estimated_seconds(entry["parameters"], rates, (stage,))
                 measured += n * mean

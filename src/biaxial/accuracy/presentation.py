@@ -38,32 +38,44 @@ from typing import Any
 
 import numpy as np
 
-from biaxial.accuracy.plan import QUANTITIES, QUANTITY_LABELS, Z95
+from biaxial import params
+from biaxial.accuracy.plan import LINEAR_RESPONSE, QUANTITIES, QUANTITY_LABELS, Z95
 from biaxial.errors import InputFileError
 from biaxial.vocabulary.protocols import PROTOCOLS
 from biaxial.vocabulary.strain_paths import peak_inertial_number
 
-ACCURACY_COLUMNS = ("knob", "point", "label", "value", "method", "quantity", "reference",
-                    "is_reference", "n_seeds", "paired", "deviation", "ci_low", "ci_high",
-                    "width", "width_wanted", "interval_ok", "seeds_needed", "width_unpaired",
-                    "total", "total_low", "total_high", "target", "meets_target", "cost",
+ACCURACY_COLUMNS = ("knob", "point", "label", "value", "method", "n_particles", "I_shear",
+                    "dt_fraction", "strain_step", "force_tol", "shear_strain", "quantity",
+                    "reference", "is_reference", "n_seeds", "paired", "deviation", "ci_low",
+                    "ci_high", "width", "width_wanted", "interval_ok", "seeds_needed",
+                    "width_unpaired", "total", "total_low", "total_high", "target",
+                    "meets_target", "cost", "realizations_to_target", "cpu_to_target",
                     "status", "cause")
+# The setting's parameters in the database's rows, from its totals row (NaN where they do not
+# apply: the ramp rate and time step of a dynamic setting, the minimiser's step and tolerance).
+SETTING_COLUMNS = ("n_particles", "I_shear", "dt_fraction", "strain_step", "force_tol",
+                   "shear_strain")
 
 
 def accuracy_rows(deviations: Sequence[Mapping[str, Any]], totals: Sequence[Mapping[str, Any]]
                   ) -> list[dict[str, Any]]:
-    """The rows of the database's ``accuracy`` table (ACCURACY_COLUMNS): every knob point and
-    quantity, its deviation from the knob's reference and its total error against the
-    quasi-static limit, cost per realization and whether it meets the target."""
-    total = {(r["point"], r["quantity"]): r for r in totals}
+    """The rows of the database's ``accuracy`` table (ACCURACY_COLUMNS): every knob setting
+    (point and method) and quantity, the setting's parameters (N, rate, time step, the
+    minimiser's step and tolerance, the shear strain), its deviation from the knob's
+    reference and its total error against the quasi-static limit, cost per realization,
+    whether it meets the target, and the realizations and CPU seconds reaching it takes."""
+    total = {(r["point"], r["method"], r["quantity"]): r for r in totals}
     rows = []
     for r in deviations:
-        t = total.get((r["point"], r["quantity"]), {})
+        t = total.get((r["point"], r["method"], r["quantity"]), {})
         rows.append({**{k: r.get(k) for k in ACCURACY_COLUMNS}, "value": r["value"],
+                     **{k: t.get(k, math.nan) for k in SETTING_COLUMNS},
                      "total": t.get("total", math.nan), "total_low": t.get("total_low", math.nan),
                      "total_high": t.get("total_high", math.nan),
                      "target": t.get("target", math.nan), "meets_target": t.get("meets_target"),
-                     "cost": r["cost_s"]})
+                     "cost": r["cost_s"],
+                     "realizations_to_target": t.get("realizations_to_target", math.nan),
+                     "cpu_to_target": t.get("cpu_to_target_s", math.nan)})
     return rows
 
 
@@ -135,7 +147,10 @@ DATABASE_TYPES = {"value": "REAL", "n_seeds": "INTEGER", "paired": "INTEGER", "d
          "ci_low": "REAL", "ci_high": "REAL", "width": "REAL", "width_wanted": "REAL",
          "interval_ok": "INTEGER", "seeds_needed": "REAL", "width_unpaired": "REAL",
          "total": "REAL", "total_low": "REAL", "total_high": "REAL", "target": "REAL",
-         "meets_target": "INTEGER", "cost": "REAL", "is_reference": "INTEGER"}
+         "meets_target": "INTEGER", "cost": "REAL", "is_reference": "INTEGER",
+         "n_particles": "INTEGER", "I_shear": "REAL", "dt_fraction": "REAL",
+         "strain_step": "REAL", "force_tol": "REAL", "shear_strain": "REAL",
+         "realizations_to_target": "REAL", "cpu_to_target": "REAL"}
 DATABASE_CREATE = ("CREATE TABLE accuracy ("
           + ", ".join(f'"{c}" {DATABASE_TYPES.get(c, "TEXT")}' for c in ACCURACY_COLUMNS) + ")")
 
@@ -161,8 +176,8 @@ def database_rows(accuracy_dir: str | Path) -> tuple[list[str], list[tuple[Any, 
 # --- charts --------------------------------------------------------------------------------
 
 
-METHOD_STYLE = {"dynamic": ("o", "C0"), "quasistatic": ("s", "C3")}
-FLOOR = 1e-5  # smallest |error| drawn on the log axes
+METHOD_STYLE = {"dynamic": ("o", "C0"), "quasistatic": ("s", "C3"),
+                LINEAR_RESPONSE: ("D", "C4")}
 
 
 def _figure(n_panels: int, width: float = 3.3, height: float = 3.0) -> tuple[Any, Any]:
@@ -212,23 +227,23 @@ def _limits(ax: Any, which: str) -> tuple[float, float]:
     return float(low), float(high)
 
 
-def _legend_below(fig: Any, axes: Sequence[Any]) -> None:
-    """One legend for every panel, below them (no panel's data is hidden by it)."""
+def _legend_cell(cell: Any, axes: Sequence[Any]) -> None:
+    """One legend for every panel of ``axes`` (each label once), in the empty ``cell``."""
     handles, labels = [], []
     for ax in axes:
         for h, label in zip(*ax.get_legend_handles_labels(), strict=True):
             if label not in labels:
                 handles.append(h)
                 labels.append(label)
+    cell.axis("off")
     if handles:
-        fig.legend(handles, labels, loc="lower center", ncol=min(len(labels), 7), fontsize=7,
-                   frameon=False)
+        cell.legend(handles, labels, loc="center", fontsize=7, frameon=False)
 
 
 def _save(fig: Any, outdir: Path, name: str) -> list[Path]:
     from biaxial.files import atomic_path
 
-    fig.tight_layout(rect=(0, 0.1 if fig.legends else 0, 1, 1))
+    fig.tight_layout()
     paths = []
     for ext in ("png", "pdf"):
         path = outdir / f"{name}.{ext}"
@@ -238,65 +253,122 @@ def _save(fig: Any, outdir: Path, name: str) -> list[Path]:
     return paths
 
 
-def _abs_interval(delta: float, low: float, high: float) -> tuple[float, float, float]:
-    """|delta| and the interval of |deviation| (lower end 0 when the interval holds 0)."""
-    upper = max(abs(low), abs(high))
-    lower = 0.0 if low <= 0.0 <= high else min(abs(low), abs(high))
-    return abs(delta), lower, upper
+METHOD_NAMES = {"dynamic": "dynamic ramps", "quasistatic": "quasi-static ramps",
+                LINEAR_RESPONSE: "linear response"}
+ERROR_RANGE = 3.0  # the error axis spans ± this many targets; larger errors sit at its edge
 
 
-def error_vs_cost(totals: Sequence[Mapping[str, Any]], constants: Mapping[str, float],
-                  targets: Mapping[str, float], seeds: tuple[int, int], n_particles: int,
+def _quantity_panels() -> tuple[Any, list[Any]]:
+    """A figure of the README's width (7 in) with a panel per quantity in two rows of three,
+    the sixth cell for the legend."""
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(7.0, 5.0))
+    return fig, list(fig.subplots(2, 3, squeeze=False).flat)
+
+
+def cost_frontier(cost: Sequence[float], upper: Sequence[float]) -> list[int]:
+    """Indices of the cheapest-first frontier: from the cheapest setting on, each next one
+    that is more accurate (smaller upper end of |total error|) than every cheaper one."""
+    order = sorted((i for i, c in enumerate(cost) if math.isfinite(c) and math.isfinite(upper[i])),
+                   key=lambda i: (cost[i], upper[i]))
+    found, best = [], math.inf
+    for i in order:
+        if upper[i] < best:
+            found.append(i)
+            best = upper[i]
+    return found
+
+
+def error_vs_cost(totals: Sequence[Mapping[str, Any]], targets: Mapping[str, float],
                   outdir: Path) -> list[Path]:
-    """One panel per quantity: |total error| vs CPU s per realization (see the module doc);
-    the floor band is c/sqrt(nN) for n from ``seeds[0]`` to ``seeds[1]`` at ``n_particles``."""
-    from biaxial.accuracy.analysis import pareto_front
+    """One panel per quantity: the signed total error against the quasi-static limit (%, 95 %
+    interval) of every setting against the CPU seconds it needs to reach the target (its
+    ``cpu_to_target_s``: CPU per realization x the realizations the statistical part takes
+    to fit inside the target beside the systematic one). Settings that meet the target are
+    filled, on that cost, and the cheapest-first frontier joins them; the others are hollow,
+    at the CPU their realizations would take with no systematic error (a lower bound of what
+    they cannot reach). The target band is shaded; errors beyond ``ERROR_RANGE`` targets sit
+    at the axis edge as triangles. The quasi-static reference is drawn at zero with its bound
+    (the nearest other quasi-static setting)."""
+    from matplotlib.lines import Line2D
 
-    fig, axes = _figure(len(QUANTITIES), height=3.3)
-    for ax, q in zip(axes, QUANTITIES, strict=True):
-        rows = [r for r in totals if r["quantity"] == q and not r["is_quasistatic"]
-                and math.isfinite(r["total"]) and math.isfinite(r["total_low"])]
-        for name, (marker, colour) in METHOD_STYLE.items():
-            mine = [r for r in rows if r["method"] == name]
-            if not mine:
+    from biaxial.accuracy.analysis import realizations_needed
+
+    fig, axes = _quantity_panels()
+    for ax, q in zip(axes, QUANTITIES, strict=False):
+        target = 100 * targets[q]
+        limit = ERROR_RANGE * target
+        rows = [r for r in totals if r["quantity"] == q and math.isfinite(r["total"])
+                and math.isfinite(r["cost_s"])]
+        meets = [r for r in rows if r["meets_target"] and math.isfinite(r["cpu_to_target_s"])]
+        ax.axhspan(-target, target, color="C2", alpha=0.15, lw=0)
+        ax.axhline(0.0, color="grey", lw=0.6)
+        for r in rows:
+            marker, colour = METHOD_STYLE[r["method"]]
+            meeting = r in meets
+            if meeting:
+                x = r["cpu_to_target_s"]
+            else:
+                n = realizations_needed(0.0, targets[q], r["c"], int(r["n_particles"]))
+                x = n * r["cost_s"]
+            if not math.isfinite(x):
                 continue
-            cost = np.array([r["cost_s"] for r in mine])
-            values = np.array([_abs_interval(r["total"], r["total_low"], r["total_high"])
-                               for r in mine])
-            y = np.maximum(values[:, 0], FLOOR)
-            below = y - np.maximum(values[:, 1], FLOOR)
-            above = np.maximum(values[:, 2], FLOOR) - y
-            ax.errorbar(cost, y, yerr=[np.maximum(below, 0), np.maximum(above, 0)], fmt=marker,
-                        color=colour, ms=4, lw=0.8, capsize=2, label=name)
-        meets = [r for r in rows if r["meets_target"]]
-        if meets:
-            c = np.array([r["cost_s"] for r in meets])
-            e = np.array([r["upper"] for r in meets])
-            front = pareto_front(c, e)
-            order = np.argsort(c[front])
-            ax.step(c[front][order], np.maximum(e[front][order], FLOOR), where="post",
-                    color="k", lw=1.0, label="Pareto front (meets target)")
-        paper = [r for r in rows if r["is_paper"]]
-        for r in paper:
-            ax.plot(r["cost_s"], max(abs(r["total"]), FLOOR), "*", color="gold", ms=12,
-                    mec="k", mew=0.6, zorder=5, label="paper's settings")
-        ax.axhline(targets[q], color="C2", ls="--", lw=1.0, label="target")
-        c_q = constants.get(q, math.nan)
-        if math.isfinite(c_q):
-            high, low = (c_q / math.sqrt(n * n_particles) for n in seeds)
-            ax.axhspan(low, high, color="grey", alpha=0.2,
-                       label=f"statistical floor c/sqrt(nN), N = {n_particles}, "
-                             f"n = {seeds[0]}…{seeds[1]}")
+            y = 100 * r["total"]
+            if r["is_quasistatic"]:
+                bound = 100 * r["upper"]
+                low = high = bound if math.isfinite(bound) else 0.0
+            else:
+                low = y - 100 * r["total_low"] if math.isfinite(r["total_low"]) else 0.0
+                high = 100 * r["total_high"] - y if math.isfinite(r["total_high"]) else 0.0
+            face = colour if meeting else "white"
+            if abs(y) > limit:
+                ax.plot(x, math.copysign(limit, y), "^" if y > 0 else "v", color=colour,
+                        mfc=face, ms=5, clip_on=False, zorder=4)
+                continue
+            ax.errorbar(x, y, yerr=[[max(low, 0.0)], [max(high, 0.0)]], fmt=marker,
+                        color=colour, mfc=face, ms=4, lw=0.7, capsize=1.5, zorder=3)
+            if r["is_paper"]:
+                ax.plot(x, y, "*", color="gold", ms=10, mec="k", mew=0.5, zorder=5)
+        front = cost_frontier([r["cpu_to_target_s"] for r in meets], [r["upper"] for r in meets])
+        if front:
+            xs = [meets[i]["cpu_to_target_s"] for i in front]
+            ys = [float(np.clip(100 * meets[i]["total"], -limit, limit)) for i in front]
+            ax.plot(xs, ys, "--", color="k", lw=0.9, zorder=6)
+            ax.plot(xs, ys, "o", ms=8, mfc="none", mec="k", mew=0.9, zorder=6)
+            cheapest = meets[front[0]]
+            text = f"cheapest: {xs[0]:.3g} CPU s\n{METHOD_NAMES[cheapest['method']]}"
+        else:
+            text = "no setting meets it"
+        ax.text(0.03, 0.97, text, transform=ax.transAxes, fontsize=7, va="top", ha="left",
+                bbox={"boxstyle": "round,pad=0.2", "fc": "white", "ec": "none", "alpha": 0.85},
+                zorder=7)
+        ax.set_ylim(-limit, limit)
         ax.set_xscale("log")
-        ax.set_yscale("log")
-        ax.margins(x=0.1)
-        ax.autoscale_view()
+        ax.margins(x=0.15)
+        ax.autoscale_view(scaley=False)
         _log_ticks(ax.xaxis, *_limits(ax, "x"), numticks=4)
-        _log_ticks(ax.yaxis, *_limits(ax, "y"), numticks=5)
-        ax.set_title(QUANTITY_LABELS[q])
-        ax.set_xlabel("CPU s per realization")
-    axes[0].set_ylabel("|error| against the quasi-static limit")
-    _legend_below(fig, axes)
+        ax.set_title(f"{QUANTITY_LABELS[q]}: target ±{target:g} %", fontsize=8)
+        ax.set_xlabel("CPU s to reach the target", fontsize=7)
+        ax.tick_params(labelsize=7)
+    for ax in (axes[0], axes[3]):
+        ax.set_ylabel("total error (%)", fontsize=7)
+    legend = axes[-1]
+    legend.axis("off")
+    handles = [Line2D([], [], ls="", marker=METHOD_STYLE[m][0], color=METHOD_STYLE[m][1],
+                      label=METHOD_NAMES[m]) for m in METHOD_NAMES]
+    handles += [
+        Line2D([], [], ls="", marker="o", color="k", label="meets the target (filled)"),
+        Line2D([], [], ls="", marker="o", color="k", mfc="white",
+               label="misses it: CPU without\nits systematic error"),
+        Line2D([], [], ls="--", marker="o", ms=8, mfc="none", mec="k", color="k", lw=0.9,
+               label="cheapest-first frontier"),
+        Line2D([], [], ls="", marker="*", color="gold", mec="k", ms=10,
+               label="paper's settings"),
+        Line2D([], [], ls="", marker="s", color="C2", alpha=0.3, ms=8, label="target band"),
+        Line2D([], [], ls="", marker="^", color="grey", label="beyond the axis"),
+    ]
+    legend.legend(handles=handles, loc="center", fontsize=7, frameon=False)
     return _save(fig, outdir, "error_vs_cost")
 
 
@@ -308,16 +380,19 @@ def rate_dependence(deviations: Sequence[Mapping[str, Any]], totals: Sequence[Ma
     intervals from the paired deviation), the quasi-static value with its interval (band) and
     the target around it, and the I below which the quantity is within target; ``qs_half``:
     the relative 95 % half-width of each quasi-static value."""
-    fig, axes = _figure(len(QUANTITIES), height=3.3)
-    for ax, q in zip(axes, QUANTITIES, strict=True):
+    fig, axes = _quantity_panels()
+    for ax, q in zip(axes, QUANTITIES, strict=False):
         qs = [r for r in deviations if r["reference"] == quasistatic and r["quantity"] == q]
         ref_value = qs[0]["reference_value"] if qs else math.nan
         rows = {r["point"]: r for r in totals if r["quantity"] == q and r["point"] in rate_points
                 and r["method"] == "dynamic"}
         dev = {r["point"]: r for r in deviations if r["quantity"] == q
-               and r["point"] in rows and r["reference"] == quasistatic}
-        sel = sorted((p for p in rows if p in dev), key=lambda p: rows[p]["I_shear"])
-        if sel and math.isfinite(ref_value):
+               and r["point"] in rows and r["reference"] == quasistatic
+               and r["method"] == "dynamic"}
+        sizes = sorted({int(rows[p]["n_particles"]) for p in rows if p in dev})
+        for k, size in enumerate(sizes if math.isfinite(ref_value) else []):
+            sel = sorted((p for p in rows if p in dev and rows[p]["n_particles"] == size),
+                         key=lambda p: rows[p]["I_shear"])
             x = np.array([rows[p]["I_shear"] for p in sel])
             y = np.array([dev[p]["fitted"] for p in sel])
             low = np.array([ref_value * (1 + dev[p]["ci_low"]) for p in sel])
@@ -325,11 +400,13 @@ def rate_dependence(deviations: Sequence[Mapping[str, Any]], totals: Sequence[Ma
             ok = np.isfinite(y)
             ax.errorbar(x[ok], y[ok], yerr=[np.maximum(y - low, 0)[ok],
                                             np.maximum(high - y, 0)[ok]],
-                        fmt="o-", color="C0", ms=4, lw=0.8, capsize=2, label="dynamic")
+                        fmt="o^sD"[k % 4] + "-", color=f"C{(0, 1, 4, 5)[k % 4]}", ms=4, lw=0.8,
+                        capsize=2, label=f"dynamic, N = {size}")
             paper = [i for i, p in enumerate(sel) if rows[p]["is_paper"]]
             for i in paper:
                 ax.plot(x[i], y[i], "*", color="gold", ms=12, mec="k", mew=0.6, zorder=5,
                         label="paper's settings")
+        if sizes and math.isfinite(ref_value):
             half = qs_half.get(q, math.nan)
             ax.axhline(ref_value, color="C3", lw=1.0, label="quasi-static")
             if math.isfinite(half):
@@ -348,10 +425,12 @@ def rate_dependence(deviations: Sequence[Mapping[str, Any]], totals: Sequence[Ma
         ax.margins(x=0.1)
         ax.autoscale_view()
         _log_ticks(ax.xaxis, *_limits(ax, "x"), numticks=4)
-        ax.set_xlabel("peak inertial number I (shear)")
-        ax.set_title(QUANTITY_LABELS[q])
-    axes[0].set_ylabel("fitted value")
-    _legend_below(fig, axes)
+        ax.set_xlabel("peak inertial number I (shear)", fontsize=7)
+        ax.set_title(QUANTITY_LABELS[q], fontsize=8)
+        ax.tick_params(labelsize=7)
+    for ax in (axes[0], axes[3]):
+        ax.set_ylabel("fitted value", fontsize=7)
+    _legend_cell(axes[-1], axes[:-1])
     return _save(fig, outdir, "rate_dependence")
 
 
@@ -422,6 +501,10 @@ def _table(header: Sequence[str], rows: Sequence[Sequence[Any]]) -> str:
 
 
 def _deviation_cell(r: Mapping[str, Any]) -> str:
+    from biaxial.accuracy.analysis import NOT_GIVEN
+
+    if r["status"] == NOT_GIVEN:
+        return "—"
     if r["status"] != "ok":
         return "fit failed"
     if r["is_reference"]:
@@ -527,6 +610,18 @@ def stability_section(limits: Sequence[Mapping[str, Any]], minimiser: Sequence[M
             + ("\n![minimiser stability](minimiser_stability.png)\n" if minimiser else ""))
 
 
+def setting_text(r: Mapping[str, Any]) -> str:
+    """A setting's method-specific knobs in a few words (a row of the cheapest or totals
+    table): the ramp rate or the minimiser's step and tolerance, and a longer shear."""
+    if r["method"] == LINEAR_RESPONSE:
+        return "linear response of each packing"
+    what = (f"I = {r['I_shear']:.2g}" if r["method"] == "dynamic"
+            else f"strain step {r['strain_step']:g}, force_tol {r['force_tol']:g}")
+    strain = r.get("shear_strain", math.nan)
+    longer = math.isfinite(strain) and strain != params.defaults()["shear.strain"]
+    return what + (f", shear to {strain:g}" if longer else "")
+
+
 def render(results: Any, cheapest: Sequence[Mapping[str, Any]],
            paper: Sequence[Mapping[str, Any]], thresholds: Mapping[str, float],
            limits: Sequence[Mapping[str, Any]], minimiser: Sequence[Mapping[str, Any]]) -> str:
@@ -542,8 +637,7 @@ def render(results: Any, cheapest: Sequence[Mapping[str, Any]],
     cheap_rows = []
     for r in cheapest:
         if r.get("method"):
-            what = (f"I = {r['I_shear']:.2g}" if r["method"] == "dynamic"
-                    else f"strain step {r['strain_step']:g}, force_tol {r['force_tol']:g}")
+            what = setting_text(r)
             dt = _num(r["dt_fraction"]) if r["method"] == "dynamic" else "—"
             cheap_rows.append([r["target"], r["goal"], r["method"], what, dt,
                                r["n_particles"], r["seeds"], _num(r["cpu_s"]),

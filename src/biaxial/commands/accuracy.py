@@ -140,8 +140,7 @@ def run_plan(args: argparse.Namespace) -> None:
               f"{row['seeds_needed']} seeds would reach it")
     parts = ", ".join(f"{k} {v:.0f} s" for k, v in cost["per_study_s"].items())
     print(f"biaxial accuracy plan: {args.config}: {len(manifest['points'])} points, "
-          f"{cost['n_preparations']} preparations and {cost['n_runs']} runs, about "
-          f"{cost['total_s']:.0f} CPU s ({parts}; without the report and the stability maps)")
+          f"{plan.cost_text(cost)}; per study: {parts}")
     print(f"planning rates: {plan.rates_text(rates)} ({source})")
     measured = read_rows(args.measured) if args.measured.is_file() else []
     print(f"against {args.measured}: {plan.accuracy_text(plan.plan_accuracy(manifest, measured, rates))}")
