@@ -44,16 +44,27 @@ quasi-static method its force evaluations). The study calibrates
 
 by least squares over the per-point means of its jobs of a kind (a: s per particle-step, b: a
 job's fixed cost inside its simulation: setting up, measuring the first sample), the kinds
-being preparations, dynamic runs and quasi-static runs (a force evaluation of the minimiser
-costs less than a time step); a kind with too few jobs takes the calibration of all jobs.
-Files written before ``cpu_seconds`` was recorded take the engine's own ``wall_seconds``
-instead. A realization (preparation + isotropic + shear) costs its three jobs: a point's
+being preparations, dynamic runs, quasi-static runs (a force evaluation of the minimiser
+costs less than a time step) and linear responses (``biaxial moduli``; its ``n_steps`` are
+its minimiser's force evaluations); a kind with too few jobs takes the calibration of all
+jobs. Files written before ``cpu_seconds`` was recorded take the engine's own
+``wall_seconds`` instead. A realization (preparation + isotropic + shear, or preparation +
+linear response) costs its jobs: a setting's
 cost per realization is the mean measured CPU time of its jobs when all were measured, the
 calibrated model otherwise. Points that share packings share the preparations in the
 workflow, but each point's cost per realization counts one (what a user of that setting pays).
 
+**The linear response** of a knob with ``method: linear_response`` (``LinearResponse``):
+2B and 2G S0 (S0 = 1) of each packing from its ``biaxial moduli`` file, a set's quantities
+the means, resampled as the fit's bootstrap resamples (:func:`resampled_rows`), so that it
+pairs seed by seed with the ramps' ensembles; it gives no critical-state quantity. A point
+evaluated both ways is two settings (the tables' ``point`` and ``method``). Its total error
+is measured against the quasi-static reference directly, paired on the seeds they share on
+any packings (on other packings the pairing neither gains nor loses: the resamples are
+independent). Its statistical constant is its own (``linear_constants``).
+
 **The cheapest setting** that meets each target. A setting is a measured point (method, ramp
-rate or strain step, dt, N, preparation) with a number of realizations n. Its error in
+rate or strain step, dt, N, preparation, shear strain) with a number of realizations n. Its error in
 quantity q is bounded by
 
     u_q + 1.96 c_q / sqrt(n N)

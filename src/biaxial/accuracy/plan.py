@@ -27,7 +27,13 @@ inertial numbers I = rate d_mean sqrt(rho/p0); both ramps get the half-cosine du
 I (``vocabulary.strain_paths.duration_at_inertial_number``). References: ``quasistatic`` (the
 converged quasi-static point on the same packings; the rate knob's default), ``smallest`` /
 ``largest`` value of the parameter, or the ``last`` explicit point (the default of
-``points``). Every knob point is an ordinary workflow point (same rules, same ids), in a study
+``points``). An explicit point may give ``inertial_number``: both ramps at that peak I (for
+joint settings: a rate with a time step, a longer shear at the paper's rate). ``fit:`` gives a
+knob's points fit options of their own (the plateau window of a longer shear ramp; a point
+is fitted one way only). ``method: linear_response`` evaluates a knob's points by the linear
+response of their packings (``biaxial moduli``, 2B and 2G S0 only, against the quasi-static
+reference by default): its study runs ``protocols: [moduli]`` and, in the study, no ramps of
+its own. Every knob point is an ordinary workflow point (same rules, same ids), in a study
 named ``acc_<knob>`` with the knob's seeds (:func:`studies`).
 
 **The manifest** (``results/accuracy/study.yaml``, :func:`build_manifest`) records all of it:
@@ -61,7 +67,9 @@ engine cuts it) of ``QUASISTATIC_EVALUATIONS`` force evaluations each, at the
 :class:`PlanningRates` of the machine that runs them. The cost of a study
 (:func:`study_cost`) counts every job once: one preparation per packing group and seed
 (points with the same preparation parameters share packings) and one run per point, protocol
-and seed.
+and seed (one linear response per point and seed of a linear-response knob); its wall time
+on two cores puts the jobs of each packing, longest first, on the least loaded core
+(:func:`wall_seconds`).
 
 **The planning rates** are calibrated where the plan is made (:func:`machine_rates`): a short
 engine bench in CPU time (:func:`measure_rates`: ``biaxial.dem.bench`` on a tiled 1000-disc

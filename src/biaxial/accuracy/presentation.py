@@ -10,10 +10,10 @@ table's definition; no report yet, no rows.
 
 **Charts** (PNG and PDF under results/accuracy/), object-oriented matplotlib throughout:
 
-- :func:`error_vs_cost`: |total error| against the quasi-static limit over CPU s per
-  realization, one panel per quantity, both methods, 95 % error bars on every point, the
-  Pareto front through the settings that meet the target (upper end of the interval below
-  it), the target, the paper's settings marked and the statistical floor c/sqrt(nN) as a band;
+- :func:`error_vs_cost`: the signed total error against the quasi-static limit (linear axis,
+  95 % intervals) over the CPU seconds each setting needs to reach the target (its
+  realizations included, as ``analysis.cheapest`` counts them), one panel per quantity, every
+  method, the target band, the settings that meet it and their cheapest-first frontier;
 - :func:`rate_dependence`: each quantity against the peak inertial number I of the dynamic
   ramps, the quasi-static value and its interval as a band (with the target around it), and
   the I below which the quantity is within target;
@@ -584,14 +584,17 @@ def statistics_section(results: Any) -> str:
 
 def cost_section(results: Any) -> str:
     cal = results.calibration
-    rows = [[f"`{r['point']}`", r["n_realizations"], _num(r["prepare_s"]), _num(r["isotropic_s"]),
-             _num(r["shear_s"]), _num(r["measured_per_realization_s"]),
-             _num(r["model_per_realization_s"])] for r in results.cost]
+    rows = [[f"`{r['point']}`", r["method"], r["n_realizations"], _num(r["prepare_s"]),
+             _num(r["isotropic_s"]), _num(r["shear_s"]), _num(r["moduli_s"]),
+             _num(r["measured_per_realization_s"]), _num(r["model_per_realization_s"])]
+            for r in results.cost]
     return (f"CPU seconds of a job = {cal['ns_per_particle_step']:.3g} ns x particle-steps + "
             f"{cal['seconds_per_job']:.3g} s (least squares over every job, from "
-            f"{cal['source']}); a realization is a preparation and two runs.\n\n"
-            + _table(["point", "seeds", "prepare CPU s", "isotropic CPU s", "shear CPU s",
-                      "measured per realization", "model per realization"], rows))
+            f"{cal['source']}); a realization is a preparation and two runs, or a preparation "
+            "and its linear response.\n\n"
+            + _table(["point", "method", "seeds", "prepare CPU s", "isotropic CPU s",
+                      "shear CPU s", "moduli CPU s", "measured per realization",
+                      "model per realization"], rows))
 
 
 def stability_section(limits: Sequence[Mapping[str, Any]], minimiser: Sequence[Mapping[str, Any]]
@@ -670,7 +673,7 @@ def render(results: Any, cheapest: Sequence[Mapping[str, Any]],
         "Measured settings only; seeds from u + 1.96 c/sqrt(nN) <= target (u: upper end of the "
         "95 % interval of the total error). Speed-up over the paper's settings with "
         f"{manifest['paper_seeds']} realizations.\n\n"
-        + _table(["target", "goal", "method", "rate or step", "dt_fraction", "N", "seeds",
+        + _table(["target", "goal", "method", "setting", "dt_fraction", "N", "seeds",
                   "CPU s", "speed-up"], cheap_rows),
         "\n![error vs cost](error_vs_cost.png)\n",
         "## Rate dependence\n",
