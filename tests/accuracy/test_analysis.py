@@ -250,3 +250,15 @@ def test_the_linear_response_draws_the_seeds_the_fits_bootstrap_draws(monkeypatc
     assert len(drawn) == len(ours) == 25
     for theirs, mine in zip(drawn, ours, strict=True):
         np.testing.assert_array_equal(theirs, mine)
+
+
+def test_the_papers_error_is_its_ramps_not_its_packings_linear_response():
+    def row(how, delta):
+        return {"point": "paper", "quantity": "2B", "reference": "qs", "method": how,
+                "fitted": 1.0 + delta, "reference_value": 1.0, "deviation": delta,
+                "ci_low": delta - 0.001, "ci_high": delta + 0.001, "resolved": True,
+                "seeds_needed": 2}
+
+    deviations = [row(analysis.LINEAR_RESPONSE, -0.009), row("dynamic", 0.005)]
+    (found,) = analysis.paper_error(deviations, "paper", "qs", dict.fromkeys(QUANTITIES, 0.01))
+    assert found["deviation"] == 0.005 and found["within_target"] is True

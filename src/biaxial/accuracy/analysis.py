@@ -874,7 +874,7 @@ def paper_error(deviations: Sequence[Mapping[str, Any]], paper_point: str, quasi
     rows = []
     for q in QUANTITIES:
         found = [r for r in deviations if r["point"] == paper_point and r["quantity"] == q
-                 and r["reference"] == quasistatic]
+                 and r["reference"] == quasistatic and r["method"] != LINEAR_RESPONSE]
         if not found:
             continue
         r = found[0]

@@ -571,14 +571,17 @@ def pairing_section(results: Any) -> str:
 
 
 def statistics_section(results: Any) -> str:
-    rows = [[QUANTITY_LABELS[q], _num(results.constants[q]),
-             f"{100 * results.constants[q] / math.sqrt(100 * 1000):.3g} %",
-             math.ceil((Z95 * results.constants[q] / results.manifest["targets"][q]) ** 2
-                       / 1000) if math.isfinite(results.constants[q]) else "n/a"]
-            for q in QUANTITIES]
-    return ("Statistical error: the relative bootstrap standard error of every point's "
-            "quantities, pooled as c/sqrt(nN) (the realizations knob is this model).\n\n"
-            + _table(["quantity", "c", "at the paper's 100 x 1000",
+    rows = []
+    for name, constants in (("ramps", results.constants),
+                            ("linear response", results.linear_constants)):
+        rows += [[QUANTITY_LABELS[q], name, _num(constants[q]),
+                  f"{100 * constants[q] / math.sqrt(100 * 1000):.3g} %",
+                  math.ceil((Z95 * constants[q] / results.manifest["targets"][q]) ** 2 / 1000)]
+                 for q in QUANTITIES if math.isfinite(constants.get(q, math.nan))]
+    return ("Statistical error: the relative bootstrap standard error of every setting's "
+            "quantities, pooled as c/sqrt(nN) per method (the realizations knob is the ramps' "
+            "model).\n\n"
+            + _table(["quantity", "method", "c", "at the paper's 100 x 1000",
                       "realizations of 1000 discs for the target (statistics only)"], rows))
 
 
