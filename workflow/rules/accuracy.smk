@@ -1,9 +1,11 @@
-# The accuracy study: numerical knobs swept one at a time around the baseline (the paper's
-# settings), every deviation paired seed by seed against its reference on the same packings,
-# total errors against the converged quasi-static method, stability maps, charts, tables and
+# The accuracy study: numerical knobs and joint settings around the baseline (the paper's
+# settings), dynamic and quasi-static ramps and the linear response of the packings, every
+# deviation paired seed by seed against its reference on the same packings, total errors
+# against the converged quasi-static method, stability maps, charts, tables and
 # results/accuracy/REPORT.md.
 #
-#   snakemake accuracy --cores 2 --configfile config/accuracy.yaml         # N = 1000, ~1 h
+#   biaxial accuracy plan --config config/accuracy.yaml                    # its CPU and wall time
+#   snakemake accuracy --cores 2 --configfile config/accuracy.yaml         # N = 1000 ... 16000
 #   snakemake accuracy --cores 2 --configfile config/accuracy-quick.yaml   # reduced, minutes
 #
 # The `accuracy:` block makes the knob points as studies of the workflow (acc_<knob>,
