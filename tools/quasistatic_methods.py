@@ -2,7 +2,7 @@
 
     python tools/quasistatic_methods.py prediction SEED [--set KEY=VALUE ...]
     python tools/quasistatic_methods.py increments SEED [--first 1] [--count 10] [--set KEY=VALUE ...]
-    python tools/quasistatic_methods.py paired SEEDS [--set KEY=VALUE ...]       # SEEDS: 1-8,11-20
+    python tools/quasistatic_methods.py paired SEEDS [--set KEY=VALUE ...] [--against KEY=VALUE ...]
 
 ``prediction``: the wall-prepared packing of SEED relaxed to 1e-8 of the mean contact force;
 for pure-shear increments of 1e-6 to 2e-4, the state the linear response predicts (the
@@ -27,8 +27,8 @@ and the energy reached against the minimum that Newton steps from FIRE's state r
 1e-11 of the mean contact force, where they lower the energy).
 
 ``paired``: the isotropic and shear protocols at the parameter defaults (``loading:
-quasistatic``) and with the ``--set`` overrides on the wall-prepared packings of SEEDS; the
-force evaluations and CPU time of both, and the change of 2B, 2G S0, s_max and A_max/2B
+quasistatic``, with the ``--against`` changes) and with the ``--set`` overrides on top, on
+the wall-prepared packings of SEEDS (e.g. 1-8,11-20); the force evaluations and CPU time of both, and the change of 2B, 2G S0, s_max and A_max/2B
 (``biaxial.fit``, its default windows, from the ensemble means; s_max without the plateau
 check) with a 95 % bootstrap interval over the seeds, resampled jointly for both settings.
 One process, single-threaded BLAS advised (``OPENBLAS_NUM_THREADS=1``).
@@ -222,8 +222,9 @@ def fitted(runs: list[dict[str, Any]], rows: np.ndarray) -> np.ndarray:
     return np.array([values[name] for name in FITTED])
 
 
-def paired(seeds: list[int], overrides: dict[str, Any], n_bootstrap: int = 400) -> None:
-    base = params.validate({**params.defaults(), "loading": "quasistatic"})
+def paired(seeds: list[int], overrides: dict[str, Any], against: dict[str, Any],
+           n_bootstrap: int = 400) -> None:
+    base = params.validate({**params.defaults(), "loading": "quasistatic", **against})
     other = params.validate({**base, **overrides})
     reference, changed = [], []
     for seed in seeds:
@@ -269,6 +270,8 @@ def main() -> None:
     one.add_argument("--count", type=int, default=10)
     ensemble = sub.add_parser("paired")
     ensemble.add_argument("seeds", type=seed_list)
+    ensemble.add_argument("--against", action="append", default=[], metavar="KEY=VALUE",
+                          help="the reference's changes from the defaults (default: none)")
     for command in (predict, one, ensemble):
         command.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
     args = parser.parse_args()
@@ -279,7 +282,7 @@ def main() -> None:
     elif args.command == "increments":
         increments(args.seed, args.first, args.count, p)
     else:
-        paired(args.seeds, overrides)
+        paired(args.seeds, overrides, params.parse_overrides(args.against))
 
 
 if __name__ == "__main__":
