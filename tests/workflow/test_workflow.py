@@ -324,7 +324,8 @@ def test_a_study_with_fewer_seeds_leaves_the_full_ensemble_and_fit_alone(smoke, 
 @pytest.mark.slow
 def test_failing_job_names_seed_point_and_log(smoke, tmp_path):
     workdir, _ = smoke
-    failing = write_config(tmp_path / "failing.yaml",
+    # a study of its own: the smoke study's links are the smoke config's (study.yaml)
+    failing = write_config(tmp_path / "failing.yaml", studies={"failing": {}},
                            parameters={**yaml.safe_load(SMOKE.read_text())["parameters"], "prepare.max_time": 0.002})
     config = yaml.safe_load(failing.read_text())
     found = points.expand_studies(config["parameters"], config["studies"])[0]
