@@ -2,9 +2,9 @@
 # 4000 hold the same number of discs over all realizations (n x N = 32000; 48000 at 16000), so
 # the c/sqrt(nN) model of the statistical error predicts equal intervals there:
 #   snakemake --cores 2 --configfile config/pilot-size.yaml
-# Table 1 and the paper's ramps (the parameter defaults) at every size; the box grows with N
-# at the same packing fraction and pressure. The cost per realization grows about linearly
-# with N. Results per size: results/studies/pilot_size_n<N>/; the measured values, their
+# Table 1 and the paper's ramps (the parameter defaults) at every size; each packing is
+# prepared at the same pressure p0, its box grows with N. The cost per realization grows about
+# linearly with N. Results per size: results/studies/pilot_size_n<N>/; the measured values, their
 # intervals and CPU time: docs/accuracy.md, "Pilot measurements: system size and the
 # critical-state window".
 
