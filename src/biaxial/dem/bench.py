@@ -36,7 +36,7 @@ import numpy as np
 from biaxial.dem import scales
 from biaxial.dem.box import preset_path
 from biaxial.dem.protocols import RampSchedule, prepare, run_protocol
-from biaxial.dem.simulation import Simulation
+from biaxial.dem.simulation import MinimiserSettings, Simulation
 from biaxial.dem.state import State, make_state, tile
 
 
@@ -121,8 +121,8 @@ def time_minimiser(state: State, p: dict[str, Any], regime: str, increments: int
     """``increments`` pure-shear increments of quasistatic.strain_step from ``state``, each minimised."""
     sim = Simulation(make_state(state.x, state.y, state.vx, state.vy, state.r, state.Lx, state.Ly,
                                 p["density"]), p)
-    dt_max = scales.time_step(p, "quasistatic.dt_max")
-    force_tol, max_iterations = p["quasistatic.force_tol"], p["quasistatic.max_iterations"]
+    minimiser = MinimiserSettings.from_parameters(p)
+    force_tol, max_iterations, dt_max = minimiser.force_tol, minimiser.max_iterations, minimiser.dt_max
     sim.minimise(force_tol, max_iterations, dt_max, f"the {regime} start")
     Lx0, Ly0 = state.Lx, state.Ly
     iterations, evaluations = [], 0

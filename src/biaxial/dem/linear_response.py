@@ -46,7 +46,7 @@ from biaxial.dem import hessian as second
 from biaxial.dem import scales
 from biaxial.dem.measure import RAW, _contact_list, _rattlers, raw_sums
 from biaxial.dem.neighbours import NeighbourList
-from biaxial.dem.simulation import UNJAMMED_FORCE, Simulation
+from biaxial.dem.simulation import UNJAMMED_FORCE, MinimiserSettings, Simulation
 from biaxial.dem.state import State
 from biaxial.errors import SimulationError
 
@@ -152,8 +152,8 @@ def linear_response(state: State, p: dict[str, Any]) -> dict[str, float]:
     """
     started, cpu_started = time.perf_counter(), time.thread_time()
     sim = Simulation(state, p)
-    iterations, _, _ = sim.minimise(RELAX_FORCE_TOL, p["quasistatic.max_iterations"],
-                                    scales.time_step(p, "quasistatic.dt_max"),
+    minimiser = MinimiserSettings.from_parameters(p)
+    iterations, _, _ = sim.minimise(RELAX_FORCE_TOL, minimiser.max_iterations, minimiser.dt_max,
                                     "the relaxation of the packing before its linear response")
     s, nl = sim.state, sim.neighbours
     largest, mean_force = sim.force_balance()

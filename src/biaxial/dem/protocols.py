@@ -26,7 +26,7 @@ from biaxial.dem.box import (
 from biaxial.dem.integrator import UNSTABLE_OVERLAP
 from biaxial.dem.measure import VARIABLES
 from biaxial.dem.minimise import NOT_CONVERGED, STALLED
-from biaxial.dem.simulation import MinimisationError, Simulation
+from biaxial.dem.simulation import MinimisationError, MinimiserSettings, Simulation
 from biaxial.dem.state import State, random_state
 from biaxial.errors import ParameterError, SimulationError
 from biaxial.files import Columns
@@ -135,13 +135,13 @@ def prepare_by_minimisation(p: dict[str, Any], seed: int) -> Preparation:
     started, cpu_started = time.perf_counter(), time.thread_time()
     sim = Simulation(random_state(p, seed), p)
     p0 = p["p0"]
-    dt_max = scales.time_step(p, "quasistatic.dt_max")
+    minimiser = MinimiserSettings.from_parameters(p)
     Lx0, Ly0 = sim.state.Lx, sim.state.Ly
     eps_v = gamma = 0.0
     previous = None  # (eps_v, gamma, p, tau) of the last update
     for update in range(MAX_BOX_UPDATES):
         try:
-            sim.minimise(p["quasistatic.force_tol"], p["quasistatic.max_iterations"], dt_max,
+            sim.minimise(minimiser.force_tol, minimiser.max_iterations, minimiser.dt_max,
                          f"box update {update} of the minimising preparation (seed {seed})")
         except MinimisationError as exc:
             if exc.status == UNSTABLE_OVERLAP and previous is not None:
@@ -406,9 +406,9 @@ def quasistatic_samples(state: State, p: dict[str, Any], schedule: PathSchedule,
     attributes.
     """
     strain_step = p["quasistatic.strain_step"]
-    force_tol, max_iterations = p["quasistatic.force_tol"], p["quasistatic.max_iterations"]
+    minimiser = MinimiserSettings.from_parameters(p)
+    force_tol, max_iterations, dt_max = minimiser.force_tol, minimiser.max_iterations, minimiser.dt_max
     between_tol = p["quasistatic.between_samples_factor"] * force_tol
-    dt_max = scales.time_step(p, "quasistatic.dt_max")
     L0 = (state.Lx, state.Ly)
     sim = Simulation(state, p)
     iterations, _, residual = sim.minimise(force_tol, max_iterations, dt_max,
@@ -483,8 +483,8 @@ def hold_stress(sim: Simulation, axis: str, target: float, p: dict[str, Any], wh
     """
     slot = AXES.index(axis)
     step = p["quasistatic.strain_step"]
-    force_tol, max_iterations = p["quasistatic.force_tol"], p["quasistatic.max_iterations"]
-    dt_max = scales.time_step(p, "quasistatic.dt_max")
+    minimiser = MinimiserSettings.from_parameters(p)
+    force_tol, max_iterations, dt_max = minimiser.force_tol, minimiser.max_iterations, minimiser.dt_max
     lengths = [sim.state.Lx, sim.state.Ly]
     start = lengths[slot]
     strain = 0.0  # the axis's strain change in this hold

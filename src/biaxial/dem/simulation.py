@@ -10,6 +10,7 @@ max_step); the neighbour list holds ``pairs`` and ``reference``.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -23,6 +24,25 @@ from biaxial.dem.state import State
 from biaxial.errors import SimulationError
 
 UNJAMMED_FORCE = 1e-9  # mean contact force, in units of p0 d_mean, below which a state is unjammed
+
+
+@dataclass(frozen=True)
+class MinimiserSettings:
+    """What a minimisation (:meth:`Simulation.minimise`) stops at and may take:
+    ``force_tol``, the largest net force over the mean contact force at convergence;
+    ``max_iterations``; ``dt_max``, FIRE's largest step (s)."""
+
+    force_tol: float
+    max_iterations: int
+    dt_max: float
+
+    @classmethod
+    def from_parameters(cls, p: dict[str, Any]) -> MinimiserSettings:
+        """The quasi-static method's settings in the parameter set ``p``:
+        ``quasistatic.force_tol``, ``quasistatic.max_iterations`` and ``quasistatic.dt_max``
+        (in units of the contact time t_c)."""
+        return cls(p["quasistatic.force_tol"], p["quasistatic.max_iterations"],
+                   scales.time_step(p, "quasistatic.dt_max"))
 
 
 class MinimisationError(SimulationError):
