@@ -44,8 +44,9 @@ localrules:
     packing_params,
     manifest,
     study_point,
+    study_record,
     accuracy,
-    accuracy_manifest,
+    accuracy_study_plan,
 
 
 include: "workflow/rules/params.smk"

@@ -18,7 +18,7 @@ import pytest
 import xarray as xr
 
 from biaxial.accuracy import analysis, plan, presentation
-from biaxial.accuracy.plan import PlanningRates, read_manifest
+from biaxial.accuracy.plan import PlanningRates, read_study_plan
 from biaxial.accuracy.presentation import read_rows
 
 REPO = Path(__file__).resolve().parents[2]
@@ -56,9 +56,9 @@ def test_quick_study_writes_its_report_charts_and_tables(quick):
 
 
 def test_quasistatic_runs_compare_sample_by_sample_with_the_dynamic_ones(quick):
-    manifest = read_manifest(quick / "study.yaml")
-    qs = manifest["points"][manifest["quasistatic"]]
-    base = manifest["points"][manifest["baseline"]]
+    study_plan = read_study_plan(quick / "study.yaml")
+    qs = study_plan["points"][study_plan["quasistatic"]]
+    base = study_plan["points"][study_plan["baseline"]]
     assert qs["parameters"]["loading"] == "quasistatic"
     assert qs["packing_group"] == base["packing_group"]
     workdir = quick.parents[1]
@@ -84,10 +84,10 @@ def test_cost_table_and_the_machines_planning_rates(quick):
     and the calibrated model's otherwise; the report calibrated this machine's planning
     rates (a short engine bench) and cached them, and the plan at those rates is compared
     with the measured jobs (a figure the report prints, not a bound: it is this machine's)."""
-    manifest = read_manifest(quick / "study.yaml")
+    study_plan = read_study_plan(quick / "study.yaml")
     cost = read_rows(quick / "cost.csv")
     assert {(r["point"], r["method"]) for r in cost} == {
-        (pid, analysis.method(e["parameters"], how)) for pid, e in manifest["points"].items()
+        (pid, analysis.method(e["parameters"], how)) for pid, e in study_plan["points"].items()
         for how in e["methods"]}
     measured = 0
     for row in cost:
@@ -100,21 +100,21 @@ def test_cost_table_and_the_machines_planning_rates(quick):
         complete = all(math.isfinite(s) for s in stages)
         assert row["per_realization_s"] == pytest.approx(
             row["measured_per_realization_s"] if complete else row["model_per_realization_s"])
-    assert measured >= len(manifest["points"])  # most stages were measured
+    assert measured >= len(study_plan["points"])  # most stages were measured
     (entry,) = json.loads((quick.parents[1] / "cache" / "biaxial" / "planning-rates.json")
                           .read_text()).values()
     rates = PlanningRates(**{k: v for k, v in entry.items() if k != "measured"})
     assert all(math.isfinite(v) and v > 0 for v in dataclasses.astuple(rates))
-    found = plan.plan_accuracy(manifest, cost, rates)
-    assert found["n_jobs"] >= len(manifest["points"]) and found["measured_s"] > 0
+    found = plan.plan_accuracy(study_plan, cost, rates)
+    assert found["n_jobs"] >= len(study_plan["points"]) and found["measured_s"] > 0
     log = quick.parents[1] / "results" / "logs" / "accuracy" / "report.log"
     assert plan.accuracy_text(found) in log.read_text()
 
 
 def test_database_rows_of_the_quick_study(quick):
     columns, rows = presentation.database_rows(quick)
-    manifest = read_manifest(quick / "study.yaml")
-    expected = sum(len(k["points"]) for k in manifest["knobs"]) * 5
+    study_plan = read_study_plan(quick / "study.yaml")
+    expected = sum(len(k["points"]) for k in study_plan["knobs"]) * 5
     assert len(rows) == expected
     meets = columns.index("meets_target")
     assert {r[meets] for r in rows} <= {0, 1, None}

@@ -27,20 +27,20 @@ def job_counts(stdout: str) -> dict[str, int]:
 
 def test_full_accuracy_target_runs_each_job_once_on_shared_packings(tmp_path):
     config = yaml.safe_load((REPO / "config" / "accuracy.yaml").read_text())
-    manifest = plan.build_manifest(plan.from_config(config), {})
+    study_plan = plan.build_study_plan(plan.from_config(config), {})
     result = dry_run(tmp_path, REPO / "config" / "accuracy.yaml")
     assert result.returncode == 0, result.stderr[-2000:]
     counts = job_counts(result.stdout)
-    runs = sum(len(e["method_seeds"].get(plan.RAMPS, [])) for e in manifest["points"].values())
+    runs = sum(len(e["method_seeds"].get(plan.RAMPS, [])) for e in study_plan["points"].values())
     moduli = sum(len(e["method_seeds"].get(plan.LINEAR_RESPONSE, []))
-                 for e in manifest["points"].values())
+                 for e in study_plan["points"].values())
     packings = {(plan.packing_group(e["parameters"]), s)
-                for e in manifest["points"].values() for s in e["seeds"]}
+                for e in study_plan["points"].values() for s in e["seeds"]}
     assert counts["run"] == 2 * runs
     assert moduli > 0 and counts["moduli"] == moduli  # the linear response: no ramps of its own
     assert counts["prepare"] == len(packings)  # protocol knobs never prepare again
-    assert counts["point_params"] == len(manifest["points"])
-    for rule in ("accuracy_manifest", "accuracy_stability", "accuracy_report", "accuracy"):
+    assert counts["point_params"] == len(study_plan["points"])
+    for rule in ("accuracy_study_plan", "accuracy_stability", "accuracy_report", "accuracy"):
         assert counts[rule] == 1
     assert "fit" not in counts and "gather" not in counts  # the report stacks and refits
 

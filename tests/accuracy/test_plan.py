@@ -29,13 +29,13 @@ def load(path: Path) -> dict:
     return yaml.safe_load(path.read_text())
 
 
-def manifest_of(config: dict) -> dict:
-    return plan.build_manifest(plan.from_config(config), config.get("fit") or {})
+def study_plan_of(config: dict) -> dict:
+    return plan.build_study_plan(plan.from_config(config), config.get("fit") or {})
 
 
-def knob_values(manifest: dict, name: str) -> list:
-    (knob,) = [k for k in manifest["knobs"] if k["name"] == name]
-    return knob, [manifest["points"][e["point"]]["parameters"] for e in knob["points"]]
+def knob_values(study_plan: dict, name: str) -> list:
+    (knob,) = [k for k in study_plan["knobs"] if k["name"] == name]
+    return knob, [study_plan["points"][e["point"]]["parameters"] for e in knob["points"]]
 
 
 @pytest.mark.parametrize("path", [FULL, QUICK], ids=["full", "quick"])
@@ -48,56 +48,56 @@ def test_configs_pass_the_workflow_and_accuracy_schemas(path):
 
 
 def test_full_study_runs_at_the_papers_scale_and_spans_the_ranges():
-    manifest = manifest_of(load(FULL))
-    baseline = manifest["points"][manifest["baseline"]]["parameters"]
+    study_plan = study_plan_of(load(FULL))
+    baseline = study_plan["points"][study_plan["baseline"]]["parameters"]
     assert baseline == params.defaults()  # the paper's settings, N = 1000
-    knob, rate = knob_values(manifest, "rate")
+    knob, rate = knob_values(study_plan, "rate")
     inertial = sorted(peak_inertial_number("shear", p) for p in rate)
     assert inertial[0] == pytest.approx(1e-4, rel=1e-9) and inertial[-1] == pytest.approx(1e-2)
-    assert knob["reference"] == manifest["quasistatic"]
+    assert knob["reference"] == study_plan["quasistatic"]
     for p in rate:  # both ramps at the same I, except the paper's own point
         numbers = {protocol: peak_inertial_number(protocol, p) for protocol in PROTOCOLS}
         if p != baseline:
             assert numbers["isotropic"] == pytest.approx(numbers["shear"], rel=1e-9)
-    _, dt = knob_values(manifest, "dt_fraction")
+    _, dt = knob_values(study_plan, "dt_fraction")
     fractions = sorted(p["dt_fraction"] for p in dt)
     assert fractions[0] == pytest.approx(1 / 200) and fractions[-1] == pytest.approx(1 / 10)
     assert len({plan.packing_group(p) for p in dt + rate}) == 1  # shared packings
     for name, key in (("strain_step", "quasistatic.strain_step"),
                       ("force_tol", "quasistatic.force_tol")):
-        knob, values = knob_values(manifest, name)
+        knob, values = knob_values(study_plan, name)
         assert len({p[key] for p in values}) == 3 and all(p["loading"] == "quasistatic"
                                                            for p in values)
         # around the converged quasi-static reference, against its most careful value
-        assert manifest["quasistatic"] in [e["point"] for e in knob["points"]]
-        reference = manifest["points"][knob["reference"]]["parameters"]
+        assert study_plan["quasistatic"] in [e["point"] for e in knob["points"]]
+        reference = study_plan["points"][knob["reference"]]["parameters"]
         assert reference[key] == min(p[key] for p in values)
     # N x seeds for both methods: the paper's 1000 discs against 4000 and 16000
     sizes = {(p["n_particles"], p["loading"]) for name in ("n_particles", "n_particles_16000",
                                                            "n_particles_quasistatic")
-             for p in knob_values(manifest, name)[1]}
+             for p in knob_values(study_plan, name)[1]}
     assert sizes == {(1000, "dynamic"), (4000, "dynamic"), (16000, "dynamic"),
                      (1000, "quasistatic"), (4000, "quasistatic")}
     # the linear response on the same packings as the ramps of those sizes
-    groups = {manifest["points"][e["point"]]["packing_group"]
+    groups = {study_plan["points"][e["point"]]["packing_group"]
               for name in ("linear_response", "linear_response_16000")
-              for e in knob_values(manifest, name)[0]["points"]}
-    ramps = {manifest["points"][e["point"]]["packing_group"]
+              for e in knob_values(study_plan, name)[0]["points"]}
+    ramps = {study_plan["points"][e["point"]]["packing_group"]
              for name in ("n_particles", "n_particles_16000")
-             for e in knob_values(manifest, name)[0]["points"]}
+             for e in knob_values(study_plan, name)[0]["points"]}
     assert groups == ramps and len(groups) == 3
     # the critical-state windows: the paper's peak rate, s_max fitted over the longer plateau
     paper_rate = peak_inertial_number("shear", baseline)
     for name, strain in (("window_02", 0.2), ("window_03", 0.3)):
-        knob, (p,) = knob_values(manifest, name)
+        knob, (p,) = knob_values(study_plan, name)
         assert p["shear.strain"] == strain
         assert peak_inertial_number("shear", p) == pytest.approx(paper_rate, rel=0.01)
-        fit = manifest["points"][knob["points"][0]["point"]]["fit"]
+        fit = study_plan["points"][knob["points"][0]["point"]]["fit"]
         assert (fit["plateau_end"] - fit["plateau_fraction"]) * strain == pytest.approx(0.06)  # start
-    _, prepared = knob_values(manifest, "prepare")
+    _, prepared = knob_values(study_plan, "prepare")
     assert {p["prepare.method"] for p in prepared} == {"walls", "minimise"}
-    qs = manifest["points"][manifest["quasistatic"]]
-    assert len(qs["seeds"]) >= len(knob_values(manifest, "rate")[0]["seeds"])
+    qs = study_plan["points"][study_plan["quasistatic"]]
+    assert len(qs["seeds"]) >= len(knob_values(study_plan, "rate")[0]["seeds"])
 
 
 @pytest.mark.parametrize("path, budget, rest", [(FULL, BUDGET_WALL_S, 900.0),
@@ -106,7 +106,7 @@ def test_planned_wall_time_is_within_budget_at_the_full_studys_rates(path, budge
     """The configs are sized for their budget of wall time on two cores at the rates the full
     study calibrated (the planner's arithmetic on given rates: what another machine takes,
     it prints)."""
-    cost = plan.study_cost(manifest_of(load(path)), STUDY_RATES)
+    cost = plan.study_cost(study_plan_of(load(path)), STUDY_RATES)
     # the jobs, leaving ``rest`` for the stability maps, the report and the workflow
     assert 0.3 * budget < cost["wall_s"] < budget - rest
     assert cost["total_s"] / 2 <= cost["wall_s"] * (1 + 1e-12)
@@ -128,32 +128,32 @@ def test_knob_studies_are_workflow_studies_with_their_own_seeds():
     made = plan.studies(plan.from_config(config))
     assert set(made) >= {"acc_baseline", "acc_quasistatic", "acc_rate", "acc_dt_fraction"}
     found, members = points.expand_studies(config["parameters"], made)
-    manifest = manifest_of(config)
-    assert set(found) == set(manifest["points"])  # the workflow's ids are the manifest's
+    study_plan = study_plan_of(config)
+    assert set(found) == set(study_plan["points"])  # the workflow's ids are the study plan's
     for name, ids in members.items():
         seeds = points.study_seeds(made[name], config["seeds"])
         for pid in ids:
-            assert set(seeds) <= set(manifest["points"][pid]["seeds"])
+            assert set(seeds) <= set(study_plan["points"][pid]["seeds"])
     knobs = config["accuracy"]["knobs"]
     assert points.study_seeds(made["acc_rate"], config["seeds"]) == list(range(1, knobs["rate"]["seeds"] + 1))
     assert points.study_seeds(made["acc_n_particles"], config["seeds"]) == list(range(1, knobs["n_particles"]["seeds"] + 1))
 
 
 def test_each_knobs_reference():
-    manifest = manifest_of(load(QUICK))
-    knobs = {k["name"]: k for k in manifest["knobs"]}
-    p = {pid: e["parameters"] for pid, e in manifest["points"].items()}
+    study_plan = study_plan_of(load(QUICK))
+    knobs = {k["name"]: k for k in study_plan["knobs"]}
+    p = {pid: e["parameters"] for pid, e in study_plan["points"].items()}
     dt = knobs["dt_fraction"]
     assert p[dt["reference"]]["dt_fraction"] == min(p[e["point"]]["dt_fraction"] for e in dt["points"])
     size = knobs["n_particles"]
     assert p[size["reference"]]["n_particles"] == 200
     prep = knobs["prepare"]
     assert p[prep["reference"]]["prepare.pressure_tol"] == 1e-4  # the last explicit point
-    assert knobs["rate"]["reference"] == manifest["quasistatic"]
-    assert p[manifest["quasistatic"]]["loading"] == "quasistatic"
+    assert knobs["rate"]["reference"] == study_plan["quasistatic"]
+    assert p[study_plan["quasistatic"]]["loading"] == "quasistatic"
     # the baseline is a point of every knob without fixed parameters (shared id)
     for name in ("rate", "dt_fraction", "n_particles", "prepare"):
-        assert manifest["baseline"] in [e["point"] for e in knobs[name]["points"]]
+        assert study_plan["baseline"] in [e["point"] for e in knobs[name]["points"]]
 
 
 @pytest.mark.parametrize("change, message", [
@@ -199,28 +199,28 @@ PACKING = "results/packings/{prep}/seed{seed}.nc"
 RUN = "results/points/{point}/runs/{protocol}/seed{seed}.nc"
 
 
-def test_the_manifest_command_writes_the_manifest_of_a_config_from_its_file_or_as_json(
+def test_the_study_plan_command_writes_the_study_plan_of_a_config_from_its_file_or_as_json(
         tmp_path, monkeypatch, capsys):
     config = load(QUICK)
     layout = ["--packing", PACKING, "--run", RUN]
     from_file, from_json = tmp_path / "file.yaml", tmp_path / "json.yaml"
-    assert run_cli(monkeypatch, ["accuracy", "manifest", "--config", str(QUICK), *layout,
+    assert run_cli(monkeypatch, ["accuracy", "study-plan", "--config", str(QUICK), *layout,
                                  "--out", str(from_file)]) == 0
-    assert run_cli(monkeypatch, ["accuracy", "manifest", "--config-json", json.dumps(config),
+    assert run_cli(monkeypatch, ["accuracy", "study-plan", "--config-json", json.dumps(config),
                                  *layout, "--out", str(from_json)]) == 0
     assert from_json.read_bytes() == from_file.read_bytes()
-    manifest = plan.read_manifest(from_file)
-    assert manifest == plan.build_manifest(plan.from_config(config), config["fit"],
+    study_plan = plan.read_study_plan(from_file)
+    assert study_plan == plan.build_study_plan(plan.from_config(config), config["fit"],
                                            plan.layout_files(PACKING, RUN))
-    base = manifest["points"][manifest["baseline"]]
+    base = study_plan["points"][study_plan["baseline"]]
     assert base["files"]["packing"][0] == f"results/packings/{base['packing_group']}/seed1.nc"
-    assert base["files"]["shear"][0] == f"results/points/{manifest['baseline']}/runs/shear/seed1.nc"
-    assert f"{len(manifest['points'])} points" in capsys.readouterr().out
+    assert base["files"]["shear"][0] == f"results/points/{study_plan['baseline']}/runs/shear/seed1.nc"
+    assert f"{len(study_plan['points'])} points" in capsys.readouterr().out
 
 
-def test_the_manifest_command_names_a_bad_json_config(tmp_path, monkeypatch, capsys):
+def test_the_study_plan_command_names_a_bad_json_config(tmp_path, monkeypatch, capsys):
     out = tmp_path / "study.yaml"
-    assert run_cli(monkeypatch, ["accuracy", "manifest", "--config-json", "{not json",
+    assert run_cli(monkeypatch, ["accuracy", "study-plan", "--config-json", "{not json",
                                  "--packing", PACKING, "--run", RUN, "--out", str(out)]) != 0
     error = capsys.readouterr().err.strip().splitlines()
     assert len(error) == 1 and "--config-json" in error[0]
@@ -241,20 +241,20 @@ def test_a_linear_response_knob_runs_moduli_on_its_packings_and_no_ramps():
     assert points.study_protocols(made["acc_lr"]) == [points.MODULI]
     assert "protocols" not in made["acc_dt"]
     files = plan.layout_files("pk/{prep}/{seed}.nc", "runs/{point}/{protocol}/{seed}.nc")
-    manifest = plan.build_manifest(settings, {}, files)
-    knob, values = knob_values(manifest, "lr")
-    assert knob["method"] == plan.LINEAR_RESPONSE and knob["reference"] == manifest["quasistatic"]
+    study_plan = plan.build_study_plan(settings, {}, files)
+    knob, values = knob_values(study_plan, "lr")
+    assert knob["method"] == plan.LINEAR_RESPONSE and knob["reference"] == study_plan["quasistatic"]
     small = next(e["point"] for e, p in zip(knob["points"], values, strict=True)
                  if p["n_particles"] == 100)
-    entry = manifest["points"][small]
+    entry = study_plan["points"][small]
     assert entry["methods"] == [plan.LINEAR_RESPONSE]  # only evaluated by its packings
     assert set(entry["files"]) == {"packing", points.MODULI}
     assert entry["files"][points.MODULI] == [f"runs/{small}/moduli/{s}.nc" for s in range(1, 7)]
-    baseline = manifest["points"][manifest["baseline"]]
+    baseline = study_plan["points"][study_plan["baseline"]]
     assert baseline["methods"] == [plan.RAMPS, plan.LINEAR_RESPONSE]
     # the baseline's ramps on every seed of the study, the other points' on their knob's
-    dt_point = knob_values(manifest, "dt")[0]["points"][1]["point"]
-    assert manifest["points"][dt_point]["method_seeds"] == {plan.RAMPS: [1, 2, 3, 4]}
+    dt_point = knob_values(study_plan, "dt")[0]["points"][1]["point"]
+    assert study_plan["points"][dt_point]["method_seeds"] == {plan.RAMPS: [1, 2, 3, 4]}
     assert baseline["method_seeds"] == {plan.RAMPS: list(range(1, 7)),
                                         plan.LINEAR_RESPONSE: list(range(1, 7))}
     assert len(baseline["files"]["shear"]) == len(baseline["files"][points.MODULI]) == 6
@@ -265,15 +265,15 @@ def test_an_explicit_point_at_an_inertial_number_gets_both_ramps_at_that_rate():
                                             {"inertial_number": 1e-4, "dt_fraction": 0.1}],
                                  "reference": "quasistatic", "baseline": False,
                                  "fit": {"plateau_fraction": 0.5}}})
-    manifest = manifest_of(config)
-    knob, values = knob_values(manifest, "window")
+    study_plan = study_plan_of(config)
+    knob, values = knob_values(study_plan, "window")
     assert [p["shear.strain"] for p in values] == [0.3, 0.1] and values[1]["dt_fraction"] == 0.1
     for p, inertial in zip(values, (4e-4, 1e-4), strict=True):
         for protocol in PROTOCOLS:
             assert peak_inertial_number(protocol, p) == pytest.approx(inertial, rel=1e-9)
     assert knob["points"][0]["label"] == "I = 0.0004, shear.strain = 0.3"
-    assert [manifest["points"][e["point"]]["fit"] for e in knob["points"]] == [{"plateau_fraction": 0.5}] * 2
-    assert manifest["points"][manifest["baseline"]]["fit"] == {}
+    assert [study_plan["points"][e["point"]]["fit"] for e in knob["points"]] == [{"plateau_fraction": 0.5}] * 2
+    assert study_plan["points"][study_plan["baseline"]]["fit"] == {}
 
 
 @pytest.mark.parametrize("knobs, message", [
@@ -289,4 +289,4 @@ def test_an_explicit_point_at_an_inertial_number_gets_both_ramps_at_that_rate():
 ])
 def test_bad_joint_settings_are_one_line_naming_the_knob(knobs, message):
     with pytest.raises(ParameterError, match=message.replace("(", r"\(")):
-        manifest_of(_config(knobs))
+        study_plan_of(_config(knobs))

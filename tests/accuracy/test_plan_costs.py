@@ -91,33 +91,33 @@ def test_plan_command_prints_seeds_and_the_budget_at_the_given_rates(monkeypatch
     out = capsys.readouterr().out
     assert "rate" in out and "seeds would reach it" in out
     total = float(out.split("about ")[1].split(" CPU s")[0])
-    expected = plan.study_cost(manifest_of(config), STUDY_RATES)["total_s"]
+    expected = plan.study_cost(study_plan_of(config), STUDY_RATES)["total_s"]
     assert total == round(expected)
     wall = float(out.split("CPU s, ")[1].split(" min of wall time on 2 cores")[0])
-    expected_wall = plan.study_cost(manifest_of(config), STUDY_RATES)["wall_s"] / 60
+    expected_wall = plan.study_cost(study_plan_of(config), STUDY_RATES)["wall_s"] / 60
     assert wall == pytest.approx(expected_wall, rel=5e-3)
     assert "planning rates: 26 ns per particle-step" in out and "measured given" in out
     assert "no measured jobs of this study" in out
 
 
-def manifest_of(config: Path) -> dict:
+def study_plan_of(config: Path) -> dict:
     loaded = read_yaml_mapping(config, "config")
-    return plan.build_manifest(plan.from_config(loaded), loaded.get("fit") or {})
+    return plan.build_study_plan(plan.from_config(loaded), loaded.get("fit") or {})
 
 
 def test_plan_accuracy_compares_the_measured_jobs_with_their_plan():
-    manifest = manifest_of(REPO / "config" / "accuracy-quick.yaml")
-    first, second = list(manifest["points"])[:2]
+    study_plan = study_plan_of(REPO / "config" / "accuracy-quick.yaml")
+    first, second = list(study_plan["points"])[:2]
     rows = [{"point": first, "n_realizations": 4, "prepare_s": 2.0, "isotropic_s": 1.0,
              "shear_s": math.nan},  # one shear job not measured: that stage is left out
             {"point": second, "n_realizations": 3, "prepare_s": math.nan,
              "isotropic_s": math.nan, "shear_s": 5.0},
             {"point": "not-in-this-study", "n_realizations": 9, "prepare_s": 1.0,
              "isotropic_s": 1.0, "shear_s": 1.0}]
-    found = plan.plan_accuracy(manifest, rows, RATES)
+    found = plan.plan_accuracy(study_plan, rows, RATES)
 
     def planned(point, stage):
-        return estimated_seconds(manifest["points"][point]["parameters"], RATES, (stage,))
+        return estimated_seconds(study_plan["points"][point]["parameters"], RATES, (stage,))
 
     assert found["n_jobs"] == 4 + 4 + 3
     assert found["measured_s"] == pytest.approx(4 * 2.0 + 4 * 1.0 + 3 * 5.0)
@@ -125,7 +125,7 @@ def test_plan_accuracy_compares_the_measured_jobs_with_their_plan():
                                                + 4 * planned(first, "isotropic")
                                                + 3 * planned(second, "shear"))
     assert found["planned_over_measured"] == pytest.approx(found["planned_s"] / found["measured_s"])
-    assert plan.plan_accuracy(manifest, rows[2:], RATES) is None
+    assert plan.plan_accuracy(study_plan, rows[2:], RATES) is None
     assert "planned / measured" in plan.accuracy_text(found)
 
 
@@ -221,8 +221,8 @@ def test_a_linear_response_costs_its_preparations_and_one_moduli_job_per_packing
     config = {"parameters": {"n_particles": 200}, "seeds": 3,
               "accuracy": {"knobs": {"lr": {"method": "linear_response", "parameter": "n_particles",
                                             "values": [400]}}}}
-    manifest = plan.build_manifest(plan.from_config(config), {})
-    cost = plan.study_cost(manifest, STUDY_RATES)
+    study_plan = plan.build_study_plan(plan.from_config(config), {})
+    cost = plan.study_cost(study_plan, STUDY_RATES)
     big = params.validate({"n_particles": 400})
     base = params.validate({"n_particles": 200})
     # its study: the 400-disc packings and every packing's linear response (the baseline's

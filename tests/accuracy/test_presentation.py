@@ -70,9 +70,9 @@ def test_report_finds_the_known_errors_and_writes_everything(tmp_path, monkeypat
     def namer(kind, point, group, seed):
         return str(tmp_path / "files" / point / kind / f"seed{seed}")
 
-    manifest = plan.build_manifest(plan.from_config(CONFIG), {}, namer)
-    baseline, quasistatic = manifest["baseline"], manifest["quasistatic"]
-    knob, lr_knob = manifest["knobs"]
+    study_plan = plan.build_study_plan(plan.from_config(CONFIG), {}, namer)
+    baseline, quasistatic = study_plan["baseline"], study_plan["quasistatic"]
+    knob, lr_knob = study_plan["knobs"]
     fast = next(e["point"] for e in knob["points"] if not e["baseline"])
     larger = next(e["point"] for e in lr_knob["points"] if not e["baseline"])
     assert knob["reference"] == quasistatic
@@ -80,11 +80,11 @@ def test_report_finds_the_known_errors_and_writes_everything(tmp_path, monkeypat
              baseline: dataclasses.replace(TRUE_PARAMETERS, B=1.004 * TRUE_PARAMETERS.B),
              fast: dataclasses.replace(TRUE_PARAMETERS, s_max=1.3 * TRUE_PARAMETERS.s_max),
              larger: None}
-    for pid, entry in manifest["points"].items():
+    for pid, entry in study_plan["points"].items():
         write_point(entry["files"], entry["parameters"], truth[pid], pid == quasistatic,
                     pid == fast)
-    manifest_path = tmp_path / "accuracy" / "study.yaml"
-    write_text(plan.manifest_text(manifest), manifest_path)
+    study_plan_path = tmp_path / "accuracy" / "study.yaml"
+    write_text(plan.study_plan_text(study_plan), study_plan_path)
     probes = tmp_path / "accuracy" / "stability.csv"
     write_csv(PROBE_COLUMNS, [{"system": "two discs", "damping": "damped", "dt_fraction": f, "stable": f < 0.5,
                                "error": f if f < 0.5 else float("nan"), "cause": "" if f < 0.5 else "boom"}
@@ -94,15 +94,15 @@ def test_report_finds_the_known_errors_and_writes_everything(tmp_path, monkeypat
                                "tolerance": 0.01, "cause": "boom"}],
               tmp_path / "accuracy" / "stability_limits.csv")
     out = tmp_path / "accuracy"
-    code = run_cli(monkeypatch, ["accuracy", "report", "--manifest", str(manifest_path),
+    code = run_cli(monkeypatch, ["accuracy", "report", "--plan", str(study_plan_path),
                                  "--stability", str(probes), "--outdir", str(out), "--rates",
                                  str(rates_file(tmp_path / "rates.json"))])
     assert code == 0
     # the plan at the given rates against the jobs' known CPU time: every job measured
-    found = plan.plan_accuracy(manifest, read_rows(out / "cost.csv"), STUDY_RATES)
+    found = plan.plan_accuracy(study_plan, read_rows(out / "cost.csv"), STUDY_RATES)
     # three jobs per realization of a point's ramps, two of its linear response
-    n_ramps = sum(plan.RAMPS in e["methods"] for e in manifest["points"].values())
-    n_linear = sum(plan.LINEAR_RESPONSE in e["methods"] for e in manifest["points"].values())
+    n_ramps = sum(plan.RAMPS in e["methods"] for e in study_plan["points"].values())
+    n_linear = sum(plan.LINEAR_RESPONSE in e["methods"] for e in study_plan["points"].values())
     assert found["n_jobs"] == (3 * n_ramps + 2 * n_linear) * len(SEEDS)
     assert plan.accuracy_text(found) in capsys.readouterr().out
     paper = {r["quantity"]: r for r in read_rows(out / "paper_error.csv")}
@@ -186,4 +186,4 @@ def test_report_finds_the_known_errors_and_writes_everything(tmp_path, monkeypat
                      for q in sorted(plan.QUANTITIES)]
     assert I_fast == pytest.approx(1e-2)
     assert all(math.isfinite(r[columns.index("cost")]) for r in rows)
-    assert params.validate(manifest["points"][fast]["parameters"])["shear.duration"] < 0.1
+    assert params.validate(study_plan["points"][fast]["parameters"])["shear.duration"] < 0.1

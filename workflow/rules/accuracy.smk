@@ -18,36 +18,36 @@
 from biaxial.accuracy import plan as accuracy_plan
 
 
-rule accuracy_manifest:
+rule accuracy_study_plan:
     """Knobs, their points, references, seeds and files: the report's index (made again
     when the config's parameters, seeds, fit or accuracy blocks change)."""
     output:
-        ACCURACY_MANIFEST,
+        ACCURACY_PLAN,
     log:
-        "results/logs/accuracy/manifest.log",
+        "results/logs/accuracy/study_plan.log",
     params:
         # a function: the patterns' {wildcards} are not this rule's
         command=lambda wildcards: [
             "accuracy",
-            "manifest",
+            "study-plan",
             "--config-json",
-            accuracy_manifest_config(),
+            accuracy_plan_config(),
             "--packing",
             PACKING,
             "--run",
             RUN,
             "--out",
-            ACCURACY_MANIFEST,
+            ACCURACY_PLAN,
         ],
     run:
-        run_biaxial([params.command], log[0], "the accuracy manifest", "the study")
+        run_biaxial([params.command], log[0], "the study plan", "the study")
 
 
 rule accuracy_stability:
     """Largest stable and accurate steps: dt of the dynamic method (two discs, a dense
     packing), dt_max and the strain step of the minimiser."""
     input:
-        manifest=ACCURACY_MANIFEST,
+        plan=ACCURACY_PLAN,
         warm=ancient(WARM),
     output:
         probes="results/accuracy/stability.csv",
@@ -61,7 +61,7 @@ rule accuracy_stability:
     conda:
         "../envs/biaxial.yaml"
     shell:
-        "biaxial accuracy stability --manifest {input.manifest} --out {output.probes} > {log} 2>&1"
+        "biaxial accuracy stability --plan {input.plan} --out {output.probes} > {log} 2>&1"
         + on_failure("the accuracy stability map", "the study")
 
 
@@ -69,9 +69,9 @@ rule accuracy_report:
     """Paired deviations, totals against the quasi-static limit, cost, charts, the
     cheapest settings per target, REPORT.md."""
     input:
-        manifest=ACCURACY_MANIFEST,
+        plan=ACCURACY_PLAN,
         stability="results/accuracy/stability.csv",
-        # the manifest's files: each point's packings, the ramps of the points fitted to
+        # the study plan's files: each point's packings, the ramps of the points fitted to
         # them, the moduli files of those evaluated by their linear response
         files=lambda wildcards: accuracy_plan.study_files(
             ACCURACY_SETTINGS, config.get("fit") or {}, PACKING, RUN
@@ -113,7 +113,7 @@ rule accuracy_report:
     params:
         outdir=lambda wildcards, output: os.path.dirname(output.report),
     shell:
-        "biaxial accuracy report --manifest {input.manifest} --stability {input.stability}"
+        "biaxial accuracy report --plan {input.plan} --stability {input.stability}"
         " --outdir {params.outdir} > {log} 2>&1"
         + on_failure("the accuracy report", "the study")
 

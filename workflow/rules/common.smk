@@ -454,10 +454,10 @@ def relative_link(target, path):
     os.replace(tmp, path)
 
 
-def accuracy_manifest_config():
-    """What the accuracy manifest is made of (`biaxial accuracy manifest --config-json`):
-    the config's parameters, seeds, fit and accuracy blocks as JSON text, so that a change
-    of any of them makes the manifest again."""
+def accuracy_plan_config():
+    """What the accuracy study's plan is made of (`biaxial accuracy study-plan
+    --config-json`): the config's parameters, seeds, fit and accuracy blocks as JSON text, so
+    that a change of any of them makes the study plan again."""
     import json
 
     parts = ("parameters", "seeds", "fit", "accuracy")
@@ -538,4 +538,4 @@ def report_failed_realizations():
 
 ACCURACY_REPORT = "results/accuracy/REPORT.md"
 ACCURACY_TABLE = "results/accuracy/accuracy.csv"
-ACCURACY_MANIFEST = "results/accuracy/study.yaml"
+ACCURACY_PLAN = "results/accuracy/study.yaml"

@@ -5,7 +5,7 @@ fronts, stability maps and the cheapest settings per target.
 Four modules, in the order of the study:
 
 - ``plan``: the ``accuracy:`` block of a config, its knobs' points and the workflow's studies,
-  the manifest (``results/accuracy/study.yaml``), the seeds per knob, the cost model and the
+  the study plan (``results/accuracy/study.yaml``), the seeds per knob, the cost model and the
   planning rates of the machine that plans;
 - ``execution``: what the workflow's accuracy rules call beside the ordinary point rules: the
   stability maps and the report;

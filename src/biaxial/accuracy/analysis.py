@@ -3,7 +3,7 @@
 measured cost, thresholds, Pareto fronts and the cheapest settings, every table the
 presentation is made of.
 
-Reads the manifest (``study.yaml``: points, seeds, files, knobs and references), stacks the
+Reads the study plan (``study.yaml``: points, seeds, files, knobs and references), stacks the
 run files of every point (``biaxial.ensemble.stack``) and returns plain rows (CSV-ready,
 :func:`analyse`):
 
@@ -234,8 +234,8 @@ class LinearResponse:
 
 def load_point(entry: Mapping[str, Any], name: str, fit_options: Mapping[str, Any] | None = None
                ) -> Ensembles:
-    """The ensembles of a point from its run files (manifest ``files``), fitted with the
-    study's ``fit_options`` and the point's own (manifest ``fit``)."""
+    """The ensembles of a point from its run files (study_plan ``files``), fitted with the
+    study's ``fit_options`` and the point's own (study_plan ``fit``)."""
     from biaxial.ensemble import stack
 
     own = entry.get("fit") or {}
@@ -245,7 +245,7 @@ def load_point(entry: Mapping[str, Any], name: str, fit_options: Mapping[str, An
 
 
 def load_linear_response(entry: Mapping[str, Any], name: str) -> LinearResponse:
-    """The linear response of a point's packings from its moduli files (manifest ``files``)."""
+    """The linear response of a point's packings from its moduli files (study_plan ``files``)."""
     from biaxial.ensemble import stack
 
     return LinearResponse(stack(entry["files"][MODULI]), name)
@@ -432,7 +432,7 @@ def calibrate(work: Sequence[float], seconds: Sequence[float]) -> tuple[float, f
 
 
 def method_seeds(entry: Mapping[str, Any], how: str) -> list[int]:
-    """The seeds a manifest point is evaluated on by ``how`` (all its seeds in a manifest
+    """The seeds a study plan point is evaluated on by ``how`` (all its seeds in a study plan
     that does not say)."""
     return list((entry.get("method_seeds") or {}).get(how, entry["seeds"]))
 
@@ -573,7 +573,7 @@ def quasi_static_verdicts(ensembles: Ensembles, p: Mapping[str, Any]) -> dict[st
 class StudyResults:
     """All tables of the study (see the module docstring) and numbers derived from them."""
 
-    manifest: dict[str, Any]
+    study_plan: dict[str, Any]
     deviations: list[dict[str, Any]] = field(default_factory=list)
     totals: list[dict[str, Any]] = field(default_factory=list)
     cost: list[dict[str, Any]] = field(default_factory=list)
@@ -586,17 +586,17 @@ class StudyResults:
     calibration: dict[str, float] = field(default_factory=dict)
 
 
-def analyse(manifest: Mapping[str, Any], n_bootstrap: int | None = None) -> StudyResults:
+def analyse(study_plan: Mapping[str, Any], n_bootstrap: int | None = None) -> StudyResults:
     """Every table of the study (see the module docstring). A setting is a point and how it
     is evaluated (its ramps fitted, or its packings' linear response); the tables' ``point``
     and ``method`` columns name it."""
-    results = StudyResults(manifest=dict(manifest))
-    fit_options = manifest.get("fit") or {}
+    results = StudyResults(study_plan=dict(study_plan))
+    fit_options = study_plan.get("fit") or {}
     settings = FitSettings.from_options(fit_options)
-    n_boot = int(n_bootstrap or manifest["n_bootstrap"])
-    boot_seed = int(manifest["bootstrap_seed"])
-    targets, fraction = manifest["targets"], manifest["interval_fraction"]
-    entries = manifest["points"]
+    n_boot = int(n_bootstrap or study_plan["n_bootstrap"])
+    boot_seed = int(study_plan["bootstrap_seed"])
+    targets, fraction = study_plan["targets"], study_plan["interval_fraction"]
+    entries = study_plan["points"]
     loaded: dict[tuple[str, str], Any] = {}
     for pid, entry in entries.items():
         hows = entry.get("methods", [RAMPS])
@@ -640,7 +640,7 @@ def analyse(manifest: Mapping[str, Any], n_bootstrap: int | None = None) -> Stud
                     and (r["method"] == LINEAR_RESPONSE) == (family == LINEAR_RESPONSE)]
             constants[q] = fit_constant([r["size"] for r in rows],
                                         [r["relative_spread"] for r in rows])
-    for n in manifest["realizations"]:
+    for n in study_plan["realizations"]:
         for q in QUANTITIES:
             error = Z95 * results.constants[q] / math.sqrt(n * PAPER_N)
             results.realizations.append({
@@ -651,7 +651,7 @@ def analyse(manifest: Mapping[str, Any], n_bootstrap: int | None = None) -> Stud
     def measure(key: tuple[str, str], ref: tuple[str, str]) -> Deviation:
         return deviation(loaded[key], loaded[ref], settings, n_boot, boot_seed, cache=cache)
 
-    quasistatic = manifest["quasistatic"]
+    quasistatic = study_plan["quasistatic"]
     qs_key = (quasistatic, RAMPS)
     qs_group = entries[quasistatic]["packing_group"]
     direct: dict[tuple[str, str], Deviation] = {}
@@ -665,14 +665,14 @@ def analyse(manifest: Mapping[str, Any], n_bootstrap: int | None = None) -> Stud
               ) -> tuple[dict[str, tuple], str]:
         if key in direct:
             return direct[key].deviation, "paired against the quasi-static reference"
-        ref = ref or (manifest["baseline"], RAMPS)
-        via = ref if ref in direct else (manifest["baseline"], RAMPS)
+        ref = ref or (study_plan["baseline"], RAMPS)
+        via = ref if ref in direct else (study_plan["baseline"], RAMPS)
         own = measure(key, ref).deviation
         return ({q: compose(own[q], direct[via].deviation[q]) for q in QUANTITIES},
                 f"composed: against {ref[0]} + {via[0]} against the quasi-static reference")
 
     knob_reference: dict[tuple[str, str], tuple[str, str]] = {}
-    for knob in manifest["knobs"]:
+    for knob in study_plan["knobs"]:
         how = knob.get("method", RAMPS)
         ref = ((knob["reference"], RAMPS) if knob["reference_rule"] == "quasistatic"
                else (knob["reference"], how))
@@ -734,7 +734,7 @@ def analyse(manifest: Mapping[str, Any], n_bootstrap: int | None = None) -> Stud
                 "force_tol": p["quasistatic.force_tol"] if ramps_of == "quasistatic"
                 else math.nan,
                 "shear_strain": p["shear.strain"] if how == RAMPS else math.nan,
-                "is_paper": key == (manifest["baseline"], RAMPS), "is_quasistatic": key == qs_key,
+                "is_paper": key == (study_plan["baseline"], RAMPS), "is_quasistatic": key == qs_key,
                 "quantity": q, "total": delta, "total_low": low, "total_high": high,
                 "upper": upper, "target": targets[q],
                 "meets_target": bool(upper < targets[q]) if math.isfinite(upper) else False,

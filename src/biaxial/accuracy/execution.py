@@ -1,5 +1,5 @@
 """Run: what the workflow's accuracy rules call beside the ordinary point rules (the second
-of the study's four parts, after ``plan``, whose manifest it reads): the stability maps and
+of the study's four parts, after ``plan``, whose study plan it reads): the stability maps and
 the report (``analysis`` then ``presentation``).
 
 The knob points themselves are workflow points, run by the ordinary rules. What the study
@@ -284,21 +284,21 @@ def minimiser_path(probes: Path) -> Path:
     return probes.with_name(f"{probes.stem}_minimiser.csv")
 
 
-def write_stability_maps(manifest: Mapping[str, Any], out: Path) -> str:
-    """Both maps of a manifest's settings (the dynamic method at the baseline point, the
+def write_stability_maps(study_plan: Mapping[str, Any], out: Path) -> str:
+    """Both maps of a study plan's settings (the dynamic method at the baseline point, the
     minimiser at the quasi-static reference): the probes to ``out``, the limits beside it
     (:func:`limits_path`), the minimiser's as :func:`minimiser_path` and its limits; returns
     the limits in one line."""
     from biaxial.report.tables import write_csv
 
     stability = {k: tuple(v) if isinstance(v, list) else v
-                 for k, v in manifest["stability"].items()}
+                 for k, v in study_plan["stability"].items()}
     settings = StabilitySettings(**stability)
-    p = manifest["points"][manifest["baseline"]]["parameters"]
+    p = study_plan["points"][study_plan["baseline"]]["parameters"]
     limit_rows, probes = stability_map(p, settings)
     write_csv(PROBE_COLUMNS, probes, out)
     write_csv(LIMIT_COLUMNS, limit_rows, limits_path(out))
-    qs = manifest["points"][manifest["quasistatic"]]["parameters"]
+    qs = study_plan["points"][study_plan["quasistatic"]]["parameters"]
     m_limits, m_probes = minimiser_map(qs, settings)
     write_csv(MINIMISER_COLUMNS, m_probes, minimiser_path(out))
     write_csv(LIMIT_COLUMNS, m_limits, limits_path(out, "_minimiser"))
@@ -308,8 +308,8 @@ def write_stability_maps(manifest: Mapping[str, Any], out: Path) -> str:
     return f"{out} ({len(probes) + len(m_probes)} probes): {summary}"
 
 
-def write_report(manifest: Mapping[str, Any], stability: Path, outdir: Path) -> tuple[Any, str]:
-    """The analysis of a manifest's study (``analysis.analyse``) and everything the
+def write_report(study_plan: Mapping[str, Any], stability: Path, outdir: Path) -> tuple[Any, str]:
+    """The analysis of a study plan's study (``analysis.analyse``) and everything the
     presentation makes of it under ``outdir``: the tables, the charts (with the stability
     maps of ``stability``, the probes table of :func:`write_stability_maps`) and REPORT.md.
     Returns the analysis and the verdict in one line."""
@@ -324,20 +324,20 @@ def write_report(manifest: Mapping[str, Any], stability: Path, outdir: Path) -> 
                 if minimiser_path(stability).is_file() else [])
     m_limits = (presentation.read_rows(limits_path(stability, "_minimiser"))
                 if limits_path(stability, "_minimiser").is_file() else [])
-    results = analysis.analyse(manifest)
-    baseline, quasistatic = manifest["baseline"], manifest["quasistatic"]
-    cheapest = analysis.cheapest(results.totals, results.constants, manifest["targets"],
-                                 baseline, int(manifest["paper_seeds"]))
-    paper = analysis.paper_error(results.deviations, baseline, quasistatic, manifest["targets"])
-    rate = [k for k in manifest["knobs"] if k["kind"] == "rate"]
+    results = analysis.analyse(study_plan)
+    baseline, quasistatic = study_plan["baseline"], study_plan["quasistatic"]
+    cheapest = analysis.cheapest(results.totals, results.constants, study_plan["targets"],
+                                 baseline, int(study_plan["paper_seeds"]))
+    paper = analysis.paper_error(results.deviations, baseline, quasistatic, study_plan["targets"])
+    rate = [k for k in study_plan["knobs"] if k["kind"] == "rate"]
     rate_points = [e["point"] for k in rate for e in k["points"]]
     thresholds = analysis.rate_thresholds(results.totals, rate_points)
     presentation.write_tables(results, cheapest, paper, outdir)
-    presentation.error_vs_cost(results.totals, manifest["targets"], outdir)
+    presentation.error_vs_cost(results.totals, study_plan["targets"], outdir)
     qs_half = {r["quantity"]: Z95 * r["relative_spread"] for r in results.statistics
                if r["point"] == quasistatic}
     presentation.rate_dependence(results.deviations, results.totals, rate_points, quasistatic,
-                                 qs_half, thresholds, manifest["targets"], outdir)
+                                 qs_half, thresholds, study_plan["targets"], outdir)
     presentation.stability_chart(probes, limit_rows, outdir)
     presentation.stability_chart(m_probes, m_limits, outdir, "minimiser_stability", "value",
                                  "minimiser setting (dt_max in t_c, strain step)")

@@ -1,4 +1,4 @@
-"""Plan: the accuracy study from its config block to the points, the manifest, the seeds and
+"""Plan: the accuracy study from its config block to the points, the study plan, the seeds and
 the CPU time it will take (the first of the study's four parts).
 
 **The block.** The ``accuracy:`` block of a workflow config (knobs, references, seeds,
@@ -36,7 +36,7 @@ reference by default): its study runs ``protocols: [moduli]`` and, in the study,
 its own. Every knob point is an ordinary workflow point (same rules, same ids), in a study
 named ``acc_<knob>`` with the knob's seeds (:func:`studies`).
 
-**The manifest** (``results/accuracy/study.yaml``, :func:`build_manifest`) records all of it:
+**The study plan** (``results/accuracy/study.yaml``, :func:`build_study_plan`) records all of it:
 the baseline and the quasi-static reference, the knobs with their points and references,
 every point's parameters, seeds, packing group and its run and packing files, for the later
 stages.
@@ -425,7 +425,7 @@ def studies(settings: AccuracySettings) -> dict[str, dict[str, Any]]:
 
 
 
-# --- the manifest ----------------------------------------------------------------------
+# --- the study plan -------------------------------------------------------------------
 
 
 # (kind: a protocol or "packing", point, its packing group, seed) -> path of that file
@@ -454,9 +454,9 @@ def _reference(rule: str, parameter: str, ids: Sequence[str], full: Mapping[str,
 
 
 
-def build_manifest(settings: AccuracySettings, fit_options: Mapping[str, Any],
+def build_study_plan(settings: AccuracySettings, fit_options: Mapping[str, Any],
                    files: FileNamer | None = None) -> dict[str, Any]:
-    """The accuracy manifest (plain YAML types): baseline and quasi-static reference ids, the
+    """The study plan (plain YAML types): baseline and quasi-static reference ids, the
     knobs (method, fit options, points, values, labels, reference), every point's parameters,
     seeds, packing group, the methods it is evaluated with (``methods``: RAMPS,
     LINEAR_RESPONSE), its fit options beyond the study's (``fit``, from its knob) and files
@@ -505,7 +505,7 @@ def build_manifest(settings: AccuracySettings, fit_options: Mapping[str, Any],
                                               quasistatic),
                       "seeds": list(knob.seeds), "points": entries})
     stability = asdict(settings.stability)
-    manifest_points = {}
+    plan_points = {}
     for pid in full:
         by_method = {m: sorted(seeds[pid][m]) for m in (RAMPS, LINEAR_RESPONSE)
                      if m in seeds[pid]}
@@ -521,7 +521,7 @@ def build_manifest(settings: AccuracySettings, fit_options: Mapping[str, Any],
             for method, kinds in ((RAMPS, PROTOCOLS), (LINEAR_RESPONSE, (MODULI,))):
                 for kind in kinds if method in by_method else ():
                     entry["files"][kind] = [files(kind, pid, group, s) for s in by_method[method]]
-        manifest_points[pid] = entry
+        plan_points[pid] = entry
     return {
         "label": settings.label,
         "baseline": baseline,
@@ -536,7 +536,7 @@ def build_manifest(settings: AccuracySettings, fit_options: Mapping[str, Any],
         "bootstrap_seed": settings.bootstrap_seed,
         "stability": {k: list(v) if isinstance(v, tuple) else v for k, v in stability.items()},
         "fit": dict(fit_options),
-        "points": manifest_points,
+        "points": plan_points,
     }
 
 
@@ -555,25 +555,25 @@ def layout_files(packing: str, run: str) -> FileNamer:
 
 def study_files(settings: AccuracySettings, fit_options: Mapping[str, Any], packing: str,
                 run: str) -> list[str]:
-    """Every file of the study's manifest in the results layout of ``packing`` and ``run``
+    """Every file of the study plan in the results layout of ``packing`` and ``run``
     (:func:`layout_files`), sorted: each point's packings, the ramps of the points fitted to
     them and the moduli files of those evaluated by their linear response (what the report
     reads; the workflow builds nothing else for it)."""
-    manifest = build_manifest(settings, fit_options, layout_files(packing, run))
-    return sorted({path for entry in manifest["points"].values()
+    study_plan = build_study_plan(settings, fit_options, layout_files(packing, run))
+    return sorted({path for entry in study_plan["points"].values()
                    for paths in entry["files"].values() for path in paths})
 
 
-def manifest_text(manifest: Mapping[str, Any]) -> str:
-    """The manifest as YAML with a header line."""
+def study_plan_text(study_plan: Mapping[str, Any]) -> str:
+    """The study plan as YAML with a header line."""
     return ("# accuracy study: knobs, their points and references, every point's seeds and files\n"
-            + yaml.safe_dump(dict(manifest), sort_keys=False))
+            + yaml.safe_dump(dict(study_plan), sort_keys=False))
 
 
 
-def read_manifest(path: str | Path) -> dict[str, Any]:
+def read_study_plan(path: str | Path) -> dict[str, Any]:
     """Read ``study.yaml``; InputFileError naming the file and the missing key."""
-    return read_yaml_mapping(path, "accuracy manifest", (
+    return read_yaml_mapping(path, "study plan", (
         "label", "baseline", "quasistatic", "knobs", "realizations", "targets",
         "interval_fraction", "points", "fit", "stability"))
 
@@ -611,12 +611,12 @@ def seeds_for_width(q: str, wanted: float, n_particles: int, shared_packings: bo
 
 
 
-def seeds_table(manifest: Mapping[str, Any]) -> list[dict[str, Any]]:
+def seeds_table(study_plan: Mapping[str, Any]) -> list[dict[str, Any]]:
     """Per knob and quantity: the seeds planned, the interval width they give (pilot numbers)
     against the width wanted, and the seeds that width would take."""
-    entries = manifest["points"]
+    entries = study_plan["points"]
     rows = []
-    for knob in manifest["knobs"]:
+    for knob in study_plan["knobs"]:
         reference = entries[knob["reference"]]
         others = [entries[e["point"]] for e in knob["points"] if e["point"] != knob["reference"]]
         shared = all(e["packing_group"] == reference["packing_group"] for e in others)
@@ -630,7 +630,7 @@ def seeds_table(manifest: Mapping[str, Any]) -> list[dict[str, Any]]:
         n_particles = min(e["parameters"]["n_particles"] for e in [reference, *others])
         n = len(knob["seeds"])
         for q in LINEAR_RESPONSE_QUANTITIES if linear else QUANTITIES:
-            wanted = manifest["interval_fraction"][q] * manifest["targets"][q]
+            wanted = study_plan["interval_fraction"][q] * study_plan["targets"][q]
             width = interval_width(q, n, n_particles, shared, constants, correlation)
             rows.append({"knob": knob["name"], "quantity": q, "seeds": n,
                          "shared_packings": shared, "across_methods": across, "width": width,
@@ -728,7 +728,7 @@ def estimated_seconds(p: Mapping[str, Any], rates: PlanningRates,
 
 
 
-def study_cost(manifest: Mapping[str, Any], rates: PlanningRates, cores: int = PLAN_CORES
+def study_cost(study_plan: Mapping[str, Any], rates: PlanningRates, cores: int = PLAN_CORES
                ) -> dict[str, Any]:
     """Estimated CPU seconds of the study's jobs at ``rates``, each job counted once (see the
     module docstring): total, per study, the number of jobs, and the wall time on ``cores``
@@ -739,12 +739,12 @@ def study_cost(manifest: Mapping[str, Any], rates: PlanningRates, cores: int = P
     realizations: dict[tuple[str, int], float] = {}  # CPU s of each packing's jobs
     total = 0.0
     knob_studies = [(k["study"], [e["point"] for e in k["points"]], k["seeds"],
-                     k.get("method", RAMPS)) for k in manifest["knobs"]]
-    entries = manifest["points"]
-    others = [("acc_baseline", [manifest["baseline"]], entries[manifest["baseline"]]["seeds"],
+                     k.get("method", RAMPS)) for k in study_plan["knobs"]]
+    entries = study_plan["points"]
+    others = [("acc_baseline", [study_plan["baseline"]], entries[study_plan["baseline"]]["seeds"],
                RAMPS),
-              ("acc_quasistatic", [manifest["quasistatic"]],
-               entries[manifest["quasistatic"]]["seeds"], RAMPS)]
+              ("acc_quasistatic", [study_plan["quasistatic"]],
+               entries[study_plan["quasistatic"]]["seeds"], RAMPS)]
     for study, ids, seeds, method in [*others, *knob_studies]:
         spent = 0.0
         stages = ("isotropic", "shear") if method == RAMPS else (MODULI,)
@@ -791,18 +791,18 @@ def cost_text(cost: Mapping[str, Any], cores: int = PLAN_CORES) -> str:
 
 
 
-def plan_accuracy(manifest: Mapping[str, Any], cost_rows: Sequence[Mapping[str, Any]],
+def plan_accuracy(study_plan: Mapping[str, Any], cost_rows: Sequence[Mapping[str, Any]],
                   rates: PlanningRates) -> dict[str, float] | None:
     """The plan at ``rates`` against the CPU seconds the study's jobs took: over every point of
-    ``manifest`` and stage whose jobs were all measured in ``cost_rows`` (rows of the accuracy
+    ``study_plan`` and stage whose jobs were all measured in ``cost_rows`` (rows of the accuracy
     report's cost table: ``point``, ``n_realizations``, ``<stage>_s`` the mean measured CPU s of
     a job, NaN when not every job was measured), the planned and the measured CPU seconds of
     those jobs (a shared preparation counted with each of its points, in both). None when no
-    stage of the manifest's points was measured."""
+    stage of the study plan's points was measured."""
     planned = measured = 0.0
     n_jobs = 0
     for row in cost_rows:
-        entry = manifest["points"].get(row["point"])
+        entry = study_plan["points"].get(row["point"])
         if entry is None:
             continue
         n = int(row["n_realizations"])

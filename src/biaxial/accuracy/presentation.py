@@ -514,15 +514,15 @@ def _deviation_cell(r: Mapping[str, Any]) -> str:
 
 
 def knobs_section(results: Any) -> str:
-    manifest = results.manifest
+    study_plan = results.study_plan
     text = ""
-    for knob in manifest["knobs"]:
+    for knob in study_plan["knobs"]:
         rows, short = [], []
         for entry in knob["points"]:
             mine = {r["quantity"]: r for r in results.deviations
                     if r["knob"] == knob["name"] and r["point"] == entry["point"]}
             first = mine[QUANTITIES[0]]
-            rows.append([entry["label"] + (" (paper)" if entry["point"] == manifest["baseline"]
+            rows.append([entry["label"] + (" (paper)" if entry["point"] == study_plan["baseline"]
                                            else ""), first["method"], first["n_seeds"],
                          _num(first["cost_s"]), *(_deviation_cell(mine[q]) for q in QUANTITIES)])
             for q in QUANTITIES:
@@ -576,7 +576,7 @@ def statistics_section(results: Any) -> str:
                             ("linear response", results.linear_constants)):
         rows += [[QUANTITY_LABELS[q], name, _num(constants[q]),
                   f"{100 * constants[q] / math.sqrt(100 * 1000):.3g} %",
-                  math.ceil((Z95 * constants[q] / results.manifest["targets"][q]) ** 2 / 1000)]
+                  math.ceil((Z95 * constants[q] / results.study_plan["targets"][q]) ** 2 / 1000)]
                  for q in QUANTITIES if math.isfinite(constants.get(q, math.nan))]
     return ("Statistical error: the relative bootstrap standard error of every setting's "
             "quantities, pooled as c/sqrt(nN) per method (the realizations knob is the ramps' "
@@ -632,8 +632,8 @@ def render(results: Any, cheapest: Sequence[Mapping[str, Any]],
            paper: Sequence[Mapping[str, Any]], thresholds: Mapping[str, float],
            limits: Sequence[Mapping[str, Any]], minimiser: Sequence[Mapping[str, Any]]) -> str:
     """The whole REPORT.md."""
-    manifest = results.manifest
-    base = manifest["points"][manifest["baseline"]]["parameters"]
+    study_plan = results.study_plan
+    base = study_plan["points"][study_plan["baseline"]]["parameters"]
     inertial = {protocol: peak_inertial_number(protocol, base) for protocol in PROTOCOLS}
     paper_rows = [[r["quantity"], _num(r["paper_settings"], 4), _num(r["quasistatic"], 4),
                    f"{_pct(r['deviation'])} [{_pct(r['ci_low'])}, {_pct(r['ci_high'])}]",
@@ -654,14 +654,14 @@ def render(results: Any, cheapest: Sequence[Mapping[str, Any]],
     threshold_rows = [[QUANTITY_LABELS[q], _num(thresholds[q], 2)] for q in QUANTITIES]
     failures = [[r["kind"], f"`{r['point']}`", r["where"], r["cause"]] for r in results.failures]
     knob_rows = [[k["name"], k["kind"], "; ".join(e["label"] for e in k["points"]),
-                  len(k["seeds"]), k["reference_rule"]] for k in manifest["knobs"]]
+                  len(k["seeds"]), k["reference_rule"]] for k in study_plan["knobs"]]
     sections = [
-        f"# Speed against accuracy: {manifest['label']}\n",
+        f"# Speed against accuracy: {study_plan['label']}\n",
         "Made by `snakemake accuracy` (workflow/rules/accuracy.smk, `biaxial accuracy report`). "
         "Every deviation is paired seed by seed against its reference on the same packings; "
         "every total error is against the converged quasi-static method (point "
-        f"`{manifest['quasistatic']}`). Targets: "
-        + ", ".join(f"{QUANTITY_LABELS[q]} {100 * manifest['targets'][q]:g} %" for q in QUANTITIES)
+        f"`{study_plan['quasistatic']}`). Targets: "
+        + ", ".join(f"{QUANTITY_LABELS[q]} {100 * study_plan['targets'][q]:g} %" for q in QUANTITIES)
         + ".\n",
         "## Knobs\n",
         _table(["knob", "kind", "settings", "seeds", "reference"], knob_rows),
@@ -675,7 +675,7 @@ def render(results: Any, cheapest: Sequence[Mapping[str, Any]],
         "## Cheapest settings meeting each target\n",
         "Measured settings only; seeds from u + 1.96 c/sqrt(nN) <= target (u: upper end of the "
         "95 % interval of the total error). Speed-up over the paper's settings with "
-        f"{manifest['paper_seeds']} realizations.\n\n"
+        f"{study_plan['paper_seeds']} realizations.\n\n"
         + _table(["target", "goal", "method", "setting", "dt_fraction", "N", "seeds",
                   "CPU s", "speed-up"], cheap_rows),
         "\n![error vs cost](error_vs_cost.png)\n",

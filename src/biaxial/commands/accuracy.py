@@ -1,4 +1,4 @@
-"""``biaxial accuracy``: the study's manifest, the stability maps, the accuracy report, and
+"""``biaxial accuracy``: the study plan, the stability maps, the accuracy report, and
 the study's plan (``biaxial.accuracy``: plan, execution, analysis, presentation)."""
 
 from __future__ import annotations
@@ -7,7 +7,7 @@ import argparse
 import json
 from pathlib import Path
 
-HELP = ("speed against accuracy: 'manifest' writes the study's index, 'stability' maps the "
+HELP = ("speed against accuracy: 'study-plan' writes the study plan, 'stability' maps the "
         "largest stable and accurate steps, 'report' compares the study points with their "
         "references (charts, tables, REPORT.md), 'plan' gives the seeds and CPU time of a "
         "config's accuracy study")
@@ -15,25 +15,25 @@ HELP = ("speed against accuracy: 'manifest' writes the study's index, 'stability
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     actions = parser.add_subparsers(dest="action", required=True, metavar="ACTION")
-    manifest = actions.add_parser("manifest", help="the study's knobs, points, references, "
+    study_plan = actions.add_parser("study-plan", help="the study's knobs, points, references, "
                                   "seeds and files (results/accuracy/study.yaml)")
-    config = manifest.add_mutually_exclusive_group(required=True)
+    config = study_plan.add_mutually_exclusive_group(required=True)
     config.add_argument("--config", type=Path, help="a workflow config with an 'accuracy:' block")
     config.add_argument("--config-json", help="the same as JSON text (what the workflow passes: "
                         "its config's parameters, seeds, fit and accuracy blocks)")
-    manifest.add_argument("--packing", required=True,
+    study_plan.add_argument("--packing", required=True,
                           help="path pattern of a packing file, of {prep} and {seed}")
-    manifest.add_argument("--run", required=True,
+    study_plan.add_argument("--run", required=True,
                           help="path pattern of a run file, of {point}, {protocol} and {seed}")
-    manifest.add_argument("--out", type=Path, required=True, help="results/accuracy/study.yaml")
+    study_plan.add_argument("--out", type=Path, required=True, help="results/accuracy/study.yaml")
     stability = actions.add_parser("stability", help="stability maps of the time steps")
-    stability.add_argument("--manifest", type=Path, required=True,
+    stability.add_argument("--plan", type=Path, required=True,
                            help="results/accuracy/study.yaml (its baseline and stability settings)")
     stability.add_argument("--out", type=Path, required=True,
                            help="probes CSV; the limits go beside it as <stem>_limits.csv, "
                                 "the minimiser's as <stem>_minimiser[_limits].csv")
     report = actions.add_parser("report", help="errors, cost, charts, tables and REPORT.md")
-    report.add_argument("--manifest", type=Path, required=True, help="results/accuracy/study.yaml")
+    report.add_argument("--plan", type=Path, required=True, help="results/accuracy/study.yaml")
     report.add_argument("--stability", type=Path, required=True,
                         help="probes CSV of 'biaxial accuracy stability' (limits beside it)")
     report.add_argument("--outdir", type=Path, required=True, help="results/accuracy")
@@ -52,7 +52,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def main(args: argparse.Namespace) -> None:
-    {"manifest": run_manifest, "stability": run_stability, "report": run_report,
+    {"study-plan": run_study_plan, "stability": run_stability, "report": run_report,
      "plan": run_plan}[args.action](args)
 
 
@@ -86,7 +86,7 @@ def job_seconds(repeats: int) -> float:
     return statistics.median(used[2:])
 
 
-def run_manifest(args: argparse.Namespace) -> None:
+def run_study_plan(args: argparse.Namespace) -> None:
     from biaxial.accuracy import plan
     from biaxial.errors import ParameterError
     from biaxial.files import read_yaml_mapping, write_text
@@ -100,27 +100,27 @@ def run_manifest(args: argparse.Namespace) -> None:
             raise ParameterError(f"--config-json: not valid JSON ({exc})") from None
         if not isinstance(config, dict):
             raise ParameterError("--config-json: expected a JSON object (the config)")
-    manifest = plan.build_manifest(plan.from_config(config), config.get("fit") or {},
+    study_plan = plan.build_study_plan(plan.from_config(config), config.get("fit") or {},
                                    plan.layout_files(args.packing, args.run))
-    write_text(plan.manifest_text(manifest), args.out)
-    print(f"biaxial accuracy manifest: {args.out}: {len(manifest['knobs'])} knobs, "
-          f"{len(manifest['points'])} points")
+    write_text(plan.study_plan_text(study_plan), args.out)
+    print(f"biaxial accuracy study-plan: {args.out}: {len(study_plan['knobs'])} knobs, "
+          f"{len(study_plan['points'])} points")
 
 
 def run_stability(args: argparse.Namespace) -> None:
     from biaxial.accuracy import execution, plan
 
-    summary = execution.write_stability_maps(plan.read_manifest(args.manifest), args.out)
+    summary = execution.write_stability_maps(plan.read_study_plan(args.plan), args.out)
     print(f"biaxial accuracy stability: {summary}")
 
 
 def run_report(args: argparse.Namespace) -> None:
     from biaxial.accuracy import execution, plan
 
-    manifest = plan.read_manifest(args.manifest)
-    results, verdict = execution.write_report(manifest, args.stability, args.outdir)
+    study_plan = plan.read_study_plan(args.plan)
+    results, verdict = execution.write_report(study_plan, args.stability, args.outdir)
     rates, _ = plan.machine_rates(job_seconds, args.rates)
-    planned = plan.accuracy_text(plan.plan_accuracy(manifest, results.cost, rates))
+    planned = plan.accuracy_text(plan.plan_accuracy(study_plan, results.cost, rates))
     print(f"biaxial accuracy report: {args.outdir / 'REPORT.md'}; {verdict}; the plan at this "
           f"machine's rates: {planned}")
 
@@ -131,16 +131,16 @@ def run_plan(args: argparse.Namespace) -> None:
     from biaxial.files import read_yaml_mapping
 
     config = read_yaml_mapping(args.config, "config")
-    manifest = plan.build_manifest(plan.from_config(config), config.get("fit") or {})
+    study_plan = plan.build_study_plan(plan.from_config(config), config.get("fit") or {})
     rates, source = plan.machine_rates(job_seconds, args.rates, args.recalibrate)
-    cost = plan.study_cost(manifest, rates)
-    for row in plan.seeds_table(manifest):
+    cost = plan.study_cost(study_plan, rates)
+    for row in plan.seeds_table(study_plan):
         print(f"{row['knob']:>14} {row['quantity']:>14}: {row['seeds']:3d} seeds, interval "
               f"{100 * row['width']:.2g} % (wanted {100 * row['width_wanted']:.2g} %), "
               f"{row['seeds_needed']} seeds would reach it")
     parts = ", ".join(f"{k} {v:.0f} s" for k, v in cost["per_study_s"].items())
-    print(f"biaxial accuracy plan: {args.config}: {len(manifest['points'])} points, "
+    print(f"biaxial accuracy plan: {args.config}: {len(study_plan['points'])} points, "
           f"{plan.cost_text(cost)}; per study: {parts}")
     print(f"planning rates: {plan.rates_text(rates)} ({source})")
     measured = read_rows(args.measured) if args.measured.is_file() else []
-    print(f"against {args.measured}: {plan.accuracy_text(plan.plan_accuracy(manifest, measured, rates))}")
+    print(f"against {args.measured}: {plan.accuracy_text(plan.plan_accuracy(study_plan, measured, rates))}")
