@@ -423,7 +423,10 @@ def _decoded_netcdf_attrs(attrs: dict[str, Any], path: Path, what: str) -> dict[
         raise InputFileError(f"{what} file {str(path)!r}: {exc}") from None
 
 
-def _check_netcdf_holds(missing: list[str], path: Path, what: str) -> None:
+def check_holds(names: Sequence[str], held: Any, path: str | Path, what: str) -> None:
+    """InputFileError naming the ``what`` file ``path`` and each of ``names`` that ``held``
+    (the names of its variables and attributes) lacks."""
+    missing = [name for name in dict.fromkeys(names) if name not in held]
     if missing:
         raise InputFileError(f"{what} file {str(path)!r} lacks {', '.join(missing)}")
 
@@ -447,8 +450,7 @@ def open_netcdf(path: str | Path, what: str, required: tuple[str, ...] = ()) -> 
             dataset = dataset.rename_vars({label: dim})
             if dim not in dataset.indexes:
                 dataset = dataset.set_xindex(dim)
-    _check_netcdf_holds([name for name in required
-                         if name not in dataset.variables and name not in dataset.attrs], path, what)
+    check_holds(required, {*dataset.variables, *dataset.attrs}, path, what)
     return dataset
 
 
@@ -473,8 +475,7 @@ def read_netcdf(path: str | Path, what: str, variables: tuple[str, ...] = (),
         arrays = {name: np.asarray(nc.variables[name][...]) for name in variables if name in names}
     attrs = _decoded_netcdf_attrs(attrs, path, what)
     wanted = (*variables, *required) if variables_required else required
-    _check_netcdf_holds([name for name in dict.fromkeys(wanted)
-                         if name not in names and name not in attrs], path, what)
+    check_holds(wanted, {*names, *attrs}, path, what)
     return arrays, attrs
 
 

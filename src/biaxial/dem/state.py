@@ -187,13 +187,11 @@ def packing_state(packing: PackingFile, p: dict[str, Any]) -> State:
     and matches the particle parameters of ``p``. Raises :class:`InputFileError` naming the
     file and the cause.
     """
-    from biaxial.files import file_parameters
+    from biaxial.files import check_holds, file_parameters
 
     values, attrs = packing.arrays, packing.attrs
     name = str(packing.path)
-    missing = [key for key in (*PACKING_VARIABLES, "Lx", "Ly") if key not in values and key not in attrs]
-    if missing:
-        raise InputFileError(f"packing file {name!r} lacks {', '.join(missing)}")
+    check_holds((*PACKING_VARIABLES, "Lx", "Ly"), {*values, *attrs}, packing.path, "packing")
     recorded = file_parameters(attrs)
     arrays = {k: np.asarray(values[k], dtype=np.float64) for k in PACKING_VARIABLES}
     n = arrays["x"].shape[0]

@@ -16,7 +16,7 @@ from typing import Any
 
 import yaml
 
-from biaxial.errors import ParameterError
+from biaxial.errors import InputFileError, ParameterError
 from biaxial.vocabulary.parameters import defaults, schema
 from biaxial.vocabulary.yamltext import parse_yaml, yaml_error
 
@@ -200,7 +200,6 @@ def inherited_parameters(attrs: Mapping[str, Any], config: str | Path | None,
     top, the defaults for everything else. Repeating a preparation parameter with the
     packing's value is fine; a different value is a ParameterError naming the key and both
     values; a packing recording invalid parameters, an InputFileError."""
-    from biaxial.errors import InputFileError
     from biaxial.files import file_parameters
 
     recorded = file_parameters(attrs)
