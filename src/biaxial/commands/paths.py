@@ -44,11 +44,10 @@ def main(args: argparse.Namespace) -> None:
 
     from biaxial.fit.record import read_fit
     from biaxial.model.paths import analyse_paths, load_path_ensemble
-    from biaxial.model.predict import missing_parameters, not_predicted
+    from biaxial.model.predict import not_predicted
     from biaxial.report.paths import draw_paths, save_all, write_path_tables
 
     record = read_fit(args.fit)
-    missing = missing_parameters(record)
     ensembles, sources = {}, {}
     for path in args.ensembles:
         ensemble = load_path_ensemble(path)
@@ -62,15 +61,15 @@ def main(args: argparse.Namespace) -> None:
     figures = draw_paths(ensembles, analysis.predictions)
     fitted = ("model fitted on isotropic compression and monotonic pure shear "
               f"({args.fit.name}); the reductions switch terms off and are not refitted")
-    if missing:
-        fitted = f"no prediction: {not_predicted(missing)}"
+    if analysis.missing:
+        fitted = f"no prediction: {not_predicted(analysis.missing)}"
     paths = write_path_tables(analysis, fitted, args.bootstrap_seed, args.outdir)
     paths += save_all(figures, args.outdir / "figures", args.dpi)
-    if missing:
+    if analysis.missing:
         import sys
 
         print(f"biaxial paths: {len(paths)} files in {args.outdir}: no prediction")
-        print(f"biaxial paths: warning: not predicted: {not_predicted(missing)}", file=sys.stderr)
+        print(f"biaxial paths: warning: not predicted: {not_predicted(analysis.missing)}", file=sys.stderr)
         return
     summary = "; ".join(
         f"{row['path']}: least model {row['least_model'] or 'none'}, "

@@ -321,11 +321,12 @@ def phi_verdict(ensemble: xr.Dataset, prediction: xr.Dataset, n_bootstrap: int,
 
 @dataclass(frozen=True)
 class PathAnalysis:
-    """The model on the paths of a set of ensembles (:func:`analyse_paths`): the predictions
-    (none when the fit leaves a model parameter unidentified), the error rows
-    (``ERROR_COLUMNS``), the least model per path (``LEAST_COLUMNS``) and the Phi verdicts
-    (``VERDICT_COLUMNS``)."""
+    """The model on the paths of a set of ensembles (:func:`analyse_paths`): the model
+    parameters the fit leaves unidentified (name -> reason; then there are no predictions),
+    the predictions, the error rows (``ERROR_COLUMNS``), the least model per path
+    (``LEAST_COLUMNS``) and the Phi verdicts (``VERDICT_COLUMNS``)."""
 
+    missing: dict[str, str]
     predictions: dict[str, xr.Dataset]
     errors: list[dict[str, Any]]
     least: list[dict[str, Any]]
@@ -338,11 +339,12 @@ def analyse_paths(fit_record: Mapping[str, Any], ensembles: Mapping[str, xr.Data
     predictions (``substeps`` RK4 steps between samples), their errors, the least model
     and the Phi verdicts (``n_bootstrap`` resamples from ``seed``); no predictions, and so
     no rows, when the fit leaves a model parameter unidentified."""
-    predictions = {} if missing_parameters(fit_record) else {
+    missing = missing_parameters(fit_record)
+    predictions = {} if missing else {
         protocol: predict_path(fit_record, ensemble, substeps=substeps)
         for protocol, ensemble in ensembles.items()}
     errors = [row for protocol, prediction in predictions.items()
               for row in error_rows(ensembles[protocol], prediction)]
     verdicts = [row for protocol, prediction in predictions.items()
                 for row in phi_verdict(ensembles[protocol], prediction, n_bootstrap, seed)]
-    return PathAnalysis(predictions, errors, least_model(errors), verdicts)
+    return PathAnalysis(missing, predictions, errors, least_model(errors), verdicts)
