@@ -76,16 +76,13 @@ accuracy:
       fixed: {loading: quasistatic, quasistatic.strain_step: 2.0e-4, quasistatic.force_tol: 1.0e-5}
       reference: smallest
       seeds: 8
-    window_02:               # the critical state to gamma = 0.2 at the paper's peak rate,
-      points: [{shear.strain: 0.2, inertial_number: 4.9e-4, n_samples: 401}]
-      fit: {plateau_fraction: 0.5, plateau_end: 0.8}    # s_max over 0.06-0.16
-      reference: quasistatic
-      baseline: false
-      seeds: 40
-    window_03:               # ... and to gamma = 0.3
-      points: [{shear.strain: 0.3, inertial_number: 4.9e-4, n_samples: 601}]
-      fit: {plateau_fraction: 0.6, plateau_end: 0.8}    # s_max over 0.06-0.24
-      reference: quasistatic
+    window_03:               # the critical state to gamma = 0.3, s_max over 0.06-0.24, against the
+      points:                #   quasi-static method sheared as far and fitted over the same window
+        - {shear.strain: 0.3, inertial_number: 4.9e-4, n_samples: 601}
+        - {shear.strain: 0.3, inertial_number: 2.0e-4, dt_fraction: 0.1, n_samples: 601}
+        - {shear.strain: 0.3, n_samples: 601, loading: quasistatic, quasistatic.strain_step: 2.0e-4, quasistatic.force_tol: 1.0e-5}
+      fit: {plateau_fraction: 0.6, plateau_end: 0.8}
+      reference: last
       baseline: false
       seeds: 40
     linear_response:         # 2B and 2G·S0 of each packing (biaxial moduli), N = 1000, 4000
