@@ -262,3 +262,26 @@ def test_the_papers_error_is_its_ramps_not_its_packings_linear_response():
     deviations = [row(analysis.LINEAR_RESPONSE, -0.009), row("dynamic", 0.005)]
     (found,) = analysis.paper_error(deviations, "paper", "qs", dict.fromkeys(QUANTITIES, 0.01))
     assert found["deviation"] == 0.005 and found["within_target"] is True
+
+
+def test_a_quasi_static_setting_sheared_further_defines_its_knobs_quantities():
+    def entry(loading, strain, group="g", fit=None):
+        return {"parameters": {"loading": loading, "shear.strain": strain},
+                "packing_group": group, "fit": fit or {}}
+
+    entries = {"qs": entry("quasistatic", 0.1), "qs_far": entry("quasistatic", 0.3),
+               "qs_windows": entry("quasistatic", 0.1, fit={"plateau_end": 0.9}),
+               "qs_elsewhere": entry("quasistatic", 0.3, group="other"),
+               "qs_step": entry("quasistatic", 0.1), "ramp_far": entry("dynamic", 0.3)}
+    ramps = analysis.RAMPS
+
+    def defines(ref, point):
+        return analysis.defines_quantities(entries, "qs", (ref, ramps), (point, ramps))
+
+    assert defines("qs_far", "ramp_far") and defines("qs_windows", "ramp_far")
+    assert not defines("qs", "ramp_far")            # the study's own reference
+    assert not defines("qs_step", "ramp_far")       # another step, the same quantities
+    assert not defines("ramp_far", "ramp_far")      # a dynamic reference defines nothing
+    assert not defines("qs_elsewhere", "ramp_far")  # not on the point's packings
+    assert not analysis.defines_quantities(entries, "qs", ("qs_far", analysis.LINEAR_RESPONSE),
+                                           ("ramp_far", ramps))

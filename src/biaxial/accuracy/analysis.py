@@ -13,7 +13,9 @@ run files of every point (``biaxial.ensemble.stack``) and returns plain rows (CS
 - ``totals``: per point and quantity, the total error against the quasi-static limit (the
   converged quasi-static point): measured directly (paired) for points on its packings,
   composed otherwise (deviation from the knob's reference + the reference's own total, the
-  95 % half-widths added in quadrature);
+  95 % half-widths added in quadrature); a knob whose reference is a quasi-static setting
+  sheared further or fitted over other windows defines its own quantities (the critical state
+  over a longer window), and its points are measured against that setting instead;
 - ``cost``: CPU s per realization of every point, measured and modelled;
 - ``statistics``: relative standard error of each point's quantities and c = spread sqrt(nN);
 - ``realizations``: the c/sqrt(nN) model at each realization count (the realizations knob);
@@ -586,6 +588,21 @@ class StudyResults:
     calibration: dict[str, float] = field(default_factory=dict)
 
 
+def defines_quantities(entries: Mapping[str, Mapping[str, Any]], quasistatic: str,
+                       ref: tuple[str, str], key: tuple[str, str]) -> bool:
+    """Whether the setting ``ref`` (point, how) is a quasi-static setting on the packings of
+    ``key`` that defines quantities of its own: sheared to another strain or fitted over other
+    windows than the study's quasi-static reference ``quasistatic`` (e.g. the critical state
+    over a longer window). The points of its knob are measured against it, not the study's."""
+    if ref == (quasistatic, RAMPS) or ref[1] != RAMPS:
+        return False
+    p, study = entries[ref[0]]["parameters"], entries[quasistatic]
+    return (method(p) == "quasistatic"
+            and entries[ref[0]]["packing_group"] == entries[key[0]]["packing_group"]
+            and (p["shear.strain"] != study["parameters"]["shear.strain"]
+                 or (entries[ref[0]].get("fit") or {}) != (study.get("fit") or {})))
+
+
 def analyse(study_plan: Mapping[str, Any], n_bootstrap: int | None = None) -> StudyResults:
     """Every table of the study (see the module docstring). A setting is a point and how it
     is evaluated (its ramps fitted, or its packings' linear response); the tables' ``point``
@@ -663,6 +680,10 @@ def analyse(study_plan: Mapping[str, Any], n_bootstrap: int | None = None) -> St
 
     def total(key: tuple[str, str], ref: tuple[str, str] | None
               ) -> tuple[dict[str, tuple], str]:
+        if ref is not None and defines_quantities(entries, quasistatic, ref, key):
+            return (measure(key, ref).deviation,
+                    f"paired against the quasi-static setting {ref[0]}, which defines its "
+                    "knob's quantities (its strain and fit windows)")
         if key in direct:
             return direct[key].deviation, "paired against the quasi-static reference"
         ref = ref or (study_plan["baseline"], RAMPS)
@@ -740,6 +761,13 @@ def analyse(study_plan: Mapping[str, Any], n_bootstrap: int | None = None) -> St
                 "meets_target": bool(upper < targets[q]) if math.isfinite(upper) else False,
                 "how": how_measured, "cost_s": per_realization, "c": c[q]})
     _bound_reference(results.totals, quasistatic, entries)
+    for row in results.totals:
+        key = (row["point"], RAMPS)
+        if row["method"] == "quasistatic" and knob_reference.get(key) == key \
+                and defines_quantities(entries, quasistatic, key, key):
+            row["upper"], row["meets_target"] = math.nan, False
+            row["how"] = ("the reference of its knob's quantities: no other quasi-static "
+                          "setting of the same strain and windows bounds it")
     for row in results.totals:
         n = realizations_needed(row["upper"], row["target"], row["c"], int(row["n_particles"]))
         row["realizations_to_target"] = n
