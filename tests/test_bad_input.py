@@ -11,6 +11,7 @@ import yaml
 
 from biaxial.errors import InputFileError, OutputFileError, ParameterError
 from cli_runner import run_cli
+from engine_settings import random_start
 
 REPO = Path(__file__).resolve().parents[1]
 SMOKE = REPO / "config" / "smoke.yaml"
@@ -123,9 +124,8 @@ def brute_force_centre_inside(x, y, r, Lx, Ly) -> int:
 
 def dilute_state(n: int, seed: int):
     from biaxial import params
-    from biaxial.dem.state import random_state
 
-    return random_state(params.validate({"n_particles": n, "prepare.packing_fraction": 0.4}), seed)
+    return random_start(params.validate({"n_particles": n, "prepare.packing_fraction": 0.4}), seed)
 
 
 @pytest.mark.parametrize("seed", range(6))

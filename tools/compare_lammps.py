@@ -79,6 +79,7 @@ from biaxial.dem.state import State, packing_state
 from biaxial.errors import BiaxialError, ParameterError
 from biaxial.files import read_netcdf, read_packing_file, write_texts
 from biaxial.fit.settings import FitSettings
+from biaxial.params.engine import EngineSettings
 
 DATA_NAME = "packing.data"
 INPUT_NAME = "shear.in"
@@ -105,7 +106,7 @@ def shear_case(packing: Path, overrides: Sequence[str] = ()) -> ShearCase:
     p = params.inherited_parameters(packing_file.attrs, None, list(overrides), packing)
     if p["loading"] != "dynamic":
         raise ParameterError(f"parameter 'loading' = {p['loading']!r}: LAMMPS runs the dynamic ramp only")
-    state = packing_state(packing_file, p)
+    state = packing_state(packing_file, EngineSettings.from_parameters(p).discs)
     schedule = PathSchedule.for_path(preset_path("shear", p), scales.time_step(p), p["n_samples"])
     return ShearCase(state=state, p=p, ramp=schedule.ramps[0])
 

@@ -52,6 +52,7 @@ from biaxial.dem.protocols import prepare, run_protocol
 from biaxial.dem.simulation import Simulation
 from biaxial.dem.state import State, make_state
 from biaxial.fit.estimators import Curves, FitSettings, estimate
+from biaxial.params.engine import EngineSettings, strain_path
 
 NEWTON_START_TOL = 1e-3  # the hybrid's FIRE stops here, then Newton
 MAX_NEWTON = 6
@@ -130,11 +131,12 @@ PREDICTION_TOL = 1e-8
 
 def prediction(seed: int, p: dict[str, Any]) -> None:
     dt_max = scales.time_step(p, "quasistatic.dt_max")
-    relaxed = Simulation(prepare(p, seed).state, p)
+    engine = EngineSettings.from_parameters(p)
+    relaxed = Simulation(prepare(engine, seed).state, engine)
     relaxed.minimise(PREDICTION_TOL, p["quasistatic.max_iterations"], dt_max, "the start")
     print("increment  (U_LR - U_min)/(U_affine - U_min)  largest net force of the prediction / mean contact force")
     for strain in PREDICTED_STRAINS:
-        sim = Simulation(copy_state(relaxed.state, p["density"]), p)
+        sim = Simulation(copy_state(relaxed.state, p["density"]), engine)
         rattler = rattlers(sim)
         free = np.repeat(~rattler, 2)
         held = int(np.flatnonzero(~rattler)[0])
@@ -149,7 +151,7 @@ def prediction(seed: int, p: dict[str, Any]) -> None:
         displace(sim, du)
         largest, mean_force = float(np.sqrt(np.max(sim.fx**2 + sim.fy**2))), sim.force_balance()[1]
         u_predicted = energy(sim)
-        minimum = Simulation(affine, p)
+        minimum = Simulation(affine, engine)
         minimum.minimise(PREDICTION_TOL, p["quasistatic.max_iterations"], dt_max, f"shear {strain:g}")
         u_min = energy(minimum)
         print(f"{strain:9.0e}  {(u_predicted - u_min) / (u_affine - u_min):10.3g}  {largest / mean_force:10.3g}")
@@ -158,7 +160,8 @@ def prediction(seed: int, p: dict[str, Any]) -> None:
 def increments(seed: int, first: int, count: int, p: dict[str, Any]) -> None:
     tol, max_iterations = p["quasistatic.force_tol"], p["quasistatic.max_iterations"]
     dt_max = scales.time_step(p, "quasistatic.dt_max")
-    sim = Simulation(prepare(p, seed).state, p)
+    engine = EngineSettings.from_parameters(p)
+    sim = Simulation(prepare(engine, seed).state, engine)
     sim.minimise(tol, max_iterations, dt_max, "the start")
     Lx0, Ly0 = sim.state.Lx, sim.state.Ly
     print("increment  evaluations: FIRE, guess+FIRE, FIRE+Newton (Newton steps)  CPU ms: same  "
@@ -174,17 +177,17 @@ def increments(seed: int, first: int, count: int, p: dict[str, Any]) -> None:
         started = time.thread_time()
         _, fire_evaluations, _ = sim.minimise(tol, max_iterations, dt_max, f"increment {k}")
         fire_cpu = time.thread_time() - started
-        reference = Simulation(copy_state(sim.state, p["density"]), p)
+        reference = Simulation(copy_state(sim.state, p["density"]), engine)
         newton(reference, 2 * MAX_NEWTON, REFERENCE_TOL)
         u_min = energy(reference)
 
-        guessed = Simulation(copy_state(affine, p["density"]), p)
+        guessed = Simulation(copy_state(affine, p["density"]), engine)
         started = time.thread_time()
         fraction = linear_response_guess(guessed)
         _, guess_evaluations, _ = guessed.minimise(tol, max_iterations, dt_max, f"increment {k}")
         guess_cpu = time.thread_time() - started
 
-        hybrid = Simulation(copy_state(affine, p["density"]), p)
+        hybrid = Simulation(copy_state(affine, p["density"]), engine)
         started = time.thread_time()
         _, hybrid_evaluations, _ = hybrid.minimise(NEWTON_START_TOL, max_iterations, dt_max, f"increment {k}")
         steps, converged = newton(hybrid, MAX_NEWTON, tol)
@@ -204,7 +207,8 @@ def increments(seed: int, first: int, count: int, p: dict[str, Any]) -> None:
 def realization(packing: State, p: dict[str, Any]) -> dict[str, Any]:
     out: dict[str, Any] = {"evaluations": 0, "cpu": 0.0}
     for protocol in ("isotropic", "shear"):
-        run = run_protocol(copy_state(packing, p["density"]), p, protocol)[0]
+        run = run_protocol(copy_state(packing, p["density"]), EngineSettings.from_parameters(p), protocol,
+                           strain_path(protocol, p))[0]
         out[protocol] = run.to_dataset()
         out["evaluations"] += run.attrs["n_steps"]
         out["cpu"] += run.attrs["cpu_seconds"]
@@ -228,7 +232,7 @@ def paired(seeds: list[int], overrides: dict[str, Any], against: dict[str, Any],
     other = params.validate({**base, **overrides})
     reference, changed = [], []
     for seed in seeds:
-        packing = prepare(base, seed).state
+        packing = prepare(EngineSettings.from_parameters(base), seed).state
         reference.append(realization(packing, base))
         changed.append(realization(packing, other))
         print(f"seed {seed}: evaluations {reference[-1]['evaluations']} -> {changed[-1]['evaluations']}, "

@@ -9,24 +9,25 @@ import pytest
 
 from biaxial import params
 from biaxial.accuracy.analysis import Ensembles, quasi_static_verdicts
-from biaxial.dem.protocols import prepare, run_protocol
+from biaxial.dem.protocols import prepare
 from biaxial.ensemble import stack
 from biaxial.errors import SimulationError
 from biaxial.files import write_netcdf
 from cli_runner import run_cli
+from engine_settings import engine, run_path
 
 
 @pytest.fixture(scope="module")
 def tiny():
     p = params.validate({"n_particles": 30, "n_samples": 11})
-    return p, prepare(p, seed=2).state
+    return p, prepare(engine(p), seed=2).state
 
 
 def test_preparation_with_heavy_sluggish_walls_does_not_converge_and_says_why():
     p = params.validate({"n_particles": 20, "wall_mass": 50.0, "gamma_w": 1e4,
                          "prepare.max_time": 0.05})
     with pytest.raises(SimulationError) as info:
-        prepare(p, seed=1)
+        prepare(engine(p), seed=1)
     message = str(info.value)
     assert "did not converge within prepare.max_time = 0.05 s" in message
     assert "|p - p0|/p0" in message and "wall_mass, gamma_w" in message
@@ -47,7 +48,7 @@ def _ensembles(tmp_path, p, state, duration):
     q = params.validate({**p, "isotropic.duration": duration, "shear.duration": 10 * duration})
     runs, paths = {}, {}
     for protocol in ("isotropic", "shear"):
-        run, _ = run_protocol(copy.deepcopy(state), q, protocol)
+        run, _ = run_path(copy.deepcopy(state), q, protocol)
         run = replace(run, attrs={**run.attrs, **q, "seed": 2})
         paths[protocol] = tmp_path / f"{protocol}_{duration}.nc"
         write_netcdf(run, paths[protocol])

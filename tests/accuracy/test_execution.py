@@ -18,6 +18,7 @@ from biaxial.accuracy.execution import (
 from biaxial.accuracy.plan import StabilitySettings
 from biaxial.dem.protocols import prepare
 from biaxial.errors import SimulationError
+from engine_settings import engine
 
 VERLET_LIMIT = 2.0 / math.pi  # omega dt < 2 for undamped velocity Verlet: dt_fraction < 2/pi
 
@@ -60,7 +61,7 @@ def test_contact_damping_lowers_the_collision_limit(table1):
 @pytest.fixture(scope="module")
 def packing():
     p = params.validate({"n_particles": 40})
-    return p, prepare(p, seed=3).state
+    return p, prepare(engine(p), seed=3).state
 
 
 @pytest.mark.parametrize("damping", ["damped", "undamped"])
@@ -76,7 +77,7 @@ def test_dense_packing_is_refused_by_the_engine_at_large_steps(packing, damping)
 @pytest.fixture(scope="module")
 def minimiser_packing():
     p = params.validate({"n_particles": 40, "loading": "quasistatic"})
-    return p, prepare(p, seed=4).state
+    return p, prepare(engine(p), seed=4).state
 
 
 def test_minimiser_steps_give_the_same_elastic_stress(minimiser_packing):

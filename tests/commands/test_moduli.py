@@ -11,6 +11,7 @@ from biaxial.failures import Failure, failed_attempts, read_record, write_record
 from biaxial.files import open_netcdf, read_netcdf, read_packing_file, write_netcdf
 from biaxial.params import validate
 from cli_runner import run_cli
+from engine_settings import engine
 from test_cf import cf_findings
 
 N = 100
@@ -37,7 +38,7 @@ def test_file_holds_every_variable_and_the_library_values(monkeypatch, packings,
     assert "\n" not in summary and str(out) in summary and "2B =" in summary
     moduli = open_netcdf(out, "moduli")
     p = validate({"n_particles": N})
-    expected = linear_response(packing_state(read_packing_file(packings[0]), p), p)  # the same code in one process
+    expected = linear_response(packing_state(read_packing_file(packings[0]), engine(p).discs), engine(p))  # the same code in one process
     for name, (units, _) in VARIABLES.items():
         assert moduli[name].dims == () and moduli[name].attrs["units"] == units, name
         assert float(moduli[name]) == pytest.approx(expected[name], rel=1e-9, abs=1e-9), name

@@ -7,6 +7,7 @@ from biaxial import params
 from biaxial.errors import ParameterError
 from biaxial.files import read_packing_file, write_netcdf
 from cli_runner import run_cli
+from engine_settings import random_start
 from filesystems import READ_ONLY, mounted_tmpfs
 
 
@@ -19,10 +20,10 @@ def run_parameters(packing, config, overrides):
 def packing(tmp_path):
     """A packing file as `biaxial prepare` writes it, prepared with 200 discs and k = 5000 (its
     discs the preparation's random start, which does not overlap)."""
-    from biaxial.dem.state import packing_dataset, random_state
+    from biaxial.dem.state import packing_dataset
 
     prepared = params.validate({"n_particles": 200, "k": 5000.0, "shear.duration": 3.0})
-    state = random_state(prepared, 0)
+    state = random_start(prepared, 0)
     path = tmp_path / "packing.nc"
     write_netcdf(packing_dataset(state, {**prepared, "seed": 4, "pressure": 100.0}), path)
     return path

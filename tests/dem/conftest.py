@@ -4,6 +4,7 @@ import pytest
 from helpers import engine_params
 
 from biaxial.dem.protocols import prepare
+from engine_settings import engine
 
 
 @pytest.fixture(scope="session")
@@ -15,4 +16,4 @@ def small_params():
 @pytest.fixture(scope="session")
 def small_packing(small_params):
     """A prepared (jammed, static, isotropic at p0) packing of 200 discs; do not modify."""
-    return prepare(small_params, seed=11)
+    return prepare(engine(small_params), seed=11)

@@ -9,7 +9,8 @@ import numpy as np
 
 from biaxial import params
 from biaxial.dem.simulation import Simulation
-from biaxial.dem.state import make_state, random_state
+from biaxial.dem.state import make_state
+from engine_settings import random_start
 
 
 def engine_params(**overrides) -> dict:
@@ -56,7 +57,7 @@ def all_pairs(state):
 
 def moving_random_state(p, seed, velocity):
     """A random non-overlapping state (``prepare.packing_fraction``) with Gaussian velocities."""
-    state = random_state(p, seed)
+    state = random_start(p, seed)
     rng = np.random.default_rng(seed)
     state.vx[:], state.vy[:] = rng.normal(0, velocity, (2, state.n))
     return state

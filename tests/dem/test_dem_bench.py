@@ -71,10 +71,10 @@ def test_the_engine_on_several_threads_at_once_is_the_median_of_each_threads_own
     figures = iter([30.0, 10.0, 20.0])
     lock = threading.Lock()
 
-    def one_bench(p, seed, tilings, steps, repeats):
+    def one_bench(settings, shear, seed, tilings, steps, repeats):
         barrier.wait(timeout=10)
         with lock:
             return [SimpleNamespace(cpu_ns_per_particle_step=next(figures))]
 
     monkeypatch.setattr(bench, "run_benchmark", one_bench)
-    assert bench_command.concurrent_cpu_ns({}, 1, 10, 1, 3) == 20.0
+    assert bench_command.concurrent_cpu_ns(None, None, 1, 10, 1, 3) == 20.0

@@ -5,13 +5,18 @@ from helpers import engine_params
 
 from biaxial import params
 from biaxial.dem import collision, scales
-from biaxial.dem.collision import analytic_collision
+from engine_settings import engine
+
+
+def analytic_collision(p):
+    """The analytic contact time (s) and restitution at the parameters ``p``."""
+    return collision.analytic_collision(engine(p))
 
 
 def collide(p, dt):
     """The head-on collision of two smallest discs at time step ``dt`` (s)."""
     t_c = scales.time_step({**p, "dt_fraction": 1.0})
-    return collision.collide(params.validate({**p, "dt_fraction": dt / t_c}))
+    return collision.collide(engine(params.validate({**p, "dt_fraction": dt / t_c})))
 
 
 def test_defaults_give_the_papers_restitution():

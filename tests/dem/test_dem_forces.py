@@ -7,6 +7,7 @@ from helpers import brute_force_forces, dense_random_state, engine_params, movin
 from biaxial.dem import box, neighbours
 from biaxial.dem.simulation import Simulation
 from biaxial.dem.state import make_state
+from engine_settings import engine
 
 
 def sim_forces_in_label_order(sim):
@@ -48,7 +49,7 @@ def test_forces_equal_brute_force_with_edges_and_corners(aspect, seed):
     Lx, Ly = np.sqrt(area * aspect), np.sqrt(area / aspect)
     state = dense_random_state(n, Lx, Ly, seed, p)
     reference = state_in_label_order(state, p)
-    sim = Simulation(state, p)
+    sim = Simulation(state, engine(p))
     fx, fy = sim_forces_in_label_order(sim)
     bx, by = brute_force_forces(reference, p["k"], p["gamma_p"])
     scale = np.abs(bx).max()
@@ -61,7 +62,7 @@ def test_forces_equal_brute_force_after_large_deformation():
     """Pure shear to gamma ~ 0.8 (aspect ratio e^1.6 ~ 5) with list rebuilds on the way."""
     p = engine_params(**{"gamma_b": 0.0, "n_particles": 600, "prepare.packing_fraction": 0.5})
     state = moving_random_state(p, 3, velocity=0.3)
-    sim = Simulation(state, p)
+    sim = Simulation(state, engine(p))
     Lx, Ly = ramp_path("shear", 1.2, 0.05, 2000, state.Lx)
     sim.follow_path(Lx[:1200], Ly[:1200])  # stop mid-ramp, where the affine rate is large
     assert sim.neighbours.n_builds > 2
@@ -95,7 +96,7 @@ def test_rebuild_criterion_is_conservative():
     """No contact is ever missed: compare contacts of the list with brute force at every step."""
     p = engine_params(**{"gamma_b": 0.0, "n_particles": 200, "prepare.packing_fraction": 0.5})
     state = moving_random_state(p, 5, velocity=0.5)
-    sim = Simulation(state, p)
+    sim = Simulation(state, engine(p))
     Lx, Ly = ramp_path("isotropic", 0.15, 0.01, 400, state.Lx)
     for step in range(400):
         sim.follow_path(Lx[step:step + 2], Ly[step:step + 2])

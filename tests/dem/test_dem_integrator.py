@@ -4,12 +4,12 @@ import numpy as np
 from helpers import constant_box_steps, engine_params
 
 from biaxial.dem.simulation import Simulation
-from biaxial.dem.state import random_state
+from engine_settings import engine, random_start
 
 
 def jammed_ish_state(seed, p, velocity):
     """A random dilute start, isotropically squeezed into contact, with random velocities."""
-    state = random_state(p, seed)
+    state = random_start(p, seed)
     factor = np.sqrt(0.5 / 0.86)  # area fraction 0.5 -> 0.86: many contacts, modest overlaps
     state.x *= factor
     state.y *= factor
@@ -32,7 +32,7 @@ def total_energy(sim):
 
 def test_momentum_is_conserved_without_background_damping():
     p = engine_params(**{"gamma_b": 0.0, "n_particles": 300, "prepare.packing_fraction": 0.5})
-    sim = Simulation(jammed_ish_state(1, p, 0.05), p)
+    sim = Simulation(jammed_ish_state(1, p, 0.05), engine(p))
     scale = np.sum(np.hypot(sim.state.vx, sim.state.vy) / sim.state.inv_mass)
     before = momentum(sim)
     constant_box_steps(sim, 3000)
@@ -49,10 +49,10 @@ def test_background_damping_removes_momentum_at_its_rate():
     """
     p = engine_params(**{"gamma_b": 0.05, "gamma_p": 0.0, "n_particles": 300,
                          "r_min": 5e-3, "r_max": 5e-3 * (1 + 1e-9), "prepare.packing_fraction": 0.3})
-    state = random_state(p, 2)
+    state = random_start(p, 2)
     state.vx[:] = 0.02
     state.vy[:] = -0.01
-    sim = Simulation(state, p)
+    sim = Simulation(state, engine(p))
     before = momentum(sim)
     constant_box_steps(sim, 4000)
     mass = 1.0 / sim.state.inv_mass[0]
@@ -66,7 +66,7 @@ def test_background_damping_removes_momentum_at_its_rate():
 def energy_error(dt_fraction):
     p = engine_params(**{"gamma_b": 0.0, "gamma_p": 0.0, "n_particles": 300,
                          "dt_fraction": dt_fraction, "prepare.packing_fraction": 0.5})
-    sim = Simulation(jammed_ish_state(3, p, 0.02), p)
+    sim = Simulation(jammed_ish_state(3, p, 0.02), engine(p))
     e0 = total_energy(sim)
     n_steps = round(0.004 / sim.dt)
     worst = 0.0

@@ -7,13 +7,14 @@ from test_dem_integrator import jammed_ish_state
 
 from biaxial.dem import integrator
 from biaxial.dem.simulation import Simulation
+from engine_settings import engine
 
 
 def test_the_discs_group_follows_the_state_through_neighbour_rebuilds():
     """The rebuild re-sorts the state into new arrays: the group the kernels get is rebuilt with
     it, so the kernels write the forces and move the discs the simulation reports."""
     p = engine_params(**{"n_particles": 300, "prepare.packing_fraction": 0.5})
-    sim = Simulation(jammed_ish_state(2, p, 0.3), p)
+    sim = Simulation(jammed_ish_state(2, p, 0.3), engine(p))
     first = sim.discs
     constant_box_steps(sim, 400)
     assert sim.neighbours.n_builds > 1
@@ -27,7 +28,7 @@ def test_walls_and_paths_given_as_integers_step_as_floats_in_one_specialisation(
     """The same steps with the wall mass, damping and targets given as ints and as floats: the
     same positions and box, and ``advance`` compiled for one argument type only."""
     p = small_params
-    sims = [Simulation(jammed_ish_state(3, p, 0.0), p) for _ in range(2)]
+    sims = [Simulation(jammed_ish_state(3, p, 0.0), engine(p)) for _ in range(2)]
     for sim, number in zip(sims, (int, float), strict=True):
         sim.run_walls(50, number(1), number(10), number(100))
         path = np.full(51, sim.box[integrator.LX])

@@ -21,9 +21,10 @@ import pytest
 
 from biaxial.dem import scales
 from biaxial.dem.box import preset_path
-from biaxial.dem.protocols import RampSchedule, run_protocol
+from biaxial.dem.protocols import RampSchedule
 from biaxial.dem.state import packing_dataset, packing_state
 from biaxial.files import read_packing_file, write_netcdf
+from engine_settings import engine, run_path
 
 REPO = Path(__file__).resolve().parents[2]
 SHORT = ["shear.duration=0.02", "n_samples=21"]  # 1535 steps
@@ -116,7 +117,7 @@ def thermo_steps(variables: dict[str, str], n_steps: int) -> np.ndarray:
 def test_data_file_holds_the_packing_discs_and_their_masses(case, packing_file, small_params):
     script = tool.input_script(case)
     data = parse_data_file(tool.data_file(case, "test"))
-    state = packing_state(read_packing_file(packing_file), small_params)
+    state = packing_state(read_packing_file(packing_file), engine(small_params).discs)
     order = np.argsort(state.ids)
     atoms, velocities = data["Atoms"], data["Velocities"]
     assert data["atoms"] == state.n == atoms.shape[0] == velocities.shape[0] == 200
@@ -176,8 +177,8 @@ def test_box_path_of_the_input_is_the_engines(case, packing_file, small_params):
     gamma_max = small_params["shear.strain"]
     np.testing.assert_allclose([Lx[-2:], Ly[-2:]], [[Lx0 * math.exp(-gamma_max)] * 2,
                                                     [Ly0 * math.exp(gamma_max)] * 2], rtol=1e-15)
-    state = packing_state(read_packing_file(packing_file), case.p)
-    run, _ = run_protocol(state, case.p, "shear")
+    state = packing_state(read_packing_file(packing_file), engine(case.p).discs)
+    run, _ = run_path(state, case.p, "shear")
     after = case.ramp.sample_steps[1:] - 1  # the LAMMPS step that sets the box of each sample step
     assert run["Lx"][0] == Lx0 and run["Ly"][0] == Ly0
     np.testing.assert_allclose(Lx[after], run["Lx"][1:], rtol=2e-16, atol=0)
@@ -268,8 +269,8 @@ def test_lammps_follows_the_engines_stress_on_a_short_ramp(case, packing_file, t
                    cwd=tmp_path, check=True, env=tool.single_thread_env(), timeout=60)
     lammps = tool.lammps_samples((tmp_path / tool.LOG_NAME).read_text())
     assert np.array_equal(lammps["step"], case.ramp.sample_steps)
-    state = packing_state(read_packing_file(packing_file), case.p)
-    run, _ = run_protocol(state, case.p, "shear")
+    state = packing_state(read_packing_file(packing_file), engine(case.p).discs)
+    run, _ = run_path(state, case.p, "shear")
     # the engine's box after each step; after step 0 the thermo writes the box of the next step
     Lx, Ly = preset_path("shear", case.p).box_lengths(case.state.Lx, case.state.Ly,
                                                       np.arange(case.ramp.n_steps + 1) * case.ramp.dt)

@@ -7,19 +7,20 @@ from test_dem_integrator import jammed_ish_state
 
 from biaxial.dem.simulation import Simulation
 from biaxial.dem.state import make_state
+from engine_settings import engine
 
 
 def elastic_energy_after_stretch(state, p, stretch_x, stretch_y):
     s = make_state(state.x * stretch_x, state.y * stretch_y, state.vx, state.vy, state.r,
                    state.Lx * stretch_x, state.Ly * stretch_y, p["density"])
-    return Simulation(s, p).measure()["elastic_energy"]
+    return Simulation(s, engine(p)).measure()["elastic_energy"]
 
 
 def test_stress_is_minus_the_strain_derivative_of_the_elastic_energy():
     """sigma_xx = -(1/Ly) dE/dLx under an affine stretch (compression positive)."""
     p = engine_params(**{"n_particles": 300, "prepare.packing_fraction": 0.5})
     state = jammed_ish_state(4, p, 0.0)
-    m = Simulation(state, p).measure()
+    m = Simulation(state, engine(p)).measure()
     assert m["n_contacts"] > 200
     h = 1e-7
     area = state.Lx * state.Ly
@@ -33,7 +34,7 @@ def test_stress_is_minus_the_strain_derivative_of_the_elastic_energy():
 def test_stress_equals_an_independent_virial_sum():
     p = engine_params(**{"n_particles": 300, "prepare.packing_fraction": 0.5})
     state = jammed_ish_state(5, p, 0.0)
-    m = Simulation(state, p).measure()
+    m = Simulation(state, engine(p)).measure()
     Lx, Ly = state.Lx, state.Ly
     lx, ly, d, overlap = all_pairs(state)
     overlap = np.clip(overlap, 0, None)
@@ -65,7 +66,7 @@ def test_triangular_lattice_stiffness_and_stress_are_analytic(rotation):
         x, y, Lx, Ly = y, x, Ly, Lx
     n = x.size
     zeros = np.zeros(n)
-    m = Simulation(make_state(x, y, zeros, zeros, np.full(n, radius), Lx, Ly, p["density"]), p).measure()
+    m = Simulation(make_state(x, y, zeros, zeros, np.full(n, radius), Lx, Ly, p["density"]), engine(p)).measure()
     area_per_disc = spacing**2 * np.sqrt(3) / 2
     per_bond = p["k"] * (2 * radius) * spacing / area_per_disc
     assert m["n_contacts"] == 3 * n
@@ -105,7 +106,7 @@ def test_rattlers_are_peeled_iteratively(small_packing, small_params):
         alive &= ~drop
         rounds += 1
     assert rounds >= 2 and 0 < (~alive).sum() < state.n
-    m = Simulation(state, p).measure()
+    m = Simulation(state, engine(p)).measure()
     assert m["rattler_fraction"] == pytest.approx((~alive).sum() / state.n)
     kept = contacts[np.ix_(alive, alive)].sum() / 2
     assert m["coordination_nonrattler"] == pytest.approx(2 * kept / alive.sum())

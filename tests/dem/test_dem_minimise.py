@@ -10,10 +10,11 @@ from test_dem_measure import triangular_lattice
 
 from biaxial import params
 from biaxial.dem import minimise, scales
-from biaxial.dem.protocols import prepare, run_protocol
+from biaxial.dem.protocols import prepare
 from biaxial.dem.simulation import UNJAMMED_FORCE, MinimisationError, Simulation
 from biaxial.dem.state import make_state
 from biaxial.errors import SimulationError
+from engine_settings import engine, run_path
 
 
 def copy_state(state, density):
@@ -98,13 +99,13 @@ def wrapped_difference(a, b, L):
 @pytest.fixture(scope="module")
 def packing_50():
     p = engine_params(n_particles=50)
-    return p, prepare(p, seed=5).state
+    return p, prepare(engine(p), seed=5).state
 
 
 def test_fire_reaches_the_minimum_that_lbfgs_finds_after_an_affine_increment(packing_50):
     p, packing = packing_50
     gamma = 2e-4
-    sim = Simulation(copy_state(packing, p["density"]), p)
+    sim = Simulation(copy_state(packing, p["density"]), engine(p))
     Lx, Ly = packing.Lx * np.exp(-gamma), packing.Ly * np.exp(gamma)
     sim.deform_affinely(Lx, Ly)
     start = sim.state.in_label_order()
@@ -127,7 +128,7 @@ def test_fire_reaches_the_minimum_that_lbfgs_finds_after_an_affine_increment(pac
     assert moved.max() > 1e-7  # the increment did move the discs off the affine map
     assert np.hypot(dx, dy).max() < 1e-8 * Lx
     assert np.hypot(dx, dy).max() < 1e-5 * moved.max()
-    lbfgs_stress = Simulation(lbfgs_state, p).stress
+    lbfgs_stress = Simulation(lbfgs_state, engine(p)).stress
     for fire_value, lbfgs_value in zip(fire_stress[:2], lbfgs_stress[:2], strict=True):
         assert fire_value == pytest.approx(lbfgs_value, rel=1e-8)
     assert fire_stress[2] == pytest.approx(lbfgs_stress[2], abs=1e-8 * lbfgs_stress[0])
@@ -147,7 +148,7 @@ def brute_force_residual(state, k):
 def test_every_sample_of_a_quasistatic_run_is_in_force_balance(small_packing, small_params):
     q = params.validate({**small_params, "loading": "quasistatic", "shear.strain": 0.02,
                          "n_samples": 11, "quasistatic.strain_step": 5e-4, "quasistatic.force_tol": 1e-6})
-    run, sim = run_protocol(copy_state(small_packing.state, q["density"]), q, "shear")
+    run, sim = run_path(copy_state(small_packing.state, q["density"]), q, "shear")
     ds = run.to_dataset()
     assert ds.sizes["sample"] == 11
     assert (ds.residual_force < q["quasistatic.force_tol"]).all()
@@ -162,9 +163,9 @@ def test_every_sample_of_a_quasistatic_run_is_in_force_balance(small_packing, sm
 
 def test_quasistatic_run_passes_the_sample_strains_of_the_dynamic_ramp(small_packing, small_params):
     base = {**small_params, "shear.strain": 0.004, "shear.duration": 0.064, "n_samples": 9}
-    dynamic = run_protocol(copy_state(small_packing.state, base["density"]), params.validate(base),
+    dynamic = run_path(copy_state(small_packing.state, base["density"]), params.validate(base),
                            "shear")[0].to_dataset()
-    quasi = run_protocol(copy_state(small_packing.state, base["density"]),
+    quasi = run_path(copy_state(small_packing.state, base["density"]),
                          params.validate({**base, "loading": "quasistatic"}), "shear")[0].to_dataset()
     np.testing.assert_allclose(quasi.gamma, dynamic.gamma, rtol=1e-12, atol=1e-15)
     np.testing.assert_allclose(quasi.time, dynamic.time, rtol=1e-12)
@@ -184,7 +185,7 @@ def test_triangular_lattice_under_quasistatic_shear_has_the_analytic_stress_and_
     q = params.validate({**p, "n_particles": n, "r_min": 0.9 * radius, "r_max": 1.1 * radius,
                          "loading": "quasistatic", "shear.strain": gamma, "n_samples": 5,
                          "quasistatic.strain_step": 2e-4})
-    ds = run_protocol(state, q, "shear")[0].to_dataset()
+    ds = run_path(state, q, "shear")[0].to_dataset()
     bonds = np.array([[np.cos(a), np.sin(a)] for a in (0.0, np.pi / 3, 2 * np.pi / 3)]) * spacing
     bonds = bonds * np.array([np.exp(-gamma), np.exp(gamma)])  # x compressed, y extended
     length = np.hypot(bonds[:, 0], bonds[:, 1])
@@ -211,15 +212,15 @@ def test_triangular_lattice_under_quasistatic_shear_has_the_analytic_stress_and_
 
 def test_minimising_preparation_reaches_p0_isotropic_and_balanced_from_the_same_random_start(small_params):
     p = params.validate({**small_params, "prepare.method": "minimise"})
-    prep = prepare(p, seed=11)
-    sigma_xx, sigma_yy, _ = Simulation(copy_state(prep.state, p["density"]), p).stress
+    prep = prepare(engine(p), seed=11)
+    sigma_xx, sigma_yy, _ = Simulation(copy_state(prep.state, p["density"]), engine(p)).stress
     pressure, tau = 0.5 * (sigma_xx + sigma_yy), 0.5 * (sigma_xx - sigma_yy)
     assert abs(pressure - p["p0"]) < p["prepare.pressure_tol"] * p["p0"]
     assert abs(tau) < p["prepare.shear_tol"] * pressure
     assert brute_force_residual(prep.state, p["k"]) < p["quasistatic.force_tol"]
     assert prep.time == 0.0 and prep.n_steps > 0
     assert np.all(prep.state.vx == 0.0) and np.all(prep.state.vy == 0.0)
-    walls = prepare(small_params, seed=11)  # the same radii: one random state per seed
+    walls = prepare(engine(small_params), seed=11)  # the same radii: one random state per seed
     np.testing.assert_array_equal(np.sort(prep.state.r), np.sort(walls.state.r))
     area_fraction = np.sum(np.pi * prep.state.r**2) / (prep.state.Lx * prep.state.Ly)
     assert 0.83 < area_fraction < 0.9
@@ -238,7 +239,7 @@ def test_a_tolerance_below_the_rounding_of_the_positions_converges_at_the_force_
     rng = np.random.default_rng(1)
     shaken_x, shaken_y = x + rng.uniform(-1e-13, 1e-13, n), y + rng.uniform(-1e-13, 1e-13, n)
     sim = Simulation(make_state(shaken_x, shaken_y, np.zeros(n), np.zeros(n), np.full(n, radius),
-                                Lx, Ly, q["density"]), q)
+                                Lx, Ly, q["density"]), engine(q))
     force_tol = 1e-6
     _, mean_force = sim.force_balance()
     assert mean_force == pytest.approx(q["k"] * overlap, rel=1e-2)
@@ -260,7 +261,7 @@ def test_the_kernel_reports_a_stall_when_the_largest_net_force_stops_falling(pac
     dt_max = scales.time_step(p, "quasistatic.dt_max")
     for budget, expected in ((10 * minimise.STALL_WINDOW, minimise.STALLED),
                              (minimise.STALL_WINDOW // 2, minimise.NOT_CONVERGED)):
-        sim = Simulation(copy_state(packing, p["density"]), p)
+        sim = Simulation(copy_state(packing, p["density"]), engine(p))
         sim.deform_affinely(packing.Lx * np.exp(-1e-3), packing.Ly * np.exp(1e-3))
         before = sim.fx.copy()
         nl = sim.neighbours
@@ -278,7 +279,7 @@ def test_a_minimisation_that_stalls_restarts_at_smaller_steps_then_fails_naming_
     detected after STALL_WINDOW iterations, long before the budget, and restarts FIRE at half
     the step, MAX_RESTARTS times; then the error names the stall."""
     p, packing = packing_50
-    sim = Simulation(copy_state(packing, p["density"]), p)
+    sim = Simulation(copy_state(packing, p["density"]), engine(p))
     sim.deform_affinely(packing.Lx * np.exp(-1e-3), packing.Ly * np.exp(1e-3))
     with pytest.raises(MinimisationError, match="did not halve within") as failure:
         sim.minimise(1e-5, 100 * minimise.STALL_WINDOW, 1e-9 * scales.time_step(p, "quasistatic.dt_max"), "the test increment")
@@ -318,7 +319,7 @@ def test_minimising_preparation_goes_on_past_relaxations_that_cannot_finish_at_t
     packing still ends at p0, isotropic and balanced."""
     p = params.validate({**small_params, "prepare.method": "minimise"})
     failed_at = cut_budget(monkeypatch, 0.01 * p["p0"])
-    prep = prepare(p, seed=11)
+    prep = prepare(engine(p), seed=11)
     assert len(failed_at) > 0
     assert abs(prep.pressure - p["p0"]) < p["prepare.pressure_tol"] * p["p0"]
     assert abs(prep.tau) < p["prepare.shear_tol"] * prep.pressure
@@ -332,7 +333,7 @@ def test_minimising_preparation_fails_where_a_relaxation_above_the_jamming_point
     p = params.validate({**small_params, "prepare.method": "minimise"})
     failed_at = cut_budget(monkeypatch, np.inf)
     with pytest.raises(MinimisationError, match="quasistatic.max_iterations = 50"):
-        prepare(p, seed=11)
+        prepare(engine(p), seed=11)
     assert failed_at[-1] > 0.01 * p["p0"]
 
 
@@ -340,4 +341,4 @@ def test_minimising_preparation_says_when_no_packing_at_p0_exists():
     """p0 = 3 k: the overlaps would have to exceed the radii (Table 1: p0/k = 0.01)."""
     p = engine_params(n_particles=50, p0=3e4, **{"prepare.method": "minimise"})
     with pytest.raises(SimulationError, match=r"no packing at p0 = 30000 N/m exists within the contact law"):
-        prepare(p, seed=3)
+        prepare(engine(p), seed=3)

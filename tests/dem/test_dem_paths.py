@@ -20,10 +20,11 @@ from biaxial.dem.box import (
     StrainPath,
     preset_path,
 )
-from biaxial.dem.protocols import prepare, run_protocol
+from biaxial.dem.protocols import prepare
 from biaxial.dem.simulation import Simulation
 from biaxial.dem.state import make_state
 from biaxial.errors import ParameterError
+from engine_settings import engine, run_path
 
 
 @pytest.fixture(scope="module")
@@ -32,7 +33,7 @@ def packing_100():
     p = engine_params(n_particles=100, **{"shear.strain": 0.005, "shear.duration": 0.05,
                                           "isotropic.strain": 0.002, "isotropic.duration": 0.05,
                                           "n_samples": 5})
-    return p, prepare(p, 3)
+    return p, prepare(engine(p), 3)
 
 
 def paper_ramp(state, p, protocol):
@@ -58,7 +59,7 @@ def paper_ramp(state, p, protocol):
         return sigma_xx, sigma_yy, sim.state.Lx, sim.state.Ly
 
     if p["loading"] == "dynamic":
-        sim = Simulation(state, p, dt=dt)
+        sim = Simulation(state, engine(p), dt=dt)
         ramp = eps(np.arange(n_steps + 1) * dt)
         Lx, Ly = Lx0 * np.exp(-ramp), Ly0 * np.exp(-(sign * ramp))
         samples = [sample(sim)]
@@ -68,7 +69,7 @@ def paper_ramp(state, p, protocol):
         return np.array(samples), sim.n_steps
     force_tol, max_iterations = p["quasistatic.force_tol"], p["quasistatic.max_iterations"]
     dt_max = scales.time_step(p, "quasistatic.dt_max")
-    sim = Simulation(state, p)
+    sim = Simulation(state, engine(p))
     sim.minimise(force_tol, max_iterations, dt_max, "the start")
     samples = [sample(sim)]
     targets = eps(sample_steps * dt)
@@ -93,7 +94,7 @@ def test_the_fitted_protocols_are_the_papers_ramps_written_out(packing_100, prot
     measurement than by the force loop)."""
     p, prep = packing_100
     q = params.validate({**p, "loading": loading})
-    run, _ = run_protocol(copy.deepcopy(prep.state), q, protocol)
+    run, _ = run_path(copy.deepcopy(prep.state), q, protocol)
     ds = run.to_dataset()
     expected, n_steps = paper_ramp(copy.deepcopy(prep.state), q, protocol)
     found = np.column_stack([ds[name].values for name in ("sigma_xx", "sigma_yy", "Lx", "Ly")])
@@ -143,7 +144,7 @@ def test_two_segments_load_an_elastic_packing_to_the_state_of_their_sum(packing_
     one = {**q, "custom.segments": [{"duration": 0.02, "eps_xx": 2e-5, "eps_yy": -1e-5}]}
     two = {**q, "custom.segments": [{"duration": 0.01, "eps_xx": 1e-5, "eps_yy": -5e-6},
                                     {"duration": 0.01, "eps_xx": 1e-5, "eps_yy": -5e-6}]}
-    runs = [run_protocol(copy.deepcopy(prep.state), params.validate(r), "custom")[0].to_dataset()
+    runs = [run_path(copy.deepcopy(prep.state), params.validate(r), "custom")[0].to_dataset()
             for r in (one, two)]
     assert runs[0].sizes["sample"] == 5 and runs[1].sizes["sample"] == 9
     for name in ("Lx", "Ly"):
@@ -160,7 +161,7 @@ def test_the_held_axis_keeps_its_stress_within_the_preparation_tolerance_quasi_s
     ramp, y expands and sigma_xx rises."""
     q = params.validate({**small_params, "loading": "quasistatic", "biaxial.strain": 0.01,
                          "biaxial.duration": 0.16, "biaxial.stress_ratio": 1.2, "n_samples": 11})
-    ds = run_protocol(copy.deepcopy(small_packing.state), q, "biaxial")[0].to_dataset()
+    ds = run_path(copy.deepcopy(small_packing.state), q, "biaxial")[0].to_dataset()
     target = 1.2 * q["p0"]
     held = np.abs(ds.sigma_yy.values[1:] - target) / target
     assert held.max() < q["prepare.pressure_tol"]
@@ -183,13 +184,13 @@ def test_the_held_axis_keeps_its_stress_within_a_bound_dynamically(small_packing
     DYNAMIC_HOLD_BOUND at the shear ramp's peak rate; a ten times faster ramp strays further
     (the error is mostly the wall's viscous lag, hold.gamma_w times the strain rate)."""
     q = params.validate({**small_params, "biaxial.strain": 0.02, "biaxial.duration": 0.32, "n_samples": 21})
-    ds = run_protocol(copy.deepcopy(small_packing.state), q, "biaxial")[0].to_dataset()
+    ds = run_path(copy.deepcopy(small_packing.state), q, "biaxial")[0].to_dataset()
     assert ds.attrs["peak_inertial_number"] == pytest.approx(4.9e-4, rel=0.05)
     error = np.abs(ds.sigma_yy.values[1:] - q["p0"]) / q["p0"]
     assert error.max() < DYNAMIC_HOLD_BOUND
     assert ds.attrs["max_held_stress_error"] == pytest.approx(error.max(), rel=1e-12)
     assert float(ds.eps_yy[-1]) < -0.005  # y gave way: eps_yy = 0 would have sigma_yy rise
-    fast = run_protocol(copy.deepcopy(small_packing.state), {**q, "biaxial.duration": 0.032},
+    fast = run_path(copy.deepcopy(small_packing.state), {**q, "biaxial.duration": 0.032},
                         "biaxial")[0].to_dataset()
     assert fast.attrs["max_held_stress_error"] > error.max()
 
@@ -207,7 +208,7 @@ def elastic_crystal():
     q = params.validate({**p, "n_particles": n, "r_min": 0.99 * radius, "r_max": 1.01 * radius,
                          "cyclic.amplitude": 1e-3, "cyclic.cycles": 1, "cyclic.duration": 0.2,
                          "n_samples": 11, "quasistatic.force_tol": 1e-9, "quasistatic.strain_step": 1e-4})
-    sim = Simulation(make_state(x, y, np.zeros(n), np.zeros(n), r, Lx, Ly, q["density"]), q)
+    sim = Simulation(make_state(x, y, np.zeros(n), np.zeros(n), r, Lx, Ly, q["density"]), engine(q))
     sim.minimise(1e-9, 100000, scales.time_step(q, "quasistatic.dt_max"), "the crystal")
     return q, sim.state
 
@@ -219,7 +220,7 @@ def test_an_elastic_crystal_sheared_forth_and_back_returns_to_its_start(elastic_
     """One pure-shear cycle 0 -> +1e-3 -> -1e-3 -> 0: positions (over the radius) and stress
     return to the start; measured 3e-10 (quasistatic) and 5e-9 (dynamic, the damped lag)."""
     q, start = elastic_crystal
-    run, sim = run_protocol(copy.deepcopy(start), params.validate({**q, "loading": loading}), "cyclic")
+    run, sim = run_path(copy.deepcopy(start), params.validate({**q, "loading": loading}), "cyclic")
     ds = run.to_dataset()
     assert float(ds.gamma.max()) == pytest.approx(1e-3, rel=1e-9)
     assert float(ds.gamma.min()) == pytest.approx(-1e-3, rel=1e-9)

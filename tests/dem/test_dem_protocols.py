@@ -5,9 +5,10 @@ import pytest
 import xarray as xr
 from helpers import engine_params
 
-from biaxial.dem.protocols import prepare, run_protocol
+from biaxial.dem.protocols import prepare
 from biaxial.dem.state import make_state
 from biaxial.errors import ParameterError, SimulationError
+from engine_settings import engine, run_path
 
 
 def copy_state(s, p, order=None, shift=(0.0, 0.0)):
@@ -42,10 +43,10 @@ def test_prepared_packing_is_static_isotropic_and_at_p0(small_packing, small_par
 def test_relabelling_and_periodic_shift_leave_the_stress_path_unchanged(small_packing, small_params, protocol):
     p = elastic_ramp(small_params, protocol)
     s = small_packing.state
-    reference = run_protocol(copy_state(s, p), p, protocol)[0].to_dataset()
+    reference = run_path(copy_state(s, p), p, protocol)[0].to_dataset()
     perm = np.random.default_rng(0).permutation(s.n)
-    relabelled = run_protocol(copy_state(s, p, order=perm), p, protocol)[0].to_dataset()
-    shifted = run_protocol(copy_state(s, p, shift=(0.37 * s.Lx, 0.81 * s.Ly)), p, protocol)[0].to_dataset()
+    relabelled = run_path(copy_state(s, p, order=perm), p, protocol)[0].to_dataset()
+    shifted = run_path(copy_state(s, p, shift=(0.37 * s.Lx, 0.81 * s.Ly)), p, protocol)[0].to_dataset()
     change = float(abs(reference.sigma_v[-1] - reference.sigma_v[0]))
     assert change > 1e-3 * p["p0"] * 1e-3  # the ramp does load the packing
     for other in (relabelled, shifted):
@@ -58,8 +59,8 @@ def test_sampling_does_not_change_the_dynamics(small_packing, small_params):
     p = dict(small_params)
     p.update({"shear.strain": 0.002, "shear.duration": 0.05})
     s = small_packing.state
-    coarse = run_protocol(copy_state(s, p), {**p, "n_samples": 3}, "shear")[0].to_dataset()
-    fine = run_protocol(copy_state(s, p), {**p, "n_samples": 5}, "shear")[0].to_dataset()
+    coarse = run_path(copy_state(s, p), {**p, "n_samples": 3}, "shear")[0].to_dataset()
+    fine = run_path(copy_state(s, p), {**p, "n_samples": 5}, "shear")[0].to_dataset()
     common = np.isin(fine.time.values, coarse.time.values)
     assert common.sum() == 3
     for name in ("sigma_xx", "sigma_yy", "kinetic_energy", "Lx"):
@@ -68,13 +69,13 @@ def test_sampling_does_not_change_the_dynamics(small_packing, small_params):
 
 def test_same_seed_same_bits_different_seed_different(small_params):
     p = engine_params(n_particles=64, **{"shear.strain": 0.01, "shear.duration": 0.02, "n_samples": 5})
-    a, b, c = prepare(p, 5), prepare(p, 5), prepare(p, 6)
+    a, b, c = prepare(engine(p), 5), prepare(engine(p), 5), prepare(engine(p), 6)
     for name in ("x", "y", "vx", "vy", "r"):
         np.testing.assert_array_equal(a.state.in_label_order()[name], b.state.in_label_order()[name])
     assert not np.array_equal(a.state.in_label_order()["r"], c.state.in_label_order()["r"])
-    run_a = run_protocol(a.state, p, "shear")[0].to_dataset()
-    run_b = run_protocol(b.state, p, "shear")[0].to_dataset()
-    run_c = run_protocol(c.state, p, "shear")[0].to_dataset()
+    run_a = run_path(a.state, p, "shear")[0].to_dataset()
+    run_b = run_path(b.state, p, "shear")[0].to_dataset()
+    run_c = run_path(c.state, p, "shear")[0].to_dataset()
     xr.testing.assert_identical(run_a.drop_attrs(), run_b.drop_attrs())
     assert not np.array_equal(run_a.sigma_xx.values, run_c.sigma_xx.values)
 
@@ -82,7 +83,7 @@ def test_same_seed_same_bits_different_seed_different(small_params):
 def test_isotropic_compression_raises_the_pressure_and_keeps_tau_small(small_packing, small_params):
     p = dict(small_params)
     p.update({"isotropic.strain": 0.005, "isotropic.duration": 0.16, "n_samples": 21})
-    ds = run_protocol(copy_state(small_packing.state, p), p, "isotropic")[0].to_dataset()
+    ds = run_path(copy_state(small_packing.state, p), p, "isotropic")[0].to_dataset()
     np.testing.assert_allclose(ds.eps_xx, ds.eps_yy, rtol=1e-12, atol=1e-15)
     np.testing.assert_allclose(ds.gamma, 0.0, atol=1e-14)
     assert float(ds.eps_v[-1]) == pytest.approx(0.005, rel=1e-12)
@@ -95,7 +96,7 @@ def test_isotropic_compression_raises_the_pressure_and_keeps_tau_small(small_pac
 def test_pure_shear_keeps_the_area_and_builds_positive_tau_and_anisotropy(small_packing, small_params):
     p = dict(small_params)
     p.update({"shear.strain": 0.03, "shear.duration": 0.5, "n_samples": 31})
-    ds = run_protocol(copy_state(small_packing.state, p), p, "shear")[0].to_dataset()
+    ds = run_path(copy_state(small_packing.state, p), p, "shear")[0].to_dataset()
     area = ds.Lx * ds.Ly
     np.testing.assert_allclose(area, area[0], rtol=1e-12)
     np.testing.assert_allclose(ds.eps_v, 0.0, atol=1e-14)
@@ -108,31 +109,31 @@ def test_unstable_time_step_is_caught_with_its_cause(small_packing, small_params
     p = dict(small_params)
     p.update({"dt_fraction": 0.9, "shear.duration": 0.05, "n_samples": 5})
     with pytest.raises(SimulationError, match="unstable simulation.*dt_fraction = 0.9"):
-        run_protocol(copy_state(small_packing.state, p), p, "shear")
+        run_path(copy_state(small_packing.state, p), p, "shear")
 
 
 def test_preparation_that_cannot_converge_fails_naming_the_criteria():
     p = engine_params(n_particles=64, **{"prepare.max_time": 0.02})
     with pytest.raises(SimulationError, match=r"did not converge within prepare.max_time.*\|p - p0\|/p0"):
-        prepare(p, 1)
+        prepare(engine(p), 1)
 
 
 def test_too_many_samples_for_the_steps_is_a_parameter_error(small_packing, small_params):
     p = dict(small_params)
     p.update({"shear.duration": 1e-4, "n_samples": 50})
     with pytest.raises(ParameterError, match="n_samples"):
-        run_protocol(copy_state(small_packing.state, p), p, "shear")
+        run_path(copy_state(small_packing.state, p), p, "shear")
 
 
 def test_a_violent_ramp_is_flagged_as_not_quasi_static(small_packing, small_params):
     p = dict(small_params)
     p.update({"shear.strain": 0.05, "shear.duration": 0.02, "n_samples": 11})
-    fast = run_protocol(copy_state(small_packing.state, p), p, "shear")[0].to_dataset()
+    fast = run_path(copy_state(small_packing.state, p), p, "shear")[0].to_dataset()
     assert fast.attrs["peak_inertial_number"] > 1e-3
     assert "not quasi-static" in fast.attrs["quasi_static_warning"]
     assert "peak inertial number" in fast.attrs["quasi_static_warning"]
     p.update({"shear.strain": 0.005, "shear.duration": 0.2})
-    slow = run_protocol(copy_state(small_packing.state, p), p, "shear")[0].to_dataset()
+    slow = run_path(copy_state(small_packing.state, p), p, "shear")[0].to_dataset()
     assert slow.attrs["peak_inertial_number"] < 1e-3
     assert slow.attrs["quasi_static_warning"] == ""
     assert slow.attrs["max_kinetic_to_elastic"] < fast.attrs["max_kinetic_to_elastic"]

@@ -6,8 +6,9 @@ from helpers import cli_packing, engine_params, run_biaxial
 
 from biaxial import params
 from biaxial.dem import scales
-from biaxial.dem.protocols import prepare, run_protocol
+from biaxial.dem.protocols import prepare
 from biaxial.dem.state import make_state
+from engine_settings import engine, run_path
 
 
 def fresh(state, density):
@@ -38,13 +39,13 @@ def test_small_strain_moduli_agree_with_a_slow_dynamic_ramp():
                                                         "quasistatic.strain_step": 1e-5})
     compared = {"isotropic": [], "shear": []}
     for seed in range(1, 7):
-        packing = prepare(p, seed).state
+        packing = prepare(engine(p), seed).state
         for protocol in ("isotropic", "shear"):
             runs = {}
             for loading in ("dynamic", "quasistatic"):
                 q = {**p, "loading": loading,
                      f"{protocol}.duration": duration_at_inertial_number(p, protocol, 1e-5)}
-                run, _ = run_protocol(fresh(packing, p["density"]), params.validate(q), protocol)
+                run, _ = run_path(fresh(packing, p["density"]), params.validate(q), protocol)
                 runs[loading] = run.to_dataset()
             driving = "eps_v" if protocol == "isotropic" else "gamma"
             stress = "sigma_v" if protocol == "isotropic" else "tau"
@@ -62,7 +63,7 @@ def ensemble_curves(packings, q):
     """Per-seed tau/sigma_v and A/2B (realization x sample) of quasistatic shear runs."""
     ratio, anisotropy = [], []
     for state in packings:
-        run = run_protocol(fresh(state, q["density"]), q, "shear")[0].to_dataset()
+        run = run_path(fresh(state, q["density"]), q, "shear")[0].to_dataset()
         ratio.append(run.tau.values / run.sigma_v.values)
         anisotropy.append(run.anisotropy.values)
     return np.array(ratio), np.array(anisotropy)
@@ -76,7 +77,7 @@ def test_halving_the_step_or_tightening_the_tolerance_moves_the_mean_curves_less
     error (the same packings, so the difference is paired seed by seed)."""
     base = engine_params(n_particles=200, loading="quasistatic", n_samples=26,
                          **{"shear.strain": 0.05})
-    packings = [prepare(base, seed).state for seed in (1, 2, 3, 4)]
+    packings = [prepare(engine(base), seed).state for seed in (1, 2, 3, 4)]
     default = ensemble_curves(packings, base)
     finer = {
         "strain_step / 2": {**base, "quasistatic.strain_step": base["quasistatic.strain_step"] / 2},
@@ -157,9 +158,10 @@ def test_a_minimisation_that_does_not_converge_exits_3_naming_the_increment(pack
 
 def test_minimiser_benchmark_reports_iterations_per_increment_in_both_regimes():
     from biaxial.dem.bench import run_minimiser_benchmark
+    from biaxial.params.engine import strain_path
 
     p = engine_params(n_particles=64, **{"shear.strain": 0.01, "shear.duration": 0.05})
-    results = run_minimiser_benchmark(p, seed=2, increments=3)
+    results = run_minimiser_benchmark(engine(p), strain_path("shear", p), seed=2, increments=3)
     assert [r.regime for r in results] == ["small strain", "critical state"]
     for res in results:
         assert len(res.iterations) == 3 and min(res.iterations) > 0

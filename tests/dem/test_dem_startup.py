@@ -11,9 +11,9 @@ import xarray as xr
 
 from biaxial import params
 from biaxial.dem.box import RUN_DRIVING_STRAIN
-from biaxial.dem.protocols import run_protocol
 from biaxial.dem.state import make_state, packing_dataset
 from biaxial.files import write_netcdf
+from engine_settings import engine, run_path
 from netcdf_layouts import netcdf_layout
 
 HEAVY = ("scipy.linalg", "scipy.optimize", "scipy.stats", "matplotlib")
@@ -110,7 +110,7 @@ def test_a_packing_file_round_trips_without_xarray(tmp_path, small_packing, smal
     path = tmp_path / "p.nc"
     write_netcdf(packing_dataset(small_packing.state, {**small_params, "seed": 11}), path)
     packing = read_packing_file(path)
-    state, attrs = packing_state(packing, small_params), packing.attrs
+    state, attrs = packing_state(packing, engine(small_params).discs), packing.attrs
     original = small_packing.state.in_label_order()
     again = state.in_label_order()
     for name in ("x", "y", "vx", "vy", "r"):
@@ -131,7 +131,7 @@ def test_a_run_file_is_what_xarray_writes_of_the_run(tmp_path, small_packing, sm
     order, dtypes, attributes (``_FillValue``, ``coordinates``), values, global attributes."""
     q = params.validate({**small_params, "loading": loading, "n_samples": 5,
                          f"{protocol}.duration": 0.01, f"{protocol}.strain": 4e-4})
-    run, _ = run_protocol(copy.deepcopy(small_packing.state), q, protocol)
+    run, _ = run_path(copy.deepcopy(small_packing.state), q, protocol)
     run = replace(run, attrs={**run.attrs, **q, "seed": 11})
     write_netcdf(run, tmp_path / "columns.nc", title="a run")
     write_netcdf(run.to_dataset(), tmp_path / "xarray.nc", title="a run")

@@ -14,8 +14,9 @@ from biaxial.dem.linear_response import linear_response
 from biaxial.dem.measure import _contact_list
 from biaxial.dem.protocols import prepare
 from biaxial.dem.simulation import Simulation
-from biaxial.dem.state import make_state, random_state
+from biaxial.dem.state import make_state
 from biaxial.errors import SimulationError
+from engine_settings import engine, random_start
 
 FD_FORCE_TOL = 1e-10  # the finite differences' minimisations (largest net force / mean force)
 STRAIN_STEP = 1e-7
@@ -28,7 +29,7 @@ def copy_state(state, density):
 
 def minimised(state, p, force_tol=FD_FORCE_TOL):
     """A simulation of a copy of ``state`` at its nearest energy minimum (FIRE)."""
-    sim = Simulation(copy_state(state, p["density"]), p)
+    sim = Simulation(copy_state(state, p["density"]), engine(p))
     sim.minimise(force_tol, 10**6, scales.time_step(p, "quasistatic.dt_max"), "test")
     return sim
 
@@ -72,7 +73,7 @@ def predicted_derivatives(m, suffix=""):
 @pytest.fixture(scope="module")
 def packing_64():
     p = engine_params(n_particles=64)
-    return p, prepare(p, seed=3).state
+    return p, prepare(engine(p), seed=3).state
 
 
 def test_relaxed_moduli_are_the_finite_difference_of_the_minimised_stress(small_params, small_packing):
@@ -86,7 +87,7 @@ def test_relaxed_moduli_are_the_finite_difference_of_the_minimised_stress(small_
     2B 2h ~ 2e-3 N/m: 1e-6 relative; the curvature of sigma(eps) over h = 1e-7 is smaller still.
     """
     p = small_params
-    result = linear_response(copy_state(small_packing.state, p["density"]), p)
+    result = linear_response(copy_state(small_packing.state, p["density"]), engine(p))
     assert result["residual_force"] < 1e-10 and result["solve_residual"] < 1e-10
     measured = stress_derivatives(small_packing.state, p, relax=True)
     predicted = predicted_derivatives(result)
@@ -102,8 +103,8 @@ def test_affine_moduli_are_the_affine_derivative_of_the_stress_and_eq_23(packing
     (no minimisation; +-1e-7, exact up to the curvature: tolerance 1e-6 of 2B)."""
     p, packing = packing_64
     state = copy_state(packing, p["density"])
-    result = linear_response(state, p)  # leaves ``state`` relaxed
-    fabric = Simulation(copy_state(state, p["density"]), p).measure()
+    result = linear_response(state, engine(p))  # leaves ``state`` relaxed
+    fabric = Simulation(copy_state(state, p["density"]), engine(p)).measure()
     for name in ("C1111", "C2222", "C1122", "C1212", "C1112", "C2212", "B"):
         assert result[f"{name}_affine"] == pytest.approx(fabric[name], rel=1e-12), name
     measured = stress_derivatives(state, p, relax=False)
@@ -177,7 +178,7 @@ def test_relaxation_is_the_pseudo_inverse_of_an_independent_dense_hessian(packin
     (I - eps) of the branch vectors: no rattler removal, no held disc, no kernel."""
     p, packing = packing_64
     state = copy_state(packing, p["density"])
-    result = linear_response(state, p)
+    result = linear_response(state, engine(p))
     s = state
     n = s.n
 
@@ -225,7 +226,7 @@ def test_triangular_crystal_has_its_analytic_moduli():
     R, a = 2 * radius, 2 * radius - overlap
     x, y, Lx, Ly = triangular_lattice(6, 8, radius, a)
     zeros = np.zeros(x.size)
-    result = linear_response(make_state(x, y, zeros, zeros, np.full(x.size, radius), Lx, Ly, p["density"]), p)
+    result = linear_response(make_state(x, y, zeros, zeros, np.full(x.size, radius), Lx, Ly, p["density"]), engine(p))
     k = p["k"]
     unit = k * R / a
     expected = {"C1111": 3 * np.sqrt(3) / 4 * unit, "C2222": 3 * np.sqrt(3) / 4 * unit,
@@ -247,7 +248,7 @@ def test_unjammed_packing_is_an_error_not_a_nan(small_params, small_packing, exp
     relaxed) both give a one-line SimulationError."""
     p = small_params
     if expansion is None:
-        state = random_state(p, seed=2)
+        state = random_start(p, seed=2)
         no_forces = np.zeros(state.n)
         assert _contact_list(state.discs(no_forces, no_forces), _all_pairs(state), state.Lx, state.Ly)[4] == 0
     else:
@@ -255,7 +256,7 @@ def test_unjammed_packing_is_an_error_not_a_nan(small_params, small_packing, exp
         state = make_state(packed.x * expansion, packed.y * expansion, np.zeros(packed.n), np.zeros(packed.n),
                            packed.r, packed.Lx * expansion, packed.Ly * expansion, p["density"])
     with pytest.raises(SimulationError, match="unjammed"):
-        linear_response(state, p)
+        linear_response(state, engine(p))
 
 
 def _all_pairs(state):

@@ -3,14 +3,14 @@
 import numpy as np
 from helpers import engine_params
 
-from biaxial.dem.protocols import run_protocol
 from biaxial.dem.state import make_state
+from engine_settings import run_path
 
 
 def shear_run(packing, q):
     state = make_state(packing.x, packing.y, packing.vx, packing.vy, packing.r, packing.Lx,
                        packing.Ly, q["density"])
-    run = run_protocol(state, q, "shear")[0]
+    run = run_path(state, q, "shear")[0]
     return run.to_dataset(), run.attrs
 
 

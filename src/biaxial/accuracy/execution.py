@@ -47,6 +47,7 @@ from biaxial import params
 from biaxial.accuracy.plan import Z95, StabilitySettings
 from biaxial.dem.collision import analytic_collision, collide
 from biaxial.errors import SimulationError
+from biaxial.params.engine import EngineSettings, strain_path
 from biaxial.vocabulary import scales
 
 SYSTEMS = ("two discs", "dense packing")
@@ -75,9 +76,10 @@ def two_disc_probe(p: Mapping[str, Any], dt_fraction: float, damping: str) -> Pr
     """The collision at ``dt_fraction``; error = max relative error of contact time and e."""
     q = params.validate({**p, "dt_fraction": dt_fraction, "gamma_b": 0.0,
                          "gamma_p": p["gamma_p"] if damping == "damped" else 0.0})
-    exact_time, exact_e = analytic_collision(q)
+    settings = EngineSettings.from_parameters(q)
+    exact_time, exact_e = analytic_collision(settings)
     try:
-        duration, restitution = collide(q)
+        duration, restitution = collide(settings)
     except SimulationError as exc:
         return Probe("two discs", damping, dt_fraction, False, math.nan, str(exc))
     if not restitution <= AMPLIFIED_RESTITUTION:
@@ -97,7 +99,8 @@ def dense_stress(state: Any, p: Mapping[str, Any], settings: StabilitySettings
     t_c = scales.time_step({**p, "dt_fraction": 1.0})
     q = params.validate({**p, "n_samples": 2, "isotropic.strain": settings.strain,
                          "isotropic.duration": settings.contact_times * t_c})
-    run, _ = run_protocol(copy.deepcopy(state), q, "isotropic")
+    run, _ = run_protocol(copy.deepcopy(state), EngineSettings.from_parameters(q), "isotropic",
+                          strain_path("isotropic", q))
     ratio = float(run["kinetic_energy"][-1]) / max(float(run["elastic_energy"][-1]), 1e-300)
     return float(run["sigma_v"][0]), float(run["sigma_v"][-1]), float(run["tau"][-1]), ratio
 
@@ -179,7 +182,7 @@ def stability_map(p: Mapping[str, Any], settings: StabilitySettings
 
     grid = sorted(settings.dt_fractions)
     packing_params = params.validate({**p, "n_particles": settings.n_particles})
-    state = prepare(packing_params, settings.seed).state
+    state = prepare(EngineSettings.from_parameters(packing_params), settings.seed).state
     limit_rows, probe_rows = [], []
     for system in SYSTEMS:
         for damping in DAMPING:
@@ -209,7 +212,8 @@ def quasistatic_stress(state: Any, p: Mapping[str, Any], strain: float
     from biaxial.dem.protocols import run_protocol
 
     q = params.validate({**p, "loading": "quasistatic", "n_samples": 2, "shear.strain": strain})
-    run, _ = run_protocol(copy.deepcopy(state), q, "shear")
+    run, _ = run_protocol(copy.deepcopy(state), EngineSettings.from_parameters(q), "shear",
+                          strain_path("shear", q))
     return float(run["sigma_v"][-1]), float(run["tau"][-1]), float(run.attrs.get("n_steps", math.nan))
 
 
@@ -245,7 +249,7 @@ def minimiser_map(p: Mapping[str, Any], settings: StabilitySettings
 
     packing_params = params.validate({**p, "n_particles": settings.n_particles,
                                       "prepare.method": "walls"})
-    state = prepare(packing_params, settings.seed).state
+    state = prepare(EngineSettings.from_parameters(packing_params), settings.seed).state
     strain = max(settings.minimiser_strain, 4.0 * max(settings.strain_steps))
     grids = {"minimiser dt_max": sorted(settings.dt_max),
              "minimiser strain step": sorted(settings.strain_steps)}

@@ -843,13 +843,14 @@ def measure_rates(job_seconds: JobCost, repeats: int = 3, seed: int = 1) -> Plan
     from biaxial.dem import bench
     from biaxial.dem.protocols import prepare
     from biaxial.dem.state import tile
+    from biaxial.params.engine import EngineSettings, strain_path
 
     p = params.validate({"n_particles": BENCH_PARTICLES})
-    dynamic = bench.run_benchmark(p, seed, (2,), BENCH_STEPS, repeats)[0]
-    packing = tile(prepare(p, seed).state, 2, 2, p["density"])
+    settings = EngineSettings.from_parameters(p)
+    dynamic = bench.run_benchmark(settings, strain_path("shear", p), seed, (2,), BENCH_STEPS, repeats)[0]
+    packing = tile(prepare(settings, seed).state, 2, 2, p["density"])
     wall, cpu = time.perf_counter(), time.thread_time()
-    minimiser = bench.time_minimiser(packing, {**p, "n_particles": packing.n}, "small strain",
-                                     BENCH_INCREMENTS)
+    minimiser = bench.time_minimiser(packing, settings, "small strain", BENCH_INCREMENTS)
     share = (time.thread_time() - cpu) / (time.perf_counter() - wall)
     return PlanningRates(ns_per_particle_step=dynamic.cpu_ns_per_particle_step,
                          ns_per_evaluation=minimiser.ns_per_particle_iteration * share,

@@ -5,8 +5,13 @@ from __future__ import annotations
 
 import argparse
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from biaxial.commands import add_param_options, load_params
+
+if TYPE_CHECKING:
+    from biaxial.params.engine import EngineSettings
+    from biaxial.vocabulary.strain_paths import StrainPath
 
 HELP = ("benchmark the engine: pure shear of a jammed, pre-sheared packing (and its 2x2 and 4x4 "
         "periodic tilings), ns per particle-step, particle-steps per second and the measurements' "
@@ -57,8 +62,10 @@ def main(args: argparse.Namespace) -> None:
         raise ParameterError("--steps, --repeats and --tilings must be positive, --increments "
                              "and --startup not negative")
     from biaxial.dem.bench import run_benchmark, run_minimiser_benchmark, time_startup
+    from biaxial.params.engine import EngineSettings, strain_path
 
-    results = run_benchmark(p, args.seed, tuple(args.tilings), args.steps, args.repeats)
+    settings, shear = EngineSettings.from_parameters(p), strain_path("shear", p)
+    results = run_benchmark(settings, shear, args.seed, tuple(args.tilings), args.steps, args.repeats)
     print(f"{'N':>7} {'ns/particle-step (min median max)':>36} {'particle-steps/s':>17} {'measuring':>10}")
     for res in results:
         low, median, high = res.ns_per_particle_step
@@ -76,7 +83,7 @@ def main(args: argparse.Namespace) -> None:
         print(f"minimiser, {args.increments} increments of gamma {p['quasistatic.strain_step']:g} "
               f"to force_tol {p['quasistatic.force_tol']:g}, N = {p['n_particles']}:")
         print(f"{'regime':>15} {'iterations/increment (median max)':>34} {'ns/particle-iteration':>22}")
-        for res in run_minimiser_benchmark(p, args.seed, args.increments):
+        for res in run_minimiser_benchmark(settings, shear, args.seed, args.increments):
             print(f"{res.regime:>15} {statistics.median(res.iterations):>16.0f} {max(res.iterations):>17d} "
                   f"{res.ns_per_particle_iteration:>22.1f}")
     print(f"whole benchmark {time.perf_counter() - started:.1f} s")
@@ -110,7 +117,10 @@ def bench_workflow(args: argparse.Namespace) -> None:
         print(f"workflow: {configfile.name} with {args.seeds} seeds, snakemake --cores {args.cores}: "
               f"{run.wall_seconds:.1f} s wall, {run.cpu_seconds:.1f} CPU s (the process tree)")
         print(timings_markdown(timing_rows(jobs)), end="")
-    (engine,) = run_benchmark(p, args.seed, (1,), args.steps, args.repeats)
+    from biaxial.params.engine import EngineSettings, strain_path
+
+    settings, shear = EngineSettings.from_parameters(p), strain_path("shear", p)
+    (engine,) = run_benchmark(settings, shear, args.seed, (1,), args.steps, args.repeats)
     ns = engine.cpu_ns_per_particle_step  # CPU, as the workflow's time is
     overhead = overhead_ratio(jobs, ns, run.cpu_seconds)
     print(f"engine: N = {engine.n_particles}, {ns:.1f} CPU ns per particle-step (median of {args.repeats}; "
@@ -118,22 +128,25 @@ def bench_workflow(args: argparse.Namespace) -> None:
     print(f"overhead ratio: {overhead.cpu_seconds:.1f} CPU s / ({overhead.particle_steps:.4g} particle-steps "
           f"x {ns:.1f} ns = {overhead.physics_seconds:.1f} s) = {overhead.ratio:.3f}")
     if args.cores > 1:
-        busy = concurrent_cpu_ns(p, args.seed, args.steps, args.repeats, args.cores)
+        busy = concurrent_cpu_ns(settings, shear, args.seed, args.steps, args.repeats, args.cores)
         beside = overhead_ratio(jobs, busy, run.cpu_seconds)
         print(f"engine on {args.cores} threads at once (as the workflow runs its simulations): "
               f"{busy:.1f} CPU ns per particle-step, {busy / ns:.2f} times one alone; the overhead "
               f"ratio against it: {beside.ratio:.3f}")
 
 
-def concurrent_cpu_ns(p: dict, seed: int, steps: int, repeats: int, threads: int) -> float:
-    """The engine bench (N = n_particles) run in ``threads`` threads at once, as the
-    workflow's simulation jobs run side by side: the median of the threads' CPU ns per
-    particle-step (the kernels release the GIL, so the threads run on as many cores)."""
+def concurrent_cpu_ns(settings: EngineSettings, shear: StrainPath, seed: int, steps: int,
+                      repeats: int, threads: int) -> float:
+    """The engine bench (N = n_particles, the shear protocol's path ``shear``) run in
+    ``threads`` threads at once, as the workflow's simulation jobs run side by side: the
+    median of the threads' CPU ns per particle-step (the kernels release the GIL, so the
+    threads run on as many cores)."""
     import statistics
     from concurrent.futures import ThreadPoolExecutor
 
     from biaxial.dem.bench import run_benchmark
 
     with ThreadPoolExecutor(max_workers=threads) as pool:
-        runs = [pool.submit(run_benchmark, p, seed, (1,), steps, repeats) for _ in range(threads)]
+        runs = [pool.submit(run_benchmark, settings, shear, seed, (1,), steps, repeats)
+                for _ in range(threads)]
         return statistics.median(run.result()[0].cpu_ns_per_particle_step for run in runs)

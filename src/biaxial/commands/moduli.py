@@ -40,12 +40,14 @@ def main(args: argparse.Namespace) -> None:
     from biaxial.dem.linear_response import linear_response, write_moduli
     from biaxial.dem.state import packing_state
     from biaxial.files import check_writable, provenance
+    from biaxial.params.engine import EngineSettings
 
-    state = packing_state(packing, p)
+    settings = EngineSettings.from_parameters(p)
+    state = packing_state(packing, settings.discs)
     packing_attrs = packing.attrs
     check_writable(args.out)  # before the calculation, not after it
     seed = int(packing_attrs.get("seed", -1))
-    result = simulate_or_record(args, lambda: linear_response(state, p), MODULI, seed, p, MODULI)
+    result = simulate_or_record(args, lambda: linear_response(state, settings), MODULI, seed, p, MODULI)
     if result is None:
         return
     attrs = {"protocol": MODULI, **p, "seed": seed, **provenance(), "packing": args.packing.name}

@@ -34,9 +34,11 @@ def main(args: argparse.Namespace) -> None:
     from biaxial.dem.state import packing_dataset
     from biaxial.failures import note_success
     from biaxial.files import check_writable, provenance, write_netcdf
+    from biaxial.params.engine import EngineSettings
 
+    settings = EngineSettings.from_parameters(p)
     check_writable(args.out)  # before the simulation, not after it
-    prep = simulate_or_record(args, lambda: protocols.prepare(p, args.seed), "prepare",
+    prep = simulate_or_record(args, lambda: protocols.prepare(settings, args.seed), "prepare",
                               args.seed, p)
     if prep is None:
         return

@@ -59,11 +59,14 @@ def main(args: argparse.Namespace) -> None:
     from biaxial.dem.protocols import run_protocol
     from biaxial.dem.state import packing_state
     from biaxial.files import check_writable, provenance, write_netcdf
+    from biaxial.params.engine import EngineSettings, strain_path
 
-    state = packing_state(packing, p)
+    settings = EngineSettings.from_parameters(p)
+    path = strain_path(args.protocol, p)
+    state = packing_state(packing, settings.discs)
     packing_attrs = packing.attrs
     check_writable(args.out)  # before the simulation, not after it
-    simulated = simulate_or_record(args, lambda: run_protocol(state, p, args.protocol),
+    simulated = simulate_or_record(args, lambda: run_protocol(state, settings, args.protocol, path),
                                    f"run {args.protocol}", int(packing_attrs.get("seed", -1)), p,
                                    args.protocol)
     if simulated is None:

@@ -28,16 +28,18 @@ from __future__ import annotations
 import math
 import statistics
 import time
-from dataclasses import dataclass
-from typing import Any
+from dataclasses import dataclass, replace
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from biaxial.dem import scales
-from biaxial.dem.box import preset_path
+from biaxial.dem.box import StrainPath, protocol_path
 from biaxial.dem.protocols import RampSchedule, prepare, run_protocol
-from biaxial.dem.simulation import MinimiserSettings, Simulation
+from biaxial.dem.simulation import Simulation
 from biaxial.dem.state import State, make_state, tile
+
+if TYPE_CHECKING:
+    from biaxial.params.engine import EngineSettings
 
 
 @dataclass(frozen=True)
@@ -70,14 +72,17 @@ class BenchResult:
         return 1e9 / self.ns_per_particle_step[1]
 
 
-def time_shear(state: State, p: dict[str, Any], steps: int, repeats: int, sample_every: int) -> BenchResult:
-    """Time ``repeats`` x ``steps`` steps of pure shear at the peak rate of the shear ramp."""
-    rate = preset_path("shear", p).peak_rate  # peak d gamma/dt, 1/s
-    dt = scales.time_step(p)
+def time_shear(state: State, settings: EngineSettings, shear: StrainPath, steps: int, repeats: int,
+               sample_every: int) -> BenchResult:
+    """Time ``repeats`` x ``steps`` steps of pure shear at the peak rate of the shear
+    protocol's path ``shear``, at the ramps' time step of ``settings``."""
+    rate = shear.peak_rate  # peak d gamma/dt, 1/s
+    dt = settings.steps.ramp
     seconds, measuring, cpu = [], [], []
     for _ in range(repeats):
-        fresh = make_state(state.x, state.y, state.vx, state.vy, state.r, state.Lx, state.Ly, p["density"])
-        sim = Simulation(fresh, p)
+        fresh = make_state(state.x, state.y, state.vx, state.vy, state.r, state.Lx, state.Ly,
+                           settings.discs.density)
+        sim = Simulation(fresh, settings)
         t = np.arange(steps + 1) * dt
         Lx = fresh.Lx * np.exp(-rate * t)
         Ly = fresh.Ly * np.exp(rate * t)
@@ -109,26 +114,28 @@ class MinimiserBench:
         return self.seconds * 1e9 / (self.evaluations * self.n_particles)
 
 
-def sheared_packing(p: dict[str, Any], seed: int, strain: float) -> State:
-    """A prepared packing sheared dynamically to ``strain`` at the protocol's rate."""
-    q = {**p, "shear.duration": p["shear.duration"] * strain / p["shear.strain"],
-         "shear.strain": strain, "n_samples": 2, "loading": "dynamic"}
-    _, sim = run_protocol(prepare(p, seed).state, q, "shear")
+def sheared_packing(settings: EngineSettings, shear: StrainPath, seed: int, strain: float) -> State:
+    """A packing prepared with ``settings`` and sheared dynamically to ``strain`` at the peak
+    rate of the shear protocol's path ``shear`` (one segment)."""
+    ramp = shear.segments[0]
+    path = protocol_path("shear", strain, ramp.duration * strain / ramp.d_eps_xx)
+    dynamic = replace(settings, loading=replace(settings.loading, method="dynamic", n_samples=2))
+    _, sim = run_protocol(prepare(settings, seed).state, dynamic, "shear", path)
     return sim.state
 
 
-def time_minimiser(state: State, p: dict[str, Any], regime: str, increments: int) -> MinimiserBench:
+def time_minimiser(state: State, settings: EngineSettings, regime: str, increments: int) -> MinimiserBench:
     """``increments`` pure-shear increments of quasistatic.strain_step from ``state``, each minimised."""
     sim = Simulation(make_state(state.x, state.y, state.vx, state.vy, state.r, state.Lx, state.Ly,
-                                p["density"]), p)
-    minimiser = MinimiserSettings.from_parameters(p)
+                                settings.discs.density), settings)
+    minimiser = settings.quasistatic.minimiser
     force_tol, max_iterations, dt_max = minimiser.force_tol, minimiser.max_iterations, minimiser.dt_max
     sim.minimise(force_tol, max_iterations, dt_max, f"the {regime} start")
     Lx0, Ly0 = state.Lx, state.Ly
     iterations, evaluations = [], 0
     started = time.perf_counter()
     for k in range(1, increments + 1):
-        gamma = k * p["quasistatic.strain_step"]
+        gamma = k * settings.quasistatic.strain_step
         sim.deform_affinely(Lx0 * math.exp(-gamma), Ly0 * math.exp(gamma))
         its, evals, _ = sim.minimise(force_tol, max_iterations, dt_max, f"{regime} increment {k}")
         iterations.append(its)
@@ -136,12 +143,14 @@ def time_minimiser(state: State, p: dict[str, Any], regime: str, increments: int
     return MinimiserBench(regime, state.n, tuple(iterations), evaluations, time.perf_counter() - started)
 
 
-def run_minimiser_benchmark(p: dict[str, Any], seed: int, increments: int) -> list[MinimiserBench]:
-    """The minimiser at small strain and in the critical state (after gamma = shear.strain)."""
-    fresh = prepare(p, seed).state
-    critical = sheared_packing(p, seed, p["shear.strain"])
-    return [time_minimiser(fresh, p, "small strain", increments),
-            time_minimiser(critical, p, "critical state", increments)]
+def run_minimiser_benchmark(settings: EngineSettings, shear: StrainPath, seed: int,
+                            increments: int) -> list[MinimiserBench]:
+    """The minimiser at small strain and in the critical state (after the shear protocol's
+    path ``shear``, gamma = shear.strain)."""
+    fresh = prepare(settings, seed).state
+    critical = sheared_packing(settings, shear, seed, shear.segments[0].d_eps_xx)
+    return [time_minimiser(fresh, settings, "small strain", increments),
+            time_minimiser(critical, settings, "critical state", increments)]
 
 
 @dataclass(frozen=True)
@@ -202,17 +211,18 @@ def time_startup(repeats: int) -> StartupBench:
     return StartupBench(tuple(bare), {name: tuple(values) for name, values in timed.items()})
 
 
-def run_benchmark(p: dict[str, Any], seed: int, tilings: tuple[int, ...], steps: int,
-                  repeats: int) -> list[BenchResult]:
-    """Benchmark N = n_particles * t^2 for each tiling factor t."""
-    base = sheared_packing(p, seed, 0.02)
-    schedule = RampSchedule.for_ramp(p["shear.duration"], scales.time_step(p), p["n_samples"])
-    sample_every = max(1, schedule.n_steps // (p["n_samples"] - 1))
+def run_benchmark(settings: EngineSettings, shear: StrainPath, seed: int, tilings: tuple[int, ...],
+                  steps: int, repeats: int) -> list[BenchResult]:
+    """Benchmark N = n_particles * t^2 for each tiling factor t, sheared at the peak rate of
+    the shear protocol's path ``shear`` (one segment) and sampled as its run would be."""
+    base = sheared_packing(settings, shear, seed, 0.02)
+    n_samples = settings.loading.n_samples
+    schedule = RampSchedule.for_ramp(shear.segments[0].duration, settings.steps.ramp, n_samples)
+    sample_every = max(1, schedule.n_steps // (n_samples - 1))
     results = []
     for factor in tilings:
-        state = tile(base, factor, factor, p["density"])
-        q = {**p, "n_particles": state.n}
-        results.append(time_shear(state, q, steps, repeats, sample_every))
+        state = tile(base, factor, factor, settings.discs.density)
+        results.append(time_shear(state, settings, shear, steps, repeats, sample_every))
     return results
 
 

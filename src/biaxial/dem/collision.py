@@ -8,38 +8,41 @@ and tested against the analytic result.
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
-from typing import Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from biaxial.dem.scales import mass
 from biaxial.dem.simulation import Simulation
 from biaxial.dem.state import make_state
 from biaxial.errors import SimulationError
 
+if TYPE_CHECKING:
+    from biaxial.params.engine import EngineSettings
 
-def analytic_collision(p: Mapping[str, Any]) -> tuple[float, float]:
-    """(contact time s, restitution) of two smallest discs with stiffness k and damping gamma_p."""
-    m_reduced = mass(p["r_min"], p["density"]) / 2.0
-    eta = p["gamma_p"] / (2.0 * m_reduced)
-    omega = math.sqrt(p["k"] / m_reduced - eta**2)
+
+def analytic_collision(settings: EngineSettings) -> tuple[float, float]:
+    """(contact time s, restitution) of two smallest discs with the stiffness k and damping
+    gamma_p of ``settings.contact``."""
+    m_reduced = settings.discs.smallest_mass / 2.0
+    eta = settings.contact.gamma_p / (2.0 * m_reduced)
+    omega = math.sqrt(settings.contact.k / m_reduced - eta**2)
     return math.pi / omega, math.exp(-eta * math.pi / omega)
 
 
-def collide(p: Mapping[str, Any], speed: float = 0.01) -> tuple[float, float]:
-    """Simulate the head-on collision at the time step of ``p``: (contact time s, restitution).
+def collide(settings: EngineSettings, speed: float = 0.01) -> tuple[float, float]:
+    """Simulate the head-on collision at the ramps' time step of ``settings``, the discs
+    approaching at ``speed`` m/s each: (contact time s, restitution).
 
     Raises SimulationError when the engine refuses a step, or when the discs do not separate
     within 20 contact times.
     """
-    r = p["r_min"]
+    r = settings.discs.r_min
     box = 40.0 * r
     gap = 1e-3 * r
     state = make_state([0.5 * box - r - gap / 2, 0.5 * box + r + gap / 2], [0.5 * box] * 2,
-                       [speed, -speed], [0.0, 0.0], [r, r], box, box, p["density"])
-    sim = Simulation(state, dict(p))
-    t_contact, _ = analytic_collision(p)
+                       [speed, -speed], [0.0, 0.0], [r, r], box, box, settings.discs.density)
+    sim = Simulation(state, settings)
+    t_contact, _ = analytic_collision(settings)
     hold = np.full(2, box)
     previous_gap, previous_time, start = math.inf, 0.0, None
     while sim.time < 20.0 * t_contact + gap / speed:
@@ -55,4 +58,4 @@ def collide(p: Mapping[str, Any], speed: float = 0.01) -> tuple[float, float]:
             v = sim.state.vx[order]
             return crossing - start, (v[1] - v[0]) / (2.0 * speed)
         previous_gap, previous_time = distance, sim.time
-    raise SimulationError(f"the two discs did not separate (dt_fraction = {p['dt_fraction']})")
+    raise SimulationError(f"the two discs did not separate (dt_fraction = {settings.steps.fraction})")

@@ -37,18 +37,20 @@ assembles, scipy.sparse.linalg.splu factorises.
 from __future__ import annotations
 
 import time
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import scipy.sparse.linalg
 
 from biaxial.dem import hessian as second
-from biaxial.dem import scales
 from biaxial.dem.measure import RAW, _contact_list, _rattlers, raw_sums
 from biaxial.dem.neighbours import NeighbourList
-from biaxial.dem.simulation import UNJAMMED_FORCE, MinimiserSettings, Simulation
+from biaxial.dem.simulation import Simulation
 from biaxial.dem.state import State
 from biaxial.errors import SimulationError
+
+if TYPE_CHECKING:
+    from biaxial.params.engine import EngineSettings
 
 RELAX_FORCE_TOL = 1e-8  # the minimiser's tolerance (largest net force over mean contact force)
 NEWTON_FORCE_TOL = 1e-12  # Newton steps stop below this residual, after MAX_NEWTON_STEPS, or
@@ -139,10 +141,10 @@ class _Factorised:
         return du
 
 
-def linear_response(state: State, p: dict[str, Any]) -> dict[str, float]:
+def linear_response(state: State, settings: EngineSettings) -> dict[str, float]:
     """The relaxed and affine stiffness tensors and moduli of ``state`` (modified: relaxed to
-    force balance) at the parameters ``p`` (k, p0, radii, ``quasistatic.max_iterations`` and
-    ``quasistatic.dt_max`` for the minimiser). Returns the values of ``VARIABLES`` as plain
+    force balance) with ``settings`` (the contact law's k, p0 and the radii, the quasi-static
+    minimiser's max_iterations and dt_max). Returns the values of ``VARIABLES`` as plain
     numbers, plus ``n_steps`` (the minimiser's force evaluations), ``wall_seconds`` and
     ``cpu_seconds`` (the whole calculation).
 
@@ -151,13 +153,13 @@ def linear_response(state: State, p: dict[str, Any]) -> dict[str, float]:
     relaxation that fails.
     """
     started, cpu_started = time.perf_counter(), time.thread_time()
-    sim = Simulation(state, p)
-    minimiser = MinimiserSettings.from_parameters(p)
+    sim = Simulation(state, settings)
+    minimiser = settings.quasistatic.minimiser
     iterations, _, _ = sim.minimise(RELAX_FORCE_TOL, minimiser.max_iterations, minimiser.dt_max,
                                     "the relaxation of the packing before its linear response")
     s, nl = sim.state, sim.neighbours
     largest, mean_force = sim.force_balance()
-    floor = UNJAMMED_FORCE * p["p0"] * scales.mean_diameter(p)
+    floor = sim.unjammed_force
     if mean_force < floor:
         raise SimulationError(
             f"the packing is unjammed (mean contact force {mean_force:.3g} N below the floor "
@@ -183,7 +185,7 @@ def linear_response(state: State, p: dict[str, Any]) -> dict[str, float]:
     newton_steps = 0
     while residual > NEWTON_FORCE_TOL and newton_steps < MAX_NEWTON_STEPS:
         step = _Factorised(sim, every_pair, newton_free, tether).solve(np.column_stack([sim.fx, sim.fy]).ravel())
-        if np.abs(step).max() > 0.01 * p["r_min"]:
+        if np.abs(step).max() > 0.01 * settings.discs.r_min:
             raise SimulationError("a Newton step of the relaxation moved a disc by more than "
                                   "0.01 r_min: the packing's minimum is not stable")
         s.x += step[0::2]

@@ -9,28 +9,22 @@ import math
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from biaxial.dem import scales
-from biaxial.dem.box import (
-    AXES,
-    PROTOCOLS,
-    RUN_DRIVING_STRAIN,
-    RUN_PROTOCOLS,
-    Segment,
-    StrainPath,
-    preset_path,
-)
+from biaxial.dem.box import AXES, PROTOCOLS, RUN_DRIVING_STRAIN, Segment, StrainPath
 from biaxial.dem.integrator import UNSTABLE_OVERLAP
 from biaxial.dem.measure import VARIABLES
 from biaxial.dem.minimise import NOT_CONVERGED, STALLED
-from biaxial.dem.simulation import MinimisationError, MinimiserSettings, Simulation
+from biaxial.dem.simulation import MinimisationError, Simulation
 from biaxial.dem.state import State, random_state
 from biaxial.errors import ParameterError, SimulationError
 from biaxial.files import Columns
 from biaxial.vocabulary.strain_paths import segment_samples
+
+if TYPE_CHECKING:
+    from biaxial.params.engine import EngineSettings
 
 CONSECUTIVE_CHECKS = 2  # the stop criteria must hold at this many successive checks
 # Beyond these a ramp is flagged as not quasi-static (attribute ``quasi_static_warning``):
@@ -52,16 +46,22 @@ class Preparation:
     measurement: dict[str, float]
 
 
-def prepare(p: dict[str, Any], seed: int) -> Preparation:
+def prepare(settings: EngineSettings, seed: int) -> Preparation:
     """A static isotropic packing at p0 from the random dilute state of ``seed``, by the
-    method ``prepare.method``: the paper's walls (:func:`prepare_with_walls`) or energy
-    minimisations with box updates (:func:`prepare_by_minimisation`)."""
-    if p["prepare.method"] == "minimise":
-        return prepare_by_minimisation(p, seed)
-    return prepare_with_walls(p, seed)
+    method of ``settings.preparation`` (prepare.method): the paper's walls
+    (:func:`prepare_with_walls`) or energy minimisations with box updates
+    (:func:`prepare_by_minimisation`)."""
+    if settings.preparation.method == "minimise":
+        return prepare_by_minimisation(settings, seed)
+    return prepare_with_walls(settings, seed)
 
 
-def prepare_with_walls(p: dict[str, Any], seed: int) -> Preparation:
+def _random_start(settings: EngineSettings, seed: int) -> State:
+    """The random dilute state of ``seed`` a preparation starts from."""
+    return random_state(settings.discs, settings.preparation.packing_fraction, seed)
+
+
+def prepare_with_walls(settings: EngineSettings, seed: int) -> Preparation:
     """Random dilute discs compressed by stress-controlled walls (eqs. 7-8) to a static p0.
 
     Stops when, at ``CONSECUTIVE_CHECKS`` successive checks ``prepare.check_interval`` s
@@ -70,23 +70,24 @@ def prepare_with_walls(p: dict[str, Any], seed: int) -> Preparation:
     this is not reached within prepare.max_time s.
     """
     started, cpu_started = time.perf_counter(), time.thread_time()
-    sim = Simulation(random_state(p, seed), p, dt=scales.time_step(p, "prepare.dt_fraction"))
-    p0 = p["p0"]
-    r_mean = 0.5 * (p["r_min"] + p["r_max"])
+    walls = settings.preparation
+    sim = Simulation(_random_start(settings, seed), settings, dt=settings.steps.preparation)
+    p0 = walls.p0
+    r_mean = 0.5 * settings.discs.mean_diameter
     energy_scale = p0 * r_mean**2
-    check_steps = max(1, round(p["prepare.check_interval"] / sim.dt))
-    max_steps = math.ceil(p["prepare.max_time"] / sim.dt)
+    check_steps = max(1, round(walls.check_interval / sim.dt))
+    max_steps = math.ceil(walls.max_time / sim.dt)
     passed = 0
     while True:
-        sim.run_walls(check_steps, p["wall_mass"], p["gamma_w"], p0)
+        sim.run_walls(check_steps, walls.wall_mass, walls.gamma_w, p0)
         sigma_xx, sigma_yy, _ = sim.stress
         pressure = 0.5 * (sigma_xx + sigma_yy)
         tau = 0.5 * (sigma_xx - sigma_yy)
         kinetic = sim.kinetic_energy / sim.state.n
         met = (
-            abs(pressure - p0) / p0 < p["prepare.pressure_tol"]
-            and abs(tau) < p["prepare.shear_tol"] * abs(pressure)
-            and kinetic < p["prepare.kinetic_tol"] * energy_scale
+            abs(pressure - p0) / p0 < walls.pressure_tol
+            and abs(tau) < walls.shear_tol * abs(pressure)
+            and kinetic < walls.kinetic_tol * energy_scale
         )
         passed = passed + 1 if met else 0
         if passed >= CONSECUTIVE_CHECKS:
@@ -94,10 +95,10 @@ def prepare_with_walls(p: dict[str, Any], seed: int) -> Preparation:
         if sim.n_steps >= max_steps:
             raise SimulationError(
                 f"preparation (seed {seed}) did not converge within prepare.max_time = "
-                f"{p['prepare.max_time']} s: |p - p0|/p0 = {abs(pressure - p0) / p0:.3g} "
-                f"(tol {p['prepare.pressure_tol']}), |tau|/p = {abs(tau) / max(pressure, 1e-300):.3g} "
-                f"(tol {p['prepare.shear_tol']}), kinetic energy per particle / (p0 r_mean^2) = "
-                f"{kinetic / energy_scale:.3g} (tol {p['prepare.kinetic_tol']}); "
+                f"{walls.max_time} s: |p - p0|/p0 = {abs(pressure - p0) / p0:.3g} "
+                f"(tol {walls.pressure_tol}), |tau|/p = {abs(tau) / max(pressure, 1e-300):.3g} "
+                f"(tol {walls.shear_tol}), kinetic energy per particle / (p0 r_mean^2) = "
+                f"{kinetic / energy_scale:.3g} (tol {walls.kinetic_tol}); "
                 "check wall_mass, gamma_w and the tolerances"
             )
     sim.stop_walls()
@@ -113,7 +114,7 @@ COMPRESSION_STEP = 0.01  # largest change of eps_v or gamma per box update of th
 MAX_BOX_UPDATES = 2000
 
 
-def prepare_by_minimisation(p: dict[str, Any], seed: int) -> Preparation:
+def prepare_by_minimisation(settings: EngineSettings, seed: int) -> Preparation:
     """The random dilute state of ``seed`` brought to p0 by minimising the enthalpy
     H = U + p0 Lx Ly over positions and box, in alternation (athermal, no dynamics).
 
@@ -133,9 +134,10 @@ def prepare_by_minimisation(p: dict[str, Any], seed: int) -> Preparation:
     no packing at p0 exists when an overlap exceeds half the sum of two radii before p0.
     """
     started, cpu_started = time.perf_counter(), time.thread_time()
-    sim = Simulation(random_state(p, seed), p)
-    p0 = p["p0"]
-    minimiser = MinimiserSettings.from_parameters(p)
+    sim = Simulation(_random_start(settings, seed), settings)
+    target = settings.preparation
+    p0 = target.p0
+    minimiser = settings.quasistatic.minimiser
     Lx0, Ly0 = sim.state.Lx, sim.state.Ly
     eps_v = gamma = 0.0
     previous = None  # (eps_v, gamma, p, tau) of the last update
@@ -149,7 +151,7 @@ def prepare_by_minimisation(p: dict[str, Any], seed: int) -> Preparation:
                     f"minimising preparation (seed {seed}): no packing at p0 = {p0:g} N/m exists "
                     f"within the contact law: at box update {update}, compressed from p = "
                     f"{previous[2]:.4g} N/m, an overlap exceeded half the sum of the two radii "
-                    f"(p0/k = {p0 / p['k']:.3g}; Table 1: 0.01)") from None
+                    f"(p0/k = {p0 / sim.k:.3g}; Table 1: 0.01)") from None
             sigma_xx, sigma_yy, _ = sim.stress
             if (exc.status not in (STALLED, NOT_CONVERGED)
                     or 0.5 * (sigma_xx + sigma_yy) > p0 - COMPRESSION_STEP * 2.0 * sim.measure()["B"]):
@@ -158,8 +160,8 @@ def prepare_by_minimisation(p: dict[str, Any], seed: int) -> Preparation:
             # box update below is the full compression step from any pressure this low
         sigma_xx, sigma_yy, _ = sim.stress
         pressure, tau = 0.5 * (sigma_xx + sigma_yy), 0.5 * (sigma_xx - sigma_yy)
-        if (abs(pressure - p0) / p0 < p["prepare.pressure_tol"]
-                and abs(tau) < p["prepare.shear_tol"] * pressure):
+        if (abs(pressure - p0) / p0 < target.pressure_tol
+                and abs(tau) < target.shear_tol * pressure):
             return Preparation(state=sim.state, time=0.0, n_steps=sim.n_steps,
                                wall_seconds=time.perf_counter() - started,
                                cpu_seconds=time.thread_time() - cpu_started, pressure=pressure,
@@ -244,9 +246,10 @@ class PathSchedule:
                                for k, ramp in enumerate(self.ramps)])
 
 
-def run_protocol(state: State, p: dict[str, Any], protocol: str) -> tuple[Columns, Simulation]:
-    """The path of ``protocol`` (``box.preset_path``) applied to ``state``, by the method
-    ``p["loading"]``.
+def run_protocol(state: State, settings: EngineSettings, protocol: str,
+                 path: StrainPath) -> tuple[Columns, Simulation]:
+    """The strain path ``path`` of the run protocol ``protocol`` (``params.engine.strain_path``)
+    applied to ``state``, by the method of ``settings.loading`` (loading).
 
     ``dynamic``: the half-cosine ramps in time (eq. 2 with the box on the prescribed path,
     a stress-holding axis on its wall). ``quasistatic``: the same sample strains, reached by
@@ -257,17 +260,12 @@ def run_protocol(state: State, p: dict[str, Any], protocol: str) -> tuple[Column
     ``segment``; ``to_dataset()`` gives it as an xarray Dataset) with the run's attributes
     but not the file's (parameters, provenance), and the finished simulation.
     """
-    if protocol not in RUN_PROTOCOLS:
-        raise ParameterError(f"unknown protocol {protocol!r} (choose from {', '.join(RUN_PROTOCOLS)})")
-    try:
-        path = preset_path(protocol, p)
-    except ValueError as exc:
-        raise ParameterError(str(exc)) from None
-    schedule = PathSchedule.for_path(path, scales.time_step(p), p["n_samples"])
+    loading = settings.loading
+    schedule = PathSchedule.for_path(path, settings.steps.ramp, loading.n_samples)
     Lx0, Ly0 = state.Lx, state.Ly
     started, cpu_started = time.perf_counter(), time.thread_time()
-    samples = quasistatic_samples if p["loading"] == "quasistatic" else dynamic_samples
-    sim, records, extra, attrs = samples(state, p, schedule, path)
+    samples = quasistatic_samples if loading.method == "quasistatic" else dynamic_samples
+    sim, records, extra, attrs = samples(state, settings, schedule, path)
     wall_seconds, cpu_seconds = time.perf_counter() - started, time.thread_time() - cpu_started
 
     columns = {name: np.array([rec[name] for rec in records]) for name in records[0]}
@@ -276,7 +274,7 @@ def run_protocol(state: State, p: dict[str, Any], protocol: str) -> tuple[Column
     columns["eps_v"] = 0.5 * (columns["eps_xx"] + columns["eps_yy"])
     columns["gamma"] = 0.5 * (columns["eps_xx"] - columns["eps_yy"])
     driving = RUN_DRIVING_STRAIN[protocol]
-    time_meaning = ("time since the start of the ramp" if p["loading"] == "dynamic" else
+    time_meaning = ("time since the start of the ramp" if loading.method == "dynamic" else
                     "time at which the dynamic ramp passes this strain (the quasistatic method has no time)")
     coords = {
         "time": (schedule.sample_times, {"units": "s", "long_name": time_meaning}),
@@ -295,7 +293,7 @@ def run_protocol(state: State, p: dict[str, Any], protocol: str) -> tuple[Column
         attrs["max_held_stress_error"] = max_held_stress_error(path, schedule.sample_segments, columns)
     run_attrs = {
         "protocol": protocol,
-        "loading": p["loading"],
+        "loading": loading.method,
         **attrs,
         "n_steps": sim.n_steps,
         "n_neighbour_builds": sim.neighbours.n_builds,
@@ -341,7 +339,7 @@ def _segment_targets(segment: Segment) -> tuple[float, float]:
     return (segment.hold_xx or 0.0, segment.hold_yy or 0.0)
 
 
-def dynamic_samples(state: State, p: dict[str, Any], schedule: PathSchedule,
+def dynamic_samples(state: State, settings: EngineSettings, schedule: PathSchedule,
                     path: StrainPath) -> Samples:
     """Velocity-Verlet steps segment by segment: each strain-driven axis on its half-cosine
     from the box at the segment's start, each stress-holding axis on its wall of eqs. 7-8
@@ -351,7 +349,8 @@ def dynamic_samples(state: State, p: dict[str, Any], schedule: PathSchedule,
     (time step, the largest of the segments', and the quasi-static diagnostics).
     """
     L0 = (state.Lx, state.Ly)
-    sim = Simulation(state, p, dt=schedule.ramps[0].dt)
+    sim = Simulation(state, settings, dt=schedule.ramps[0].dt)
+    hold = settings.hold
     records = [sim.measure()]
     for segment, ramp in zip(path.segments, schedule.ramps, strict=True):
         sim.dt = ramp.dt
@@ -360,9 +359,9 @@ def dynamic_samples(state: State, p: dict[str, Any], schedule: PathSchedule,
                      for axis, L_ref in zip(AXES, L0, strict=True)]
         for first, last in zip(ramp.sample_steps[:-1], ramp.sample_steps[1:], strict=True):
             sim.follow_mixed_path(*(None if b is None else b[first:last + 1] for b in box_paths),
-                                  p["hold.wall_mass"], p["hold.gamma_w"], _segment_targets(segment))
+                                  hold.wall_mass, hold.gamma_w, _segment_targets(segment))
             records.append(sim.measure())
-    peak_inertial = scales.inertial_number(path.peak_rate, p)
+    peak_inertial = settings.inertial_number(path.peak_rate)
     kinetic_ratio = (np.array([rec["kinetic_energy"] for rec in records])
                      / np.maximum([rec["elastic_energy"] for rec in records], 1e-300))
     attrs = {
@@ -390,7 +389,7 @@ def sample_increments(strain_samples: Sequence[np.ndarray], strain_step: float) 
     return np.maximum(1, np.ceil(spacing / strain_step - 1e-9)).astype(np.int64)
 
 
-def quasistatic_samples(state: State, p: dict[str, Any], schedule: PathSchedule,
+def quasistatic_samples(state: State, settings: EngineSettings, schedule: PathSchedule,
                         path: StrainPath) -> Samples:
     """Athermal quasi-static loading through the sample strains of the dynamic path.
 
@@ -405,12 +404,13 @@ def quasistatic_samples(state: State, p: dict[str, Any], schedule: PathSchedule,
     Returns the simulation, the measurements, the per-sample minimiser variables and the run
     attributes.
     """
-    strain_step = p["quasistatic.strain_step"]
-    minimiser = MinimiserSettings.from_parameters(p)
+    method = settings.quasistatic
+    strain_step = method.strain_step
+    minimiser = method.minimiser
     force_tol, max_iterations, dt_max = minimiser.force_tol, minimiser.max_iterations, minimiser.dt_max
-    between_tol = p["quasistatic.between_samples_factor"] * force_tol
+    between_tol = method.between_samples_factor * force_tol
     L0 = (state.Lx, state.Ly)
-    sim = Simulation(state, p)
+    sim = Simulation(state, settings)
     iterations, _, residual = sim.minimise(force_tol, max_iterations, dt_max,
                                            "the relaxation of the packing (path start)")
     records = [sim.measure()]
@@ -440,7 +440,7 @@ def quasistatic_samples(state: State, p: dict[str, Any], schedule: PathSchedule,
                 tol = force_tol if fraction == 1.0 else between_tol  # a sample's state is measured
                 its, _, residual = sim.minimise(tol, max_iterations, dt_max, where)
                 for axis, target in held:
-                    more, residual = hold_stress(sim, axis, target, p, where)
+                    more, residual = hold_stress(sim, axis, target, settings, where)
                     its += more
                 per_increment.append(its)
                 done += its
@@ -469,7 +469,8 @@ def quasistatic_samples(state: State, p: dict[str, Any], schedule: PathSchedule,
     return sim, records, extra, attrs
 
 
-def hold_stress(sim: Simulation, axis: str, target: float, p: dict[str, Any], where: str) -> tuple[int, float]:
+def hold_stress(sim: Simulation, axis: str, target: float, settings: EngineSettings,
+                where: str) -> tuple[int, float]:
     """Bring sigma_<axis> of a minimised state to ``target`` (N/m) by moving that box axis
     alone: the minimum of the enthalpy H = U + target L_x L_y at the other axis's fixed
     length (dH/dL_axis = 0 is sigma_axis = target).
@@ -477,13 +478,15 @@ def hold_stress(sim: Simulation, axis: str, target: float, p: dict[str, Any], wh
     Newton steps on the axis's strain, d eps = (target - sigma)/K, with K the secant stiffness
     d sigma/d eps of the last update (:func:`_secant`; the fabric stiffness C1111 or C2222 of
     eq. 23 before there is one), each at most ``quasistatic.strain_step`` and followed by a
-    FIRE minimisation; done when |sigma - target|/target < prepare.pressure_tol. Returns (FIRE
+    FIRE minimisation; done when |sigma - target|/target < ``settings.hold.tolerance``
+    (prepare.pressure_tol). Returns (FIRE
     iterations, residual force of the last minimisation); SimulationError after
     ``MAX_BOX_UPDATES`` updates.
     """
     slot = AXES.index(axis)
-    step = p["quasistatic.strain_step"]
-    minimiser = MinimiserSettings.from_parameters(p)
+    step = settings.quasistatic.strain_step
+    minimiser = settings.quasistatic.minimiser
+    tolerance = settings.hold.tolerance
     force_tol, max_iterations, dt_max = minimiser.force_tol, minimiser.max_iterations, minimiser.dt_max
     lengths = [sim.state.Lx, sim.state.Ly]
     start = lengths[slot]
@@ -492,7 +495,7 @@ def hold_stress(sim: Simulation, axis: str, target: float, p: dict[str, Any], wh
     iterations, residual = 0, 0.0
     for _ in range(MAX_BOX_UPDATES):
         sigma = sim.stress[slot]
-        if abs(sigma - target) / target < p["prepare.pressure_tol"]:
+        if abs(sigma - target) / target < tolerance:
             return iterations, residual
         affine = sim.measure()["C1111" if slot == 0 else "C2222"]
         stiffness = _secant(previous, 0, 1, strain, sigma, affine)

@@ -10,39 +10,21 @@ max_step); the neighbour list holds ``pairs`` and ``reference``.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from biaxial.dem import integrator as kernel
 from biaxial.dem import minimise as fire
-from biaxial.dem import scales
 from biaxial.dem.measure import derived, force_balance, raw_sums
 from biaxial.dem.neighbours import NeighbourList, needs_rebuild
 from biaxial.dem.state import State
 from biaxial.errors import SimulationError
 
+if TYPE_CHECKING:
+    from biaxial.params.engine import EngineSettings
+
 UNJAMMED_FORCE = 1e-9  # mean contact force, in units of p0 d_mean, below which a state is unjammed
-
-
-@dataclass(frozen=True)
-class MinimiserSettings:
-    """What a minimisation (:meth:`Simulation.minimise`) stops at and may take:
-    ``force_tol``, the largest net force over the mean contact force at convergence;
-    ``max_iterations``; ``dt_max``, FIRE's largest step (s)."""
-
-    force_tol: float
-    max_iterations: int
-    dt_max: float
-
-    @classmethod
-    def from_parameters(cls, p: dict[str, Any]) -> MinimiserSettings:
-        """The quasi-static method's settings in the parameter set ``p``:
-        ``quasistatic.force_tol``, ``quasistatic.max_iterations`` and ``quasistatic.dt_max``
-        (in units of the contact time t_c)."""
-        return cls(p["quasistatic.force_tol"], p["quasistatic.max_iterations"],
-                   scales.time_step(p, "quasistatic.dt_max"))
 
 
 class MinimisationError(SimulationError):
@@ -55,7 +37,8 @@ class MinimisationError(SimulationError):
 
 
 class Simulation:
-    """Discs of ``state`` with the contact law and time step of the parameters ``p``.
+    """Discs of ``state`` with the contact law and time step of ``settings``
+    (``params.engine.EngineSettings``; the time step ``dt`` s when given, else the ramps').
 
     Attributes: ``state`` (current, re-sorted at neighbour rebuilds), ``dt`` (s), ``time``
     (s simulated), ``n_steps`` (time steps, or force evaluations of the minimiser, taken),
@@ -63,20 +46,21 @@ class Simulation:
     minimisations, :meth:`minimise`), and the kernels' groups (see the module docstring).
     """
 
-    def __init__(self, state: State, p: dict[str, Any], dt: float | None = None):
+    def __init__(self, state: State, settings: EngineSettings, dt: float | None = None):
         self.state = state
-        self.p = p
-        self.k = float(p["k"])
-        self.law = (self.k, float(p["gamma_p"]))
+        self.settings = settings
+        contact = settings.contact
+        self.k = contact.k
+        self.law = (self.k, contact.gamma_p)
         self.elastic = (self.k, 0.0)
-        self.motion = (float(scales.time_step(p) if dt is None else dt), float(p["gamma_b"]),
+        self.motion = (float(settings.steps.ramp if dt is None else dt), contact.gamma_b,
                        0.25 * float(state.r.min()))
         self.box = np.zeros(kernel.BOX_SLOTS)
         self.box[kernel.LX] = state.Lx
         self.box[kernel.LY] = state.Ly
         self.fx = np.zeros(state.n)
         self.fy = np.zeros(state.n)
-        self.neighbours = NeighbourList(float(p["verlet_skin"] * p["r_min"]), float(state.r.max()))
+        self.neighbours = NeighbourList(contact.skin, float(state.r.max()))
         self.time = 0.0
         self.n_steps = 0
         self.n_restarts = 0
@@ -129,7 +113,7 @@ class Simulation:
                 raise SimulationError(
                     f"unstable simulation at t = {self.time:.6g} s (step {self.n_steps}): "
                     f"{kernel.STATUS_CAUSE[status]}; dt = {self.dt:.3g} s "
-                    f"(dt_fraction = {self.p['dt_fraction']}) is too large or the loading too violent"
+                    f"(dt_fraction = {self.settings.steps.fraction}) is too large or the loading too violent"
                 )
             else:
                 resume = False
@@ -236,9 +220,10 @@ class Simulation:
         self._evaluate_elastic_forces()
         progress = fire.fire_state(0.1 * dt_max)
         progress[fire.EVALUATIONS] = 1
-        inv_mass = 1.0 / scales.mass(self.p["r_min"], self.p["density"])
-        max_move = 0.1 * self.p["r_min"]
-        floor = UNJAMMED_FORCE * self.p["p0"] * scales.mean_diameter(self.p)
+        discs = self.settings.discs
+        inv_mass = 1.0 / discs.smallest_mass
+        max_move = 0.1 * discs.r_min
+        floor = self.unjammed_force
         restarts = 0
         while True:
             _, mean_force = self.force_balance()
@@ -287,6 +272,12 @@ class Simulation:
         iterations, evaluations = int(progress[fire.ITERATIONS]), int(progress[fire.EVALUATIONS])
         self.n_steps += evaluations
         return iterations, evaluations, residual
+
+    @property
+    def unjammed_force(self) -> float:
+        """The mean contact force (N) below which a state is unjammed: ``UNJAMMED_FORCE`` p0
+        d_mean."""
+        return UNJAMMED_FORCE * self.settings.preparation.p0 * self.settings.discs.mean_diameter
 
     def _stopping_force(self, force_tol: float, mean_force: float) -> float:
         """The net force (N) below which a minimisation at this box has converged."""

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numba import njit
@@ -25,9 +25,12 @@ from biaxial.dem.numba_start import initialise_target
 from biaxial.errors import InputFileError, SimulationError
 from biaxial.files import PACKING_VARIABLES, Columns, PackingFile
 
+if TYPE_CHECKING:
+    from biaxial.params.engine import Discs
+
 initialise_target()  # before any kernel loads: cached kernels load with numba's runtime only
 
-PARTICLE_KEYS = ("n_particles", "r_min", "r_max", "density")
+PARTICLE_KEYS = ("n_particles", "r_min", "r_max", "density")  # parameters and Discs fields
 
 
 @dataclass
@@ -133,27 +136,29 @@ def _place_without_overlap(r, L, rng_uniform, max_tries):  # pragma: no cover - 
     return x, y, True
 
 
-def random_state(p: dict[str, Any], seed: int) -> State:
-    """Radii uniform in [r_min, r_max], placed at random without overlap, at rest.
+def random_state(discs: Discs, packing_fraction: float, seed: int) -> State:
+    """``discs.n_particles`` radii uniform in [r_min, r_max], placed at random without
+    overlap, at rest.
 
-    The square box has area fraction ``prepare.packing_fraction``. Same seed, same state.
+    The square box has area fraction ``packing_fraction`` (prepare.packing_fraction). Same
+    seed, same state.
     """
     rng = np.random.Generator(np.random.PCG64(seed))
-    n = p["n_particles"]
-    r = rng.uniform(p["r_min"], p["r_max"], size=n)
+    n = discs.n_particles
+    r = rng.uniform(discs.r_min, discs.r_max, size=n)
     r = -np.sort(-r)  # largest first: random sequential placement succeeds more easily
-    L = math.sqrt(np.sum(np.pi * r**2) / p["prepare.packing_fraction"])
+    L = math.sqrt(np.sum(np.pi * r**2) / packing_fraction)
     max_tries = 1000
     x, y, ok = _place_without_overlap(r, L, rng.uniform(size=2 * n * 50), max_tries)
     if not ok:
         raise SimulationError(
             f"could not place {n} discs without overlap at prepare.packing_fraction = "
-            f"{p['prepare.packing_fraction']}: lower it"
+            f"{packing_fraction}: lower it"
         )
     # shuffle labels so that label order carries no size order
     labels = rng.permutation(n)
     zeros = np.zeros(n)
-    return make_state(x[labels], y[labels], zeros, zeros, r[labels], L, L, p["density"])
+    return make_state(x[labels], y[labels], zeros, zeros, r[labels], L, L, discs.density)
 
 
 def tile(state: State, n_x: int, n_y: int, density: float) -> State:
@@ -180,11 +185,11 @@ def packing_dataset(state: State, attrs: dict[str, Any]) -> Columns:
         attrs={**attrs, "Lx": state.Lx, "Ly": state.Ly})
 
 
-def packing_state(packing: PackingFile, p: dict[str, Any]) -> State:
+def packing_state(packing: PackingFile, discs: Discs) -> State:
     """The state of a packing file read by ``biaxial.files.read_packing_file``, checked: it
     holds the particle variables and the box, well-formed (1-D arrays of one length, finite
     values, positive radii and box, no discs piled on one another: :func:`piled_up_discs`),
-    and matches the particle parameters of ``p``. Raises :class:`InputFileError` naming the
+    and matches the particle parameters of ``discs`` (``PARTICLE_KEYS``). Raises :class:`InputFileError` naming the
     file and the cause.
     """
     from biaxial.files import check_holds, file_parameters
@@ -203,14 +208,15 @@ def packing_state(packing: PackingFile, p: dict[str, Any]) -> State:
     if np.any(arrays["r"] <= 0):
         raise InputFileError(f"packing file {name!r} holds non-positive radii")
     for key in PARTICLE_KEYS:
-        if key in recorded and not math.isclose(float(recorded[key]), float(p[key]), rel_tol=1e-12):
+        asked = getattr(discs, key)
+        if key in recorded and not math.isclose(float(recorded[key]), float(asked), rel_tol=1e-12):
             raise InputFileError(
                 f"packing file {name!r} was prepared with {key} = {recorded[key]} but the run "
-                f"asks for {key} = {p[key]}"
+                f"asks for {key} = {asked}"
             )
-    if n != p["n_particles"]:
-        raise InputFileError(f"packing file {name!r} holds {n} particles, n_particles = {p['n_particles']}")
-    state = make_state(arrays["x"], arrays["y"], arrays["vx"], arrays["vy"], arrays["r"], Lx, Ly, p["density"])
+    if n != discs.n_particles:
+        raise InputFileError(f"packing file {name!r} holds {n} particles, n_particles = {discs.n_particles}")
+    state = make_state(arrays["x"], arrays["y"], arrays["vx"], arrays["vy"], arrays["r"], Lx, Ly, discs.density)
     piled = piled_up_discs(state)
     if piled is not None:
         raise InputFileError(f"packing file {name!r} is not a packing: {piled}")
