@@ -5,8 +5,8 @@
 # converged quasi-static method, each deviation paired seed by seed on shared packings.
 #   biaxial accuracy plan --config config/accuracy.yaml     # its CPU and wall time first
 #   snakemake --cores 2 accuracy --configfile config/accuracy.yaml
-# Seeds per knob: 20 where a method's systematic error is compared against the quasi-static
-# reference (rate, the joint dynamic settings, the window, the linear response), 8 for the
+# Seeds per knob: 24 where a method's systematic error is compared against the quasi-static
+# reference (rate, the joint dynamic settings, the window; 40 for the linear response), 8 for the
 # numerical knobs that pair strongly on shared packings, fewer at the larger N (the same n x N).
 # The plan prints the interval each knob's seeds give and the seeds each wanted interval would
 # take; the report says, from the study's own spreads, where they fall short (docs/accuracy.md).
@@ -23,11 +23,11 @@ accuracy:
   seeds: 8
   quasistatic:               # converged quasi-static method (docs/quasistatic.md): the reference
     parameters: {quasistatic.strain_step: 2.0e-4, quasistatic.force_tol: 1.0e-5}
-    seeds: 40
+    seeds: 24
   knobs:
     rate:                    # both ramps at each peak inertial number I
       inertial_numbers: [1.0e-2, 3.0e-3, 1.0e-3, 3.0e-4, 1.0e-4]
-      seeds: 40
+      seeds: 24
     dt_fraction:             # ramps' step on shared packings, 1/10 .. 1/200
       parameter: dt_fraction
       values: [0.1, 0.05, 0.005]
@@ -51,7 +51,7 @@ accuracy:
         - {inertial_number: 2.0e-4, dt_fraction: 0.1}
       reference: quasistatic
       baseline: false
-      seeds: 40
+      seeds: 24
     step_tol:                # strain step x tolerance of the minimiser, coarser together
       points:
         - {quasistatic.strain_step: 4.0e-4, quasistatic.force_tol: 1.0e-4}
@@ -69,7 +69,7 @@ accuracy:
       parameter: n_particles
       values: [16000]
       reference: smallest
-      seeds: 8
+      seeds: 6
     n_particles_quasistatic:  # N x seeds, quasi-static
       parameter: n_particles
       values: [4000]
@@ -84,7 +84,7 @@ accuracy:
       fit: {plateau_fraction: 0.6, plateau_end: 0.8}
       reference: last
       baseline: false
-      seeds: 40
+      seeds: 24
     linear_response:         # 2B and 2G·S0 of each packing (biaxial moduli), N = 1000, 4000
       method: linear_response
       parameter: n_particles
