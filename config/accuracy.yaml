@@ -1,13 +1,15 @@
-# The accuracy study at the paper's scale (N = 1000 discs): the numerical knobs around the
-# paper's settings (Table 1; shear ramp at peak I = 4.9e-4, isotropic 2.5e-4, dt = t_c/50),
-# the joint settings where knobs interact (rate x time step, strain step x tolerance, N x
-# seeds), the critical-state window and the linear response, every total error against the
-# converged quasi-static method, each deviation paired seed by seed on shared packings.
+# The accuracy study at the paper's scale (N = 1000 discs): the knobs that decide the cheapest
+# setting per Table 2 quantity around the paper's settings (Table 1; shear ramp at peak
+# I = 4.9e-4, isotropic 2.5e-4, dt = t_c/50): the ramp rate, the joint settings where knobs
+# interact (rate x time step, strain step x tolerance, N x seeds), the critical-state window and
+# the linear response, every total error against the converged quasi-static method, each
+# deviation paired seed by seed on shared packings. The knobs that moved nothing in the
+# one-knob study (time step alone, force tolerance, preparation: docs/accuracy.md) are left out.
 #   biaxial accuracy plan --config config/accuracy.yaml     # its CPU and wall time first
 #   snakemake --cores 2 accuracy --configfile config/accuracy.yaml
 # Seeds per knob: 24 where a method's systematic error is compared against the quasi-static
 # reference (rate, the joint dynamic settings, the window; 40 for the linear response), 8 for the
-# numerical knobs that pair strongly on shared packings, fewer at the larger N (the same n x N).
+# quasi-static knobs that pair strongly on shared packings, fewer at the larger N (n x N).
 # The plan prints the interval each knob's seeds give and the seeds each wanted interval would
 # take; the report says, from the study's own spreads, where they fall short (docs/accuracy.md).
 
@@ -28,26 +30,14 @@ accuracy:
     rate:                    # both ramps at each peak inertial number I
       inertial_numbers: [1.0e-2, 3.0e-3, 1.0e-3, 3.0e-4, 1.0e-4]
       seeds: 24
-    dt_fraction:             # ramps' step on shared packings, 1/10 .. 1/200
-      parameter: dt_fraction
-      values: [0.1, 0.05, 0.005]
-      reference: smallest
-      seeds: 8
     strain_step:             # around the quasi-static reference, against its half step
       parameter: quasistatic.strain_step
       values: [4.0e-4, 1.0e-4]
       fixed: {loading: quasistatic, quasistatic.strain_step: 2.0e-4, quasistatic.force_tol: 1.0e-5}
       reference: smallest
-    force_tol:               # around the quasi-static reference, against a tenth of its tolerance
-      parameter: quasistatic.force_tol
-      values: [1.0e-4, 1.0e-6]
-      fixed: {loading: quasistatic, quasistatic.strain_step: 2.0e-4, quasistatic.force_tol: 1.0e-5}
-      reference: smallest
     rate_dt:                 # rate x time step: slower ramps at larger steps, same packings
       points:
         - {inertial_number: 1.0e-4, dt_fraction: 0.1}
-        - {inertial_number: 1.0e-4, dt_fraction: 0.05}
-        - {inertial_number: 2.0e-4, dt_fraction: 0.05}
         - {inertial_number: 2.0e-4, dt_fraction: 0.1}
       reference: quasistatic
       baseline: false
@@ -70,12 +60,6 @@ accuracy:
       values: [16000]
       reference: smallest
       seeds: 6
-    n_particles_quasistatic:  # N x seeds, quasi-static
-      parameter: n_particles
-      values: [4000]
-      fixed: {loading: quasistatic, quasistatic.strain_step: 2.0e-4, quasistatic.force_tol: 1.0e-5}
-      reference: smallest
-      seeds: 8
     window_03:               # the critical state to gamma = 0.3, s_max over 0.06-0.24, against the
       points:                #   quasi-static method sheared as far and fitted over the same window
         - {shear.strain: 0.3, inertial_number: 4.9e-4, n_samples: 601}
@@ -96,12 +80,6 @@ accuracy:
       values: [16000]
       baseline: false
       seeds: 8
-    prepare:                 # preparation: loose and tight stop tolerances, the minimiser
-      seeds: 8
-      points:
-        - {prepare.pressure_tol: 1.0e-2, prepare.shear_tol: 1.0e-2, prepare.kinetic_tol: 1.0e-6}
-        - {prepare.method: minimise}
-        - {prepare.pressure_tol: 1.0e-4, prepare.shear_tol: 1.0e-4, prepare.kinetic_tol: 1.0e-10}
   realizations: [5, 10, 20, 50, 100]
   targets: {2B: 0.01, 2G_S0: 0.05, s_max: 0.05, A_max_over_2B: 0.10, beta_A: 0.10}
   paper_seeds: 100
