@@ -285,3 +285,20 @@ def test_a_quasi_static_setting_sheared_further_defines_its_knobs_quantities():
     assert not defines("qs_elsewhere", "ramp_far")  # not on the point's packings
     assert not analysis.defines_quantities(entries, "qs", ("qs_far", analysis.LINEAR_RESPONSE),
                                            ("ramp_far", ramps))
+
+
+def test_the_reference_is_bounded_only_by_settings_paired_against_it():
+    entries = {p: {"packing_group": "g"} for p in ("qs", "half_step", "far")}
+
+    def row(point, upper, how):
+        return {"point": point, "method": "quasistatic", "quantity": "s_max", "upper": upper,
+                "target": 0.05, "how": how}
+
+    totals = [row("qs", 0.0, analysis.PAIRED_WITH_REFERENCE),
+              row("half_step", 0.03, analysis.PAIRED_WITH_REFERENCE),
+              row("far", 0.0, "paired against the quasi-static setting far, which defines ...")]
+    analysis._bound_reference(totals, "qs", entries)
+    assert totals[0]["upper"] == 0.03 and totals[0]["meets_target"]
+    alone = [row("qs", 0.0, analysis.PAIRED_WITH_REFERENCE), totals[2]]
+    analysis._bound_reference(alone, "qs", entries)
+    assert math.isnan(alone[0]["upper"]) and not alone[0]["meets_target"]

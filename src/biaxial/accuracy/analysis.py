@@ -588,6 +588,9 @@ class StudyResults:
     calibration: dict[str, float] = field(default_factory=dict)
 
 
+PAIRED_WITH_REFERENCE = "paired against the quasi-static reference"  # a total's "how"
+
+
 def defines_quantities(entries: Mapping[str, Mapping[str, Any]], quasistatic: str,
                        ref: tuple[str, str], key: tuple[str, str]) -> bool:
     """Whether the setting ``ref`` (point, how) is a quasi-static setting on the packings of
@@ -685,7 +688,7 @@ def analyse(study_plan: Mapping[str, Any], n_bootstrap: int | None = None) -> St
                     f"paired against the quasi-static setting {ref[0]}, which defines its "
                     "knob's quantities (its strain and fit windows)")
         if key in direct:
-            return direct[key].deviation, "paired against the quasi-static reference"
+            return direct[key].deviation, PAIRED_WITH_REFERENCE
         ref = ref or (study_plan["baseline"], RAMPS)
         via = ref if ref in direct else (study_plan["baseline"], RAMPS)
         own = measure(key, ref).deviation
@@ -760,7 +763,6 @@ def analyse(study_plan: Mapping[str, Any], n_bootstrap: int | None = None) -> St
                 "upper": upper, "target": targets[q],
                 "meets_target": bool(upper < targets[q]) if math.isfinite(upper) else False,
                 "how": how_measured, "cost_s": per_realization, "c": c[q]})
-    _bound_reference(results.totals, quasistatic, entries)
     for row in results.totals:
         key = (row["point"], RAMPS)
         if row["method"] == "quasistatic" and knob_reference.get(key) == key \
@@ -768,6 +770,7 @@ def analyse(study_plan: Mapping[str, Any], n_bootstrap: int | None = None) -> St
             row["upper"], row["meets_target"] = math.nan, False
             row["how"] = ("the reference of its knob's quantities: no other quasi-static "
                           "setting of the same strain and windows bounds it")
+    _bound_reference(results.totals, quasistatic, entries)
     for row in results.totals:
         n = realizations_needed(row["upper"], row["target"], row["c"], int(row["n_particles"]))
         row["realizations_to_target"] = n
@@ -789,7 +792,7 @@ def _bound_reference(totals: list[dict[str, Any]], quasistatic: str,
         coarser = [r["upper"] for r in totals if r["quantity"] == row["quantity"]
                    and r["method"] == "quasistatic" and r["point"] != quasistatic
                    and entries[r["point"]]["packing_group"] == group
-                   and math.isfinite(r["upper"])]
+                   and r["how"] == PAIRED_WITH_REFERENCE and math.isfinite(r["upper"])]
         row["upper"] = min(coarser) if coarser else math.nan
         row["meets_target"] = bool(row["upper"] < row["target"]) if coarser else False
         row["how"] = "the reference: bounded by its nearest other quasi-static setting"
