@@ -59,25 +59,20 @@ def test_full_study_runs_at_the_papers_scale_and_spans_the_ranges():
         numbers = {protocol: peak_inertial_number(protocol, p) for protocol in PROTOCOLS}
         if p != baseline:
             assert numbers["isotropic"] == pytest.approx(numbers["shear"], rel=1e-9)
-    _, dt = knob_values(study_plan, "dt_fraction")
-    fractions = sorted(p["dt_fraction"] for p in dt)
-    assert fractions[0] == pytest.approx(1 / 200) and fractions[-1] == pytest.approx(1 / 10)
-    assert len({plan.packing_group(p) for p in dt + rate}) == 1  # shared packings
-    for name, key in (("strain_step", "quasistatic.strain_step"),
-                      ("force_tol", "quasistatic.force_tol")):
-        knob, values = knob_values(study_plan, name)
-        assert len({p[key] for p in values}) == 3 and all(p["loading"] == "quasistatic"
-                                                           for p in values)
-        # around the converged quasi-static reference, against its most careful value
-        assert study_plan["quasistatic"] in [e["point"] for e in knob["points"]]
-        reference = study_plan["points"][knob["reference"]]["parameters"]
-        assert reference[key] == min(p[key] for p in values)
+    _, joint = knob_values(study_plan, "rate_dt")  # slower ramps at a larger step
+    assert {p["dt_fraction"] for p in joint} == {0.1}
+    assert len({plan.packing_group(p) for p in joint + rate}) == 1  # shared packings
+    knob, values = knob_values(study_plan, "strain_step")
+    assert len({p["quasistatic.strain_step"] for p in values}) == 3
+    assert all(p["loading"] == "quasistatic" for p in values)
+    # around the converged quasi-static reference, against its most careful value
+    assert study_plan["quasistatic"] in [e["point"] for e in knob["points"]]
+    reference = study_plan["points"][knob["reference"]]["parameters"]
+    assert reference["quasistatic.strain_step"] == min(p["quasistatic.strain_step"] for p in values)
     # N x seeds for both methods: the paper's 1000 discs against 4000 and 16000
-    sizes = {(p["n_particles"], p["loading"]) for name in ("n_particles", "n_particles_16000",
-                                                           "n_particles_quasistatic")
+    sizes = {(p["n_particles"], p["loading"]) for name in ("n_particles", "n_particles_16000")
              for p in knob_values(study_plan, name)[1]}
-    assert sizes == {(1000, "dynamic"), (4000, "dynamic"), (16000, "dynamic"),
-                     (1000, "quasistatic"), (4000, "quasistatic")}
+    assert sizes == {(1000, "dynamic"), (4000, "dynamic"), (16000, "dynamic")}
     # the linear response on the same packings as the ramps of those sizes
     groups = {study_plan["points"][e["point"]]["packing_group"]
               for name in ("linear_response", "linear_response_16000")
@@ -86,16 +81,18 @@ def test_full_study_runs_at_the_papers_scale_and_spans_the_ranges():
              for name in ("n_particles", "n_particles_16000")
              for e in knob_values(study_plan, name)[0]["points"]}
     assert groups == ramps and len(groups) == 3
-    # the critical-state windows: the paper's peak rate, s_max fitted over the longer plateau
+    # the critical-state window: gamma to 0.3, s_max fitted over 0.06-0.24, the dynamic ramps
+    # (the paper's peak rate among them) against the quasi-static method sheared as far
     paper_rate = peak_inertial_number("shear", baseline)
-    for name, strain in (("window_02", 0.2), ("window_03", 0.3)):
-        knob, (p,) = knob_values(study_plan, name)
-        assert p["shear.strain"] == strain
-        assert peak_inertial_number("shear", p) == pytest.approx(paper_rate, rel=0.01)
-        fit = study_plan["points"][knob["points"][0]["point"]]["fit"]
-        assert (fit["plateau_end"] - fit["plateau_fraction"]) * strain == pytest.approx(0.06)  # start
-    _, prepared = knob_values(study_plan, "prepare")
-    assert {p["prepare.method"] for p in prepared} == {"walls", "minimise"}
+    knob, window = knob_values(study_plan, "window_03")
+    assert {p["shear.strain"] for p in window} == {0.3}
+    reference = study_plan["points"][knob["reference"]]
+    assert reference["parameters"]["loading"] == "quasistatic"
+    assert any(peak_inertial_number("shear", p) == pytest.approx(paper_rate, rel=0.01)
+               for p in window if p["loading"] == "dynamic")
+    for entry in knob["points"]:
+        fit = study_plan["points"][entry["point"]]["fit"]
+        assert (fit["plateau_end"] - fit["plateau_fraction"]) * 0.3 == pytest.approx(0.06)  # start
     qs = study_plan["points"][study_plan["quasistatic"]]
     assert len(qs["seeds"]) >= len(knob_values(study_plan, "rate")[0]["seeds"])
 
@@ -126,7 +123,7 @@ def test_ramp_duration_inverts_the_inertial_number():
 def test_knob_studies_are_workflow_studies_with_their_own_seeds():
     config = load(FULL)
     made = plan.studies(plan.from_config(config))
-    assert set(made) >= {"acc_baseline", "acc_quasistatic", "acc_rate", "acc_dt_fraction"}
+    assert set(made) >= {"acc_baseline", "acc_quasistatic", "acc_rate", "acc_rate_dt"}
     found, members = points.expand_studies(config["parameters"], made)
     study_plan = study_plan_of(config)
     assert set(found) == set(study_plan["points"])  # the workflow's ids are the study plan's
@@ -185,9 +182,9 @@ def test_targets_default_to_the_studys_values():
 
 
 def test_planned_interval_width_follows_the_pilot_numbers():
-    # 2B, unpaired: 2 x 1.96 x 0.36 x sqrt(2) / sqrt(10 x 1000)
+    # 2B, unpaired: 2 x 1.96 x c x sqrt(2) / sqrt(10 x 1000)
     width = plan.interval_width("2B", 10, 1000, shared_packings=False)
-    assert width == pytest.approx(2 * 1.959964 * 0.36 * math.sqrt(2) / 100)
+    assert width == pytest.approx(2 * 1.959964 * plan.PILOT_CONSTANTS["2B"] * math.sqrt(2) / 100)
     paired = plan.interval_width("2B", 10, 1000, shared_packings=True)
     assert paired == pytest.approx(width * math.sqrt(1 - plan.PILOT_CORRELATION["2B"]))
     n = plan.seeds_for_width("s_max", 0.025, 1000, True)

@@ -41,8 +41,8 @@ the baseline and the quasi-static reference, the knobs with their points and ref
 every point's parameters, seeds, packing group and its run and packing files, for the later
 stages.
 
-**Seeds.** The pilot is the reduced study: the relative standard error of each quantity is
-c/sqrt(nN) with ``PILOT_CONSTANTS`` (measured at 100-400 discs and five seeds), and a
+**Seeds.** The relative standard error of each quantity is c/sqrt(nN) with
+``PILOT_CONSTANTS`` (the full study's, measured at N = 1000), and a
 deviation between two points on the same packings (a protocol-only knob) is correlated seed by
 seed with ``PILOT_CORRELATION``, from the pairing table of ``config/accuracy-quick.yaml``
 (rho = 1 - (paired / unpaired width)^2, medians over its rate and time-step deviations; 2B
@@ -582,10 +582,11 @@ def read_study_plan(path: str | Path) -> dict[str, Any]:
 # --- seeds -------------------------------------------------------------------------------
 
 
-PILOT_CONSTANTS = {"2B": 0.36, "2G_S0": 4.1, "s_max": 1.7, "A_max_over_2B": 3.9, "beta_A": 8.8}
-# The linear response's packing-to-packing spread at N = 1000 (docs/linear-response.md: 1.8 %
-# of 2B, 19 % of 2G over 100 packings) as c = spread sqrt(N).
-LINEAR_RESPONSE_CONSTANTS = {"2B": 0.57, "2G_S0": 6.0}
+# The statistical constants c (relative spread = c/sqrt(nN)) the full study at N = 1000
+# measured, pooled over its settings per method (its report's "Statistical error";
+# docs/accuracy.md): the ramps', and the linear response's (2B and 2G S0 only).
+PILOT_CONSTANTS = {"2B": 0.97, "2G_S0": 6.4, "s_max": 3.3, "A_max_over_2B": 4.6, "beta_A": 17.0}
+LINEAR_RESPONSE_CONSTANTS = {"2B": 0.58, "2G_S0": 7.1}
 PILOT_CORRELATION = {"2B": 0.99, "2G_S0": 0.99, "s_max": 0.55, "A_max_over_2B": 0.55,
                      "beta_A": 0.75}
 PILOT_CORRELATION_ACROSS_METHODS = {"2B": 0.75, "2G_S0": 0.7, "s_max": 0.0,
