@@ -302,3 +302,11 @@ def test_the_reference_is_bounded_only_by_settings_paired_against_it():
     alone = [row("qs", 0.0, analysis.PAIRED_WITH_REFERENCE), totals[2]]
     analysis._bound_reference(alone, "qs", entries)
     assert math.isnan(alone[0]["upper"]) and not alone[0]["meets_target"]
+
+
+def test_a_setting_is_priced_by_its_own_spread_where_enough_realizations_measure_it():
+    enough = analysis.OWN_SPREAD_REALIZATIONS
+    assert analysis.statistical_constant({"n_realizations": enough, "c": 1.7}, 3.3) == 1.7
+    assert analysis.statistical_constant({"n_realizations": enough - 1, "c": 1.7}, 3.3) == 3.3
+    assert analysis.statistical_constant({"n_realizations": 40, "c": math.nan}, 3.3) == 3.3
+    assert analysis.statistical_constant(None, 3.3) == 3.3

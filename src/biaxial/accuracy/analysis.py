@@ -73,7 +73,10 @@ quantity q is bounded by
 
 with u_q the upper end of the 95 % interval of its total error against the quasi-static
 limit (the systematic part, conservatively including the study's own noise) and c_q the
-statistical constant of the c/sqrt(nN) model. The setting meets target t_q when u_q < t_q and
+statistical constant of the c/sqrt(nN) model: the setting's own, measured on its
+realizations, where it has at least ``OWN_SPREAD_REALIZATIONS`` of them (a longer window
+averages the critical state over more strain: its c is smaller), else its method's, pooled
+over the study (:func:`statistical_constant`). The setting meets target t_q when u_q < t_q and
 n is at least n_q = (1.96 c_q / (t_q - u_q))^2 / N; its cost is n x its CPU s per realization.
 For each target (and for all of them together) the cheapest setting wins; the speed-up is
 against the paper's settings with the paper's realizations.
@@ -741,7 +744,10 @@ def analyse(study_plan: Mapping[str, Any], n_bootstrap: int | None = None) -> St
         p = entries[pid]["parameters"]
         errors, how_measured = total(key, knob_reference.get(key))
         ramps_of = method(p, how) if how == RAMPS else ""
-        c = results.constants if how == RAMPS else results.linear_constants
+        pooled = results.constants if how == RAMPS else results.linear_constants
+        own = {r["quantity"]: r for r in results.statistics
+               if r["point"] == pid and r["method"] == name(key)[1]}
+        c = {q: statistical_constant(own.get(q), pooled[q]) for q in QUANTITIES}
         for q in QUANTITIES:
             delta, low, high = errors[q]
             upper = _upper(low, high) if math.isfinite(low) else math.nan
@@ -844,6 +850,19 @@ CHEAPEST_COLUMNS = ("target", "goal", "point", "method", "I_shear", "I_isotropic
                     "cpu_s_per_realization", "cpu_s", "paper_cpu_s", "speed_up")
 PAPER_COLUMNS = ("quantity", "paper_settings", "quasistatic", "deviation", "ci_low", "ci_high",
                  "target", "within_target", "resolved", "seeds_needed_for_interval")
+
+
+OWN_SPREAD_REALIZATIONS = 16  # fewest realizations whose own spread a setting is priced by
+
+
+def statistical_constant(own: Mapping[str, Any] | None, pooled: float) -> float:
+    """The statistical constant c of a setting's quantity: its own (``own``, a ``statistics``
+    row) where it is finite and measured on at least ``OWN_SPREAD_REALIZATIONS``
+    realizations, else ``pooled`` (its method's, over the study)."""
+    if own is not None and own["n_realizations"] >= OWN_SPREAD_REALIZATIONS \
+            and math.isfinite(own["c"]):
+        return float(own["c"])
+    return pooled
 
 
 def realizations_needed(upper: float, target: float, c: float, n_particles: int) -> float:
