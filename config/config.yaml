@@ -29,10 +29,8 @@ studies:
   # config/quasistatic.yaml for the 20-seed comparison.
   # quasistatic: {seeds: 20, loading: quasistatic}
   # minimised: {seeds: 20, prepare.method: minimise}           # packings by energy minimisation
-  # The cheapest settings the accuracy study found for a target of 2B to 1 % and of 2G S0 to
-  # 5 % (their cost against the paper's: docs/accuracy.md).
-  # cheapest_2B: {seeds: 29, loading: quasistatic, quasistatic.strain_step: 4.0e-4}
-  # cheapest_2G: {seeds: 39, loading: quasistatic, quasistatic.strain_step: 4.0e-4}
+  # The cheapest setting the accuracy study found for 2B to 1 % and 2G S0 to 5 %: its own
+  # config, config/table2.yaml (its cost against the paper's: docs/accuracy.md).
   # explore: {seeds: 8, wall_mass: [0.002, 0.05]}            # 8 seeds, beside the 100 of paper
   # stiffness: {k: [5000.0, 10000.0, 20000.0]}
   # size: {n_particles: [250, 1000, 4000]}
