@@ -288,19 +288,19 @@ def test_a_quasi_static_setting_sheared_further_defines_its_knobs_quantities():
 
 
 def test_the_reference_is_bounded_only_by_settings_paired_against_it():
-    entries = {p: {"packing_group": "g"} for p in ("qs", "half_step", "far")}
-
-    def row(point, upper, how):
+    def row(point, upper):
         return {"point": point, "method": "quasistatic", "quantity": "s_max", "upper": upper,
-                "target": 0.05, "how": how}
+                "target": 0.05, "how": ""}
 
-    totals = [row("qs", 0.0, analysis.PAIRED_WITH_REFERENCE),
-              row("half_step", 0.03, analysis.PAIRED_WITH_REFERENCE),
-              row("far", 0.0, "paired against the quasi-static setting far, which defines ...")]
-    analysis._bound_reference(totals, "qs", entries)
+    # "far" defines its knob's quantities: it is paired against itself, and bounds nothing
+    paired_with = {("qs", "quasistatic"): "qs", ("half_step", "quasistatic"): "qs",
+                   ("far", "quasistatic"): "far"}
+    totals = [row("qs", 0.0), row("half_step", 0.03), row("far", 0.0)]
+    analysis._bound_references(totals, {"qs", "far"}, paired_with)
     assert totals[0]["upper"] == 0.03 and totals[0]["meets_target"]
-    alone = [row("qs", 0.0, analysis.PAIRED_WITH_REFERENCE), totals[2]]
-    analysis._bound_reference(alone, "qs", entries)
+    assert math.isnan(totals[2]["upper"]) and not totals[2]["meets_target"]
+    alone = [row("qs", 0.0), row("far", 0.0)]
+    analysis._bound_references(alone, {"qs"}, paired_with)
     assert math.isnan(alone[0]["upper"]) and not alone[0]["meets_target"]
 
 

@@ -591,9 +591,6 @@ class StudyResults:
     calibration: dict[str, float] = field(default_factory=dict)
 
 
-PAIRED_WITH_REFERENCE = "paired against the quasi-static reference"  # a total's "how"
-
-
 def defines_quantities(entries: Mapping[str, Mapping[str, Any]], quasistatic: str,
                        ref: tuple[str, str], key: tuple[str, str]) -> bool:
     """Whether the setting ``ref`` (point, how) is a quasi-static setting on the packings of
@@ -685,18 +682,20 @@ def analyse(study_plan: Mapping[str, Any], n_bootstrap: int | None = None) -> St
             direct[key] = measure(key, qs_key)
 
     def total(key: tuple[str, str], ref: tuple[str, str] | None
-              ) -> tuple[dict[str, tuple], str]:
+              ) -> tuple[dict[str, tuple], str, str | None]:
+        """The total error of a setting, how it is measured, and the quasi-static
+        reference point it is paired against directly (None where composed)."""
         if ref is not None and defines_quantities(entries, quasistatic, ref, key):
             return (measure(key, ref).deviation,
                     f"paired against the quasi-static setting {ref[0]}, which defines its "
-                    "knob's quantities (its strain and fit windows)")
+                    "knob's quantities (its strain and fit windows)", ref[0])
         if key in direct:
-            return direct[key].deviation, PAIRED_WITH_REFERENCE
+            return direct[key].deviation, "paired against the quasi-static reference", quasistatic
         ref = ref or (study_plan["baseline"], RAMPS)
         via = ref if ref in direct else (study_plan["baseline"], RAMPS)
         own = measure(key, ref).deviation
         return ({q: compose(own[q], direct[via].deviation[q]) for q in QUANTITIES},
-                f"composed: against {ref[0]} + {via[0]} against the quasi-static reference")
+                f"composed: against {ref[0]} + {via[0]} against the quasi-static reference", None)
 
     knob_reference: dict[tuple[str, str], tuple[str, str]] = {}
     for knob in study_plan["knobs"]:
@@ -739,15 +738,18 @@ def analyse(study_plan: Mapping[str, Any], n_bootstrap: int | None = None) -> St
                 for row in curve_errors(loaded[key], loaded[ref]):
                     results.curves.append({**{k: common[k] for k in (
                         "knob", "point", "label", "x", "is_reference")}, **row})
+    own_spread = {(r["point"], r["method"], r["quantity"]): r for r in results.statistics}
+    references = {quasistatic} | {ref[0] for ref in knob_reference.values()
+                                  if defines_quantities(entries, quasistatic, ref, ref)}
+    paired_with: dict[tuple[str, str], str | None] = {}  # (point, method) -> its reference
     for key in loaded:
         pid, how = key
         p = entries[pid]["parameters"]
-        errors, how_measured = total(key, knob_reference.get(key))
+        errors, how_measured, paired_with[name(key)] = total(key, knob_reference.get(key))
         ramps_of = method(p, how) if how == RAMPS else ""
         pooled = results.constants if how == RAMPS else results.linear_constants
-        own = {r["quantity"]: r for r in results.statistics
-               if r["point"] == pid and r["method"] == name(key)[1]}
-        c = {q: statistical_constant(own.get(q), pooled[q]) for q in QUANTITIES}
+        c = {q: statistical_constant(own_spread.get((*name(key), q)), pooled[q])
+             for q in QUANTITIES}
         for q in QUANTITIES:
             delta, low, high = errors[q]
             upper = _upper(low, high) if math.isfinite(low) else math.nan
@@ -769,14 +771,7 @@ def analyse(study_plan: Mapping[str, Any], n_bootstrap: int | None = None) -> St
                 "upper": upper, "target": targets[q],
                 "meets_target": bool(upper < targets[q]) if math.isfinite(upper) else False,
                 "how": how_measured, "cost_s": per_realization, "c": c[q]})
-    for row in results.totals:
-        key = (row["point"], RAMPS)
-        if row["method"] == "quasistatic" and knob_reference.get(key) == key \
-                and defines_quantities(entries, quasistatic, key, key):
-            row["upper"], row["meets_target"] = math.nan, False
-            row["how"] = ("the reference of its knob's quantities: no other quasi-static "
-                          "setting of the same strain and windows bounds it")
-    _bound_reference(results.totals, quasistatic, entries)
+    _bound_references(results.totals, references, paired_with)
     for row in results.totals:
         n = realizations_needed(row["upper"], row["target"], row["c"], int(row["n_particles"]))
         row["realizations_to_target"] = n
@@ -784,24 +779,27 @@ def analyse(study_plan: Mapping[str, Any], n_bootstrap: int | None = None) -> St
     return results
 
 
-def _bound_reference(totals: list[dict[str, Any]], quasistatic: str,
-                     entries: Mapping[str, Mapping[str, Any]]) -> None:
-    """The quasi-static reference's total error is zero by definition; its own distance from
-    the rate-free limit is taken as its deviation from the nearest other quasi-static setting
-    on its packings (a half step or a tenth of the tolerance: a converged reference moves
-    by no more than that): its ``upper`` becomes the smallest such upper end, NaN (never
-    meets a target) without another quasi-static setting."""
-    group = entries[quasistatic]["packing_group"]
+def _bound_references(totals: list[dict[str, Any]], references: set[str],
+                      paired_with: Mapping[tuple[str, str], str | None]) -> None:
+    """A quasi-static reference's total error is zero by definition (the study's, and a
+    knob's that defines its own quantities, ``references``); its own distance from the
+    rate-free limit is taken as its deviation from the nearest other quasi-static setting
+    paired against it (``paired_with``: (point, method) -> the reference a total is paired
+    against; a half step or a tenth of the tolerance: a converged reference moves by no more
+    than that): its ``upper`` becomes the smallest such upper end, NaN (never meets a target)
+    without another quasi-static setting."""
     for row in totals:
-        if row["point"] != quasistatic or row["method"] != "quasistatic":
+        if row["point"] not in references or row["method"] != "quasistatic":
             continue
         coarser = [r["upper"] for r in totals if r["quantity"] == row["quantity"]
-                   and r["method"] == "quasistatic" and r["point"] != quasistatic
-                   and entries[r["point"]]["packing_group"] == group
-                   and r["how"] == PAIRED_WITH_REFERENCE and math.isfinite(r["upper"])]
+                   and r["method"] == "quasistatic" and r["point"] != row["point"]
+                   and paired_with[r["point"], r["method"]] == row["point"]
+                   and math.isfinite(r["upper"])]
         row["upper"] = min(coarser) if coarser else math.nan
         row["meets_target"] = bool(row["upper"] < row["target"]) if coarser else False
-        row["how"] = "the reference: bounded by its nearest other quasi-static setting"
+        row["how"] = ("the reference: bounded by its nearest other quasi-static setting"
+                      if coarser else "the reference: no other quasi-static setting paired "
+                      "against it bounds it")
 
 
 # --- thresholds ---------------------------------------------------------------------------
