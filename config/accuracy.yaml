@@ -8,7 +8,8 @@
 #   biaxial accuracy plan --config config/accuracy.yaml     # its CPU and wall time first
 #   snakemake --cores 2 accuracy --configfile config/accuracy.yaml
 # Seeds per knob: 24 where a method's systematic error is compared against the quasi-static
-# reference (rate, the joint dynamic settings, the window; 40 for the linear response), 8 for the
+# reference (rate, the joint dynamic settings; 48 for the window, whose slowest ramps decide
+# s_max and A_max/2B; 40 for the linear response), 8 for the
 # quasi-static knobs that pair strongly on shared packings, fewer at the larger N (n x N).
 # The plan prints the interval each knob's seeds give and the seeds each wanted interval would
 # take; the report says, from the study's own spreads, where they fall short (docs/accuracy.md).
@@ -62,14 +63,17 @@ accuracy:
       seeds: 6
     window_03:               # the critical state to gamma = 0.3, s_max over 0.06-0.24, against the
       points:                #   quasi-static method sheared as far and fitted over the same window
+                             #   (and its double step: the reference's step convergence there)
         - {shear.strain: 0.3, inertial_number: 4.9e-4, n_samples: 601}
         - {shear.strain: 0.3, inertial_number: 2.0e-4, dt_fraction: 0.1, n_samples: 601}
         - {shear.strain: 0.3, inertial_number: 1.0e-4, dt_fraction: 0.1, n_samples: 601}
+        - {shear.strain: 0.3, inertial_number: 5.0e-5, dt_fraction: 0.1, n_samples: 601}
+        - {shear.strain: 0.3, n_samples: 601, loading: quasistatic, quasistatic.strain_step: 4.0e-4, quasistatic.force_tol: 1.0e-5}
         - {shear.strain: 0.3, n_samples: 601, loading: quasistatic, quasistatic.strain_step: 2.0e-4, quasistatic.force_tol: 1.0e-5}
       fit: {plateau_fraction: 0.6, plateau_end: 0.8}
       reference: last
       baseline: false
-      seeds: 24
+      seeds: 48
     linear_response:         # 2B and 2G·S0 of each packing (biaxial moduli), N = 1000, 4000
       method: linear_response
       parameter: n_particles
