@@ -3,6 +3,9 @@
     python tools/quasistatic_methods.py prediction SEED [--set KEY=VALUE ...]
     python tools/quasistatic_methods.py increments SEED [--first 1] [--count 10] [--set KEY=VALUE ...]
     python tools/quasistatic_methods.py paired SEEDS [--set KEY=VALUE ...] [--against KEY=VALUE ...]
+    python tools/quasistatic_methods.py minimisers SEED [--increments 1-5,300-304] [--costliest 5] [--repeat 3]
+        [--pairs 4] [--set KEY=VALUE ...]
+    python tools/quasistatic_methods.py realizations SEEDS [--rounds 3] [--pairs 4] [--set KEY=VALUE ...]
 
 ``prediction``: the wall-prepared packing of SEED relaxed to 1e-8 of the mean contact force;
 for pure-shear increments of 1e-6 to 2e-4, the state the linear response predicts (the
@@ -32,6 +35,24 @@ the wall-prepared packings of SEEDS (e.g. 1-8,11-20); the force evaluations and 
 (``biaxial.fit``, its default windows, from the ensemble means; s_max without the plateau
 check) with a 95 % bootstrap interval over the seeds, resampled jointly for both settings.
 One process, single-threaded BLAS advised (``OPENBLAS_NUM_THREADS=1``).
+
+``minimisers``: the shear protocol of the wall-prepared packing of SEED run quasi-statically
+(FIRE, the parameters), keeping the affine start states of the ``--increments`` (counted as
+the run counts them) and of the ``--costliest`` increments of the run (by FIRE's force
+evaluations); each minimised to ``quasistatic.force_tol`` by FIRE and by the L-BFGS prototype
+below (``--pairs`` correction pairs), ``--repeat`` times in alternation: the force
+evaluations, the median thread CPU time of each, and the energies reached against the
+minimum that Newton steps from FIRE's state reach.
+
+``realizations``: the isotropic and shear protocols (``loading: quasistatic``) on the
+wall-prepared packings of SEEDS, every minimisation by FIRE and then by the L-BFGS prototype,
+alternated, ``--rounds`` times: the force evaluations and CPU time of each pair, the largest
+change of sigma_v between them, and the medians of the pairs' ratios.
+
+The L-BFGS prototype (:func:`lbfgs_iterate`, :func:`lbfgs_minimise`) is a numba kernel in the
+style of ``biaxial.dem.minimise.fire_iterate``: the same groups, stopping test, rebuild
+contract and stall detection. It is not part of the package: at N = 1000 it saves a third of
+FIRE's force evaluations but costs more per evaluation (docs/quasistatic.md, "A numba L-BFGS").
 """
 
 from __future__ import annotations
@@ -39,17 +60,42 @@ from __future__ import annotations
 import argparse
 import math
 import time
+from contextlib import contextmanager
 from typing import Any
 
 import numpy as np
+from numba import njit
 
 from biaxial import params
 from biaxial.dem import hessian as second
 from biaxial.dem import scales
+from biaxial.dem.integrator import (
+    LX,
+    LY,
+    MAX_REL_OVERLAP,
+    UNSTABLE_NONFINITE,
+    UNSTABLE_OVERLAP,
+    evaluate_forces,
+)
 from biaxial.dem.linear_response import RATTLER_TETHER, _backbone_pairs, _Factorised
 from biaxial.dem.measure import _contact_list, _rattlers
+from biaxial.dem.minimise import (
+    CONVERGED,
+    EVALUATIONS,
+    FIRE_SLOTS,
+    ITERATIONS,
+    MAX_RESTARTS,
+    NOT_CONVERGED,
+    PROGRESS_AT,
+    PROGRESS_FORCE_SQ,
+    REBUILD,
+    STALL_PROGRESS,
+    STALL_WINDOW,
+    STALLED,
+)
+from biaxial.dem.neighbours import needs_rebuild
 from biaxial.dem.protocols import prepare, run_protocol
-from biaxial.dem.simulation import Simulation
+from biaxial.dem.simulation import MinimisationError, Simulation
 from biaxial.dem.state import State, make_state
 from biaxial.fit.estimators import Curves, FitSettings, estimate
 from biaxial.params.engine import EngineSettings, strain_path
@@ -59,6 +105,282 @@ MAX_NEWTON = 6
 MAX_HALVINGS = 6
 REFERENCE_TOL = 1e-11  # the Newton polish of FIRE's minimum
 FITTED = ("B", "G", "s_max", "A_max_over_2B")
+
+
+# --- the L-BFGS prototype ------------------------------------------------------------------
+
+LBFGS_PAIRS = 4  # correction pairs (s, y) kept by the L-BFGS memory
+
+# slots of the L-BFGS state array; the counters share FIRE's slots (biaxial.dem.minimise)
+(STORED, NEWEST, CURVATURE, PENDING) = range(4)
+STEP_TAKEN = 1.0  # PENDING: a step was taken, its pair not yet formed
+STEP_SHORTENED = 2.0  # PENDING: the step was shortened to its secant minimum
+
+
+def lbfgs_state(inverse_stiffness: float, counted: np.ndarray | None = None,
+                pairs: int = LBFGS_PAIRS) -> np.ndarray:
+    """A fresh L-BFGS state with an empty memory of ``pairs`` pairs and H0 =
+    ``inverse_stiffness`` (m/N) until a first pair is stored; the counters at 0 or, for a
+    restart, those of ``counted``."""
+    state = np.zeros(FIRE_SLOTS + 2 * pairs)
+    state[CURVATURE] = inverse_stiffness
+    state[NEWEST] = pairs - 1
+    state[PROGRESS_FORCE_SQ] = np.inf
+    if counted is not None:
+        state[ITERATIONS] = state[PROGRESS_AT] = counted[ITERATIONS]
+        state[EVALUATIONS] = counted[EVALUATIONS]
+    return state
+
+
+def lbfgs_history(n: int, pairs: int = LBFGS_PAIRS) -> np.ndarray:
+    """The L-BFGS vectors of ``n`` discs, shape (2 pairs + 2, 2 n), x and y of disc i at 2i
+    and 2i + 1: the steps s_i (m), the force changes y_i = F_before - F_after (N), the forces
+    before the last step (N) and the direction being built."""
+    return np.zeros((2 * pairs + 2, 2 * n))
+
+
+@njit(cache=True, nogil=True, fastmath={"reassoc", "contract"})
+def _pair(before, fx, fy, s, change):  # pragma: no cover - compiled
+    """change <- before - F (interleaved); returns (-before.s, s.change, change.change,
+    F.F, the largest squared net force)."""
+    g0 = 0.0
+    sy = 0.0
+    yy = 0.0
+    ff = 0.0
+    largest_sq = 0.0
+    for i in range(fx.shape[0]):
+        cx = before[2 * i] - fx[i]
+        cy = before[2 * i + 1] - fy[i]
+        change[2 * i] = cx
+        change[2 * i + 1] = cy
+        g0 -= before[2 * i] * s[2 * i] + before[2 * i + 1] * s[2 * i + 1]
+        sy += s[2 * i] * cx + s[2 * i + 1] * cy
+        yy += cx * cx + cy * cy
+        f2 = fx[i] * fx[i] + fy[i] * fy[i]
+        ff += f2
+        largest_sq = max(largest_sq, f2)
+    return g0, sy, yy, ff, largest_sq
+
+
+@njit(cache=True, nogil=True, fastmath={"reassoc", "contract"})
+def _forces(fx, fy):  # pragma: no cover - compiled
+    """(F.F, the largest squared net force)."""
+    ff = 0.0
+    largest_sq = 0.0
+    for i in range(fx.shape[0]):
+        f2 = fx[i] * fx[i] + fy[i] * fy[i]
+        ff += f2
+        largest_sq = max(largest_sq, f2)
+    return ff, largest_sq
+
+
+@njit(cache=True, nogil=True, fastmath={"reassoc", "contract"})
+def _start(fx, fy, before, q, scale, w):  # pragma: no cover - compiled
+    """before <- F and q <- scale F (interleaved); returns w.q."""
+    total = 0.0
+    for i in range(fx.shape[0]):
+        before[2 * i] = fx[i]
+        before[2 * i + 1] = fy[i]
+        q[2 * i] = scale * fx[i]
+        q[2 * i + 1] = scale * fy[i]
+        total += w[2 * i] * q[2 * i] + w[2 * i + 1] * q[2 * i + 1]
+    return total
+
+
+@njit(cache=True, nogil=True, fastmath={"reassoc", "contract"})
+def _update(c, a, b, scale, w):  # pragma: no cover - compiled
+    """b <- scale (b + c a); returns w.b."""
+    total = 0.0
+    for i in range(a.shape[0]):
+        value = scale * (b[i] + c * a[i])
+        b[i] = value
+        total += w[i] * value
+    return total
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def lbfgs_iterate(discs, box, pairs, reference, law, settings, state, history):  # pragma: no cover - compiled
+    """L-BFGS iterations at the fixed box from ``state`` and ``history``; returns a status
+    as ``biaxial.dem.fire_iterate``. ``settings`` = (force_limit, max_iterations, max_move): the net
+    force every disc must fall below (N), the iteration budget and the largest move of a
+    disc in one iteration (m).
+
+    Each iteration is the two-loop recursion d = H F over the stored pairs, H0 = (s.y)/(y.y)
+    of the newest; a direction with F.d <= 0 is replaced by H0 F and the memory cleared. The
+    step is cut so that no disc moves more than ``max_move``. Along the step s the energy is
+    quadratic between contact changes, U(t s) - U(0) = t g0 + t^2 (g1 - g0)/2 with
+    g = -F.s at both ends: where g1 > -g0 the step raised the energy, and it is shortened
+    to the secant minimum t = g0/(g0 - g1) (one more force evaluation). A pair with
+    s.y <= 0 clears the memory. Convergence, the budget, the stall and the ``REBUILD``
+    contract are those of ``biaxial.dem.fire_iterate``; the caller re-sorts
+    ``history`` with the discs at a rebuild (:func:`lbfgs_minimise`).
+    """
+    x, y, vx, vy, r, disc_inv_mass, fx, fy = discs
+    force_limit, max_iterations, max_move = settings
+    x_ref, y_ref, Lx_ref, Ly_ref, r_max, skin = reference
+    n = x.shape[0]
+    m = (history.shape[0] - 2) // 2
+    before = history[2 * m]
+    q = history[2 * m + 1]
+    rho = state[FIRE_SLOTS:FIRE_SLOTS + m]
+    alpha = state[FIRE_SLOTS + m:FIRE_SLOTS + 2 * m]
+    limit_sq = force_limit * force_limit
+    progress_sq = STALL_PROGRESS * STALL_PROGRESS
+    g0 = sy = yy = 0.0
+    while True:
+        newest = int(state[NEWEST])
+        pending = state[PENDING] > 0.0
+        if pending:
+            s = history[newest]
+            g0, sy, yy, ff, largest_sq = _pair(before, fx, fy, s, history[m + newest])
+        else:
+            ff, largest_sq = _forces(fx, fy)
+        if not np.isfinite(ff):
+            return UNSTABLE_NONFINITE
+        if pending:
+            if state[PENDING] == STEP_TAKEN and g0 + sy > -g0:  # g1 = -F_after.s = g0 + s.y
+                t = g0 / (-sy)
+                for i in range(n):
+                    x[i] += (t - 1.0) * s[2 * i]
+                    y[i] += (t - 1.0) * s[2 * i + 1]
+                for i in range(2 * n):
+                    s[i] *= t
+                max_rel = evaluate_forces(discs, box, pairs, law)
+                state[EVALUATIONS] += 1
+                if max_rel > MAX_REL_OVERLAP:
+                    return UNSTABLE_OVERLAP
+                state[PENDING] = STEP_SHORTENED
+                continue
+            if sy > 0.0 and yy > 0.0:
+                rho[newest] = 1.0 / sy
+                state[CURVATURE] = sy / yy
+                state[STORED] = min(state[STORED] + 1.0, m)
+            else:
+                state[STORED] = 0.0
+            state[PENDING] = 0.0
+        if largest_sq < limit_sq:
+            return CONVERGED
+        if state[ITERATIONS] >= max_iterations:
+            return NOT_CONVERGED
+        if largest_sq < progress_sq * state[PROGRESS_FORCE_SQ]:
+            state[PROGRESS_FORCE_SQ] = largest_sq
+            state[PROGRESS_AT] = state[ITERATIONS]
+        elif state[ITERATIONS] - state[PROGRESS_AT] >= STALL_WINDOW:
+            return STALLED
+        # the two-loop recursion q = H F, each pass fused with the next one's dot product
+        stored = int(state[STORED])
+        h0 = state[CURVATURE]
+        if stored > 0:
+            dot = _start(fx, fy, before, q, 1.0, history[newest])
+            for k in range(stored):
+                j = (newest - k) % m
+                alpha[j] = rho[j] * dot
+                last = k == stored - 1
+                dot = _update(-alpha[j], history[m + j], q, h0 if last else 1.0,
+                              history[m + j] if last else history[(j - 1) % m])
+            for k in range(stored - 1, -1, -1):
+                j = (newest - k) % m
+                dot = _update(alpha[j] - rho[j] * dot, history[j], q, 1.0,
+                              before if k == 0 else history[m + (j + 1) % m])
+            if not dot > 0.0:  # not a descent direction
+                stored = 0
+                state[STORED] = 0.0
+        if stored == 0:
+            _start(fx, fy, before, q, h0, before)
+        fastest_sq = 0.0
+        for i in range(n):
+            fastest_sq = max(fastest_sq, q[2 * i] * q[2 * i] + q[2 * i + 1] * q[2 * i + 1])
+        cut = 1.0
+        if fastest_sq > max_move * max_move:
+            cut = max_move / np.sqrt(fastest_sq)
+        slot = (newest + 1) % m
+        s = history[slot]
+        max_disp_sq = 0.0
+        scale_x = box[LX] / Lx_ref
+        scale_y = box[LY] / Ly_ref
+        for i in range(n):
+            sx = cut * q[2 * i]
+            sy = cut * q[2 * i + 1]
+            s[2 * i] = sx
+            s[2 * i + 1] = sy
+            x[i] += sx
+            y[i] += sy
+            dx = x[i] - x_ref[i] * scale_x
+            dy = y[i] - y_ref[i] * scale_y
+            max_disp_sq = max(max_disp_sq, dx * dx + dy * dy)
+        state[NEWEST] = slot
+        state[PENDING] = STEP_TAKEN
+        state[ITERATIONS] += 1
+        if needs_rebuild(max_disp_sq, box[LX], box[LY], reference):
+            return REBUILD
+        max_rel = evaluate_forces(discs, box, pairs, law)
+        state[EVALUATIONS] += 1
+        if max_rel > MAX_REL_OVERLAP:
+            return UNSTABLE_OVERLAP
+
+
+def lbfgs_minimise(sim: Simulation, force_tol: float, max_iterations: int, where: str,
+                   pairs: int = LBFGS_PAIRS) -> tuple[int, int, float]:
+    """``Simulation.minimise`` with :func:`lbfgs_iterate` in place of FIRE: the same stopping
+    force, unjammed floor, neighbour rebuilds (the memory re-sorted with the discs), restarts
+    of a stall (an empty memory, half the largest move) and errors; returns (iterations,
+    force evaluations, residual)."""
+    sim._come_to_rest()
+    sim._evaluate_elastic_forces()
+    progress = lbfgs_state(1.0 / sim.k, pairs=pairs)
+    history = lbfgs_history(sim.state.n, pairs)
+    progress[EVALUATIONS] = 1
+    max_move = 0.1 * sim.settings.discs.r_min
+    floor = sim.unjammed_force
+    restarts = 0
+    while True:
+        _, mean_force = sim.force_balance()
+        if mean_force < floor:
+            residual = 0.0
+            break
+        nl = sim.neighbours
+        settings = (sim._stopping_force(force_tol, mean_force), max_iterations, max_move / 2**restarts)
+        status = lbfgs_iterate(sim.discs, sim.box, nl.pairs, nl.reference, sim.elastic, settings, progress, history)
+        if status == REBUILD:
+            ids = sim.state.ids
+            sim._rebuild()
+            order = np.argsort(ids)[sim.state.ids]  # new disc k was disc order[k]
+            history[:] = history.reshape(len(history), -1, 2)[:, order].reshape(history.shape)
+            sim._evaluate_elastic_forces()
+            progress[EVALUATIONS] += 1
+            continue
+        if status == CONVERGED:
+            largest, mean_force = sim.force_balance()
+            if mean_force >= floor and largest < sim._stopping_force(force_tol, mean_force):
+                residual = largest / mean_force
+                break
+            continue
+        if status == STALLED and restarts < MAX_RESTARTS:
+            restarts += 1
+            sim.n_restarts += 1
+            progress = lbfgs_state(1.0 / sim.k, progress, pairs)
+            continue
+        sim.n_steps += int(progress[EVALUATIONS])
+        raise MinimisationError(f"L-BFGS failed at {where}: status {status}", status)
+    iterations, evaluations = int(progress[ITERATIONS]), int(progress[EVALUATIONS])
+    sim.n_steps += evaluations
+    return iterations, evaluations, residual
+
+
+@contextmanager
+def lbfgs_everywhere(pairs: int):
+    """Every ``Simulation.minimise`` inside (the quasi-static increments of ``run_protocol``)
+    by :func:`lbfgs_minimise`."""
+    original = Simulation.minimise
+
+    def replaced(self, force_tol, max_iterations, dt_max, where):
+        return lbfgs_minimise(self, force_tol, max_iterations, where, pairs)
+
+    Simulation.minimise = replaced
+    try:
+        yield
+    finally:
+        Simulation.minimise = original
 
 
 def copy_state(state: State, density: float) -> State:
@@ -254,6 +576,82 @@ def paired(seeds: list[int], overrides: dict[str, Any], against: dict[str, Any],
               f"{100 * (after[k] / before[k] - 1):+.1f} % [{100 * low[k]:+.1f}, {100 * high[k]:+.1f}]")
 
 
+def minimisers(seed: int, chosen: list[int], costliest: int, repeat: int, pairs: int, p: dict[str, Any]) -> None:
+    tol, max_iterations = p["quasistatic.force_tol"], p["quasistatic.max_iterations"]
+    dt_max = scales.time_step(p, "quasistatic.dt_max")
+    engine = EngineSettings.from_parameters({**p, "loading": "quasistatic"})
+    packing = prepare(engine, seed).state
+    starts: dict[int, State] = {}
+    original = Simulation.minimise
+    calls = []
+
+    def recording(self, *args):
+        start = copy_state(self.state, p["density"])
+        result = original(self, *args)
+        if len(calls) in chosen or costliest:
+            starts[len(calls)] = start
+        calls.append(result[1])
+        return result
+
+    Simulation.minimise = recording
+    try:
+        run_protocol(copy_state(packing, p["density"]), engine, "shear", strain_path("shear", p))
+    finally:
+        Simulation.minimise = original
+    chosen = chosen + [int(k) for k in np.argsort(calls[1:])[::-1][:costliest] + 1 if k not in chosen]
+    methods = {"fire": lambda sim, k: sim.minimise(tol, max_iterations, dt_max, f"increment {k}"),
+               "lbfgs": lambda sim, k: lbfgs_minimise(sim, tol, max_iterations, f"increment {k}", pairs)}
+    print(f"increment  evaluations: FIRE, L-BFGS ({pairs} pairs)  CPU ms (median of {repeat}): FIRE, L-BFGS  "
+          "(U - U_Newton)/U_Newton: FIRE, L-BFGS")
+    totals = np.zeros(4)
+    for k in chosen:
+        cpu: dict[str, list[float]] = {name: [] for name in methods}
+        done = {}
+        for _ in range(repeat):
+            for name, method in methods.items():
+                sim = Simulation(copy_state(starts[k], p["density"]), engine)
+                started = time.thread_time()
+                evaluations = method(sim, k)[1]
+                cpu[name].append(time.thread_time() - started)
+                done[name] = (sim, evaluations)
+        reference = Simulation(copy_state(done["fire"][0].state, p["density"]), engine)
+        newton(reference, 2 * MAX_NEWTON, REFERENCE_TOL)
+        u_min = energy(reference)
+        row = [done["fire"][1], done["lbfgs"][1], float(np.median(cpu["fire"])), float(np.median(cpu["lbfgs"]))]
+        totals += row
+        excess = [(energy(done[name][0]) - u_min) / u_min for name in methods]
+        print(f"{k:9d}  {row[0]:6d} {row[1]:6d}  {1e3 * row[2]:7.2f} {1e3 * row[3]:7.2f}  "
+              f"{excess[0]:9.2e} {excess[1]:9.2e}")
+    print(f"all        {totals[0]:6.0f} {totals[1]:6.0f} ({totals[1] / totals[0]:.2f})  CPU s {totals[2]:.3f} "
+          f"{totals[3]:.3f} ({totals[3] / totals[2]:.2f})")
+
+
+def realizations(seeds: list[int], rounds: int, pairs: int, p: dict[str, Any]) -> None:
+    base = {**p, "loading": "quasistatic"}
+    packings = [prepare(EngineSettings.from_parameters(base), seed).state for seed in seeds]
+    warm_up = Simulation(copy_state(packings[0], p["density"]), EngineSettings.from_parameters(base))
+    try:  # compile the kernel outside the timed runs
+        lbfgs_minimise(warm_up, 1e-3, 10, "the warm-up", pairs)
+    except MinimisationError:
+        pass
+    ratios = []
+    for round_ in range(rounds):
+        for seed, packing in zip(seeds, packings, strict=True):
+            fire = realization(packing, base)
+            with lbfgs_everywhere(pairs):
+                lbfgs = realization(packing, base)
+            ratios.append((lbfgs["evaluations"] / fire["evaluations"], lbfgs["cpu"] / fire["cpu"],
+                           (lbfgs["cpu"] / lbfgs["evaluations"]) / (fire["cpu"] / fire["evaluations"])))
+            print(f"round {round_ + 1}, seed {seed}: force evaluations {fire['evaluations']} -> {lbfgs['evaluations']}, "
+                  f"CPU s {fire['cpu']:.2f} -> {lbfgs['cpu']:.2f}", flush=True)
+            for protocol in ("isotropic", "shear"):
+                change = np.abs(lbfgs[protocol]["sigma_v"].values - fire[protocol]["sigma_v"].values)
+                print(f"  {protocol}: largest |sigma_v change| {change.max():.3g} N/m", flush=True)
+    evaluations, cpu, per_evaluation = np.median(ratios, axis=0)
+    print(f"L-BFGS ({pairs} pairs) against FIRE, medians over {len(ratios)} alternated pairs: force evaluations "
+          f"x {evaluations:.3f}, CPU x {cpu:.3f}, CPU per evaluation x {per_evaluation:.3f}")
+
+
 def seed_list(text: str) -> list[int]:
     """Seeds from "1-8,11-20,25": ranges (both ends included) and single seeds."""
     seeds = []
@@ -276,7 +674,17 @@ def main() -> None:
     ensemble.add_argument("seeds", type=seed_list)
     ensemble.add_argument("--against", action="append", default=[], metavar="KEY=VALUE",
                           help="the reference's changes from the defaults (default: none)")
-    for command in (predict, one, ensemble):
+    compared = sub.add_parser("minimisers")
+    compared.add_argument("seed", type=int)
+    compared.add_argument("--increments", type=seed_list, default=seed_list("1-5,300-304"))
+    compared.add_argument("--costliest", type=int, default=5)
+    compared.add_argument("--repeat", type=int, default=3)
+    whole = sub.add_parser("realizations")
+    whole.add_argument("seeds", type=seed_list)
+    whole.add_argument("--rounds", type=int, default=3)
+    for command in (compared, whole):
+        command.add_argument("--pairs", type=int, default=LBFGS_PAIRS)
+    for command in (predict, one, ensemble, compared, whole):
         command.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
     args = parser.parse_args()
     overrides = params.parse_overrides(args.set)
@@ -285,6 +693,10 @@ def main() -> None:
         prediction(args.seed, p)
     elif args.command == "increments":
         increments(args.seed, args.first, args.count, p)
+    elif args.command == "minimisers":
+        minimisers(args.seed, args.increments, args.costliest, args.repeat, args.pairs, p)
+    elif args.command == "realizations":
+        realizations(args.seeds, args.rounds, args.pairs, p)
     else:
         paired(args.seeds, overrides, params.parse_overrides(args.against))
 
