@@ -319,6 +319,13 @@ def lbfgs_iterate(discs, box, pairs, reference, law, settings, state, history): 
             return UNSTABLE_OVERLAP
 
 
+def resort(history: np.ndarray, old_ids: np.ndarray, new_ids: np.ndarray) -> None:
+    """Re-sort the L-BFGS vectors with the discs: the disc stored at k, labelled
+    ``new_ids[k]``, was stored where ``old_ids`` holds that label."""
+    order = np.argsort(old_ids)[new_ids]
+    history[:] = history.reshape(len(history), -1, 2)[:, order].reshape(history.shape)
+
+
 def lbfgs_minimise(sim: Simulation, force_tol: float, max_iterations: int, where: str,
                    pairs: int = LBFGS_PAIRS) -> tuple[int, int, float]:
     """``Simulation.minimise`` with :func:`lbfgs_iterate` in place of FIRE: the same stopping
@@ -344,8 +351,7 @@ def lbfgs_minimise(sim: Simulation, force_tol: float, max_iterations: int, where
         if status == REBUILD:
             ids = sim.state.ids
             sim._rebuild()
-            order = np.argsort(ids)[sim.state.ids]  # new disc k was disc order[k]
-            history[:] = history.reshape(len(history), -1, 2)[:, order].reshape(history.shape)
+            resort(history, ids, sim.state.ids)
             sim._evaluate_elastic_forces()
             progress[EVALUATIONS] += 1
             continue
