@@ -8,7 +8,7 @@
 #   biaxial accuracy plan --config config/accuracy.yaml     # its CPU and wall time first
 #   snakemake --cores 2 accuracy --configfile config/accuracy.yaml
 # Seeds per knob: 24 where a method's systematic error is compared against the quasi-static
-# reference (rate, the joint dynamic settings; 48 for the window, whose slowest ramps decide
+# reference (rate, the joint dynamic settings; 36 for the window, whose slowest ramps decide
 # s_max and A_max/2B; 40 for the linear response), 8 for the
 # quasi-static knobs that pair strongly on shared packings, fewer at the larger N (n x N).
 # The plan prints the interval each knob's seeds give and the seeds each wanted interval would
@@ -73,7 +73,7 @@ accuracy:
       fit: {plateau_fraction: 0.6, plateau_end: 0.8}
       reference: last
       baseline: false
-      seeds: 48
+      seeds: 36
     linear_response:         # 2B and 2G·S0 of each packing (biaxial moduli), N = 1000, 4000
       method: linear_response
       parameter: n_particles
