@@ -111,7 +111,8 @@ FITTED = ("B", "G", "s_max", "A_max_over_2B")
 
 LBFGS_PAIRS = 4  # correction pairs (s, y) kept by the L-BFGS memory
 
-# slots of the L-BFGS state array; the counters share FIRE's slots (biaxial.dem.minimise)
+# slots 0-3 of the L-BFGS state array; the counters sit in FIRE's slots 4-7 (biaxial.dem.minimise),
+# then rho_i = 1/(s_i.y_i) and the two-loop's alpha_i of each pair
 (STORED, NEWEST, CURVATURE, PENDING) = range(4)
 STEP_TAKEN = 1.0  # PENDING: a step was taken, its pair not yet formed
 STEP_SHORTENED = 2.0  # PENDING: the step was shortened to its secant minimum
