@@ -2,7 +2,7 @@
 # cheapest settings the accuracy study (config/accuracy.yaml, docs/accuracy.md) found against
 # the quasi-static limit, one study per setting:
 #   table2:     2B to 1 % and 2G S0 to 5 %: quasi-static ramps at strain step 8e-4 (force_tol
-#               1e-5), 73 realizations of 1000 discs (37 would do for 2B alone);
+#               1e-5), 76 realizations of 1000 discs (38 would do for 2B alone);
 #   table2_A:   A_max/2B to 10 %: quasi-static ramps at strain step 4e-4 sheared to gamma = 0.3
 #               (601 samples), 20 realizations; its A_max is fitted up to gamma = 0.24 (the
 #               default step 2e-4 would do with 10, the fewest a bootstrap interval stands on).
@@ -14,7 +14,7 @@
 
 parameters: {}         # Table 1 (every parameter at its default)
 
-seeds: 73
+seeds: 76
 
 studies:
   table2: {loading: quasistatic, quasistatic.strain_step: 8.0e-4, quasistatic.force_tol: 1.0e-5}
