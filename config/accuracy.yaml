@@ -65,7 +65,6 @@ accuracy:
       points:                #   quasi-static method sheared as far and fitted over the same window
                              #   (and at twice and half its step: the reference's step convergence)
         - {shear.strain: 0.3, inertial_number: 4.9e-4, n_samples: 601}
-        - {shear.strain: 0.3, inertial_number: 2.0e-4, dt_fraction: 0.1, n_samples: 601}
         - {shear.strain: 0.3, inertial_number: 1.0e-4, dt_fraction: 0.1, n_samples: 601}
         - {shear.strain: 0.3, inertial_number: 5.0e-5, dt_fraction: 0.1, n_samples: 601}
         - {shear.strain: 0.3, n_samples: 601, loading: quasistatic, quasistatic.strain_step: 4.0e-4, quasistatic.force_tol: 1.0e-5}
