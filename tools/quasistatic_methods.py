@@ -85,13 +85,12 @@ from biaxial.dem.minimise import (
     FIRE_SLOTS,
     ITERATIONS,
     MAX_RESTARTS,
-    NOT_CONVERGED,
     PROGRESS_AT,
     PROGRESS_FORCE_SQ,
     REBUILD,
-    STALL_PROGRESS,
-    STALL_WINDOW,
+    RUNNING,
     STALLED,
+    stopping_status,
 )
 from biaxial.dem.neighbours import needs_rebuild
 from biaxial.dem.protocols import prepare, run_protocol
@@ -226,7 +225,6 @@ def lbfgs_iterate(discs, box, pairs, reference, law, settings, state, history): 
     rho = state[FIRE_SLOTS:FIRE_SLOTS + m]
     alpha = state[FIRE_SLOTS + m:FIRE_SLOTS + 2 * m]
     limit_sq = force_limit * force_limit
-    progress_sq = STALL_PROGRESS * STALL_PROGRESS
     g0 = sy = yy = 0.0
     while True:
         newest = int(state[NEWEST])
@@ -259,15 +257,9 @@ def lbfgs_iterate(discs, box, pairs, reference, law, settings, state, history): 
             else:
                 state[STORED] = 0.0
             state[PENDING] = 0.0
-        if largest_sq < limit_sq:
-            return CONVERGED
-        if state[ITERATIONS] >= max_iterations:
-            return NOT_CONVERGED
-        if largest_sq < progress_sq * state[PROGRESS_FORCE_SQ]:
-            state[PROGRESS_FORCE_SQ] = largest_sq
-            state[PROGRESS_AT] = state[ITERATIONS]
-        elif state[ITERATIONS] - state[PROGRESS_AT] >= STALL_WINDOW:
-            return STALLED
+        status = stopping_status(state, largest_sq, limit_sq, max_iterations)
+        if status != RUNNING:
+            return status
         # the two-loop recursion q = H F, each pass fused with the next one's dot product
         stored = int(state[STORED])
         h0 = state[CURVATURE]

@@ -50,6 +50,7 @@ from biaxial.dem.integrator import (
 )
 from biaxial.dem.neighbours import needs_rebuild
 
+RUNNING = -1  # stopping_status: no stop holds, the iteration goes on
 CONVERGED = 0
 REBUILD = 1
 NOT_CONVERGED = 6  # beside the integrator's UNSTABLE_* codes
@@ -94,6 +95,26 @@ def force_resolution(k: float, Lx: float, Ly: float) -> float:
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
+def stopping_status(counters, largest_sq, limit_sq, max_iterations):  # pragma: no cover - compiled
+    """The stops a minimiser checks before each iteration, from the squared largest net force
+    on a disc ``largest_sq`` (N^2) against ``limit_sq``: ``CONVERGED``, ``NOT_CONVERGED`` after
+    ``max_iterations`` (``counters[ITERATIONS]``), ``STALLED`` when the largest net force has
+    not fallen below ``STALL_PROGRESS`` times its value at the last progress for
+    ``STALL_WINDOW`` iterations, else ``RUNNING``; records a progress in ``counters``
+    (``PROGRESS_FORCE_SQ``, ``PROGRESS_AT``: the slots of the FIRE state)."""
+    if largest_sq < limit_sq:
+        return CONVERGED
+    if counters[ITERATIONS] >= max_iterations:
+        return NOT_CONVERGED
+    if largest_sq < STALL_PROGRESS * STALL_PROGRESS * counters[PROGRESS_FORCE_SQ]:
+        counters[PROGRESS_FORCE_SQ] = largest_sq
+        counters[PROGRESS_AT] = counters[ITERATIONS]
+    elif counters[ITERATIONS] - counters[PROGRESS_AT] >= STALL_WINDOW:
+        return STALLED
+    return RUNNING
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
 def fire_iterate(discs, box, pairs, reference, law, settings, fire):  # pragma: no cover - compiled
     """FIRE iterations at the fixed box ``box[LX], box[LY]`` from the state ``fire``; returns
     a status. ``settings`` = (inv_mass, dt_start, dt_max, force_limit, max_iterations,
@@ -119,7 +140,6 @@ def fire_iterate(discs, box, pairs, reference, law, settings, fire):  # pragma: 
     limit_sq = force_limit * force_limit
     max_move_sq = max_move * max_move
     dt_min = DT_MIN_FRACTION * dt_start
-    progress_sq = STALL_PROGRESS * STALL_PROGRESS
     while True:
         power = 0.0
         vv = 0.0
@@ -134,15 +154,9 @@ def fire_iterate(discs, box, pairs, reference, law, settings, fire):  # pragma: 
                 largest_sq = f2
         if not np.isfinite(ff):
             return UNSTABLE_NONFINITE
-        if largest_sq < limit_sq:
-            return CONVERGED
-        if fire[ITERATIONS] >= max_iterations:
-            return NOT_CONVERGED
-        if largest_sq < progress_sq * fire[PROGRESS_FORCE_SQ]:
-            fire[PROGRESS_FORCE_SQ] = largest_sq
-            fire[PROGRESS_AT] = fire[ITERATIONS]
-        elif fire[ITERATIONS] - fire[PROGRESS_AT] >= STALL_WINDOW:
-            return STALLED
+        status = stopping_status(fire, largest_sq, limit_sq, max_iterations)
+        if status != RUNNING:
+            return status
         dt = fire[DT]
         mix = power > 0.0
         if mix:
