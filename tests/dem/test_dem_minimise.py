@@ -96,6 +96,22 @@ def wrapped_difference(a, b, L):
     return d - L * np.round(d / L)
 
 
+def scipy_minimum_from(start, Lx, Ly, p):
+    """scipy's L-BFGS-B minimum from ``start`` (a state in label order): its positions and its
+    state, the mask of its non-rattlers (most of the discs) and how far each of them moved from
+    the start (off the affine map)."""
+    r = start["r"]
+    reference = lbfgs_minimum(np.concatenate([start["x"], start["y"]]), r, Lx, Ly, p["k"])
+    n = r.size
+    x, y = reference[:n], reference[n:]
+    state = make_state(x, y, np.zeros(n), np.zeros(n), r, Lx, Ly, p["density"])
+    keep = nonrattlers(state)
+    assert keep.sum() > 0.8 * n
+    moved = np.hypot(wrapped_difference(x, start["x"], Lx), wrapped_difference(y, start["y"], Ly))[keep]
+    assert moved.max() > 1e-7  # the increment did move the discs off the affine map
+    return x, y, state, keep, moved
+
+
 @pytest.fixture(scope="module")
 def packing_50():
     p = engine_params(n_particles=50)
@@ -115,17 +131,9 @@ def test_fire_reaches_the_minimum_that_lbfgs_finds_after_an_affine_increment(pac
     fire = sim.state.in_label_order()
     fire_stress = sim.stress
 
-    r = start["r"]
-    reference = lbfgs_minimum(np.concatenate([start["x"], start["y"]]), r, Lx, Ly, p["k"])
-    n = r.size
-    lbfgs_x, lbfgs_y = reference[:n], reference[n:]
-    lbfgs_state = make_state(lbfgs_x, lbfgs_y, np.zeros(n), np.zeros(n), r, Lx, Ly, p["density"])
-    keep = nonrattlers(lbfgs_state)
-    assert keep.sum() > 0.8 * n
+    lbfgs_x, lbfgs_y, lbfgs_state, keep, moved = scipy_minimum_from(start, Lx, Ly, p)
     dx = wrapped_difference(fire["x"], lbfgs_x, Lx)[keep]
     dy = wrapped_difference(fire["y"], lbfgs_y, Ly)[keep]
-    moved = np.hypot(wrapped_difference(lbfgs_x, start["x"], Lx), wrapped_difference(lbfgs_y, start["y"], Ly))[keep]
-    assert moved.max() > 1e-7  # the increment did move the discs off the affine map
     assert np.hypot(dx, dy).max() < 1e-8 * Lx
     assert np.hypot(dx, dy).max() < 1e-5 * moved.max()
     lbfgs_stress = Simulation(lbfgs_state, engine(p)).stress

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from helpers import engine_params
 from test_dem_measure import triangular_lattice
-from test_dem_minimise import copy_state, lbfgs_minimum, nonrattlers, wrapped_difference
+from test_dem_minimise import copy_state, nonrattlers, scipy_minimum_from, wrapped_difference
 
 from biaxial import params
 from biaxial.dem import minimise, scales
@@ -65,15 +65,7 @@ def test_lbfgs_reaches_the_minimum_that_scipy_and_fire_reach_after_an_affine_inc
     fire = sheared(packing, p, 2e-4)
     relax_fire(fire, p, tol)
 
-    r = start["r"]
-    reference = lbfgs_minimum(np.concatenate([start["x"], start["y"]]), r, Lx, Ly, p["k"])
-    n = r.size
-    ref_x, ref_y = reference[:n], reference[n:]
-    ref_state = make_state(ref_x, ref_y, np.zeros(n), np.zeros(n), r, Lx, Ly, p["density"])
-    keep = nonrattlers(ref_state)
-    assert keep.sum() > 0.8 * n
-    moved = np.hypot(wrapped_difference(ref_x, start["x"], Lx), wrapped_difference(ref_y, start["y"], Ly))[keep]
-    assert moved.max() > 1e-7  # the increment did move the discs off the affine map
+    ref_x, ref_y, ref_state, keep, moved = scipy_minimum_from(start, Lx, Ly, p)
     for other in (sim, fire):
         found = other.state.in_label_order()
         shift = np.hypot(wrapped_difference(found["x"], ref_x, Lx), wrapped_difference(found["y"], ref_y, Ly))[keep]
