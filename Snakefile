@@ -74,6 +74,13 @@ rule all:
         [study_targets(study) for study in STUDIES],
 
 
+onstart:
+    # Snakemake's job-rate limiter makes its own thread busy in a local run (docs/workflow.md)
+    from biaxial.commands.inprocess import unthrottle_local_scheduler
+
+    unthrottle_local_scheduler(workflow)
+
+
 onsuccess:
     report_failed_realizations()
 

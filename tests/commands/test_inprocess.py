@@ -4,12 +4,13 @@ codes and failures as a shell job reports them, and the files of separate proces
 import subprocess
 import sys
 import threading
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
 import xarray as xr
 
-from biaxial.commands.inprocess import CommandFailed, run_commands
+from biaxial.commands.inprocess import CommandFailed, run_commands, unthrottle_local_scheduler
 
 SMALL = ["--set", "n_particles=40", "--set", "n_samples=3"]
 
@@ -66,3 +67,47 @@ def test_an_argument_error_is_exit_code_2_in_the_log(tmp_path):
     with pytest.raises(CommandFailed, match=r"\(exit 2\)"):
         run_commands([["run", "--protocol", "shear"]], log, "run failed")
     assert "the following arguments are required: --packing, --out" in log.read_text()
+
+
+def fake_workflow(local_exec: bool):
+    limiter = object()
+    return SimpleNamespace(local_exec=local_exec,
+                           scheduler=SimpleNamespace(job_rate_limiter=limiter)), limiter
+
+
+def test_a_local_run_loses_the_job_rate_limiter_and_a_cluster_run_keeps_it():
+    local, _ = fake_workflow(local_exec=True)
+    unthrottle_local_scheduler(local)
+    assert local.scheduler.job_rate_limiter is None
+    cluster, limiter = fake_workflow(local_exec=False)
+    unthrottle_local_scheduler(cluster)
+    assert cluster.scheduler.job_rate_limiter is limiter
+    unthrottle_local_scheduler(SimpleNamespace(local_exec=True))  # no scheduler: left alone
+
+
+SCHEDULED = """
+import threading
+onstart:
+    from biaxial.commands.inprocess import unthrottle_local_scheduler
+    unthrottle_local_scheduler(workflow)
+rule all:
+    input: expand("out/{i}.txt", i=range(20))
+rule one:
+    output: "out/{i}.txt"
+    run:
+        if wildcards.i == "19":
+            with open("threads.txt", "w") as threads:
+                threads.write(str(threading.active_count()))
+        open(output[0], "w").close()
+"""
+
+
+def test_snakemakes_timer_threads_do_not_pile_up_while_jobs_wait_for_a_core(tmp_path):
+    # 20 jobs on one core: with the limiter each job finished while others wait leaves another
+    # wake-up timer thread running (some 12 by the last job); without it only Snakemake's own
+    (tmp_path / "Snakefile").write_text(SCHEDULED)
+    done = subprocess.run([sys.executable, "-m", "snakemake", "--cores", "1",
+                           "--force-use-threads"], cwd=tmp_path, capture_output=True, text=True,
+                          timeout=300)
+    assert done.returncode == 0, done.stderr
+    assert int((tmp_path / "threads.txt").read_text()) <= 3

@@ -8,7 +8,8 @@ replaced once, process-wide, by :class:`ThreadStreams`, which writes each thread
 the file set for that thread and everything else to the stream it replaced. The command's
 exit code is that of ``biaxial.commands.main`` (an argument error's 2 included); a non-zero one
 raises :class:`CommandFailed` with the stage, what failed, the exit code, the log and the
-log's last lines, the message a shell job prints.
+log's last lines, the message a shell job prints. :func:`unthrottle_local_scheduler` keeps
+Snakemake's own thread, which shares the GIL with those commands, from busying itself.
 """
 
 from __future__ import annotations
@@ -19,7 +20,7 @@ import threading
 import traceback
 from collections.abc import Sequence
 from pathlib import Path
-from typing import TextIO
+from typing import Any, TextIO
 
 TAIL_LINES = 3  # lines of the log repeated in the failure's message
 
@@ -106,3 +107,22 @@ def run_commands(commands: Sequence[Sequence[str]], log: str | Path, failure: st
     if code:
         tail = log.read_text().splitlines()[-TAIL_LINES:]
         raise CommandFailed("\n".join([f"{failure} (exit {code}); log: {log}", *tail]))
+
+
+def unthrottle_local_scheduler(workflow: Any) -> None:
+    """Drop Snakemake's job-rate limiter (``--max-jobs-per-timespan``, 100/1s by default) from
+    a local run of ``workflow`` (the Snakefile's ``workflow`` object, at ``onstart``).
+
+    With the limiter, every scheduling round that leaves ready jobs waiting arms a timer that
+    wakes the scheduler again a timespan later, and every job that finishes wakes it once
+    more, which starts another such chain: while jobs wait for cores, the scheduler runs about
+    one round a second per job finished so far, each over all ready jobs. In a run of
+    hundreds of jobs on few cores Snakemake's own thread then takes a large share of a core
+    and holds the GIL that the simulation threads need between their kernel calls
+    (docs/workflow.md, "Snakemake's job-rate limiter"). A local run starts at most
+    ``--cores`` jobs at a time, so the limit has nothing to protect there; a cluster run
+    keeps it. A Snakemake without the attribute is left as it is.
+    """
+    scheduler = getattr(workflow, "scheduler", None)
+    if workflow.local_exec and getattr(scheduler, "job_rate_limiter", None) is not None:
+        scheduler.job_rate_limiter = None
