@@ -63,12 +63,13 @@ accuracy:
       seeds: 6
     window_03:               # the critical state to gamma = 0.3, s_max over 0.06-0.24, against the
       points:                #   quasi-static method sheared as far and fitted over the same window
-                             #   (and at twice and half its step: the reference's step convergence)
+                             #   (and at twice and half its step: the reference's step convergence;
+                             #   at 1e-3 one increment per sample, n_samples 301)
         - {shear.strain: 0.3, inertial_number: 4.9e-4, n_samples: 601}
         - {shear.strain: 0.3, inertial_number: 1.0e-4, dt_fraction: 0.1, n_samples: 601}
-        - {shear.strain: 0.3, inertial_number: 5.0e-5, dt_fraction: 0.1, n_samples: 601}
         - {shear.strain: 0.3, n_samples: 601, loading: quasistatic, quasistatic.strain_step: 4.0e-4, quasistatic.force_tol: 1.0e-5}
         - {shear.strain: 0.3, n_samples: 601, loading: quasistatic, quasistatic.strain_step: 2.0e-4, quasistatic.force_tol: 1.0e-5}
+        - {shear.strain: 0.3, n_samples: 301, loading: quasistatic, quasistatic.strain_step: 1.0e-3, quasistatic.force_tol: 1.0e-5}
         - {shear.strain: 0.3, n_samples: 601, loading: quasistatic, quasistatic.strain_step: 1.0e-4, quasistatic.force_tol: 1.0e-5}
       fit: {plateau_fraction: 0.6, plateau_end: 0.8}
       reference: last

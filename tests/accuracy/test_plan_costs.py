@@ -15,6 +15,7 @@ from biaxial.accuracy import plan
 from biaxial.accuracy.analysis import calibrate
 from biaxial.accuracy.plan import (
     QUASISTATIC_EVALUATIONS,
+    QUASISTATIC_INCREMENT_EXPONENTS,
     STAGES,
     PlanningRates,
     estimated_seconds,
@@ -71,11 +72,18 @@ def test_quasistatic_increments_follow_the_sample_strains():
     assert 1000 <= quasistatic_increments(p, "shear") <= 1000 + 200
     coarse = params.validate({**p, "quasistatic.strain_step": 4e-4})
     assert quasistatic_increments(coarse, "shear") < 0.4 * quasistatic_increments(p, "shear")
-    # at force_tol 1e-5 each increment plans QUASISTATIC_EVALUATIONS force evaluations, each
-    # tenfold tighter tolerance 20 % more
+    # at force_tol 1e-5 an increment of the defaults' mean size plans QUASISTATIC_EVALUATIONS
+    # force evaluations, a larger one more, as its mean strain to the protocol's exponent, so
+    # that fewer, larger increments cost less in all; each tenfold tighter tolerance 20 % more
     default = params.validate({"loading": "quasistatic"})
     assert estimated_steps(default)["shear"] == pytest.approx(
-        quasistatic_increments(default, "shear") * QUASISTATIC_EVALUATIONS["shear"], rel=1e-12)
+        quasistatic_increments(default, "shear") * QUASISTATIC_EVALUATIONS["shear"], rel=0.01)
+    fine, large = (estimated_steps(q)["shear"] / quasistatic_increments(q, "shear")
+                   for q in (p, coarse))
+    mean_ratio = quasistatic_increments(p, "shear") / quasistatic_increments(coarse, "shear")
+    assert large / fine == pytest.approx(mean_ratio ** QUASISTATIC_INCREMENT_EXPONENTS["shear"],
+                                         rel=1e-12)
+    assert estimated_steps(coarse)["shear"] < estimated_steps(p)["shear"]
     tight = params.validate({"loading": "quasistatic", "quasistatic.force_tol": 1e-6})
     assert estimated_steps(tight)["shear"] == pytest.approx(
         1.2 * estimated_steps(default)["shear"], rel=1e-12)
