@@ -95,19 +95,19 @@ rule all:
 rule one:
     output: "out/{i}.txt"
     run:
-        if wildcards.i == "19":
-            with open("threads.txt", "w") as threads:
-                threads.write(str(threading.active_count()))
-        open(output[0], "w").close()
+        with open(output[0], "w") as threads:
+            threads.write(str(threading.active_count()))
 """
 
 
 def test_snakemakes_timer_threads_do_not_pile_up_while_jobs_wait_for_a_core(tmp_path):
-    # 20 jobs on one core: with the limiter each job finished while others wait leaves another
-    # wake-up timer thread running (some 12 by the last job); without it only Snakemake's own
+    # 20 jobs on one core, each writing the threads alive: with the limiter each job finished
+    # while others wait leaves another wake-up timer thread running (some 12 by the last
+    # jobs); without it only Snakemake's own
     (tmp_path / "Snakefile").write_text(SCHEDULED)
     done = subprocess.run([sys.executable, "-m", "snakemake", "--cores", "1",
                            "--force-use-threads"], cwd=tmp_path, capture_output=True, text=True,
                           timeout=300)
     assert done.returncode == 0, done.stderr
-    assert int((tmp_path / "threads.txt").read_text()) <= 3
+    alive = [int(path.read_text()) for path in (tmp_path / "out").iterdir()]
+    assert len(alive) == 20 and max(alive) <= 3
