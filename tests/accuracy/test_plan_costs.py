@@ -77,7 +77,7 @@ def test_quasistatic_increments_follow_the_sample_strains():
     # that fewer, larger increments cost less in all; each tenfold tighter tolerance 20 % more
     default = params.validate({"loading": "quasistatic"})
     assert estimated_steps(default)["shear"] == pytest.approx(
-        quasistatic_increments(default, "shear") * QUASISTATIC_EVALUATIONS["shear"], rel=0.01)
+        quasistatic_increments(default, "shear") * QUASISTATIC_EVALUATIONS["shear"], rel=1e-12)
     fine, large = (estimated_steps(q)["shear"] / quasistatic_increments(q, "shear")
                    for q in (p, coarse))
     mean_ratio = quasistatic_increments(p, "shear") / quasistatic_increments(coarse, "shear")

@@ -654,11 +654,11 @@ PREPARE_STEPS = 60_000  # a wall preparation of 1000 discs to p0 at prepare.dt_f
 # ramp and 300 of the isotropic ramp, and each tenfold tighter tolerance about 20 % more
 # (the full accuracy study's means; docs/accuracy.md, "Budget and seeds").
 QUASISTATIC_EVALUATIONS = {"isotropic": 300.0, "shear": 590.0}  # per increment, force_tol 1e-5
-# Those counts hold at the defaults' mean increments; a larger increment takes more evaluations,
-# as its mean strain to the power QUASISTATIC_INCREMENT_EXPONENTS (the full study's medians at
-# steps 1e-4 to 2e-3: in shear to 0.3, 484 to 1430 evaluations per increment for mean
-# increments of 9e-5 to 1.3e-3; in the isotropic ramp 226 to 326 for 1.7e-5 to 1e-4).
-QUASISTATIC_MEAN_INCREMENTS = {"isotropic": 5.0e-5, "shear": 1.7e-4}
+# Those counts hold at the defaults' mean increment (default_mean_increment); a larger increment
+# takes more evaluations, as its mean strain to the power QUASISTATIC_INCREMENT_EXPONENTS (the
+# full study's medians at steps 1e-4 to 2e-3: in shear to 0.3, 484 to 1430 evaluations per
+# increment for mean increments of 9e-5 to 1.3e-3; in the isotropic ramp 226 to 326 for 1.7e-5
+# to 1e-4).
 QUASISTATIC_INCREMENT_EXPONENTS = {"isotropic": 0.2, "shear": 0.4}
 # A linear response (``biaxial moduli``: the FIRE relaxation to 1e-8 of the mean contact
 # force, 600-900 evaluations at N = 1000-4000, then the sparse factorisation) costs about as
@@ -692,7 +692,7 @@ def estimated_steps(p: Mapping[str, Any], prepare_steps: float = PREPARE_STEPS
             increments = quasistatic_increments(p, protocol)
             mean_increment = abs(p[f"{protocol}.strain"]) / increments
             found[protocol] = (increments * QUASISTATIC_EVALUATIONS[protocol]
-                               * (mean_increment / QUASISTATIC_MEAN_INCREMENTS[protocol])
+                               * (mean_increment / default_mean_increment(protocol))
                                ** QUASISTATIC_INCREMENT_EXPONENTS[protocol]
                                * max(1.0 + 0.2 * math.log10(1e-5 / p["quasistatic.force_tol"]),
                                      0.5))
@@ -707,6 +707,14 @@ def _ramp_schedule(p: Mapping[str, Any], protocol: str) -> Any:
     from biaxial.dem.protocols import RampSchedule
 
     return RampSchedule.for_ramp(p[f"{protocol}.duration"], scales.time_step(p), p["n_samples"])
+
+
+@cache
+def default_mean_increment(protocol: str) -> float:
+    """The mean affine increment (strain) of the quasi-static ``protocol`` at the default
+    parameters: the size at which ``QUASISTATIC_EVALUATIONS`` holds."""
+    p = params.validate({"loading": "quasistatic"})
+    return abs(p[f"{protocol}.strain"]) / quasistatic_increments(p, protocol)
 
 
 def quasistatic_increments(p: Mapping[str, Any], protocol: str) -> int:
