@@ -2,8 +2,8 @@
 # gamma = 0.3 (s_max over 0.06-0.24, as the accuracy study's window knob) at the steps 1e-4
 # (the reference), 2e-4 (the default) and 1e-3 (one increment per sample, n_samples 301), on
 # the same wall-prepared packings, 100 seeds. The first 36 are the accuracy study's own
-# (config/accuracy.yaml, window_03: the same points, so they are not run again). About 90 CPU s
-# a seed (docs/quasistatic.md, "The step convergence"):
+# (config/accuracy.yaml, window_03: the same points, so they are not run again); the cost and
+# the results: docs/quasistatic.md, "The step convergence":
 #   snakemake --cores 2 --configfile config/step-convergence.yaml
 #   python tools/step_convergence.py --configfile config/step-convergence.yaml
 
