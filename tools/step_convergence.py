@@ -13,7 +13,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from biaxial.accuracy.analysis import Ensembles, deviation
+from biaxial.accuracy.analysis import Ensembles, deviation, interval_upper
 from biaxial.accuracy.plan import QUANTITIES, QUANTITY_LABELS
 from biaxial.files import open_netcdf, read_yaml_mapping
 from biaxial.fit.estimators import FitSettings
@@ -30,17 +30,19 @@ def table(results: Path, studies: list[str], reference: str, settings: FitSettin
           n_bootstrap: int) -> str:
     """The Markdown table: one row per study against ``reference``."""
     against = study_ensembles(results, reference)
+    resamples: dict = {}  # the reference's bootstrap, drawn once for every row
     lines = [f"| against {reference} | seeds | " + " | ".join(QUANTITY_LABELS[q] for q in QUANTITIES) + " |",
              "|---|---|" + "---|" * len(QUANTITIES)]
     for study in studies:
-        d = deviation(study_ensembles(results, study), against, settings, n_bootstrap, seed=1)
+        d = deviation(study_ensembles(results, study), against, settings, n_bootstrap, seed=1,
+                      cache=resamples)
         cells = []
         for q in QUANTITIES:
             delta, low, high = d.deviation[q]
             cells.append(f"{100 * delta:+.1f} % [{100 * low:+.1f}, {100 * high:+.1f}], "
-                         f"u = {100 * max(abs(low), abs(high)):.1f} %")
+                         f"u = {100 * interval_upper(low, high):.1f} %")
         lines.append(f"| {study} | {d.n_seeds} | " + " | ".join(cells) + " |")
-    values = deviation(study_ensembles(results, studies[0]), against, settings, n_bootstrap, seed=1).reference
+    values = against.fit(settings)
     lines.append(f"| {reference} (values) | | " + " | ".join(f"{values[q]:.4g}" for q in QUANTITIES) + " |")
     return "\n".join(lines)
 

@@ -377,7 +377,7 @@ def _sem2(values: Any) -> np.ndarray:
 # --- intervals ---------------------------------------------------------------------------
 
 
-def _upper(low: float, high: float) -> float:
+def interval_upper(low: float, high: float) -> float:
     """Upper end of the 95 % interval of |deviation|."""
     return max(abs(low), abs(high))
 
@@ -752,7 +752,7 @@ def analyse(study_plan: Mapping[str, Any], n_bootstrap: int | None = None) -> St
              for q in QUANTITIES}
         for q in QUANTITIES:
             delta, low, high = errors[q]
-            upper = _upper(low, high) if math.isfinite(low) else math.nan
+            upper = interval_upper(low, high) if math.isfinite(low) else math.nan
             per_realization = cost[name(key)]["per_realization_s"]
             results.totals.append({
                 "point": pid, "method": method(p, how), "n_particles": p["n_particles"],
