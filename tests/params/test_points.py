@@ -153,6 +153,34 @@ def test_seed_set_id_labels_ranges_and_hashes_other_lists():
         points.seed_set_id([])
 
 
+def test_a_study_with_fit_options_of_its_own_gets_a_label_of_its_own():
+    long = {"plateau_fraction": 0.6, "plateau_end": 0.8}
+    own = points.seed_set_id(20, long)
+    assert own.startswith("seeds-1-20-fit-")
+    assert len(own) == len("seeds-1-20-fit-") + points.SEED_HASH_LENGTH
+    # the label follows the options, not their order; no options, no suffix
+    assert own == points.seed_set_id(range(1, 21), dict(reversed(list(long.items()))))
+    assert own != points.seed_set_id(20, {"plateau_fraction": 0.5, "plateau_end": 0.8})
+    assert own != points.seed_set_id(21, long)
+    assert points.seed_set_id(20, {}) == points.seed_set_id(20, None) == "seeds-1-20"
+    assert points.seed_set_id([1, 3], long).startswith(points.seed_set_id([1, 3]) + "-fit-")
+
+
+def test_a_study_has_its_own_fit_options_that_are_no_parameters():
+    base = {"n_particles": 100}
+    study = {"fit": {"plateau_fraction": 0.6}, "k": [5000.0]}
+    with_fit, _ = points.expand_studies(base, {"f": study})
+    without, _ = points.expand_studies(base, {"plain": {"k": [5000.0]}})
+    assert list(with_fit) == list(without)  # the same point: fit options enter no id
+    assert points.study_fit(study) == {"plateau_fraction": 0.6}
+    assert points.study_fit({"k": 5000.0}) == {} and points.study_fit(None) == {}
+    assert points.study_point_names(base, study, without, list(without)) == {
+        pid: "k=5000" for pid in without}
+    with pytest.raises(ParameterError) as info:
+        points.study_fit({"fit": 0.6})
+    assert str(info.value) == "fit: a mapping of biaxial fit options, got 0.6"
+
+
 def test_a_study_has_its_own_seeds_or_the_default():
     assert points.study_seeds({"seeds": 8, "k": [1.0]}, 100) == list(range(1, 9))
     assert points.study_seeds({"seeds": [9, 2]}, 100) == [2, 9]

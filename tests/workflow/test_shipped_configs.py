@@ -22,7 +22,8 @@ def study_records(path: Path) -> dict[str, tuple[str, dict[str, str]]]:
     records = {}
     for name, study in studies.items():
         ids = points.study_point_names(base, study, found, members[name])
-        records[name] = (points.seed_set_id(points.study_seeds(study, config["seeds"])),
+        records[name] = (points.seed_set_id(points.study_seeds(study, config["seeds"]),
+                                            points.study_fit(study)),
                          {point_name: point for point, point_name in ids.items()})
     return records
 

@@ -76,6 +76,11 @@ def job_outputs(output: str) -> list[str]:
     ({"studies": {"smoke": {"shear": {"durations": [0.2]}}}}, "'shear.durations'"),
     ({"fit": {"n_bootstrap": 0}}, "config: fit option 'n_bootstrap' (--n-bootstrap) must be >= 1, got 0"),
     ({"fit": {"plateau": 0.3}}, "config: fit: unknown option 'plateau'"),
+    ({"studies": {"smoke": {"fit": 0.6}}}, "instance['studies']['smoke']['fit']"),
+    ({"studies": {"smoke": {"fit": {"plateau": 0.3}}}},
+     "config: study 'smoke': fit: unknown option 'plateau'"),
+    ({"fit": {"plateau_end": 0.5}, "studies": {"smoke": {"fit": {"plateau_fraction": 0.6}}}},
+     "config: study 'smoke': fit options 'plateau_fraction' = 0.6 and 'plateau_end' = 0.5"),
 ])
 def test_bad_config_stops_before_any_job_naming_the_key(tmp_path, change, named):
     result = snakemake(tmp_path, "-n", configfile=write_config(tmp_path / "bad.yaml", **change))
@@ -319,6 +324,30 @@ def test_a_study_with_fewer_seeds_leaves_the_full_ensemble_and_fit_alone(smoke, 
     assert made and all(path.split("/")[3] in labels for path in made)
     assert {path.split("/")[3] for path in made} == labels
     assert not [path for path in job_outputs(result.stdout) if ensemble_dir.name in path]
+
+
+@pytest.mark.slow
+def test_a_study_with_fit_options_of_its_own_refits_beside_the_others_fit(smoke, tmp_path):
+    workdir, _ = smoke
+    config = yaml.safe_load(SMOKE.read_text())
+    own = {"plateau_fraction": 0.5, "plateau_end": 0.9}
+    changed = write_config(tmp_path / "own_fit.yaml", studies={
+        **config["studies"], "long": {"fit": own}})
+    result = snakemake(workdir, "-n", "-p", configfile=changed)
+    assert result.returncode == 0, result.stderr
+    # the same point, runs and seeds: no simulation, one more fit under a label of its own
+    assert job_counts(result.stdout) == {"manifest": 1, "gather": 2, "fit": 1, "predict": 1,
+                                         "figures": 1, "study_tables": 1, "study_record": 1,
+                                         "study_point": 1, "database": 1, "all": 1}
+    label = points.seed_set_id(smoke_seeds(), own)
+    _, smoke_set, _ = smoke_dirs(workdir)
+    made = [path for path in job_outputs(result.stdout) if "/points/" in path]
+    assert made and {path.split("/")[3] for path in made} == {label}
+    (fit_command,) = [line for line in result.stdout.splitlines() if "biaxial fit " in line]
+    # the config's fit options with the study's own over them
+    for key, value in {**config.get("fit", {}), **own}.items():
+        assert f"--{key.replace('_', '-')} {value}" in fit_command
+    assert f"/{label}/fit.json" in fit_command and f"/{smoke_set.name}/" not in fit_command
 
 
 @pytest.mark.slow

@@ -73,7 +73,10 @@ def expand_config(config, extra_studies):
     """Every point of the config's studies and of ``extra_studies``, each validated once
     (nested mappings are flattened to dotted names first); return the points by id, each
     study's point ids, the default seeds, each study's seeds, each study's point names
-    (id -> name) and each study's protocols beyond the fitted two."""
+    (id -> name), each study's protocols beyond the fitted two and each study's fit options
+    (the config's `fit:` with the study's own over it, checked as `biaxial fit` checks them)."""
+    from biaxial.fit.settings import FitSettings
+
     config["parameters"] = biaxial_params.flatten(config["parameters"] or {})
     taken = sorted(set(config["studies"]) & set(extra_studies))
     if taken:
@@ -87,11 +90,13 @@ def expand_config(config, extra_studies):
         raise WorkflowError(f"config: parameters: {exc}") from None
     try:
         seeds = biaxial_points.seed_list(config["seeds"])
-        study_seeds, study_protocols = {}, {}
+        study_seeds, study_protocols, study_fit = {}, {}, {}
         for name, study in studies.items():
             try:
                 study_seeds[name] = biaxial_points.study_seeds(study, config["seeds"])
                 study_protocols[name] = biaxial_points.study_protocols(study)
+                study_fit[name] = biaxial_points.study_fit(study)
+                FitSettings.from_options({**config.get("fit", {}), **study_fit[name]})
             except ParameterError as exc:
                 raise ParameterError(f"study {name!r}: {exc}") from None
         found, members = biaxial_points.expand_studies(config["parameters"], studies)
@@ -106,14 +111,14 @@ def expand_config(config, extra_studies):
         )
         for name, study in studies.items()
     }
-    return found, members, seeds, study_seeds, names, study_protocols
+    return found, members, seeds, study_seeds, names, study_protocols, study_fit
 
 
 check_config_files(workflow.configfiles)
 validate_config(config)
 ACCURACY_SETTINGS, ACCURACY_STUDIES = accuracy_studies(config)
-POINTS, STUDIES, SEEDS, STUDY_SEEDS, POINT_NAMES, STUDY_PROTOCOLS = expand_config(
-    config, ACCURACY_STUDIES
+POINTS, STUDIES, SEEDS, STUDY_SEEDS, POINT_NAMES, STUDY_PROTOCOLS, STUDY_FIT = (
+    expand_config(config, ACCURACY_STUDIES)
 )
 PROTOCOLS = biaxial_points.PROTOCOLS
 # The paths beyond the fitted protocols that the config asks for, in their canonical order.
@@ -127,12 +132,21 @@ FIGURES = (
 )
 TABLES = ("table1", "table2")
 
-# Seed sets: a label per study (seeds-1-100, or a hash for other lists) and the default one
-# (the config's `seeds`). Everything from the ensembles on is made per point and seed set.
-SEED_SET = {study: biaxial_points.seed_set_id(STUDY_SEEDS[study]) for study in STUDIES}
+# Seed sets: a label per study (seeds-1-100, or a hash for other lists; -fit-<hash> after it
+# for a study with fit options of its own) and the default one (the config's `seeds`).
+# Everything from the ensembles on is made per point and seed set, each seed set's fits with
+# its fit options.
+SEED_SET = {
+    study: biaxial_points.seed_set_id(STUDY_SEEDS[study], STUDY_FIT[study])
+    for study in STUDIES
+}
 DEFAULT_SEED_SET = biaxial_points.seed_set_id(SEEDS)
 SEED_SETS = {DEFAULT_SEED_SET: SEEDS}
 SEED_SETS.update({SEED_SET[study]: STUDY_SEEDS[study] for study in STUDIES})
+FIT_OPTIONS = {DEFAULT_SEED_SET: config.get("fit", {})}
+FIT_OPTIONS.update(
+    {SEED_SET[study]: {**config.get("fit", {}), **STUDY_FIT[study]} for study in STUDIES}
+)
 ENSEMBLE_SETS = sorted(
     {(p, SEED_SET[study]) for study in STUDIES for p in STUDIES[study]}
 )
@@ -288,11 +302,13 @@ def moduli_of(point, seedset):
 
 
 def fit_rule_options(wildcards):
-    """The fit job's options: the config's `fit:` mapping, and the moduli ensemble where
-    the point's study runs moduli (its linear-response entries). From the wildcards alone,
-    so that Snakemake compares them with the last run's (as with `failed_attempts_of`).
+    """The fit job's options: the seed set's fit options (the config's `fit:`, and a study's
+    own over it), and the moduli ensemble where the point's study runs moduli (its
+    linear-response entries). From the wildcards alone, so that Snakemake compares them with
+    the last run's (as with `failed_attempts_of`).
     """
-    options = fit_options(config.get("fit", {}))
+    seed_set_seeds(wildcards.seedset)
+    options = fit_options(FIT_OPTIONS[wildcards.seedset])
     for path in moduli_of(wildcards.point, wildcards.seedset).values():
         options += f" --moduli {path}"
     return options
@@ -324,7 +340,7 @@ def figure_outputs(point, seedset):
 
 
 def fit_options(settings):
-    """The config's `fit:` mapping as `biaxial fit` options (changing them reruns the fits)."""
+    """A `fit:` mapping as `biaxial fit` options (changing them reruns the fits)."""
     options = []
     for key, value in sorted(settings.items()):
         values = value if isinstance(value, list) else [value]
@@ -412,7 +428,7 @@ def check_study_records():
 
 def manifest_content():
     """studies.yaml: protocols, seed sets, the points of each packing and, per study, its
-    seed set and named points."""
+    seed set, named points, and its own protocols and fit options."""
     return {
         "protocols": [*PROTOCOLS, *PATHS],
         "seed_sets": {label: list(seeds) for label, seeds in sorted(SEED_SETS.items())},
@@ -427,6 +443,8 @@ def manifest_content():
                     if STUDY_PROTOCOLS[study]
                     else {}
                 ),
+                # and its own fit options, where it has some
+                **({"fit": STUDY_FIT[study]} if STUDY_FIT[study] else {}),
             }
             for study in STUDIES
         },

@@ -61,7 +61,8 @@ $defs:
       a mapping of parameter -> value (fixed) or list of values (swept; several lists form a
       Cartesian product), or `points:` with a list of explicit parameter mappings; `seeds`
       (a count or a list) replaces the default seeds for this study; `protocols` adds
-      protocols beyond the fitted two (e.g. [moduli])
+      protocols beyond the fitted two (e.g. [moduli]); `fit` holds the study's own fit
+      options
     type: [object, "null"]
     properties:
       points:
@@ -69,6 +70,9 @@ $defs:
         minItems: 1
         items: {type: object}
       seeds: {$ref: "#/$defs/seeds"}
+      fit:
+        description: "fit options of this study's own, over the config's `fit:` (the same names and ranges; e.g. a longer s_max window for a longer ramp); its fits, figures and tables are made under its seed set's label with -fit-<hash> after it, so a point and seeds it shares with another study keep that study's fit beside its own"
+        type: object
       protocols:
         description: "protocols run for the study's points beyond isotropic compression and pure shear (which every point runs: the fit and the figures need them), with the study's seeds, gathered, in fit.json, Table 2 and the database; the known ones are biaxial.params.points.STUDY_PROTOCOLS (moduli: the linear response of each packing); none by default"
         type: array

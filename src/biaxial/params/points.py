@@ -12,6 +12,7 @@ parameters. A *study* is a named sweep over parameters, written in the workflow 
       picked: {points: [{k: 5000}, {k: 20000, p0: 50}]}   # explicit points
       explore: {seeds: 8, wall_mass: [0.002, 0.05]}       # its own seeds (count or list)
       moduli: {protocols: [moduli]}              # protocols beyond the fitted two
+      long: {shear.strain: 0.3, fit: {plateau_fraction: 0.6}}   # its own fit options
 
 Each point starts from the config's ``parameters:`` block, then the study's fixed values and
 product values (or one explicit point) are applied on top. Values may be written flat
@@ -19,14 +20,17 @@ product values (or one explicit point) are applied on top. Values may be written
 the config's ``seeds`` for that study. ``protocols`` lists what the study runs for its points
 beyond isotropic compression and pure shear, which every point runs (the fit and the figures
 need them): :data:`STUDY_PROTOCOLS`, e.g. ``moduli``, the linear response of each packing
-(``biaxial moduli``).
+(``biaxial moduli``). ``fit`` holds fit options of the study's own (``biaxial fit``'s, over the
+config's ``fit:``), for a window that only its points have, such as a longer plateau.
 
 Besides the point id, three identities follow from a study:
 
 - :func:`preparation_id`: what a packing depends on (``params.preparation_parameters``), so
   points differing only in their protocol share their packings;
 - :func:`seed_set_id`: the label of a seed set (``seeds-1-100`` for a range, else a hash), so an
-  ensemble of 8 seeds never takes the place of a 100-seed one of the same point;
+  ensemble of 8 seeds never takes the place of a 100-seed one of the same point; a study with
+  fit options of its own gets ``-fit-`` and their hash after it, so that its fit never takes
+  the place of another study's fit of the same point and seeds;
 - :func:`study_point_names`: a readable name of each point of a study, the parameters in which
   it differs from the study's base (``k=5000``, ``base`` for the base itself).
 """
@@ -53,6 +57,8 @@ NAME_MAX = 120  # longer names (a point differing in many parameters) fall back 
 # linear response of each packing (``biaxial moduli``), one file of scalars per seed.
 MODULI = "moduli"
 STUDY_PROTOCOLS = (MODULI,)
+# The keys of a study that are not parameters: its seeds, its protocols, its fit options.
+STUDY_KEYS = ("seeds", "protocols", "fit")
 PATH_PREFIXES = ("reversal.", "cyclic.", "biaxial.", "custom.", "hold.")  # settings of the path protocols
 
 
@@ -129,14 +135,18 @@ def seed_list(seeds: int | Sequence[int]) -> list[int]:
     return sorted(values)
 
 
-def seed_set_id(seeds: int | Sequence[int]) -> str:
+def seed_set_id(seeds: int | Sequence[int], fit: Mapping[str, Any] | None = None) -> str:
     """Label of a seed set: ``seeds-<first>-<last>`` when it is a range of consecutive seeds
     (``seeds-1-100`` for a count of 100), else ``seeds-`` and 8 hex digits of the SHA-256 of
-    the sorted list. Everything made from an ensemble lives under this label."""
+    the sorted list; with a study's own fit options ``fit`` (:func:`study_fit`, not empty),
+    ``-fit-`` and 8 hex digits of the SHA-256 of their canonical JSON after it. Everything
+    made from an ensemble lives under this label."""
     values = seed_list(seeds)
     if values == list(range(values[0], values[-1] + 1)):
-        return f"seeds-{values[0]}-{values[-1]}"
-    return f"seeds-{_short_hash(values, SEED_HASH_LENGTH)}"
+        label = f"seeds-{values[0]}-{values[-1]}"
+    else:
+        label = f"seeds-{_short_hash(values, SEED_HASH_LENGTH)}"
+    return f"{label}-fit-{_short_hash(dict(fit), SEED_HASH_LENGTH)}" if fit else label
 
 
 def study_seeds(study: Mapping[str, Any] | None, default: int | Sequence[int]) -> list[int]:
@@ -157,10 +167,20 @@ def study_protocols(study: Mapping[str, Any] | None) -> list[str]:
     return [protocol for protocol in STUDY_PROTOCOLS if protocol in listed]
 
 
+def study_fit(study: Mapping[str, Any] | None) -> dict[str, Any]:
+    """A study's own fit options (its ``fit:`` mapping of ``biaxial fit`` option names, which
+    the workflow checks over the config's ``fit:``); none by default. ParameterError if it is
+    not a mapping."""
+    fit = (study or {}).get("fit", {})
+    if not isinstance(fit, Mapping):
+        raise ParameterError(f"fit: a mapping of biaxial fit options, got {fit!r}")
+    return dict(fit)
+
+
 def _split(study: Mapping[str, Any] | None) -> tuple[list[Any] | None, dict[str, Any], dict[str, list[Any]]]:
-    """A study's explicit points, fixed values and swept lists (flat keys; ``seeds`` and
-    ``protocols`` aside)."""
-    study = {key: value for key, value in (study or {}).items() if key not in ("seeds", "protocols")}
+    """A study's explicit points, fixed values and swept lists (flat keys; ``seeds``,
+    ``protocols`` and ``fit`` aside)."""
+    study = {key: value for key, value in (study or {}).items() if key not in STUDY_KEYS}
     explicit = study.pop("points", None)
     fixed: dict[str, Any] = {}
     swept: dict[str, list[Any]] = {}
