@@ -310,3 +310,25 @@ def test_a_setting_is_priced_by_its_own_spread_where_enough_realizations_measure
     assert analysis.statistical_constant({"n_realizations": enough - 1, "c": 1.7}, 3.3) == 3.3
     assert analysis.statistical_constant({"n_realizations": 40, "c": math.nan}, 3.3) == 3.3
     assert analysis.statistical_constant(None, 3.3) == 3.3
+
+
+def test_a_method_is_pooled_apart_from_the_others_and_from_its_small_sets():
+    enough = analysis.OWN_SPREAD_REALIZATIONS
+
+    def row(how: str, n: int, c: float) -> dict:
+        size = n * 1000
+        return {"method": how, "quantity": QUANTITIES[0], "n_realizations": n, "size": size,
+                "relative_spread": c / math.sqrt(size)}
+
+    statistics = [row("dynamic", 24, 2.0), row("dynamic", 24, 8.0),
+                  row("quasistatic", 8, 5.0), row("quasistatic", enough, 11.0),
+                  row("quasistatic", 36, 11.0), row(analysis.LINEAR_RESPONSE, 40, 1.0),
+                  row("slow", 8, 3.0), row("slow", 8, 12.0)]
+    pooled = analysis.method_constants(statistics)
+    assert set(pooled) == {"dynamic", "quasistatic", "slow"}  # the linear response has its own
+    assert pooled["dynamic"][QUANTITIES[0]] == pytest.approx(4.0)  # geometric mean of 2 and 8
+    # the 8-realization set is left out where sets with enough realizations exist ...
+    assert pooled["quasistatic"][QUANTITIES[0]] == pytest.approx(11.0)
+    # ... and pooled where none has as many
+    assert pooled["slow"][QUANTITIES[0]] == pytest.approx(6.0)
+    assert math.isnan(pooled["dynamic"][QUANTITIES[1]])  # no rows of that quantity

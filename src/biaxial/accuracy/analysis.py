@@ -76,7 +76,8 @@ limit (the systematic part, conservatively including the study's own noise) and 
 statistical constant of the c/sqrt(nN) model: the setting's own, measured on its
 realizations, where it has at least ``OWN_SPREAD_REALIZATIONS`` of them (a longer window
 averages the critical state over more strain: its c is smaller), else its method's, pooled
-over the study (:func:`statistical_constant`). The setting meets target t_q when u_q < t_q and
+over the study's settings of that method with as many realizations
+(:func:`method_constants`, :func:`statistical_constant`). The setting meets target t_q when u_q < t_q and
 n is at least n_q = (1.96 c_q / (t_q - u_q))^2 / N; its cost is n x its CPU s per realization.
 For each target (and for all of them together) the cheapest setting wins; the speed-up is
 against the paper's settings with the paper's realizations.
@@ -588,6 +589,9 @@ class StudyResults:
     failures: list[dict[str, Any]] = field(default_factory=list)
     constants: dict[str, float] = field(default_factory=dict)  # c of the ramps' settings
     linear_constants: dict[str, float] = field(default_factory=dict)  # of the linear response
+    # c of each method of ramps (dynamic, quasistatic), pooled over its settings: what a
+    # setting without enough realizations of its own is priced by
+    method_constants: dict[str, dict[str, float]] = field(default_factory=dict)
     calibration: dict[str, float] = field(default_factory=dict)
 
 
@@ -660,6 +664,7 @@ def analyse(study_plan: Mapping[str, Any], n_bootstrap: int | None = None) -> St
                     and (r["method"] == LINEAR_RESPONSE) == (family == LINEAR_RESPONSE)]
             constants[q] = fit_constant([r["size"] for r in rows],
                                         [r["relative_spread"] for r in rows])
+    results.method_constants = method_constants(results.statistics)
     for n in study_plan["realizations"]:
         for q in QUANTITIES:
             error = Z95 * results.constants[q] / math.sqrt(n * PAPER_N)
@@ -747,7 +752,8 @@ def analyse(study_plan: Mapping[str, Any], n_bootstrap: int | None = None) -> St
         p = entries[pid]["parameters"]
         errors, how_measured, paired_with[name(key)] = total(key, knob_reference.get(key))
         ramps_of = method(p, how) if how == RAMPS else ""
-        pooled = results.constants if how == RAMPS else results.linear_constants
+        pooled = (results.method_constants[method(p, how)] if how == RAMPS
+                  else results.linear_constants)
         c = {q: statistical_constant(own_spread.get((*name(key), q)), pooled[q])
              for q in QUANTITIES}
         for q in QUANTITIES:
@@ -851,6 +857,22 @@ PAPER_COLUMNS = ("quantity", "paper_settings", "quasistatic", "deviation", "ci_l
 
 
 OWN_SPREAD_REALIZATIONS = 16  # fewest realizations whose own spread a setting is priced by
+
+
+def method_constants(statistics: Sequence[Mapping[str, Any]]) -> dict[str, dict[str, float]]:
+    """c of each method of ramps (the ``statistics`` rows' ``method``, the linear response
+    aside) and quantity, pooled (:func:`fit_constant`) over its settings with at least
+    ``OWN_SPREAD_REALIZATIONS`` realizations, or over all of them where none has as many: a
+    bootstrap over a few realizations understates the spread of a heavy-tailed quantity,
+    and the methods' spreads differ (docs/accuracy.md, "How errors are measured")."""
+    found: dict[str, dict[str, float]] = {}
+    for how in sorted({r["method"] for r in statistics} - {LINEAR_RESPONSE}):
+        for q in QUANTITIES:
+            rows = [r for r in statistics if r["method"] == how and r["quantity"] == q]
+            enough = [r for r in rows if r["n_realizations"] >= OWN_SPREAD_REALIZATIONS]
+            found.setdefault(how, {})[q] = fit_constant(
+                [r["size"] for r in enough or rows], [r["relative_spread"] for r in enough or rows])
+    return found
 
 
 def statistical_constant(own: Mapping[str, Any] | None, pooled: float) -> float:
