@@ -1,23 +1,26 @@
 # Table 2 to its targets for the least CPU, as far as a tested setting reaches them: the
-# cheapest settings the accuracy study (config/accuracy.yaml, docs/accuracy.md) found against
-# the quasi-static limit, one study per setting:
-#   table2:     2B to 1 % and 2G S0 to 5 %: quasi-static ramps at strain step 8e-4 (force_tol
-#               1e-5), 76 realizations of 1000 discs (38 would do for 2B alone);
-#   table2_A:   A_max/2B to 10 %: quasi-static ramps at strain step 1e-3 with one increment
-#               per sample (301 samples) sheared to gamma = 0.3, 20 realizations; its A_max is
-#               fitted up to gamma = 0.24 (11 would do, and 10 is the fewest a bootstrap
-#               interval stands on).
+# cheapest settings the accuracy study (config/accuracy.yaml, docs/accuracy.md) and the step
+# convergence over the long window (config/step-convergence.yaml) found against the
+# quasi-static limit, one study per setting:
+#   table2:       2B to 1 % and 2G S0 to 5 %: quasi-static ramps at strain step 8e-4 (force_tol
+#                 1e-5), 194 realizations of 1000 discs (48 would do for 2B alone);
+#   table2_long:  s_max to 5 % and A_max/2B to 10 %: quasi-static ramps at the default strain
+#                 step (2e-4) sheared to gamma = 0.3, 20 realizations, s_max averaged over
+#                 0.06-0.24 (its own fit options) and A_max fitted up to gamma = 0.24; the
+#                 step convergence bounds this step's systematic error in s_max closely enough
+#                 for 20 (A_max/2B would need 10).
 #   snakemake --cores 2 --configfile config/table2.yaml
 # Results: results/studies/<study>/base/ (table2.md, fit.json). Read 2B and 2G S0 from table2,
-# A_max/2B from table2_A. s_max and beta_A are fitted too, but no tested setting reaches their
-# targets (docs/accuracy.md says by how much each misses and what it would take): read them as
-# these settings' values, not at target.
+# s_max and A_max/2B from table2_long. beta_A is fitted too, but no tested setting reaches its
+# target (docs/accuracy.md says by how much it misses and what it would take): read it as these
+# settings' value, not at target.
 
 parameters: {}         # Table 1 (every parameter at its default)
 
-seeds: 76
+seeds: 194
 
 studies:
   table2: {loading: quasistatic, quasistatic.strain_step: 8.0e-4, quasistatic.force_tol: 1.0e-5}
-  table2_A: {seeds: 20, loading: quasistatic, quasistatic.strain_step: 1.0e-3,
-             quasistatic.force_tol: 1.0e-5, shear.strain: 0.3, n_samples: 301}
+  table2_long: {seeds: 20, loading: quasistatic, quasistatic.force_tol: 1.0e-5,
+                shear.strain: 0.3, n_samples: 601,
+                fit: {plateau_fraction: 0.6, plateau_end: 0.8}}
