@@ -33,7 +33,7 @@ wildcard_constraints:
     prep="[0-9a-f]{12}",
     seed=r"\d+",
     protocol="|".join([*PROTOCOLS, *PATH_PROTOCOLS]),
-    seedset=r"seeds-(\d+-\d+|[0-9a-f]{8})",
+    seedset=r"seeds-(\d+-\d+|[0-9a-f]{8})(-fit-[0-9a-f]{8})?",
     study="[A-Za-z][A-Za-z0-9_-]*",
     name=rf"{biaxial_points.BASE_NAME}|[^/]+=[^/]+|[0-9a-f]{{12}}",
 
