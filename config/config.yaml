@@ -32,6 +32,7 @@ studies:
   # The cheapest setting the accuracy study found for 2B to 1 % and 2G S0 to 5 %: its own
   # config, config/table2.yaml (its cost against the paper's: docs/accuracy.md).
   # explore: {seeds: 8, wall_mass: [0.002, 0.05]}            # 8 seeds, beside the 100 of paper
+  # long: {shear.strain: 0.3, fit: {plateau_fraction: 0.6}}   # its own fit options (s_max window)
   # stiffness: {k: [5000.0, 10000.0, 20000.0]}
   # size: {n_particles: [250, 1000, 4000]}
   # pressure_rate: {p0: [50.0, 100.0, 200.0], shear.duration: [0.8, 1.6]}

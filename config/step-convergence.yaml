@@ -1,7 +1,7 @@
 # The quasi-static method's step convergence over the long window: the pure shear to
 # gamma = 0.3 (s_max over 0.06-0.24, as the accuracy study's window knob) at the steps 1e-4
 # (the reference), 2e-4 (the default) and 1e-3 (one increment per sample, n_samples 301), on
-# the same wall-prepared packings, 84 seeds. The first 36 are the accuracy study's own
+# the same wall-prepared packings, 120 seeds. The first 36 are the accuracy study's own
 # (config/accuracy.yaml, window_03: the same points, so they are not run again); the cost and
 # the results: docs/quasistatic.md, "The step convergence over the long window":
 #   snakemake --cores 2 --configfile config/step-convergence.yaml
@@ -9,7 +9,7 @@
 
 parameters: {shear.strain: 0.3, loading: quasistatic, quasistatic.force_tol: 1.0e-5}
 
-seeds: 84
+seeds: 120
 
 fit: {plateau_fraction: 0.6, plateau_end: 0.8}
 
