@@ -5,7 +5,7 @@
 # (config/accuracy.yaml, window_03: the same points, so they are not run again); the cost and
 # the results: docs/quasistatic.md, "The step convergence over the long window":
 #   snakemake --cores 2 --configfile config/step-convergence.yaml
-#   python tools/step_convergence.py --configfile config/step-convergence.yaml
+#   python tools/compare_studies.py --configfile config/step-convergence.yaml
 
 parameters: {shear.strain: 0.3, loading: quasistatic, quasistatic.force_tol: 1.0e-5}
 

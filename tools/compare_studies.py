@@ -1,14 +1,17 @@
-"""The step-convergence table of docs/quasistatic.md from the studies of
-config/step-convergence.yaml: each study's Table 2 quantities against a reference study on the
-same packings (ensemble means over the seeds both hold, fitted with the config's fit options),
-with 95 % bootstrap intervals over the seeds resampled jointly (paired), and u, the upper end
-of the interval of |deviation| (as in the accuracy report); then, for each study, the
-realizations of its own that meet each target of Table 2 with u as its systematic error and its
-own statistical constant c (relative spread x sqrt(realizations x N)), as the accuracy
-report's cheapest-setting table counts them.
+"""Each study of a config against its first (the reference): the tables of docs/quasistatic.md
+("The step convergence over the long window", config/step-convergence.yaml; "The finite-size
+effect in the quasi-static limit", config/finite-size.yaml). Each study's Table 2 quantities
+(ensemble means, fitted with the config's fit options) against the reference's, with 95 %
+bootstrap intervals: paired (the seeds both hold, resampled jointly) where the two share their
+packings, unpaired (each resampled on its own) with ``--unpaired``; u is the upper end of the
+interval of |deviation| (as in the accuracy report). Then, for each study, the realizations
+of its own that meet each target of Table 2 with u as its systematic error and its own
+statistical constant c (relative spread x sqrt(realizations x N)), as the accuracy report's
+cheapest-setting table counts them.
 
     snakemake --cores 2 --configfile config/step-convergence.yaml
-    python tools/step_convergence.py --configfile config/step-convergence.yaml
+    python tools/compare_studies.py --configfile config/step-convergence.yaml
+    python tools/compare_studies.py --configfile config/finite-size.yaml --unpaired
 """
 
 from __future__ import annotations
@@ -17,7 +20,6 @@ import argparse
 import math
 from pathlib import Path
 
-from biaxial import params
 from biaxial.accuracy.analysis import (
     Ensembles,
     deviation,
@@ -30,26 +32,30 @@ from biaxial.files import open_netcdf, read_yaml_mapping
 from biaxial.fit.estimators import FitSettings
 
 
-def study_ensembles(results: Path, study: str) -> Ensembles:
-    """The isotropic and shear realizations of the base point of ``study``."""
+def study_ensembles(results: Path, study: str) -> tuple[Ensembles, int]:
+    """The isotropic and shear realizations of the base point of ``study``, and its N."""
     point = results / "studies" / study / "base"
-    return Ensembles(*(open_netcdf(point / f"ensemble_{protocol}.nc", f"{study}'s {protocol} ensemble")
-                       for protocol in ("isotropic", "shear")), study)
+    ensembles = Ensembles(*(open_netcdf(point / f"ensemble_{protocol}.nc",
+                                        f"{study}'s {protocol} ensemble")
+                            for protocol in ("isotropic", "shear")), study)
+    values = read_yaml_mapping(point.resolve().parent / "params.yaml", f"{study}'s parameters")
+    return ensembles, int(values["n_particles"])
 
 
 def tables(results: Path, studies: list[str], reference: str, settings: FitSettings,
-           n_bootstrap: int, n_particles: int) -> str:
+           n_bootstrap: int, paired: bool) -> str:
     """The Markdown tables: one row per study against ``reference``, then the realizations
     each study needs per target."""
-    against = study_ensembles(results, reference)
+    against, _ = study_ensembles(results, reference)
     resamples: dict = {}  # the reference's bootstrap, drawn once for every row
     header = " | ".join(QUANTITY_LABELS[q] for q in QUANTITIES)
     lines = [f"| against {reference} | seeds | {header} |", "|---|---|" + "---|" * len(QUANTITIES)]
     needed = [f"| realizations to the target (u, c) | {header} |", "|---|" + "---|" * len(QUANTITIES),
               "| target | " + " | ".join(f"{100 * DEFAULT_TARGETS[q]:g} %" for q in QUANTITIES) + " |"]
     for study in studies:
-        ensembles = study_ensembles(results, study)
-        d = deviation(ensembles, against, settings, n_bootstrap, seed=1, cache=resamples)
+        ensembles, n_particles = study_ensembles(results, study)
+        d = deviation(ensembles, against, settings, n_bootstrap, seed=1, paired=paired,
+                      cache=resamples)
         spread = relative_spread(ensembles, settings, n_bootstrap, 1)
         cells, counts = [], []
         for q in QUANTITIES:
@@ -60,7 +66,8 @@ def tables(results: Path, studies: list[str], reference: str, settings: FitSetti
             c = spread[q] * (ensembles.n_realizations * n_particles) ** 0.5
             n = realizations_needed(upper, DEFAULT_TARGETS[q], c, n_particles)
             counts.append(f"{'none' if math.isnan(n) else f'{n:.0f}'} ({100 * upper:.1f} %, {c:.2f})")
-        lines.append(f"| {study} | {d.n_seeds} | " + " | ".join(cells) + " |")
+        seeds = d.n_seeds if d.paired else ensembles.n_realizations
+        lines.append(f"| {study} | {seeds} | " + " | ".join(cells) + " |")
         needed.append(f"| {study} | " + " | ".join(counts) + " |")
     values = against.fit(settings)
     lines.append(f"| {reference} (values) | | " + " | ".join(f"{values[q]:.4g}" for q in QUANTITIES) + " |")
@@ -72,12 +79,14 @@ def main() -> None:
     parser.add_argument("--configfile", type=Path, default=Path("config/step-convergence.yaml"))
     parser.add_argument("--results", type=Path, default=Path("results"))
     parser.add_argument("--n-bootstrap", type=int, default=1000)
+    parser.add_argument("--unpaired", action="store_true",
+                        help="resample each study on its own (studies on other packings)")
     args = parser.parse_args()
     config = read_yaml_mapping(args.configfile, "config")
     studies = list(config["studies"])
     settings = FitSettings.from_options(config.get("fit") or {})
-    n_particles = params.validate(params.flatten(config.get("parameters") or {}))["n_particles"]
-    print(tables(args.results, studies[1:], studies[0], settings, args.n_bootstrap, n_particles))
+    print(tables(args.results, studies[1:], studies[0], settings, args.n_bootstrap,
+                 not args.unpaired))
 
 
 if __name__ == "__main__":
