@@ -7,8 +7,9 @@
 #   table2_long:  s_max to 5 % and A_max/2B to 10 %: quasi-static ramps at the default strain
 #                 step (2e-4) sheared to gamma = 0.3, 20 realizations, s_max averaged over
 #                 0.06-0.24 (its own fit options) and A_max fitted up to gamma = 0.24; the
-#                 step convergence bounds this step's systematic error in s_max closely enough
-#                 for 20 (A_max/2B would need 10).
+#                 step convergence (config/step-convergence.yaml) bounds this step's
+#                 systematic error closely enough for 11 (s_max) and 5 (A_max/2B), and 20 keep
+#                 the percentile bootstrap away from its too narrow intervals at about 10.
 #   snakemake --cores 2 --configfile config/table2.yaml
 # Results: results/studies/<study>/base/ (table2.md, fit.json). Read 2B and 2G S0 from table2,
 # s_max and A_max/2B from table2_long. beta_A is fitted too, but no tested setting reaches its
