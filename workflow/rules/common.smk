@@ -74,7 +74,8 @@ def expand_config(config, extra_studies):
     (nested mappings are flattened to dotted names first); return the points by id, each
     study's point ids, the default seeds, each study's seeds, each study's point names
     (id -> name), each study's protocols beyond the fitted two and each study's fit options
-    (the config's `fit:` with the study's own over it, checked as `biaxial fit` checks them)."""
+    (the config's `fit:` with the study's own over it, checked as `biaxial fit` checks them).
+    """
     from biaxial.fit.settings import FitSettings
 
     config["parameters"] = biaxial_params.flatten(config["parameters"] or {})
@@ -145,7 +146,10 @@ SEED_SETS = {DEFAULT_SEED_SET: SEEDS}
 SEED_SETS.update({SEED_SET[study]: STUDY_SEEDS[study] for study in STUDIES})
 FIT_OPTIONS = {DEFAULT_SEED_SET: config.get("fit", {})}
 FIT_OPTIONS.update(
-    {SEED_SET[study]: {**config.get("fit", {}), **STUDY_FIT[study]} for study in STUDIES}
+    {
+        SEED_SET[study]: {**config.get("fit", {}), **STUDY_FIT[study]}
+        for study in STUDIES
+    }
 )
 ENSEMBLE_SETS = sorted(
     {(p, SEED_SET[study]) for study in STUDIES for p in STUDIES[study]}
