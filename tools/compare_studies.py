@@ -47,7 +47,7 @@ def tables(results: Path, studies: list[str], reference: str, settings: FitSetti
     """The Markdown tables: one row per study against ``reference``, then the realizations
     each study needs per target."""
     against, _ = study_ensembles(results, reference)
-    resamples: dict = {}  # the reference's bootstrap, drawn once for every row
+    resamples: dict = {}  # each ensemble's bootstrap, drawn once (the reference's for every row)
     header = " | ".join(QUANTITY_LABELS[q] for q in QUANTITIES)
     lines = [f"| against {reference} | seeds | {header} |", "|---|---|" + "---|" * len(QUANTITIES)]
     needed = [f"| realizations to the target (u, c) | {header} |", "|---|" + "---|" * len(QUANTITIES),
@@ -56,7 +56,7 @@ def tables(results: Path, studies: list[str], reference: str, settings: FitSetti
         ensembles, n_particles = study_ensembles(results, study)
         d = deviation(ensembles, against, settings, n_bootstrap, seed=1, paired=paired,
                       cache=resamples)
-        spread = relative_spread(ensembles, settings, n_bootstrap, 1)
+        spread = relative_spread(ensembles, settings, n_bootstrap, 1, cache=resamples)
         cells, counts = [], []
         for q in QUANTITIES:
             delta, low, high = d.deviation[q]

@@ -288,6 +288,21 @@ class Deviation:
         return high - low
 
 
+def bootstrap_table(ensembles: Ensembles | LinearResponse, settings: FitSettings,
+                    n_bootstrap: int, seed: int, cache: dict | None = None) -> np.ndarray:
+    """``ensembles.bootstrap(settings, n_bootstrap, seed)``, kept in ``cache`` (a dict) under
+    the ensembles' name, seeds, bootstrap seed and resample count, so that ensembles
+    resampled more than once (a reference, or a point's spread and its deviation) are
+    resampled once; nameless ensembles are not cached."""
+    key = (ensembles.name, tuple(ensembles.seeds), seed, n_bootstrap)
+    if cache is not None and ensembles.name and key in cache:
+        return cache[key]
+    table = ensembles.bootstrap(settings, n_bootstrap, seed)
+    if cache is not None and ensembles.name:
+        cache[key] = table
+    return table
+
+
 def deviation(point: Ensembles, reference: Ensembles, settings: FitSettings, n_bootstrap: int,
               seed: int, paired: bool = True, cache: dict | None = None) -> Deviation:
     """Relative deviation of each quantity from the reference with its 95 % bootstrap interval,
@@ -301,16 +316,8 @@ def deviation(point: Ensembles, reference: Ensembles, settings: FitSettings, n_b
         a, b, paired = point, reference, False
         seeds = (seed, seed + 1)
     values, ref_values = a.fit(settings), b.fit(settings)
-    tables = []
-    for ensembles, boot_seed in ((a, seeds[0]), (b, seeds[1])):
-        key = (ensembles.name, tuple(ensembles.seeds), boot_seed, n_bootstrap)
-        if cache is not None and ensembles.name and key in cache:
-            tables.append(cache[key])
-            continue
-        table = ensembles.bootstrap(settings, n_bootstrap, boot_seed)
-        if cache is not None and ensembles.name:
-            cache[key] = table
-        tables.append(table)
+    tables = [bootstrap_table(ensembles, settings, n_bootstrap, boot_seed, cache)
+              for ensembles, boot_seed in ((a, seeds[0]), (b, seeds[1]))]
     resampled = _relative(tables[0], tables[1])
     failures = int(np.sum(~np.all(np.isfinite(resampled), axis=1)))
     cause = a.cause(settings) or (f"reference: {c}" if (c := b.cause(settings)) else "")
@@ -330,12 +337,13 @@ def deviation(point: Ensembles, reference: Ensembles, settings: FitSettings, n_b
     return result
 
 
-def relative_spread(ensembles: Ensembles, settings: FitSettings, n_bootstrap: int,
-                    seed: int) -> dict[str, float]:
+def relative_spread(ensembles: Ensembles | LinearResponse, settings: FitSettings,
+                    n_bootstrap: int, seed: int, cache: dict | None = None) -> dict[str, float]:
     """Relative standard error of each quantity of the ensemble (bootstrap standard deviation
-    over the value): c / sqrt(nN) for n realizations of N discs."""
+    over the value): c / sqrt(nN) for n realizations of N discs; ``cache`` as for
+    :func:`bootstrap_table`."""
     values = ensembles.fit(settings)
-    table = ensembles.bootstrap(settings, n_bootstrap, seed)
+    table = bootstrap_table(ensembles, settings, n_bootstrap, seed, cache)
     spread = {}
     for i, q in enumerate(QUANTITIES):
         column = table[:, i][np.isfinite(table[:, i])]
@@ -650,7 +658,7 @@ def analyse(study_plan: Mapping[str, Any], n_bootstrap: int | None = None) -> St
             if cause:
                 results.failures.append({"kind": "fit failed", "point": pid, "where": "fit",
                                          "cause": cause})
-        spread = relative_spread(found, settings, n_boot, boot_seed)
+        spread = relative_spread(found, settings, n_boot, boot_seed, cache)
         size = found.n_realizations * p["n_particles"]
         for q in QUANTITIES if how == RAMPS else LINEAR_RESPONSE_QUANTITIES:
             results.statistics.append({
