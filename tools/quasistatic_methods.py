@@ -6,6 +6,7 @@
     python tools/quasistatic_methods.py minimisers SEED [--increments 1-5,300-304] [--costliest 5] [--repeat 3]
         [--pairs 4] [--set KEY=VALUE ...]
     python tools/quasistatic_methods.py realizations SEEDS [--rounds 3] [--pairs 4] [--set KEY=VALUE ...]
+    python tools/quasistatic_methods.py conditioning SEEDS [--set KEY=VALUE ...]
 
 ``prediction``: the wall-prepared packing of SEED relaxed to 1e-8 of the mean contact force;
 for pure-shear increments of 1e-6 to 2e-4, the state the linear response predicts (the
@@ -49,6 +50,14 @@ wall-prepared packings of SEEDS, every minimisation by FIRE and then by the L-BF
 alternated, ``--rounds`` times: the force evaluations and CPU time of each pair, the largest
 change of sigma_v between them, and the medians of the pairs' ratios.
 
+``conditioning``: the wall-prepared packings of SEEDS relaxed to 1e-8 of the mean contact
+force; the Hessian of their backbone (rattlers and the two translations removed, as in
+``biaxial.dem.linear_response``): its largest eigenvalue, its lowest ones and their ratio
+kappa, for the engine's equal masses (the spectrum of H) and for a mass of each disc
+proportional to its stiffness (the trace of its 2 x 2 diagonal block: the spectrum of
+D^-1/2 H D^-1/2), which is FIRE with a diagonal preconditioner. A momentum method's
+iterations per decade of residual grow as kappa^1/2.
+
 The L-BFGS prototype (:func:`lbfgs_iterate`, :func:`lbfgs_minimise`) is a numba kernel in the
 style of ``biaxial.dem.minimise.fire_iterate``: the same groups, stopping test, rebuild
 contract and stall detection. It is not part of the package: at N = 1000 it saves a third of
@@ -64,6 +73,8 @@ from contextlib import contextmanager
 from typing import Any
 
 import numpy as np
+import scipy.sparse
+import scipy.sparse.linalg
 from numba import njit
 
 from biaxial import params
@@ -427,13 +438,20 @@ def newton(sim: Simulation, max_steps: int, tol: float) -> tuple[int, bool]:
     return max_steps, False
 
 
+def backbone_free(rattler: np.ndarray) -> np.ndarray:
+    """The degrees of freedom of the backbone (mask of length 2n): the rattlers' removed, and
+    the first non-rattler held against the two translations, as in the linear response."""
+    free = np.repeat(~rattler, 2)
+    held = int(np.flatnonzero(~rattler)[0])
+    free[2 * held:2 * held + 2] = False
+    return free
+
+
 def linear_response_guess(sim: Simulation) -> float:
     """The backbone's Newton step from the affine state, halved until the energy falls;
     returns the fraction taken (0: none)."""
     rattler = rattlers(sim)
-    free = np.repeat(~rattler, 2)
-    held = int(np.flatnonzero(~rattler)[0])
-    free[2 * held:2 * held + 2] = False
+    free = backbone_free(rattler)
     du = _Factorised(sim, _backbone_pairs(sim.neighbours, rattler), free).solve(forces(sim))
     start = energy(sim)
     fraction = 1.0
@@ -459,9 +477,7 @@ def prediction(seed: int, p: dict[str, Any]) -> None:
     for strain in PREDICTED_STRAINS:
         sim = Simulation(copy_state(relaxed.state, p["density"]), engine)
         rattler = rattlers(sim)
-        free = np.repeat(~rattler, 2)
-        held = int(np.flatnonzero(~rattler)[0])
-        free[2 * held:2 * held + 2] = False
+        free = backbone_free(rattler)
         backbone = _Factorised(sim, _backbone_pairs(sim.neighbours, rattler), free)
         contact_i, contact_j, _, mixed = backbone.contacts
         xi = second.mixed_derivatives(contact_i, contact_j, mixed, sim.state.n)
@@ -651,6 +667,38 @@ def realizations(seeds: list[int], rounds: int, pairs: int, p: dict[str, Any]) -
           f"x {evaluations:.3f}, CPU x {cpu:.3f}, CPU per evaluation x {per_evaluation:.3f}")
 
 
+CONDITION_MODES = (1, 2, 5, 10, 20, 60)  # the lowest eigenvalues printed, by rank
+
+
+def conditioning(seeds: list[int], p: dict[str, Any]) -> None:
+    dt_max = scales.time_step(p, "quasistatic.dt_max")
+    engine = EngineSettings.from_parameters(p)
+    print("seed  rattlers  lambda_max/k  lowest lambda/k (ranks " + ", ".join(map(str, CONDITION_MODES))
+          + ")  kappa: equal masses, masses by stiffness")
+    for seed in seeds:
+        sim = Simulation(prepare(engine, seed).state, engine)
+        sim.minimise(PREDICTION_TOL, p["quasistatic.max_iterations"], dt_max, "the start")
+        rattler = rattlers(sim)
+        free = backbone_free(rattler)
+        contact_i, contact_j, block, _ = second.contact_derivatives(
+            sim.discs, _backbone_pairs(sim.neighbours, rattler), sim.state.Lx, sim.state.Ly, sim.k)
+        reduced = second.hessian(contact_i, contact_j, block, sim.state.n)[free][:, free].tocsc()
+        disc = np.flatnonzero(free) // 2
+        stiffness = np.bincount(disc, weights=reduced.diagonal())[disc] / 2.0
+        scaled = (scipy.sparse.diags(stiffness**-0.5) @ reduced @ scipy.sparse.diags(stiffness**-0.5)).tocsc()
+        kappas, lowest, largest = [], None, None
+        for matrix, unit in ((reduced, sim.k), (scaled, 1.0)):
+            top = scipy.sparse.linalg.eigsh(matrix, k=1, which="LA", return_eigenvectors=False)[0]
+            low = np.sort(scipy.sparse.linalg.eigsh(matrix, k=max(CONDITION_MODES), sigma=0.0, which="LM",
+                                                    return_eigenvectors=False))
+            kappas.append(top / low[0])
+            if lowest is None:
+                lowest, largest = low / unit, top / unit
+        print(f"{seed:4d}  {int(rattler.sum()):8d}  {largest:12.3g}  "
+              + " ".join(f"{lowest[rank - 1]:.2g}" for rank in CONDITION_MODES)
+              + f"  {kappas[0]:.3g} {kappas[1]:.3g}")
+
+
 def seed_list(text: str) -> list[int]:
     """Seeds from "1-8,11-20,25": ranges (both ends included) and single seeds."""
     seeds = []
@@ -683,7 +731,9 @@ def main() -> None:
     whole.add_argument("--rounds", type=int, default=3)
     for command in (compared, whole):
         command.add_argument("--pairs", type=int, default=LBFGS_PAIRS)
-    for command in (predict, one, ensemble, compared, whole):
+    spectrum = sub.add_parser("conditioning")
+    spectrum.add_argument("seeds", type=seed_list)
+    for command in (predict, one, ensemble, compared, whole, spectrum):
         command.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
     args = parser.parse_args()
     overrides = params.parse_overrides(args.set)
@@ -696,6 +746,8 @@ def main() -> None:
         minimisers(args.seed, args.increments, args.costliest, args.repeat, args.pairs, p)
     elif args.command == "realizations":
         realizations(args.seeds, args.rounds, args.pairs, p)
+    elif args.command == "conditioning":
+        conditioning(args.seeds, p)
     else:
         paired(args.seeds, overrides, params.parse_overrides(args.against))
 

@@ -118,8 +118,13 @@ def packing_50():
     return p, prepare(engine(p), seed=5).state
 
 
-def test_fire_reaches_the_minimum_that_lbfgs_finds_after_an_affine_increment(packing_50):
+FIRE_TUNINGS = {"published": {}, "alpha0 0.1, delay 5": {"quasistatic.fire_alpha0": 0.1, "quasistatic.fire_delay": 5}}
+
+
+@pytest.mark.parametrize("tuning", FIRE_TUNINGS.values(), ids=FIRE_TUNINGS.keys())
+def test_fire_reaches_the_minimum_that_lbfgs_finds_after_an_affine_increment(packing_50, tuning):
     p, packing = packing_50
+    p = params.validate({**p, **tuning})
     gamma = 2e-4
     sim = Simulation(copy_state(packing, p["density"]), engine(p))
     Lx, Ly = packing.Lx * np.exp(-gamma), packing.Ly * np.exp(gamma)
@@ -273,13 +278,40 @@ def test_the_kernel_reports_a_stall_when_the_largest_net_force_stops_falling(pac
         sim.deform_affinely(packing.Lx * np.exp(-1e-3), packing.Ly * np.exp(1e-3))
         before = sim.fx.copy()
         nl = sim.neighbours
-        progress = minimise.fire_state(0.1 * dt_max)
-        settings = (1.0 / scales.mass(p["r_min"], p["density"]), 0.1 * dt_max, dt_max, 0.0, budget, 0.0)
+        progress = minimise.fire_state(0.1 * dt_max, p["quasistatic.fire_alpha0"])
+        settings = (1.0 / scales.mass(p["r_min"], p["density"]), 0.1 * dt_max, dt_max, 0.0, budget, 0.0,
+                    p["quasistatic.fire_alpha0"], p["quasistatic.fire_delay"])
         status = minimise.fire_iterate(sim.discs, sim.box, nl.pairs, nl.reference, sim.elastic,
                                        settings, progress)
         assert status == expected
         assert progress[minimise.ITERATIONS] == min(budget, minimise.STALL_WINDOW)
         np.testing.assert_array_equal(sim.fx, before)
+
+
+@pytest.mark.parametrize("alpha0", [0.25, 0.1])
+def test_the_kernel_takes_its_alpha0_and_holds_its_step_and_mixing_for_its_delay(packing_50, alpha0):
+    """From rest after an affine increment the first iteration has P = 0 and the next ones go
+    downhill: with a delay of 1, each downhill step after the first grows the step by DT_GROW
+    (up to dt_max) and shrinks alpha by ALPHA_SHRINK from alpha0; with a delay longer than
+    the budget, neither moves."""
+    p, packing = packing_50
+    dt_max = scales.time_step(p, "quasistatic.dt_max")
+    budget = 10
+    for delay in (1, 1000):
+        sim = Simulation(copy_state(packing, p["density"]), engine(p))
+        sim.deform_affinely(packing.Lx * np.exp(-1e-3), packing.Ly * np.exp(1e-3))
+        nl = sim.neighbours
+        progress = minimise.fire_state(0.1 * dt_max, alpha0)
+        settings = (1.0 / scales.mass(p["r_min"], p["density"]), 0.1 * dt_max, dt_max, 0.0, budget,
+                    0.1 * p["r_min"], alpha0, delay)
+        status = minimise.fire_iterate(sim.discs, sim.box, nl.pairs, nl.reference, sim.elastic,
+                                       settings, progress)
+        assert status == minimise.NOT_CONVERGED
+        assert progress[minimise.NONPOSITIVE_RUN] == 0
+        grown = max(budget - 1 - delay, 0)
+        assert progress[minimise.ALPHA] == pytest.approx(alpha0 * minimise.ALPHA_SHRINK**grown, rel=1e-12)
+        assert progress[minimise.DT] == pytest.approx(min(0.1 * dt_max * minimise.DT_GROW**grown, dt_max),
+                                                      rel=1e-12)
 
 
 def test_a_minimisation_that_stalls_restarts_at_smaller_steps_then_fails_naming_the_stall(packing_50):

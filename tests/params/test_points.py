@@ -5,6 +5,7 @@ import pytest
 from biaxial import params
 from biaxial.errors import ParameterError
 from biaxial.params import points
+from biaxial.params.loading import FIRE_TUNING
 
 
 def point_id(values):
@@ -67,6 +68,21 @@ def test_path_protocol_settings_enter_the_id_only_away_from_their_defaults():
     ids = {point_id({key: value}) for key, value in changed.items()}
     assert len(ids) == len(changed) and "f05bd895c361" not in ids
     assert set(changed) == {key for key in params.defaults() if key.startswith(points.PATH_PREFIXES)}
+
+
+def test_fire_tuning_enters_the_ids_only_away_from_its_defaults():
+    """The quasi-static point and the minimised packing keep the ids they had before FIRE's
+    alpha0 and delay were parameters; either, set to another value, makes a new point and,
+    for a minimising preparation, a new packing (a wall preparation does not read them)."""
+    at_default = {key: params.defaults()[key] for key in FIRE_TUNING}
+    tuned = [{"quasistatic.fire_alpha0": 0.1}, {"quasistatic.fire_delay": 5}]
+    quasistatic, minimised = {"loading": "quasistatic"}, {"prepare.method": "minimise"}
+    for start, before in ((quasistatic, "788a382b741e"), (minimised, "3c7614007dbb")):
+        assert point_id({**start, **at_default}) == point_id(start) == before
+        assert len({point_id({**start, **change}) for change in tuned} | {before}) == 3
+    assert preparation_id({**minimised, **at_default}) == preparation_id(minimised) == "44fb9ca8d474"
+    assert len({preparation_id({**minimised, **change}) for change in tuned} | {"44fb9ca8d474"}) == 3
+    assert preparation_id({**quasistatic, **tuned[0]}) == preparation_id({})
 
 
 def test_sweep_lists_form_a_cartesian_product_over_the_base():

@@ -4,13 +4,15 @@ The quasi-static method (athermal quasi-static loading) and the minimising prepa
 the discs to the nearest minimum of U (eq. 5 without its damping term) at a fixed box. The
 minimiser is FIRE 2.0 (Guenole et al., Comput. Mater. Sci. 175, 109584, 2020) with the
 semi-implicit Euler integrator, the half step back when the power P = F.v turns
-non-positive, and the published defaults (delay 20 steps, dt growth 1.1, shrink 0.5,
-alpha0 0.25, alpha shrink 0.99, at most 2000 successive non-positive P). Each iteration is
+non-positive, and the published settings (dt growth 1.1, shrink 0.5, alpha shrink 0.99, at
+most 2000 successive non-positive P; alpha0 and the delay are the parameters
+quasistatic.fire_alpha0 and quasistatic.fire_delay, by default the published 0.25 and 20
+steps). Each iteration is
 
 1. P = F.v at the current positions;
-2. P > 0: after ``N_DELAY`` positive steps in a row, dt <- min(1.1 dt, dt_max) and
+2. P > 0: after ``delay`` positive steps in a row, dt <- min(1.1 dt, dt_max) and
    alpha <- 0.99 alpha; the velocity is then mixed toward the force after the kick;
-   P <= 0 (after the first ``N_DELAY`` iterations): alpha <- alpha0, dt <- dt/2 (not below
+   P <= 0 (after the first ``delay`` iterations): alpha <- alpha0, dt <- dt/2 (not below
    dt_min); in any case x <- x - dt v/2 and v <- 0, forces are recomputed;
 3. v <- v + dt F/m, then (P > 0) v <- (1 - alpha) v + alpha |v| F/|F|;
 4. x <- x + dt v, with dt cut so that no disc moves more than ``max_move``;
@@ -57,10 +59,8 @@ NOT_CONVERGED = 6  # beside the integrator's UNSTABLE_* codes
 STUCK = 7
 STALLED = 8
 
-N_DELAY = 20
 DT_GROW = 1.1
 DT_SHRINK = 0.5
-ALPHA0 = 0.25
 ALPHA_SHRINK = 0.99
 MAX_NONPOSITIVE = 2000
 DT_MIN_FRACTION = 0.02  # dt_min = 0.02 dt_start
@@ -75,12 +75,12 @@ MAX_RESTARTS = 3  # restarts of a stalled minimisation, each at half the previou
 FIRE_SLOTS = 8
 
 
-def fire_state(dt_start: float, counted: np.ndarray | None = None) -> np.ndarray:
-    """A fresh FIRE state: dt = dt_start (s), alpha = alpha0, no progress recorded yet; the
+def fire_state(dt_start: float, alpha0: float, counted: np.ndarray | None = None) -> np.ndarray:
+    """A fresh FIRE state: dt = dt_start (s), alpha = ``alpha0``, no progress recorded yet; the
     iteration and evaluation counters at 0 or, for a restart, those of ``counted``."""
     state = np.zeros(FIRE_SLOTS)
     state[DT] = dt_start
-    state[ALPHA] = ALPHA0
+    state[ALPHA] = alpha0
     state[PROGRESS_FORCE_SQ] = np.inf
     if counted is not None:
         state[ITERATIONS] = state[PROGRESS_AT] = counted[ITERATIONS]
@@ -118,9 +118,9 @@ def stopping_status(counters, largest_sq, limit_sq, max_iterations):  # pragma: 
 def fire_iterate(discs, box, pairs, reference, law, settings, fire):  # pragma: no cover - compiled
     """FIRE iterations at the fixed box ``box[LX], box[LY]`` from the state ``fire``; returns
     a status. ``settings`` = (inv_mass, dt_start, dt_max, force_limit, max_iterations,
-    max_move): the inverse mass of every disc (1/kg), the first and the largest step (s), the
-    net force every disc must fall below (N), the iteration budget and the largest move of a
-    disc in one iteration (m).
+    max_move, alpha0, delay): the inverse mass of every disc (1/kg), the first and the largest
+    step (s), the net force every disc must fall below (N), the iteration budget, the largest
+    move of a disc in one iteration (m), FIRE's alpha0 and its delay (steps).
 
     On entry the forces of ``discs`` hold those of the current positions under ``law``
     (undamped). Stops with ``CONVERGED`` when every disc's net force is below
@@ -132,7 +132,7 @@ def fire_iterate(discs, box, pairs, reference, law, settings, fire):  # pragma: 
     ``STALL_WINDOW`` iterations, or an ``UNSTABLE_*`` code of the integrator.
     """
     x, y, vx, vy, r, disc_inv_mass, fx, fy = discs
-    inv_mass, dt_start, dt_max, force_limit, max_iterations, max_move = settings
+    inv_mass, dt_start, dt_max, force_limit, max_iterations, max_move, alpha0, delay = settings
     x_ref, y_ref, Lx_ref, Ly_ref, r_max, skin = reference
     n = x.shape[0]
     Lx = box[LX]
@@ -162,7 +162,7 @@ def fire_iterate(discs, box, pairs, reference, law, settings, fire):  # pragma: 
         if mix:
             fire[POSITIVE_RUN] += 1
             fire[NONPOSITIVE_RUN] = 0
-            if fire[POSITIVE_RUN] > N_DELAY:
+            if fire[POSITIVE_RUN] > delay:
                 dt = min(dt * DT_GROW, dt_max)
                 fire[ALPHA] *= ALPHA_SHRINK
             keep = 1.0 - fire[ALPHA]
@@ -172,8 +172,8 @@ def fire_iterate(discs, box, pairs, reference, law, settings, fire):  # pragma: 
             fire[NONPOSITIVE_RUN] += 1
             if fire[NONPOSITIVE_RUN] > MAX_NONPOSITIVE:
                 return STUCK
-            if fire[ITERATIONS] >= N_DELAY:
-                fire[ALPHA] = ALPHA0
+            if fire[ITERATIONS] >= delay:
+                fire[ALPHA] = alpha0
                 if dt * DT_SHRINK >= dt_min:
                     dt *= DT_SHRINK
             if vv > 0.0:

@@ -208,7 +208,8 @@ class Simulation:
         below ``force_tol`` times the mean contact force or the force resolution of the
         positions' rounding (``minimise.force_resolution``), whichever is larger, or, for a
         state that unjams (mean contact force below ``UNJAMMED_FORCE`` p0 d_mean), at once.
-        ``dt_max`` is FIRE's largest step (s); it starts at dt_max/10. A stalled iteration
+        ``dt_max`` is FIRE's largest step (s); it starts at dt_max/10, with the alpha0 and
+        delay of the settings' quasi-static minimiser. A stalled iteration
         (``minimise.STALLED``, or ``STUCK``) restarts from its current positions at rest with
         dt_max halved, at most ``minimise.MAX_RESTARTS`` times. The discs end at rest. Returns
         (iterations, force evaluations, residual = largest net force on a non-rattler / mean
@@ -218,7 +219,8 @@ class Simulation:
         """
         self._come_to_rest()
         self._evaluate_elastic_forces()
-        progress = fire.fire_state(0.1 * dt_max)
+        tuning = self.settings.quasistatic.minimiser
+        progress = fire.fire_state(0.1 * dt_max, tuning.alpha0)
         progress[fire.EVALUATIONS] = 1
         discs = self.settings.discs
         inv_mass = 1.0 / discs.smallest_mass
@@ -233,7 +235,8 @@ class Simulation:
             nl = self.neighbours
             step_max = dt_max / 2**restarts
             settings = (inv_mass, 0.1 * step_max, step_max,
-                        self._stopping_force(force_tol, mean_force), max_iterations, max_move)
+                        self._stopping_force(force_tol, mean_force), max_iterations, max_move,
+                        tuning.alpha0, tuning.delay)
             status = fire.fire_iterate(self.discs, self.box, nl.pairs, nl.reference, self.elastic,
                                        settings, progress)
             if status == fire.REBUILD:
@@ -251,7 +254,7 @@ class Simulation:
                 restarts += 1
                 self.n_restarts += 1
                 self._come_to_rest()
-                progress = fire.fire_state(0.1 * dt_max / 2**restarts, progress)
+                progress = fire.fire_state(0.1 * dt_max / 2**restarts, tuning.alpha0, progress)
                 continue
             largest, mean_force = self.force_balance()
             cause = {

@@ -81,11 +81,14 @@ class PreparationSettings:
 class MinimiserSettings:
     """What a minimisation (``dem.simulation.Simulation.minimise``) stops at and may take:
     ``force_tol``, the largest net force over the mean contact force at convergence;
-    ``max_iterations``; ``dt_max``, FIRE's largest step (s, quasistatic.dt_max t_c)."""
+    ``max_iterations``; ``dt_max``, FIRE's largest step (s, quasistatic.dt_max t_c); FIRE's
+    ``alpha0`` and ``delay`` (quasistatic.fire_alpha0, quasistatic.fire_delay)."""
 
     force_tol: float
     max_iterations: int
     dt_max: float
+    alpha0: float
+    delay: int
 
 
 @dataclass(frozen=True)
@@ -153,7 +156,8 @@ class EngineSettings:
                 strain_step=p["quasistatic.strain_step"],
                 between_samples_factor=p["quasistatic.between_samples_factor"],
                 minimiser=MinimiserSettings(p["quasistatic.force_tol"], p["quasistatic.max_iterations"],
-                                            scales.time_step(p, "quasistatic.dt_max"))),
+                                            scales.time_step(p, "quasistatic.dt_max"),
+                                            p["quasistatic.fire_alpha0"], p["quasistatic.fire_delay"])),
             hold=StressHold(wall_mass=p["hold.wall_mass"], gamma_w=p["hold.gamma_w"], tolerance=pressure_tol),
             loading=LoadingSettings(method=p["loading"], n_samples=p["n_samples"]),
         )

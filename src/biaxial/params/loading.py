@@ -110,6 +110,8 @@ def check_paths(full: Mapping[str, Any]) -> None:
             raise ParameterError(f"parameter {key!r}: {exc}") from None
 
 
+# FIRE's constants that are parameters (quasistatic.*), by default Guenole et al.'s published ones
+FIRE_TUNING = ("quasistatic.fire_alpha0", "quasistatic.fire_delay")
 # What `biaxial prepare` reads, whatever the method; the method adds its own settings.
 _PREPARATION_COMMON = ("n_particles", "r_min", "r_max", "density", "k", "p0", "verlet_skin",
                        "prepare.method", "prepare.packing_fraction", "prepare.pressure_tol",
@@ -117,18 +119,22 @@ _PREPARATION_COMMON = ("n_particles", "r_min", "r_max", "density", "k", "p0", "v
 _PREPARATION_METHOD = {
     "walls": ("gamma_p", "gamma_b", "gamma_w", "wall_mass", "prepare.dt_fraction",
               "prepare.kinetic_tol", "prepare.check_interval", "prepare.max_time"),
-    "minimise": ("quasistatic.force_tol", "quasistatic.max_iterations", "quasistatic.dt_max"),
+    "minimise": ("quasistatic.force_tol", "quasistatic.max_iterations", "quasistatic.dt_max")
+    + FIRE_TUNING,
 }
 
 
 def preparation_parameters(full: Mapping[str, Any]) -> dict[str, Any]:
-    """The parameters a packing depends on (a validated set in, a subset out).
+    """The parameters a packing depends on (a validated set in, a subset out); FIRE's tuning
+    (:data:`FIRE_TUNING`) only where it is not at its default, so that the packings
+    minimised before it was a parameter keep their ids.
 
     Points that agree on these share their packings: a protocol-only change (ramp duration,
     ramp time step, loading method, n_samples) never prepares again.
     """
     keys = _PREPARATION_COMMON + _PREPARATION_METHOD[full["prepare.method"]]
-    return {key: full[key] for key in keys}
+    default = defaults()
+    return {key: full[key] for key in keys if key not in FIRE_TUNING or full[key] != default[key]}
 
 
 def parse_value(text: str) -> Any:

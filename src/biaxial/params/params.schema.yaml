@@ -188,6 +188,18 @@ properties:
     maximum: 2
     default: 0.2
     description: "largest FIRE time step as a fraction of the contact time t_c (0.2 = 10 time steps of the dynamic method at dt_fraction 1/50); discs all carry the smallest disc's mass"
+  quasistatic.fire_alpha0:
+    type: number
+    exclusiveMinimum: 0
+    exclusiveMaximum: 1
+    default: 0.25
+    description: "FIRE's mixing of the velocity toward the force, set at each uphill step and shrunk by 0.99 at each step after the delay (Guenole et al. 2020's published 0.25)"
+  quasistatic.fire_delay:
+    type: integer
+    minimum: 0
+    maximum: 1000
+    default: 20
+    description: "FIRE's downhill steps in a row before its time step grows and its mixing shrinks, and its first steps without a half step back (Guenole et al. 2020's published 20)"
   prepare.method:
     type: string
     enum: [walls, minimise]

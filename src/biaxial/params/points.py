@@ -47,6 +47,7 @@ from typing import Any
 from biaxial import params
 from biaxial.errors import ParameterError
 from biaxial.params import limits
+from biaxial.params.loading import FIRE_TUNING
 from biaxial.vocabulary.protocols import PROTOCOLS  # points.PROTOCOLS is the workflow's list
 
 ID_LENGTH = 12
@@ -71,12 +72,12 @@ def identity(full: Mapping[str, Any]) -> dict[str, Any]:
     ``prepare.method`` when it is the walls,
     ``prepare.dt_fraction`` when it equals ``dt_fraction`` (one step for both, as before), and
     the settings of the paths beyond the fitted protocols (``reversal.*``, ``cyclic.*``,
-    ``biaxial.*``, ``custom.*``, ``hold.*``: :data:`PATH_PREFIXES`) each at its default.
-    Everything else, defaults included, is hashed.
+    ``biaxial.*``, ``custom.*``, ``hold.*``: :data:`PATH_PREFIXES`) and FIRE's tuning
+    (``params.loading.FIRE_TUNING``) each at its default. Everything else, defaults included, is hashed.
     """
     kept = dict(full)
     defaults = params.defaults()
-    for key in [k for k in kept if k.startswith(PATH_PREFIXES) and kept[k] == defaults[k]]:
+    for key in [k for k in kept if (k.startswith(PATH_PREFIXES) or k in FIRE_TUNING) and kept[k] == defaults[k]]:
         del kept[key]
     if kept["loading"] == "dynamic" and kept["prepare.method"] == "walls":
         for key in [k for k in kept if k.startswith("quasistatic.")]:
