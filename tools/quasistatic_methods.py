@@ -7,6 +7,7 @@
         [--pairs 4] [--set KEY=VALUE ...]
     python tools/quasistatic_methods.py realizations SEEDS [--rounds 3] [--pairs 4] [--set KEY=VALUE ...]
     python tools/quasistatic_methods.py conditioning SEEDS [--set KEY=VALUE ...]
+    python tools/quasistatic_methods.py cost SEEDS [--rounds 3] [--set KEY=VALUE ...]
 
 ``prediction``: the wall-prepared packing of SEED relaxed to 1e-8 of the mean contact force;
 for pure-shear increments of 1e-6 to 2e-4, the state the linear response predicts (the
@@ -58,6 +59,15 @@ proportional to its stiffness (the trace of its 2 x 2 diagonal block: the spectr
 D^-1/2 H D^-1/2), which is FIRE with a diagonal preconditioner. A momentum method's
 iterations per decade of residual grow as kappa^1/2.
 
+``cost``: on the wall-prepared packings of SEEDS, ``--rounds`` times in alternation, a
+dynamic realization at the parameters (the isotropic and shear ramps) against two
+quasi-static ones (``loading: quasistatic`` with the ``--set`` overrides): the isotropic and
+shear protocols, as the workflow runs a point, and one that models no more than Table 2
+needs, the linear response of the packing (``biaxial.dem.linear_response``: 2B, 2G and A at
+small strain) and the quasi-static shear for the critical state; the force evaluations (time
+steps) and the simulating thread's CPU of each (``cpu_seconds``, start-up excluded), and the
+medians of the pairs' ratios.
+
 The L-BFGS prototype (:func:`lbfgs_iterate`, :func:`lbfgs_minimise`) is a numba kernel in the
 style of ``biaxial.dem.minimise.fire_iterate``: the same groups, stopping test, rebuild
 contract and stall detection. It is not part of the package: at N = 1000 it saves a third of
@@ -88,7 +98,12 @@ from biaxial.dem.integrator import (
     UNSTABLE_OVERLAP,
     evaluate_forces,
 )
-from biaxial.dem.linear_response import RATTLER_TETHER, _backbone_pairs, _Factorised
+from biaxial.dem.linear_response import (
+    RATTLER_TETHER,
+    _backbone_pairs,
+    _Factorised,
+    linear_response,
+)
 from biaxial.dem.measure import _contact_list, _rattlers
 from biaxial.dem.minimise import (
     CONVERGED,
@@ -667,6 +682,34 @@ def realizations(seeds: list[int], rounds: int, pairs: int, p: dict[str, Any]) -
           f"x {evaluations:.3f}, CPU x {cpu:.3f}, CPU per evaluation x {per_evaluation:.3f}")
 
 
+def cost(seeds: list[int], rounds: int, p: dict[str, Any]) -> None:
+    dynamic = {**p, "loading": "dynamic"}
+    quasistatic = {**p, "loading": "quasistatic"}
+    engine = EngineSettings.from_parameters(quasistatic)
+    packings = [prepare(engine, seed).state for seed in seeds]
+    ratios = []
+    for round_ in range(rounds):
+        for seed, packing in zip(seeds, packings, strict=True):
+            ramps = realization(packing, dynamic)
+            quasi = realization(packing, quasistatic)
+            response = linear_response(copy_state(packing, p["density"]), engine)
+            shear = quasi["shear"].attrs
+            modelled = (shear["n_steps"] + response["n_steps"], shear["cpu_seconds"] + response["cpu_seconds"])
+            ratios.append((modelled[0] / ramps["evaluations"], modelled[1] / ramps["cpu"],
+                           quasi["evaluations"] / ramps["evaluations"], quasi["cpu"] / ramps["cpu"]))
+            print(f"round {round_ + 1}, seed {seed}: dynamic {ramps['evaluations']} time steps, "
+                  f"{ramps['cpu']:.2f} CPU s; quasi-static shear {shear['n_steps']} evaluations, "
+                  f"{shear['cpu_seconds']:.2f} CPU s, isotropic {quasi['isotropic'].attrs['n_steps']}, "
+                  f"{quasi['isotropic'].attrs['cpu_seconds']:.2f} CPU s; linear response {response['n_steps']} "
+                  f"evaluations, {response['cpu_seconds']:.3f} CPU s", flush=True)
+    medians = np.median(ratios, axis=0)
+    for label, column in (("linear response + quasi-static shear", 0), ("quasi-static isotropic + shear", 2)):
+        cpu = [r[column + 1] for r in ratios]
+        print(f"{label} against the dynamic realization, medians over {len(ratios)} alternated pairs: "
+              f"force evaluations x {medians[column]:.3f}, CPU x {medians[column + 1]:.3f} "
+              f"(pairs {min(cpu):.2f}-{max(cpu):.2f})")
+
+
 CONDITION_MODES = (1, 2, 5, 10, 20, 60)  # the lowest eigenvalues printed, by rank
 
 
@@ -733,7 +776,10 @@ def main() -> None:
         command.add_argument("--pairs", type=int, default=LBFGS_PAIRS)
     spectrum = sub.add_parser("conditioning")
     spectrum.add_argument("seeds", type=seed_list)
-    for command in (predict, one, ensemble, compared, whole, spectrum):
+    priced = sub.add_parser("cost")
+    priced.add_argument("seeds", type=seed_list)
+    priced.add_argument("--rounds", type=int, default=3)
+    for command in (predict, one, ensemble, compared, whole, spectrum, priced):
         command.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
     args = parser.parse_args()
     overrides = params.parse_overrides(args.set)
@@ -748,6 +794,8 @@ def main() -> None:
         realizations(args.seeds, args.rounds, args.pairs, p)
     elif args.command == "conditioning":
         conditioning(args.seeds, p)
+    elif args.command == "cost":
+        cost(args.seeds, args.rounds, p)
     else:
         paired(args.seeds, overrides, params.parse_overrides(args.against))
 
