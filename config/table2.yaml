@@ -3,7 +3,8 @@
 # convergence over the long window (config/step-convergence.yaml) found against the
 # quasi-static limit, one study per setting:
 #   table2:       2B to 1 % and 2G S0 to 5 %: quasi-static ramps at strain step 8e-4 (force_tol
-#                 1e-5), 194 realizations of 1000 discs (48 would do for 2B alone);
+#                 1e-5), 390 realizations of 1000 discs (48 would do for 2B alone; 2G S0 spreads
+#                 with c = 15 over the 780 of config/reference.yaml, and needs about 370);
 #   table2_long:  s_max to 5 % and A_max/2B to 10 %: quasi-static ramps at the default strain
 #                 step (2e-4) sheared to gamma = 0.3, 20 realizations, s_max averaged over
 #                 0.06-0.24 (its own fit options) and A_max fitted up to gamma = 0.24; the
@@ -18,7 +19,7 @@
 
 parameters: {}         # Table 1 (every parameter at its default)
 
-seeds: 194
+seeds: 390
 
 studies:
   table2: {loading: quasistatic, quasistatic.strain_step: 8.0e-4, quasistatic.force_tol: 1.0e-5}
