@@ -713,6 +713,15 @@ def cost(seeds: list[int], rounds: int, p: dict[str, Any]) -> None:
 CONDITION_MODES = (1, 2, 5, 10, 20, 60)  # the lowest eigenvalues printed, by rank
 
 
+def spectrum_ends(matrix: scipy.sparse.csc_matrix) -> tuple[float, np.ndarray]:
+    """The largest eigenvalue of a symmetric sparse matrix and its ``max(CONDITION_MODES)``
+    lowest, ascending."""
+    top = scipy.sparse.linalg.eigsh(matrix, k=1, which="LA", return_eigenvectors=False)[0]
+    low = scipy.sparse.linalg.eigsh(matrix, k=max(CONDITION_MODES), sigma=0.0, which="LM",
+                                    return_eigenvectors=False)
+    return float(top), np.sort(low)
+
+
 def conditioning(seeds: list[int], p: dict[str, Any]) -> None:
     dt_max = scales.time_step(p, "quasistatic.dt_max")
     engine = EngineSettings.from_parameters(p)
@@ -729,17 +738,11 @@ def conditioning(seeds: list[int], p: dict[str, Any]) -> None:
         disc = np.flatnonzero(free) // 2
         stiffness = np.bincount(disc, weights=reduced.diagonal())[disc] / 2.0
         scaled = (scipy.sparse.diags(stiffness**-0.5) @ reduced @ scipy.sparse.diags(stiffness**-0.5)).tocsc()
-        kappas, lowest, largest = [], None, None
-        for matrix, unit in ((reduced, sim.k), (scaled, 1.0)):
-            top = scipy.sparse.linalg.eigsh(matrix, k=1, which="LA", return_eigenvectors=False)[0]
-            low = np.sort(scipy.sparse.linalg.eigsh(matrix, k=max(CONDITION_MODES), sigma=0.0, which="LM",
-                                                    return_eigenvectors=False))
-            kappas.append(top / low[0])
-            if lowest is None:
-                lowest, largest = low / unit, top / unit
-        print(f"{seed:4d}  {int(rattler.sum()):8d}  {largest:12.3g}  "
-              + " ".join(f"{lowest[rank - 1]:.2g}" for rank in CONDITION_MODES)
-              + f"  {kappas[0]:.3g} {kappas[1]:.3g}")
+        largest, lowest = spectrum_ends(reduced)
+        scaled_largest, scaled_lowest = spectrum_ends(scaled)
+        print(f"{seed:4d}  {int(rattler.sum()):8d}  {largest / sim.k:12.3g}  "
+              + " ".join(f"{lowest[rank - 1] / sim.k:.2g}" for rank in CONDITION_MODES)
+              + f"  {largest / lowest[0]:.3g} {scaled_largest / scaled_lowest[0]:.3g}")
 
 
 def seed_list(text: str) -> list[int]:
