@@ -5,6 +5,7 @@ import pytest
 from helpers import brute_force_forces, dense_random_state, engine_params, moving_random_state
 
 from biaxial.dem import box, neighbours
+from biaxial.dem import integrator as kernel
 from biaxial.dem.simulation import Simulation
 from biaxial.dem.state import make_state
 from engine_settings import engine
@@ -103,3 +104,25 @@ def test_rebuild_criterion_is_conservative():
         assert_list_forces_equal_brute_force(sim, p, 1e-9)
     assert sim.neighbours.n_builds > 3
     assert sim.measure()["n_contacts"] > 50
+
+
+def test_elastic_law_gives_the_undamped_forces_of_a_moving_state():
+    """The elastic law (k, None), compiled without the damping term, against brute force at
+    gamma_p = 0, on moving discs in a deforming box, where the damped law's forces differ."""
+    p = engine_params(**{"gamma_b": 0.0, "n_particles": 600, "prepare.packing_fraction": 0.5})
+    state = moving_random_state(p, 6, velocity=0.3)
+    sim = Simulation(state, engine(p))
+    Lx, Ly = ramp_path("shear", 1.2, 0.05, 2000, state.Lx)
+    sim.follow_path(Lx[:1200], Ly[:1200])
+    assert sim.measure()["n_contacts"] > 20
+    rate_x, rate_y = sim.box[2] / sim.box[0], sim.box[3] / sim.box[1]
+    assert rate_x < 0 < rate_y
+    reference = state_in_label_order(sim.state, p)
+    elastic = brute_force_forces(reference, p["k"], 0.0, rate_x, rate_y)
+    damped = brute_force_forces(reference, p["k"], p["gamma_p"], rate_x, rate_y)
+    scale = np.abs(elastic[0]).max()
+    assert np.abs(damped[0] - elastic[0]).max() > 1e-3 * scale
+    kernel.evaluate_forces(sim.discs, sim.box, sim.neighbours.pairs, sim.elastic)
+    assert sim.elastic[1] is None
+    for listed, brute in zip(sim_forces_in_label_order(sim), elastic, strict=True):
+        np.testing.assert_allclose(listed, brute, rtol=0, atol=1e-9 * scale)

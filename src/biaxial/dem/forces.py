@@ -16,7 +16,10 @@ by the box area for the stress), and the largest overlap relative to r_p + r_q.
 
 The kernel takes the discs group (``State.discs``), the pairs group (``neighbours``), the box
 and its affine rates as numbers, and the contact law (k, gamma_p): the stiffness (N/m) and
-damping (N s/m) of eq. 5 (gamma_p = 0: the elastic forces, -dU/dx of U = sum_c k Delta^2 / 2).
+damping (N s/m) of eq. 5. The elastic law (k, None) gives the elastic forces, -dU/dx of
+U = sum_c k Delta^2 / 2, with the damping term compiled out (numba prunes a branch on a None
+argument when it compiles the kernel for it): the minimiser's force evaluations load no
+velocities and compute no overlap rates.
 """
 
 from __future__ import annotations
@@ -29,13 +32,21 @@ from numba import njit
 def contact_forces(discs, pairs, Lx, Ly, rate_x, rate_y, law):  # pragma: no cover - compiled
     """Fill the forces ``fx, fy`` (N) of ``discs`` with the contact forces over ``pairs`` in
     the box ``Lx, Ly`` (m) deforming at the affine rates ``rate_x, rate_y`` (1/s), with the
-    contact ``law``; return (S_xx, S_yy, S_xy, max_rel_overlap).
+    contact ``law`` (k, gamma_p), or (k, None) for the elastic forces; return (S_xx, S_yy,
+    S_xy, max_rel_overlap).
 
     S_ij = k sum_c Delta n_i l_j over contacts (N m), so sigma_ij = S_ij / (Lx Ly) (eq. 22).
     """
+    k, gamma_p = law
+    return _pair_forces(discs, pairs, Lx, Ly, rate_x, rate_y, k, gamma_p)
+
+
+@njit(cache=True, nogil=True, error_model="numpy", fastmath={"contract", "arcp", "nsz"})
+def _pair_forces(discs, pairs, Lx, Ly, rate_x, rate_y, k, gamma_p):  # pragma: no cover - compiled
+    """:func:`contact_forces` with the law's stiffness ``k`` and damping ``gamma_p`` as
+    arguments, so that a None ``gamma_p`` compiles without the damping term."""
     x, y, vx, vy, r, inv_mass, fx, fy = discs
     pair_start, pair_j, pair_sx, pair_sy = pairs
-    k, gamma_p = law
     n = x.shape[0]
     fx[:] = 0.0
     fy[:] = 0.0
@@ -63,9 +74,11 @@ def contact_forces(discs, pairs, Lx, Ly, rate_x, rate_y, law):  # pragma: no cov
                 nx = lx * inv_d
                 ny = ly * inv_d
                 overlap = touch - d
-                overlap_rate = -(nx * (vx[j] - vxi + rate_x * lx) + ny * (vy[j] - vyi + rate_y * ly))
                 f_spring = k * overlap
-                fn = f_spring + gamma_p * overlap_rate
+                fn = f_spring
+                if gamma_p is not None:
+                    overlap_rate = -(nx * (vx[j] - vxi + rate_x * lx) + ny * (vy[j] - vyi + rate_y * ly))
+                    fn += gamma_p * overlap_rate
                 fnx = fn * nx
                 fny = fn * ny
                 fxi -= fnx

@@ -4,8 +4,8 @@ Python-level bookkeeping only (rebuild loop, status handling, timing); all per-p
 happens in the numba kernels of ``forces``, ``integrator``, ``neighbours`` and ``measure``.
 The simulation holds the kernels' argument groups (tuples, see ``integrator``): ``discs``
 (rebuilt with the neighbour list, whose re-sort replaces the arrays), ``box``, the contact
-``law`` (k, gamma_p) and its undamped form ``elastic`` (k, 0), and ``motion`` (dt, gamma_b,
-max_step); the neighbour list holds ``pairs`` and ``reference``.
+``law`` (k, gamma_p) and its undamped form ``elastic`` (k, None: see ``forces``), and
+``motion`` (dt, gamma_b, max_step); the neighbour list holds ``pairs`` and ``reference``.
 """
 
 from __future__ import annotations
@@ -52,7 +52,7 @@ class Simulation:
         contact = settings.contact
         self.k = contact.k
         self.law = (self.k, contact.gamma_p)
-        self.elastic = (self.k, 0.0)
+        self.elastic = (self.k, None)
         self.motion = (float(settings.steps.ramp if dt is None else dt), contact.gamma_b,
                        0.25 * float(state.r.min()))
         self.box = np.zeros(kernel.BOX_SLOTS)
