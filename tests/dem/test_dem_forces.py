@@ -22,14 +22,17 @@ def state_in_label_order(state, p):
                       state.r[order], state.Lx, state.Ly, p["density"])
 
 
-def assert_list_forces_equal_brute_force(sim, p, rel):
-    """Forces of the current state (full-step velocities, the box's affine rate) against brute
-    force, to ``rel`` of the largest force; returns the affine rates (rate_x, rate_y)."""
-    sim.evaluate_forces()  # the steps themselves use half-step velocities
+def assert_list_forces_equal_brute_force(sim, p, rel, elastic=False):
+    """Forces of the current state (full-step velocities, the box's affine rate) under the
+    simulation's law, or with ``elastic`` its elastic law (k, None), against brute force with
+    the damping of eq. 5 (0 for ``elastic``), to ``rel`` of the largest force; returns the
+    affine rates (rate_x, rate_y)."""
+    # the steps themselves use half-step velocities
+    kernel.evaluate_forces(sim.discs, sim.box, sim.neighbours.pairs, sim.elastic if elastic else sim.law)
     fx, fy = sim_forces_in_label_order(sim)
     reference = state_in_label_order(sim.state, p)
     rate_x, rate_y = sim.box[2] / sim.box[0], sim.box[3] / sim.box[1]
-    bx, by = brute_force_forces(reference, p["k"], p["gamma_p"], rate_x, rate_y)
+    bx, by = brute_force_forces(reference, p["k"], 0.0 if elastic else p["gamma_p"], rate_x, rate_y)
     scale = max(np.abs(bx).max(), 1e-3)
     np.testing.assert_allclose(fx, bx, rtol=0, atol=rel * scale)
     np.testing.assert_allclose(fy, by, rtol=0, atol=rel * scale)
@@ -59,13 +62,20 @@ def test_forces_equal_brute_force_with_edges_and_corners(aspect, seed):
     np.testing.assert_allclose(fy, by, rtol=0, atol=1e-12 * scale)
 
 
-def test_forces_equal_brute_force_after_large_deformation():
-    """Pure shear to gamma ~ 0.8 (aspect ratio e^1.6 ~ 5) with list rebuilds on the way."""
-    p = engine_params(**{"gamma_b": 0.0, "n_particles": 600, "prepare.packing_fraction": 0.5})
-    state = moving_random_state(p, 3, velocity=0.3)
+def sheared_mid_ramp(p, seed):
+    """Moving discs (600, dilute start) sheared to gamma ~ 0.8 (aspect ratio e^1.6 ~ 5) and
+    stopped mid-ramp, where the affine rate is large."""
+    state = moving_random_state(p, seed, velocity=0.3)
     sim = Simulation(state, engine(p))
     Lx, Ly = ramp_path("shear", 1.2, 0.05, 2000, state.Lx)
-    sim.follow_path(Lx[:1200], Ly[:1200])  # stop mid-ramp, where the affine rate is large
+    sim.follow_path(Lx[:1200], Ly[:1200])
+    return sim
+
+
+def test_forces_equal_brute_force_after_large_deformation():
+    """Pure shear to gamma ~ 0.8 with list rebuilds on the way."""
+    p = engine_params(**{"gamma_b": 0.0, "n_particles": 600, "prepare.packing_fraction": 0.5})
+    sim = sheared_mid_ramp(p, 3)
     assert sim.neighbours.n_builds > 2
     assert sim.state.Ly / sim.state.Lx > 4.5
     assert sim.measure()["n_contacts"] > 20
@@ -110,19 +120,12 @@ def test_elastic_law_gives_the_undamped_forces_of_a_moving_state():
     """The elastic law (k, None), compiled without the damping term, against brute force at
     gamma_p = 0, on moving discs in a deforming box, where the damped law's forces differ."""
     p = engine_params(**{"gamma_b": 0.0, "n_particles": 600, "prepare.packing_fraction": 0.5})
-    state = moving_random_state(p, 6, velocity=0.3)
-    sim = Simulation(state, engine(p))
-    Lx, Ly = ramp_path("shear", 1.2, 0.05, 2000, state.Lx)
-    sim.follow_path(Lx[:1200], Ly[:1200])
+    sim = sheared_mid_ramp(p, 6)
+    assert sim.elastic[1] is None
     assert sim.measure()["n_contacts"] > 20
-    rate_x, rate_y = sim.box[2] / sim.box[0], sim.box[3] / sim.box[1]
+    rate_x, rate_y = assert_list_forces_equal_brute_force(sim, p, 1e-9, elastic=True)
     assert rate_x < 0 < rate_y
     reference = state_in_label_order(sim.state, p)
     elastic = brute_force_forces(reference, p["k"], 0.0, rate_x, rate_y)
     damped = brute_force_forces(reference, p["k"], p["gamma_p"], rate_x, rate_y)
-    scale = np.abs(elastic[0]).max()
-    assert np.abs(damped[0] - elastic[0]).max() > 1e-3 * scale
-    kernel.evaluate_forces(sim.discs, sim.box, sim.neighbours.pairs, sim.elastic)
-    assert sim.elastic[1] is None
-    for listed, brute in zip(sim_forces_in_label_order(sim), elastic, strict=True):
-        np.testing.assert_allclose(listed, brute, rtol=0, atol=1e-9 * scale)
+    assert np.abs(damped[0] - elastic[0]).max() > 1e-3 * np.abs(elastic[0]).max()
