@@ -6,7 +6,7 @@
 #   snakemake --report results/report.html               # figures and tables, with captions
 #
 # DAG: prepare(packing, seed) -> run(point, protocol, seed) (and moduli(point, seed) for a
-# study with `protocols: [moduli]`) -> gather(point, seed set, protocol) -> fit -> predict -> figures (and, with `paths:`, the model on those paths); per study its tables, index and named points; one
+# study with `protocols: [moduli]`, mirrored_shear for one with `fit: {shear_directions: 2}`) -> gather(point, seed set, protocol) -> fit -> predict -> figures (and, with `paths:`, the model on those paths); per study its tables, index and named points; one
 # database over all. Every job calls the `biaxial` command; the config is validated (and every
 # study point expanded and checked) before any job starts. Layout: docs/workflow.md.
 
@@ -32,7 +32,7 @@ wildcard_constraints:
     point="[0-9a-f]{12}",
     prep="[0-9a-f]{12}",
     seed=r"\d+",
-    protocol="|".join([*PROTOCOLS, *PATH_PROTOCOLS]),
+    protocol="|".join([*PROTOCOLS, MIRRORED_SHEAR, *PATH_PROTOCOLS]),
     seedset=r"seeds-(\d+-\d+|[0-9a-f]{8})(-fit-[0-9a-f]{8})?",
     study="[A-Za-z][A-Za-z0-9_-]*",
     name=rf"{biaxial_points.BASE_NAME}|[^/]+=[^/]+|[0-9a-f]{{12}}",

@@ -54,6 +54,31 @@ def test_relabelling_and_periodic_shift_leave_the_stress_path_unchanged(small_pa
             np.testing.assert_allclose(other[name], reference[name], rtol=1e-9, atol=1e-9 * p["p0"])
 
 
+def swapped_axes(s, p):
+    """The packing reflected through the diagonal: x and y (positions, velocities, box) swapped."""
+    return make_state(s.y.copy(), s.x.copy(), s.vy.copy(), s.vx.copy(), s.r.copy(), s.Ly, s.Lx,
+                      p["density"])
+
+
+@pytest.mark.parametrize("loading", ["dynamic", "quasistatic"])
+def test_the_mirrored_shear_is_the_shear_of_the_packing_reflected_through_its_diagonal(
+        small_packing, small_params, loading):
+    """Compressing y of a packing is compressing x of its mirror image: the mirrored shear's
+    run is the reflected packing's shear with x and y exchanged (tau, gamma and A negated)."""
+    p = {**elastic_ramp(small_params, "shear"), "loading": loading}
+    s = small_packing.state
+    image = run_path(copy_state(s, p), p, "mirrored_shear")[0].to_dataset()
+    reflected = run_path(swapped_axes(s, p), p, "shear")[0].to_dataset()
+    assert float(image.gamma[-1]) == pytest.approx(-2e-5)
+    assert float(image.tau[-1]) < float(image.tau[0])  # y compressed: tau falls
+    pairs = [("sigma_v", "sigma_v", 1), ("sigma_xx", "sigma_yy", 1), ("sigma_yy", "sigma_xx", 1),
+             ("tau", "tau", -1), ("gamma", "gamma", -1), ("C1111", "C2222", 1),
+             ("C1122", "C1122", 1), ("anisotropy", "anisotropy", -1), ("n_contacts", "n_contacts", 1)]
+    for mine, theirs, sign in pairs:
+        np.testing.assert_allclose(image[mine], sign * reflected[theirs], rtol=1e-9,
+                                   atol=1e-9 * p["p0"], err_msg=mine)
+
+
 def test_sampling_does_not_change_the_dynamics(small_packing, small_params):
     """Splitting the ramp into more segments gives bit-identical states at the common samples."""
     p = dict(small_params)

@@ -9,7 +9,7 @@ from snakemake.utils import validate
 
 from biaxial import failures as biaxial_failures
 from biaxial import params as biaxial_params
-from biaxial.dem.box import PATH_PROTOCOLS
+from biaxial.dem.box import MIRRORED_SHEAR, PATH_PROTOCOLS
 from biaxial.params import points as biaxial_points
 from biaxial.errors import InputFileError, ParameterError
 from biaxial.files import read_config_file, read_yaml_mapping
@@ -154,6 +154,19 @@ FIT_OPTIONS.update(
 ENSEMBLE_SETS = sorted(
     {(p, SEED_SET[study]) for study in STUDIES for p in STUDIES[study]}
 )
+# A study whose fits pool both shear directions (fit option shear_directions 2) runs the
+# mirrored shear of each packing as one of its own protocols.
+for study in STUDIES:
+    if FIT_OPTIONS[SEED_SET[study]].get("shear_directions", 1) == 2:
+        STUDY_PROTOCOLS[study] = [*STUDY_PROTOCOLS[study], MIRRORED_SHEAR]
+MIRRORED_SETS = sorted(
+    {
+        (p, SEED_SET[study])
+        for study in STUDIES
+        if MIRRORED_SHEAR in STUDY_PROTOCOLS[study]
+        for p in STUDIES[study]
+    }
+)
 # The linear response (`moduli`), per point and seed set of the studies that list it in their
 # `protocols:`; every protocol an ensemble can be gathered of.
 MODULI = biaxial_points.MODULI
@@ -165,7 +178,12 @@ MODULI_SETS = sorted(
         for p in STUDIES[study]
     }
 )
-GATHERED_PROTOCOLS = [*PROTOCOLS, *PATH_PROTOCOLS, *biaxial_points.STUDY_PROTOCOLS]
+GATHERED_PROTOCOLS = [
+    *PROTOCOLS,
+    MIRRORED_SHEAR,
+    *PATH_PROTOCOLS,
+    *biaxial_points.STUDY_PROTOCOLS,
+]
 # Packings: one per preparation (the parameters a packing depends on) and seed.
 PREPARATION = {p: biaxial_points.preparation_id(values) for p, values in POINTS.items()}
 PREPARATIONS = {
@@ -305,16 +323,31 @@ def moduli_of(point, seedset):
     return {MODULI: ENSEMBLE.format(point=point, seedset=seedset, protocol=MODULI)}
 
 
+def mirrored_of(point, seedset):
+    """{"mirrored_shear": ensemble file} of a point and seed set whose fits pool both shear
+    directions, else {}."""
+    if (point, seedset) not in MIRRORED_SETS:
+        return {}
+    return {
+        MIRRORED_SHEAR: ENSEMBLE.format(
+            point=point, seedset=seedset, protocol=MIRRORED_SHEAR
+        )
+    }
+
+
 def fit_rule_options(wildcards):
     """The fit job's options: the seed set's fit options (the config's `fit:`, and a study's
-    own over it), and the moduli ensemble where the point's study runs moduli (its
-    linear-response entries). From the wildcards alone, so that Snakemake compares them with
-    the last run's (as with `failed_attempts_of`).
+    own over it), the moduli ensemble where the point's study runs moduli (its
+    linear-response entries) and the mirrored shear ensemble where its fits pool both shear
+    directions. From the wildcards alone, so that Snakemake compares them with the last
+    run's (as with `failed_attempts_of`).
     """
     seed_set_seeds(wildcards.seedset)
     options = fit_options(FIT_OPTIONS[wildcards.seedset])
     for path in moduli_of(wildcards.point, wildcards.seedset).values():
         options += f" --moduli {path}"
+    for path in mirrored_of(wildcards.point, wildcards.seedset).values():
+        options += f" --mirrored-shear {path}"
     return options
 
 
@@ -521,7 +554,8 @@ DATA_FILES = {
         for p, s in ENSEMBLE_SETS
         for protocol in [*PROTOCOLS, *PATHS]
     ]
-    + [moduli_of(p, s)[MODULI] for p, s in MODULI_SETS],
+    + [moduli_of(p, s)[MODULI] for p, s in MODULI_SETS]
+    + [mirrored_of(p, s)[MIRRORED_SHEAR] for p, s in MIRRORED_SETS],
     "fits": [FIT.format(point=p, seedset=s) for p, s in ENSEMBLE_SETS],
 }
 

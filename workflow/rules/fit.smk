@@ -1,5 +1,6 @@
 # The Magnanimo-Luding model parameters of a point and seed set from its two ensembles, and
-# the linear-response entries from its moduli ensemble where its study runs moduli.
+# the linear-response entries from its moduli ensemble where its study runs moduli, and the
+# mirrored shear pooled with the shear where its fit options ask for both directions.
 
 
 rule fit:
@@ -8,6 +9,7 @@ rule fit:
             lambda wc: {
                 **ensembles_of(wc.point, wc.seedset),
                 **moduli_of(wc.point, wc.seedset),
+                **mirrored_of(wc.point, wc.seedset),
             }
         ),
     output:

@@ -36,6 +36,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="moduli ensemble (biaxial gather of biaxial moduli files): adds "
                         "the block 'linear_response' (mean over the realizations, 95 percent "
                         "bootstrap interval) to fit.json")
+    parser.add_argument("--mirrored-shear", metavar="ENS_MIRRORED.nc", type=Path, default=None,
+                        help="mirrored pure-shear ensemble (biaxial gather of mirrored_shear "
+                        "runs of the same packings), pooled with --shear; needs "
+                        "--shear-directions 2")
     add_out_option(parser, "fit record (JSON); the CSV is written beside it with suffix .csv")
     for spec in fields(FitSettings):
         meta, default = spec.metadata, spec.default
@@ -70,6 +74,7 @@ def main(args: argparse.Namespace) -> None:
     from biaxial.fit.estimators import LINEAR_RESPONSE, fit_ensembles
     from biaxial.fit.record import unidentified, unidentified_text, write_fit
     from biaxial.fit.settings import FitSettings, option_names
+    from biaxial.vocabulary.protocols import MIRRORED_SHEAR
 
     settings = FitSettings(**{name: getattr(args, name) for name in option_names()})
     isotropic = load_ensemble(args.isotropic, "isotropic")
@@ -77,8 +82,12 @@ def main(args: argparse.Namespace) -> None:
     moduli = None
     if args.moduli is not None:
         moduli = load_moduli(args.moduli, [variable for variable, _ in LINEAR_RESPONSE.values()])
-    record = fit_ensembles(isotropic, shear, settings, moduli)
+    mirrored = None if args.mirrored_shear is None else load_ensemble(args.mirrored_shear,
+                                                                      MIRRORED_SHEAR)
+    record = fit_ensembles(isotropic, shear, settings, moduli, mirrored)
     record["settings"]["inputs"] = {"isotropic": args.isotropic.name, "shear": args.shear.name}
+    if mirrored is not None:
+        record["settings"]["inputs"][MIRRORED_SHEAR] = args.mirrored_shear.name
     if moduli is not None:
         record["settings"]["inputs"]["moduli"] = args.moduli.name
     csv_path = write_fit(record, args.out)

@@ -18,7 +18,7 @@ from biaxial.commands import (
 from biaxial.vocabulary.protocols import RUN_DRIVING_STRAIN, RUN_PROTOCOLS
 
 HELP = ("strain-controlled isotropic compression (eps_xx = eps_yy) or pure shear "
-        "(eps_xx = -eps_yy, x compressed) of a packing along a half-cosine ramp, or a path of "
+        "(eps_xx = -eps_yy, x compressed, or y compressed: mirrored_shear) of a packing along a half-cosine ramp, or a path of "
         "several such segments, an axis possibly holding a stress; writes a run "
         "netCDF. The parameters the packing was prepared with (n_particles, k, p0, ...) are "
         "taken from it; --config and --set give the protocol settings, and may repeat the "
@@ -28,7 +28,8 @@ HELP = ("strain-controlled isotropic compression (eps_xx = eps_yy) or pure shear
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--protocol", required=True, metavar="|".join(RUN_PROTOCOLS),
                         help="isotropic: ramp eps_v to isotropic.strain in isotropic.duration s; "
-                        "shear: ramp gamma to shear.strain in shear.duration s; reversal: shear to "
+                        "shear: ramp gamma to shear.strain in shear.duration s; mirrored_shear: "
+                        "its mirror image, gamma to -shear.strain (y compressed); reversal: shear to "
                         "+reversal.strain and back to -reversal.strain; cyclic: cyclic.cycles "
                         "shear cycles of amplitude cyclic.amplitude; biaxial: eps_xx to "
                         "biaxial.strain with sigma_yy held at biaxial.stress_ratio p0; custom: the "

@@ -3,9 +3,11 @@
 
 from biaxial.vocabulary.protocols import (
     DRIVING_STRAIN,
+    MIRRORED_SHEAR,
     PATH_DRIVING_STRAIN,
     PATH_PROTOCOLS,
     PROTOCOLS,
+    RAMP_PROTOCOLS,
     RUN_DRIVING_STRAIN,
     RUN_PROTOCOLS,
 )
@@ -21,6 +23,6 @@ from biaxial.vocabulary.strain_paths import (
     shear_segments,
 )
 
-__all__ = ["AXES", "DRIVING_STRAIN", "PATH_DRIVING_STRAIN", "PATH_PROTOCOLS", "PROTOCOLS",
-           "RUN_DRIVING_STRAIN", "RUN_PROTOCOLS", "HalfCosineRamp", "Segment", "StrainPath",
+__all__ = ["AXES", "DRIVING_STRAIN", "MIRRORED_SHEAR", "PATH_DRIVING_STRAIN", "PATH_PROTOCOLS",
+           "PROTOCOLS", "RAMP_PROTOCOLS", "RUN_DRIVING_STRAIN", "RUN_PROTOCOLS", "HalfCosineRamp", "Segment", "StrainPath",
            "check_segment", "custom_path", "preset_path", "protocol_path", "shear_segments"]

@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from biaxial.dem.box import AXES, PROTOCOLS, RUN_DRIVING_STRAIN, Segment, StrainPath
+from biaxial.dem.box import AXES, RAMP_PROTOCOLS, RUN_DRIVING_STRAIN, Segment, StrainPath
 from biaxial.dem.integrator import UNSTABLE_OVERLAP
 from biaxial.dem.measure import VARIABLES
 from biaxial.dem.minimise import NOT_CONVERGED, STALLED
@@ -280,7 +280,7 @@ def run_protocol(state: State, settings: EngineSettings, protocol: str,
         "time": (schedule.sample_times, {"units": "s", "long_name": time_meaning}),
         driving: (columns[driving], {"units": VARIABLES[driving][0], "long_name": VARIABLES[driving][1]}),
     }
-    if protocol not in PROTOCOLS:
+    if protocol not in RAMP_PROTOCOLS:
         coords["segment"] = (schedule.sample_segments,
                              {"units": "1", "long_name": "index of the path segment the sample ends (from 0)"})
         attrs["n_segments"] = len(path.segments)

@@ -50,11 +50,12 @@ import numpy as np
 from scipy.optimize import OptimizeWarning, curve_fit
 
 from biaxial import params as run_params
-from biaxial.errors import FitError
+from biaxial.errors import FitError, ParameterError
 from biaxial.failures import missing_from_attrs
 from biaxial.fit.settings import FitSettings
 from biaxial.model.equations import anisotropy_monotonic
 from biaxial.params.points import MODULI
+from biaxial.vocabulary.protocols import MIRRORED_SHEAR
 
 S0 = 1.0
 __all__ = ["LINEAR_RESPONSE", "PARAMETERS", "Curves", "FitSettings", "Realizations", "estimate",
@@ -264,15 +265,27 @@ def estimate(curves: Curves, settings: FitSettings, strict: bool = True,
 
 
 class Realizations:
-    """Per-realization curves of both ensembles; ``mean(iso_rows, shear_rows)`` gives Curves."""
+    """Per-realization curves of both ensembles; ``mean(iso_rows, shear_rows)`` gives Curves.
 
-    def __init__(self, isotropic: Any, shear: Any) -> None:
+    With a ``mirrored`` shear ensemble (protocol ``mirrored_shear``: the same packings sheared
+    with y compressed), a realization's shear is its packing's pair of runs: the shear's rows
+    and the mirror's with gamma, tau and the anisotropy sign-flipped (sigma_v as it is), which
+    every mean, resample and single realization takes together. ``unmatched``: the seeds that
+    only one of the two ensembles holds (a failed run), left out of both.
+    """
+
+    def __init__(self, isotropic: Any, shear: Any, mirrored: Any = None) -> None:
+        self.unmatched: list[int] = []
+        if mirrored is not None:
+            shear, mirrored, self.unmatched = _matched_directions(shear, mirrored)
         iso_seeds = [int(s) for s in isotropic["seed"].values]
         shear_seeds = [int(s) for s in shear["seed"].values]
         self.paired = sorted(iso_seeds) == sorted(shear_seeds) and len(set(iso_seeds)) == len(
             iso_seeds)
         if self.paired:  # same packings: align the shear rows on the isotropic seed order
-            shear = shear.isel(realization=[shear_seeds.index(s) for s in iso_seeds])
+            order = [shear_seeds.index(s) for s in iso_seeds]
+            shear = shear.isel(realization=order)
+            mirrored = None if mirrored is None else mirrored.isel(realization=order)
         self.eps_v = isotropic["eps_v"].values
         self.gamma = shear["gamma"].values
         self.sigma_v_iso = isotropic["sigma_v"].values
@@ -281,8 +294,16 @@ class Realizations:
         self.anisotropy = shear["anisotropy"].values
         self.n_isotropic = self.sigma_v_iso.shape[0]
         self.n_shear = self.tau_shear.shape[0]
+        self.directions = 1
+        if mirrored is not None:
+            self.directions = 2
+            self.sigma_v_shear = np.concatenate([self.sigma_v_shear, mirrored["sigma_v"].values])
+            self.tau_shear = np.concatenate([self.tau_shear, -mirrored["tau"].values])
+            self.anisotropy = np.concatenate([self.anisotropy, -mirrored["anisotropy"].values])
 
     def mean(self, iso_rows: np.ndarray, shear_rows: np.ndarray) -> Curves:
+        if self.directions == 2:  # each packing's mirrored run beside its shear
+            shear_rows = np.concatenate([shear_rows, shear_rows + self.n_shear])
         return Curves(
             eps_v=self.eps_v,
             sigma_v_iso=self.sigma_v_iso[iso_rows].mean(axis=0),
@@ -294,6 +315,31 @@ class Realizations:
 
     def everything(self) -> Curves:
         return self.mean(np.arange(self.n_isotropic), np.arange(self.n_shear))
+
+
+def _matched_directions(shear: Any, mirrored: Any) -> tuple[Any, Any, list[int]]:
+    """The shear and mirrored-shear ensembles on their common seeds, in the shear's order,
+    and the seeds only one holds. FitError if they share no seed, were run with other
+    parameters, or the mirror's gamma is not the shear's with the opposite sign."""
+    from biaxial.files import file_parameters
+
+    shear_seeds = [int(s) for s in shear["seed"].values]
+    mirrored_seeds = [int(s) for s in mirrored["seed"].values]
+    common = [seed for seed in shear_seeds if seed in mirrored_seeds]
+    if not common:
+        raise FitError("the shear and mirrored shear ensembles share no seed (no packing ran both)")
+    recorded = file_parameters(shear.attrs), file_parameters(mirrored.attrs)
+    differ = [key for key in run_params.defaults() if recorded[0].get(key) != recorded[1].get(key)]
+    if differ:
+        raise FitError(f"the mirrored shear ensemble was run with other parameters than the "
+                       f"shear ensemble ({differ[0]!r}: {recorded[1].get(differ[0])!r} against "
+                       f"{recorded[0].get(differ[0])!r})")
+    if not np.allclose(-mirrored["gamma"].values, shear["gamma"].values, rtol=1e-9, atol=1e-15):
+        raise FitError("the mirrored shear ensemble's gamma is not the shear's with the opposite "
+                       "sign")
+    unmatched = sorted(set(shear_seeds) ^ set(mirrored_seeds))
+    return (shear.isel(realization=[shear_seeds.index(s) for s in common]),
+            mirrored.isel(realization=[mirrored_seeds.index(s) for s in common]), unmatched)
 
 
 def _collect(curve_sets: list[Curves], settings: FitSettings) -> np.ndarray:
@@ -469,21 +515,34 @@ def linear_response(moduli: Any, settings: FitSettings) -> dict[str, Any]:
 
 
 def fit_ensembles(isotropic: Any, shear: Any, settings: FitSettings | None = None,
-                  moduli: Any = None) -> dict[str, Any]:
+                  moduli: Any = None, mirrored: Any = None) -> dict[str, Any]:
     """The fit record (the layout of fit.json) for an isotropic and a shear ensemble Dataset,
-    and with a moduli ensemble Dataset (``moduli``) its :func:`linear_response` block.
+    and with a moduli ensemble Dataset (``moduli``) its :func:`linear_response` block. With
+    ``settings.shear_directions`` 2, the mirrored shear ensemble Dataset (``mirrored``) is
+    pooled with the shear (:class:`Realizations`); ParameterError if it is given with 1 or
+    missing with 2.
 
     A parameter that the ensemble means do not identify is recorded as unidentified: value,
     interval and spread NaN, and its ``reason`` (None for identified parameters); the others
     are fitted as usual. Raises :class:`FitError` only if no parameter can be identified.
     """
     settings = settings or FitSettings()
-    data = Realizations(isotropic, shear)
+    if (settings.shear_directions == 2) != (mirrored is not None):
+        raise ParameterError(
+            "fit option 'shear_directions' (--shear-directions) 2 needs the mirrored shear "
+            "ensemble (--mirrored-shear), and 1 takes none"
+            if mirrored is None else
+            "a mirrored shear ensemble (--mirrored-shear) is pooled only with the fit option "
+            "'shear_directions' (--shear-directions) 2")
+    data = Realizations(isotropic, shear, mirrored)
     curves = data.everything()
     best, reasons, causes = identify(curves, settings)
     if len(reasons) == len(PARAMETERS):
         raise FitError("no model parameter can be identified: " + "; ".join(causes))
     notes = []
+    if data.unmatched:
+        notes.append(f"seeds {', '.join(map(str, data.unmatched))}: one of the two shear "
+                     "directions did not run; left out of the shear fits")
     n_realizations = min(data.n_isotropic, data.n_shear)
     nan = np.full(len(PARAMETERS), np.nan)
     low = high = spread = nan
@@ -526,6 +585,8 @@ def fit_ensembles(isotropic: Any, shear: Any, settings: FitSettings | None = Non
             "method": METHODS[name], "reason": reasons.get(name),
         }
     ensembles = {"isotropic": isotropic, "shear": shear}
+    if mirrored is not None:
+        ensembles[MIRRORED_SHEAR] = mirrored
     if moduli is not None:
         ensembles[MODULI] = moduli
     missing = {protocol: {str(seed): cause for seed, cause in missing_from_attrs(ds.attrs).items()}

@@ -55,6 +55,10 @@ class FitSettings:
     min_beta_gamma: float = _option(3.0, "smallest beta_A |gamma_max| at which A_max and "
                                     "beta_A count as separately identified",
                                     exclusive_minimum=0.0)
+    shear_directions: int = _option(
+        1, "pure-shear runs of each packing the shear fits pool: 1, the shear (x compressed); "
+        "2, also its mirror image (protocol mirrored_shear, y compressed), its gamma, tau and "
+        "anisotropy sign-flipped, a packing's two resampled together", choices=(1, 2))
     n_bootstrap: int = _option(200, "bootstrap resamples of the realizations", minimum=1)
     bootstrap_seed: int = _option(20240611, "seed of the bootstrap random generator",
                                   minimum=0)

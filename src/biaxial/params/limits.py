@@ -60,6 +60,7 @@ def check_path(full: Mapping[str, Any], protocol: str) -> None:
     take, or more memory than one job may use (:func:`job_bytes`). ParameterError naming the
     key, the size and the bound."""
     from biaxial.vocabulary import scales
+    from biaxial.vocabulary.protocols import MIRRORED_SHEAR
     from biaxial.vocabulary.strain_paths import preset_path
 
     segments = preset_path(protocol, full).segments
@@ -69,7 +70,8 @@ def check_path(full: Mapping[str, Any], protocol: str) -> None:
         dt = scales.time_step(full)
         steps = sum(durations) / dt
         if steps > MAX_STEPS:
-            key = "custom.segments" if protocol == "custom" else f"{protocol}.duration"
+            key = {"custom": "custom.segments", MIRRORED_SHEAR: "shear.duration"}.get(
+                protocol, f"{protocol}.duration")
             raise ParameterError(
                 f"parameter {key!r}: the {protocol} path takes {steps:.3g} time steps "
                 f"(dt = dt_fraction t_c = {dt:.3g} s), above the bound of {MAX_STEPS:.3g}")

@@ -6,7 +6,8 @@ L = L0 exp(-eps)) by an increment over its duration with the half-cosine profile
 that axis's wall (eqs. 7-8) hold a target stress instead. A :class:`StrainPath` is a
 sequence of segments, each starting where the previous one ended and from rest (a half-cosine
 starts and ends at zero rate). The presets are the two fitted protocols (:data:`PROTOCOLS`,
-one segment each) and the paths beyond them (:data:`PATH_PROTOCOLS`), named in
+one segment each), the shear's mirror image (:data:`MIRRORED_SHEAR`) and the paths beyond
+them (:data:`PATH_PROTOCOLS`), named in
 :mod:`biaxial.vocabulary.protocols`.
 
 Two segments compose: segments (d1, T1) and (d2, T2) of the same direction and the same peak
@@ -30,7 +31,7 @@ from typing import Any
 import numpy as np
 
 from biaxial.vocabulary import scales
-from biaxial.vocabulary.protocols import PROTOCOLS, RUN_PROTOCOLS
+from biaxial.vocabulary.protocols import MIRRORED_SHEAR, PROTOCOLS, RUN_PROTOCOLS
 
 
 @dataclass(frozen=True)
@@ -193,6 +194,8 @@ def preset_path(protocol: str, p: Mapping[str, Any]) -> StrainPath:
     """The strain path of a ``biaxial run`` protocol at the validated parameters ``p``.
 
     - ``isotropic``, ``shear``: :func:`protocol_path` of ``<protocol>.strain/.duration``.
+    - ``mirrored_shear``: the shear's mirror image, y compressed and x extended: gamma to
+      -shear.strain in shear.duration s (the same sample strains with the opposite sign).
     - ``reversal``: pure shear to gamma = +reversal.strain in reversal.duration s, then back
       through 0 to -reversal.strain at the same peak rate (twice the duration).
     - ``cyclic``: cyclic.cycles pure-shear cycles 0 -> +a -> 0 -> -a -> 0 of amplitude
@@ -206,6 +209,8 @@ def preset_path(protocol: str, p: Mapping[str, Any]) -> StrainPath:
     """
     if protocol in PROTOCOLS:
         return protocol_path(protocol, p[f"{protocol}.strain"], p[f"{protocol}.duration"])
+    if protocol == MIRRORED_SHEAR:
+        return protocol_path("shear", -p["shear.strain"], p["shear.duration"])
     if protocol == "reversal":
         strain = p["reversal.strain"]
         return StrainPath(shear_segments([strain, -strain], HalfCosineRamp(strain, p["reversal.duration"]).peak_rate))

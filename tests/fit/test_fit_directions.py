@@ -1,0 +1,133 @@
+"""Fits pooling both shear directions of each packing (fit option shear_directions 2): the
+mirrored shear's sign-flipped curves beside the shear's, a packing's two taken together."""
+
+import json
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from biaxial.errors import FitError, ParameterError
+from biaxial.files import write_netcdf
+from biaxial.fit.estimators import PARAMETERS, FitSettings, Realizations, fit_ensembles
+from biaxial.vocabulary.protocols import MIRRORED_SHEAR
+from cli_runner import run_cli
+from synthetic_ensembles import model_ensemble
+
+FAST = FitSettings(n_bootstrap=40)
+BOTH = replace(FAST, shear_directions=2)
+SIGNED = ("gamma", "tau", "anisotropy")  # the variables the mirror image negates
+
+
+def mirrored(shear):
+    """The mirror image of a shear ensemble as the mirrored_shear protocol records it: gamma,
+    tau and the anisotropy negated (their per-realization values), the parameters as they are."""
+    image = shear.copy(deep=True)
+    for name in SIGNED:
+        image[name] = -image[name]
+    image.attrs["protocol"] = MIRRORED_SHEAR
+    return image
+
+
+def mirrored_ensemble(seed, **options):
+    """A mirrored shear ensemble with its own noise: the model sheared to -shear.strain."""
+    image = model_ensemble("shear", strain=-0.1, seed=seed, **options)
+    image.attrs.update({"protocol": MIRRORED_SHEAR, "shear.strain": 0.1})
+    return image
+
+
+def values(record, field="value"):
+    return np.array([record["parameters"][name][field] for name in PARAMETERS])
+
+
+def test_the_mirror_image_of_the_shear_itself_changes_no_estimate():
+    isotropic = model_ensemble("isotropic", n_realizations=6, seed=1)
+    shear = model_ensemble("shear", n_realizations=6, seed=2)
+    alone = fit_ensembles(isotropic, shear, FAST)
+    pooled = fit_ensembles(isotropic, shear, BOTH, mirrored=mirrored(shear))
+    assert pooled["n_realizations"] == alone["n_realizations"] == 6
+    for field in ("value", "ci_low", "ci_high", "spread"):
+        np.testing.assert_allclose(values(pooled, field), values(alone, field), rtol=1e-9)
+    assert pooled["settings"]["shear_directions"] == 2
+    assert set(pooled["missing_seeds"]) == {"isotropic", "shear", MIRRORED_SHEAR}
+
+
+def test_independent_mirrored_noise_divides_the_spread_of_a_packing_by_sqrt_2():
+    """A packing's spread (the fits of single realizations) with its two directions' noise
+    independent: 1/sqrt(2) of one direction's, to the sampling error of 40 spreads (about
+    11 %: bounds at about 2.5 of it)."""
+    settings = replace(FAST, n_bootstrap=5)
+    isotropic = model_ensemble("isotropic", n_realizations=40, seed=1)
+    shear = model_ensemble("shear", n_realizations=40, stress_noise=0.2, seed=2)
+    image = mirrored_ensemble(3, n_realizations=40, stress_noise=0.2)
+    one = fit_ensembles(isotropic, shear, settings)["parameters"]["G"]["spread"]
+    two = fit_ensembles(isotropic, shear, replace(settings, shear_directions=2),
+                        mirrored=image)["parameters"]["G"]["spread"]
+    assert 0.5 < two / one < 0.9
+
+
+def test_the_pooled_fit_recovers_the_model_within_its_intervals():
+    isotropic = model_ensemble("isotropic", n_realizations=12, seed=4)
+    record = fit_ensembles(isotropic, model_ensemble("shear", n_realizations=12, seed=5), BOTH,
+                           mirrored=mirrored_ensemble(6, n_realizations=12))
+    for name, truth in (("G", 597.0), ("s_max", 0.08), ("beta_A", 72.4)):
+        entry = record["parameters"][name]
+        assert entry["ci_low"] <= truth <= entry["ci_high"], name
+
+
+def test_a_seed_with_one_direction_only_is_left_out_of_both_and_named():
+    isotropic = model_ensemble("isotropic", n_realizations=4, seeds=[1, 2, 3, 4], seed=1)
+    shear = model_ensemble("shear", n_realizations=4, seeds=[1, 2, 3, 4], seed=2)
+    image = mirrored(shear).isel(realization=[0, 1, 3])  # seed 3's mirrored run failed
+    data = Realizations(isotropic, shear, image)
+    assert data.unmatched == [3] and data.n_shear == 3 and data.directions == 2
+    assert data.tau_shear.shape[0] == 6
+    record = fit_ensembles(isotropic, shear, BOTH, mirrored=image)
+    assert record["n_realizations"] == 3
+    assert any(note.startswith("seeds 3: one of the two shear directions") for note in
+               record["settings"]["notes"])
+
+
+def test_the_option_and_the_mirrored_ensemble_go_together():
+    isotropic = model_ensemble("isotropic", n_realizations=3)
+    shear = model_ensemble("shear", n_realizations=3, seed=1)
+    with pytest.raises(ParameterError, match="shear_directions.*2 needs the mirrored shear"):
+        fit_ensembles(isotropic, shear, BOTH)
+    with pytest.raises(ParameterError, match="pooled only with the fit option"):
+        fit_ensembles(isotropic, shear, FAST, mirrored=mirrored(shear))
+
+
+@pytest.mark.parametrize("change, message", [
+    (lambda image: image.attrs.update({"k": 5000.0}), "other parameters.*'k'"),
+    (lambda image: image.update({"gamma": -image["gamma"]}), "not the shear's with the opposite"),
+    (lambda image: image.update({"seed": ("realization", image["seed"].values + 10)}),
+     "share no seed"),
+])
+def test_a_mirrored_ensemble_of_other_runs_is_refused(change, message):
+    isotropic = model_ensemble("isotropic", n_realizations=3)
+    shear = model_ensemble("shear", n_realizations=3, seed=1)
+    image = mirrored(shear)
+    change(image)
+    with pytest.raises(FitError, match=message):
+        fit_ensembles(isotropic, shear, BOTH, mirrored=image)
+
+
+def test_fit_command_pools_the_mirrored_ensemble(tmp_path, capsys, monkeypatch):
+    paths = {}
+    shear = model_ensemble("shear", n_realizations=3, seed=1)
+    for name, dataset in (("iso", model_ensemble("isotropic", n_realizations=3)),
+                          ("shear", shear), ("mirrored", mirrored(shear))):
+        paths[name] = tmp_path / f"{name}.nc"
+        write_netcdf(dataset, paths[name], title=name)
+    out = tmp_path / "fit.json"
+    common = ["fit", "--isotropic", str(paths["iso"]), "--shear", str(paths["shear"]),
+              "--out", str(out), "--n-bootstrap", "5"]
+    assert run_cli(monkeypatch, [*common, "--shear-directions", "2", "--mirrored-shear",
+                                 str(paths["mirrored"])]) == 0
+    record = json.loads(out.read_text())
+    assert record["settings"]["inputs"][MIRRORED_SHEAR] == "mirrored.nc"
+    assert record["settings"]["shear_directions"] == 2
+    capsys.readouterr()
+    assert run_cli(monkeypatch, [*common, "--shear-directions", "2"]) != 0
+    error = capsys.readouterr().err.strip().splitlines()
+    assert len(error) == 1 and "--mirrored-shear" in error[0]
