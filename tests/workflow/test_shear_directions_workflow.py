@@ -62,6 +62,8 @@ def test_the_pooled_study_runs_to_its_fit_and_database(tmp_path):
     record = json.loads((seedset / "fit.json").read_text())
     assert record["settings"]["shear_directions"] == 2
     assert record["settings"]["inputs"][MIRRORED_SHEAR] == f"ensemble_{MIRRORED_SHEAR}.nc"
+    title = (seedset / "table2.md").read_text().splitlines()[0]
+    assert "over 3 realizations, each sheared both ways" in title
     with sqlite3.connect(tmp_path / "results" / "experiments.sqlite") as con:
         rows = con.execute("SELECT protocol, COUNT(*) FROM runs GROUP BY protocol").fetchall()
     assert dict(rows) == {"isotropic": 3, "shear": 3, MIRRORED_SHEAR: 3}

@@ -23,6 +23,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--dpi", type=int, default=300, help="resolution of the PNG files")
 
 
+def both_directions_text(record: dict) -> str:
+    """', each sheared both ways' for a fit that pools both shear directions, else ''."""
+    return ", each sheared both ways" if record["settings"].get("shear_directions") == 2 else ""
+
+
 def main(args: argparse.Namespace) -> None:
     from biaxial.ensemble import load_ensemble
     from biaxial.files import open_netcdf
@@ -49,8 +54,8 @@ def main(args: argparse.Namespace) -> None:
                          title="Table 1: simulation parameters")
     paths += write_table(TABLE2_COLUMNS, table2(record), args.outdir / "table2.md",
                          title=f"Table 2: model parameters (S0 = {record['S0']}; 95 % bootstrap "
-                         f"intervals over {record['n_realizations']} realizations; paper values "
-                         "by magnitude)",
+                         f"intervals over {record['n_realizations']} realizations"
+                         f"{both_directions_text(record)}; paper values by magnitude)",
                          appendix="\n".join(filter(None, (missing_text(record),
                                                            window_table(record)))))
     print(f"biaxial figures: {len(paths)} files in {args.outdir} (Figs. 3-7, Tables 1-2)")
