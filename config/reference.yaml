@@ -5,8 +5,9 @@
 #     [moduli]) of the same 780 packings (2B to 0.3 %; the ramps' 2G S0 to 3.6 % only, the
 #     linear response's 2G to 1.4 %);
 #   reference_small_strain_short: the same ramps sheared only to gamma = 2.5e-3 (n_samples 25),
-#     1600 packings, the point of table2_small_strain in config/table2.yaml (its 700 are not
-#     run again where these results are): 2B and 2G S0 to 0.2 % and 2.2 %, and within
+#     1600 packings, the point of table2_small_strain_mirrored in config/table2.yaml (where
+#     these results are, its 450 packings' ramps are not run again; their mirrored shears
+#     are): 2B and 2G S0 to 0.2 % and 2.2 %, and within
 #     +0.03 % and -0.34 % of the full ramps on the packings both ran.
 # docs/accuracy.md, "What it would take, and what the step convergence gave".
 #   snakemake --cores 2 --configfile config/reference.yaml
