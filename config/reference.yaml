@@ -6,7 +6,7 @@
 #     linear response's 2G to 1.4 %);
 #   reference_small_strain_short: the same ramps sheared only to gamma = 2.5e-3 (n_samples 25),
 #     1600 packings, the point of table2_small_strain_mirrored in config/table2.yaml (where
-#     these results are, its 450 packings' ramps are not run again; their mirrored shears
+#     these results are, its 500 packings' ramps are not run again; their mirrored shears
 #     are): 2B and 2G S0 to 0.2 % and 2.2 %, and within
 #     +0.03 % and -0.34 % of the full ramps on the packings both ran.
 # docs/accuracy.md, "What it would take, and what the step convergence gave".

@@ -4,12 +4,12 @@
 # (config/reference.yaml) found against the quasi-static limit, one study per setting:
 #   table2_small_strain_mirrored: 2B to 1 % and 2G S0 to 5 %: quasi-static ramps at strain
 #                 step 8e-4 (force_tol 1e-5) sheared only to gamma = 2.5e-3 (n_samples 25: 17
-#                 samples in the 2G S0 window |gamma| <= 2e-3), 450 packings of 1000 discs,
+#                 samples in the 2G S0 window |gamma| <= 2e-3), 500 packings of 1000 discs,
 #                 each sheared both ways (fit: shear_directions 2, the mirrored shear beside the
 #                 shear). The short ramps give the paper window's 2B and 2G S0 within +0.03 %
 #                 [-0.08, +0.13] and -0.34 % [-1.29, +0.60] (912 paired packings of
 #                 config/reference.yaml) for a fifteenth of the ramps' CPU. 2G S0 spreads with
-#                 c = 15 per shear, and a packing's two shears nearly independently, so 450
+#                 c = 15 per shear, and a packing's two shears correlate at about 0.3, so 500
 #                 packings sheared both ways keep its total error below 5 % where one way took
 #                 700. Its s_max and anisotropy parameters are unidentified (the ramp ends in
 #                 the elastic range): read them from table2_long.
@@ -29,7 +29,7 @@
 
 parameters: {}         # Table 1 (every parameter at its default)
 
-seeds: 450
+seeds: 500
 
 studies:
   table2_small_strain_mirrored: {loading: quasistatic, quasistatic.strain_step: 8.0e-4,
