@@ -1,8 +1,11 @@
 """Fits pooling both shear directions of each packing (fit option shear_directions 2): the
 mirrored shear's sign-flipped curves beside the shear's, a packing's two taken together."""
 
+import importlib.util
 import json
+import sys
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -131,3 +134,48 @@ def test_fit_command_pools_the_mirrored_ensemble(tmp_path, capsys, monkeypatch):
     assert run_cli(monkeypatch, [*common, "--shear-directions", "2"]) != 0
     error = capsys.readouterr().err.strip().splitlines()
     assert len(error) == 1 and "--mirrored-shear" in error[0]
+
+
+def shear_directions_tool():
+    path = Path(__file__).resolve().parents[2] / "tools" / "shear_directions.py"
+    spec = importlib.util.spec_from_file_location("shear_directions", path)
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module
+    spec.loader.exec_module(module)
+    return module
+
+
+def seed_set_directory(directory, shear, image, monkeypatch):
+    """A seed set's ensembles and its pooled fit.json, as the workflow leaves them."""
+    directory.mkdir()
+    for protocol, dataset in (("isotropic", model_ensemble("isotropic", n_realizations=12)),
+                              ("shear", shear), (MIRRORED_SHEAR, image)):
+        write_netcdf(dataset, directory / f"ensemble_{protocol}.nc", title=protocol)
+    assert run_cli(monkeypatch, [
+        "fit", "--isotropic", str(directory / "ensemble_isotropic.nc"), "--shear",
+        str(directory / "ensemble_shear.nc"), "--mirrored-shear",
+        str(directory / f"ensemble_{MIRRORED_SHEAR}.nc"), "--shear-directions", "2",
+        "--n-bootstrap", "40", "--out", str(directory / "fit.json")]) == 0
+    return directory
+
+
+def tool_rows(capsys, *directories):
+    capsys.readouterr()
+    shear_directions_tool().main([str(d) for d in directories])
+    lines = capsys.readouterr().out.splitlines()
+    return {line.split(" | ")[0].strip("| "): line.split(" | ") for line in lines
+            if line.startswith("| ") and not line.startswith(("| quantity", "| ---"))}
+
+
+def test_the_tool_finds_a_mirror_image_worth_nothing_and_independent_noise_worth_more(
+        tmp_path, capsys, monkeypatch):
+    shear = model_ensemble("shear", n_realizations=12, stress_noise=0.2, seed=1)
+    copy = tool_rows(capsys, seed_set_directory(tmp_path / "copy", shear, mirrored(shear),
+                                                monkeypatch))
+    assert copy["2G·S0"][5] == "1.00" and copy["2G·S0"][6] == "1.00"  # worth, correlation
+    assert copy["2G·S0"][7].startswith("+0 ± 0")
+    other = tool_rows(capsys, seed_set_directory(
+        tmp_path / "other", shear, mirrored_ensemble(2, n_realizations=12, stress_noise=0.2),
+        monkeypatch))
+    assert float(other["2G·S0"][5]) > 1.3
+    assert set(other) == {"2G·S0", "s_max", "A_max/2B", "beta_A"}
