@@ -18,11 +18,11 @@ from biaxial.commands import (
 from biaxial.vocabulary.protocols import RUN_DRIVING_STRAIN, RUN_PROTOCOLS
 
 HELP = ("strain-controlled isotropic compression (eps_xx = eps_yy) or pure shear "
-        "(eps_xx = -eps_yy, x compressed, or y compressed: mirrored_shear) of a packing along a half-cosine ramp, or a path of "
-        "several such segments, an axis possibly holding a stress; writes a run "
-        "netCDF. The parameters the packing was prepared with (n_particles, k, p0, ...) are "
-        "taken from it; --config and --set give the protocol settings, and may repeat the "
-        "packing's values but not contradict them")
+        "(eps_xx = -eps_yy, x compressed, or y compressed: mirrored_shear) of a packing along "
+        "a half-cosine ramp, or a path of several such segments, an axis possibly holding a "
+        "stress; writes a run netCDF. The parameters the packing was prepared with "
+        "(n_particles, k, p0, ...) are taken from it; --config and --set give the protocol "
+        "settings, and may repeat the packing's values but not contradict them")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:

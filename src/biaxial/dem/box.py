@@ -24,5 +24,6 @@ from biaxial.vocabulary.strain_paths import (
 )
 
 __all__ = ["AXES", "DRIVING_STRAIN", "MIRRORED_SHEAR", "PATH_DRIVING_STRAIN", "PATH_PROTOCOLS",
-           "PROTOCOLS", "RAMP_PROTOCOLS", "RUN_DRIVING_STRAIN", "RUN_PROTOCOLS", "HalfCosineRamp", "Segment", "StrainPath",
+           "PROTOCOLS", "RAMP_PROTOCOLS", "RUN_DRIVING_STRAIN", "RUN_PROTOCOLS",
+           "HalfCosineRamp", "Segment", "StrainPath",
            "check_segment", "custom_path", "preset_path", "protocol_path", "shear_segments"]

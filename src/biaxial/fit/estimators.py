@@ -24,7 +24,10 @@ Estimators, each applied to ensemble-mean curves (the project's convention, comp
 Uncertainty: the 95 % interval is the 2.5-97.5 percentile range over ``n_bootstrap`` resamples
 of the realizations (with replacement; the mean curves are refitted), with a fixed seed;
 ``spread`` is the standard deviation of fits to single realizations. Realizations of the two
-protocols are resampled jointly when both files hold the same seeds (same packings).
+protocols are resampled jointly when both files hold the same seeds (same packings). With the
+fit option ``shear_directions`` 2 the shear ensemble is pooled with the mirrored shear of the
+same packings (protocol ``mirrored_shear``, sign-flipped): a realization is then a packing
+with both its shears (:class:`Realizations`).
 
 Linear response (``linear_response``, with a moduli ensemble of ``biaxial gather``): 2B, 2G S0,
 A and A/2B at the start of the ramps from the rate-free response of each packing (eqs. 15-17,

@@ -4,8 +4,8 @@ plain names, importable without numpy (the command line's parsers list them)."""
 PROTOCOLS = ("isotropic", "shear")  # the two fitted protocols, run by the workflow by default
 DRIVING_STRAIN = {"isotropic": "eps_v", "shear": "gamma"}  # the strain each protocol ramps
 # The pure shear's mirror image, y compressed and x extended (gamma from 0 to -shear.strain, by
-# the shear.* parameters): a second, nearly independent shear of each packing, which the fit
-# pools with the shear (``FitSettings.shear_directions``).
+# the shear.* parameters): a second shear of each packing, which the fit pools with the shear
+# (``FitSettings.shear_directions``).
 MIRRORED_SHEAR = "mirrored_shear"
 RAMP_PROTOCOLS = (*PROTOCOLS, MIRRORED_SHEAR)  # one half-cosine ramp each, no segments
 # Paths beyond the paper's two; the driving strain is the run's coordinate on ``sample``
