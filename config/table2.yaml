@@ -9,7 +9,7 @@
 #                 shear). The short ramps give the paper window's 2B and 2G S0 within +0.03 %
 #                 [-0.08, +0.13] and -0.34 % [-1.29, +0.60] (912 paired packings of
 #                 config/reference.yaml) for a fifteenth of the ramps' CPU. 2G S0 spreads with
-#                 c = 15 per shear, and a packing's two shears correlate at about 0.3, so 500
+#                 c = 15 per shear, and a packing's two shears correlate at 0.14 (its run), so 500
 #                 packings sheared both ways keep its total error below 5 % where one way took
 #                 700. Its s_max and anisotropy parameters are unidentified (the ramp ends in
 #                 the elastic range): read them from table2_long.
