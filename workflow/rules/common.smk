@@ -159,25 +159,23 @@ ENSEMBLE_SETS = sorted(
 for study in STUDIES:
     if FIT_OPTIONS[SEED_SET[study]].get("shear_directions", 1) == 2:
         STUDY_PROTOCOLS[study] = [*STUDY_PROTOCOLS[study], MIRRORED_SHEAR]
-MIRRORED_SETS = sorted(
-    {
-        (p, SEED_SET[study])
-        for study in STUDIES
-        if MIRRORED_SHEAR in STUDY_PROTOCOLS[study]
-        for p in STUDIES[study]
-    }
-)
-# The linear response (`moduli`), per point and seed set of the studies that list it in their
-# `protocols:`; every protocol an ensemble can be gathered of.
+# The protocols a study runs as its own, beside the fitted two (its `protocols:`, the linear
+# response `moduli`, and the mirrored shear above), with the fit option that passes each one's
+# ensemble; per protocol the points and seed sets of the studies that run it.
 MODULI = biaxial_points.MODULI
-MODULI_SETS = sorted(
-    {
-        (p, SEED_SET[study])
-        for study in STUDIES
-        if MODULI in STUDY_PROTOCOLS[study]
-        for p in STUDIES[study]
-    }
-)
+OWN_PROTOCOL_OPTIONS = {MODULI: "--moduli", MIRRORED_SHEAR: "--mirrored-shear"}
+OWN_PROTOCOL_SETS = {
+    protocol: sorted(
+        {
+            (p, SEED_SET[study])
+            for study in STUDIES
+            if protocol in STUDY_PROTOCOLS[study]
+            for p in STUDIES[study]
+        }
+    )
+    for protocol in OWN_PROTOCOL_OPTIONS
+}
+# Every protocol an ensemble can be gathered of.
 GATHERED_PROTOCOLS = [
     *PROTOCOLS,
     MIRRORED_SHEAR,
@@ -316,22 +314,13 @@ def ensembles_of(point, seedset=None):
     }
 
 
-def moduli_of(point, seedset):
-    """{"moduli": ensemble file} of a point and seed set whose study runs moduli, else {}."""
-    if (point, seedset) not in MODULI_SETS:
-        return {}
-    return {MODULI: ENSEMBLE.format(point=point, seedset=seedset, protocol=MODULI)}
-
-
-def mirrored_of(point, seedset):
-    """{"mirrored_shear": ensemble file} of a point and seed set whose fits pool both shear
-    directions, else {}."""
-    if (point, seedset) not in MIRRORED_SETS:
-        return {}
+def own_ensembles(point, seedset):
+    """{protocol: ensemble file} of the protocols that a point and seed set's study runs as
+    its own (`OWN_PROTOCOL_SETS`); {} for none."""
     return {
-        MIRRORED_SHEAR: ENSEMBLE.format(
-            point=point, seedset=seedset, protocol=MIRRORED_SHEAR
-        )
+        protocol: ENSEMBLE.format(point=point, seedset=seedset, protocol=protocol)
+        for protocol, sets in OWN_PROTOCOL_SETS.items()
+        if (point, seedset) in sets
     }
 
 
@@ -344,10 +333,8 @@ def fit_rule_options(wildcards):
     """
     seed_set_seeds(wildcards.seedset)
     options = fit_options(FIT_OPTIONS[wildcards.seedset])
-    for path in moduli_of(wildcards.point, wildcards.seedset).values():
-        options += f" --moduli {path}"
-    for path in mirrored_of(wildcards.point, wildcards.seedset).values():
-        options += f" --mirrored-shear {path}"
+    for protocol, path in own_ensembles(wildcards.point, wildcards.seedset).items():
+        options += f" {OWN_PROTOCOL_OPTIONS[protocol]} {path}"
     return options
 
 
@@ -554,8 +541,7 @@ DATA_FILES = {
         for p, s in ENSEMBLE_SETS
         for protocol in [*PROTOCOLS, *PATHS]
     ]
-    + [moduli_of(p, s)[MODULI] for p, s in MODULI_SETS]
-    + [mirrored_of(p, s)[MIRRORED_SHEAR] for p, s in MIRRORED_SETS],
+    + [path for p, s in ENSEMBLE_SETS for path in own_ensembles(p, s).values()],
     "fits": [FIT.format(point=p, seedset=s) for p, s in ENSEMBLE_SETS],
 }
 

@@ -8,8 +8,7 @@ rule fit:
         unpack(
             lambda wc: {
                 **ensembles_of(wc.point, wc.seedset),
-                **moduli_of(wc.point, wc.seedset),
-                **mirrored_of(wc.point, wc.seedset),
+                **own_ensembles(wc.point, wc.seedset),
             }
         ),
     output:
