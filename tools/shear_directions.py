@@ -40,6 +40,7 @@ from biaxial.fit.estimators import (
     Realizations,
     bootstrap,
     estimate,
+    matched_directions,
     per_realization,
 )
 from biaxial.fit.settings import option_names
@@ -74,14 +75,11 @@ def main(arguments: list[str]) -> None:
     if not arguments:
         sys.exit(__doc__)
     isotropic, shear, mirrored, settings = ensembles([Path(a) for a in arguments])
+    shear, mirrored, _ = matched_directions(shear, mirrored)  # the packings that ran both
     one = Realizations(isotropic, shear)
+    image = Realizations(isotropic, mirrored)
     both = Realizations(isotropic, shear, mirrored)
-    keep = [int(s) for s in shear["seed"].values if int(s) not in both.unmatched]
-    one = Realizations(isotropic, shear.isel(realization=[
-        [int(s) for s in shear["seed"].values].index(seed) for seed in keep]))
-    image = Realizations(isotropic, mirrored.isel(realization=[
-        [int(s) for s in mirrored["seed"].values].index(seed) for seed in keep]))
-    n, discs = len(keep), int(shear.attrs["n_particles"])
+    n, discs = both.n_shear, int(shear.attrs["n_particles"])
     alone = replace(settings, shear_directions=1)
     pooled = replace(settings, shear_directions=2)
     fits = {"one": (estimate(one.everything(), alone, strict=False), bootstrap(one, alone)),

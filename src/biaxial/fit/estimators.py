@@ -62,7 +62,7 @@ from biaxial.vocabulary.protocols import MIRRORED_SHEAR
 
 S0 = 1.0
 __all__ = ["LINEAR_RESPONSE", "PARAMETERS", "Curves", "FitSettings", "Realizations", "estimate",
-           "fit_ensembles", "identify", "linear_response"]
+           "fit_ensembles", "identify", "linear_response", "matched_directions"]
 PARAMETERS = ("B", "G", "s_max", "A0", "A_max", "beta_A", "A_max_over_2B")
 UNITS = {"B": "N/m", "G": "N/m", "s_max": "1", "A0": "N/m", "A_max": "N/m", "beta_A": "1",
          "A_max_over_2B": "1"}
@@ -280,7 +280,7 @@ class Realizations:
     def __init__(self, isotropic: Any, shear: Any, mirrored: Any = None) -> None:
         self.unmatched: list[int] = []
         if mirrored is not None:
-            shear, mirrored, self.unmatched = _matched_directions(shear, mirrored)
+            shear, mirrored, self.unmatched = matched_directions(shear, mirrored)
         iso_seeds = [int(s) for s in isotropic["seed"].values]
         shear_seeds = [int(s) for s in shear["seed"].values]
         self.paired = sorted(iso_seeds) == sorted(shear_seeds) and len(set(iso_seeds)) == len(
@@ -297,9 +297,8 @@ class Realizations:
         self.anisotropy = shear["anisotropy"].values
         self.n_isotropic = self.sigma_v_iso.shape[0]
         self.n_shear = self.tau_shear.shape[0]
-        self.directions = 1
+        self.directions = 1 if mirrored is None else 2
         if mirrored is not None:
-            self.directions = 2
             self.sigma_v_shear = np.concatenate([self.sigma_v_shear, mirrored["sigma_v"].values])
             self.tau_shear = np.concatenate([self.tau_shear, -mirrored["tau"].values])
             self.anisotropy = np.concatenate([self.anisotropy, -mirrored["anisotropy"].values])
@@ -320,7 +319,7 @@ class Realizations:
         return self.mean(np.arange(self.n_isotropic), np.arange(self.n_shear))
 
 
-def _matched_directions(shear: Any, mirrored: Any) -> tuple[Any, Any, list[int]]:
+def matched_directions(shear: Any, mirrored: Any) -> tuple[Any, Any, list[int]]:
     """The shear and mirrored-shear ensembles on their common seeds, in the shear's order,
     and the seeds only one holds. FitError if they share no seed, were run with other
     parameters, or the mirror's gamma is not the shear's with the opposite sign."""
