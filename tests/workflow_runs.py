@@ -7,6 +7,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import yaml
+
 REPO = Path(__file__).resolve().parents[1]
 SMOKE = REPO / "config" / "smoke.yaml"
 
@@ -17,6 +19,21 @@ def snakemake(workdir: Path, *args: str, configfile: Path = SMOKE, timeout: floa
     cmd = [sys.executable, "-m", "snakemake", *args, "-s", str(REPO / "Snakefile"), "-d",
            str(workdir), "--configfile", str(configfile)]
     return subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, cwd=workdir)
+
+
+def smoke_study(study: dict) -> dict:
+    """The smoke config at 100 discs, its one study ``smoke`` with the keys ``study``."""
+    content = yaml.safe_load(SMOKE.read_text())
+    content["parameters"]["n_particles"] = 100
+    content["studies"] = {"smoke": study}
+    return content
+
+
+def snakemake_with(workdir: Path, content: dict, *args: str) -> subprocess.CompletedProcess:
+    """The workflow with ``content`` as its config file (``config.yaml`` in ``workdir``)."""
+    path = workdir / "config.yaml"
+    path.write_text(yaml.safe_dump(content))
+    return snakemake(workdir, *args, configfile=path)
 
 
 def job_counts(output: str) -> dict[str, int]:

@@ -19,12 +19,11 @@ import netCDF4
 import numpy as np
 import pytest
 import xarray as xr
-import yaml
 
 from biaxial import failures
 from biaxial.params import points
-from workflow_runs import REPO, job_counts
-from workflow_runs import snakemake as run_workflow
+from workflow_runs import job_counts, smoke_study
+from workflow_runs import snakemake_with as snakemake
 
 LINEAR_RESPONSE = ("B_linear_response", "G_linear_response", "A0_linear_response",
                    "A0_over_2B_linear_response")
@@ -32,18 +31,9 @@ LINEAR_RESPONSE = ("B_linear_response", "G_linear_response", "A0_linear_response
 
 def config(protocols: list[str] | None) -> dict:
     """The smoke config at 100 discs, its study with the given protocols (None: no key)."""
-    content = yaml.safe_load((REPO / "config" / "smoke.yaml").read_text())
-    content["parameters"]["n_particles"] = 100
+    content = smoke_study({} if protocols is None else {"protocols": protocols})
     content["max_failed_fraction"] = 0.5
-    content["studies"] = {"smoke": {} if protocols is None else {"protocols": protocols}}
     return content
-
-
-def snakemake(workdir: Path, content: dict, *args: str) -> subprocess.CompletedProcess:
-    """The workflow with ``content`` as its config file in ``workdir``."""
-    path = workdir / "config.yaml"
-    path.write_text(yaml.safe_dump(content))
-    return run_workflow(workdir, *args, configfile=path)
 
 
 def jobs(result: subprocess.CompletedProcess) -> dict[str, int]:

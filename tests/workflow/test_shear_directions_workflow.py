@@ -6,30 +6,18 @@ from __future__ import annotations
 
 import json
 import sqlite3
-import subprocess
-from pathlib import Path
 
 import pytest
-import yaml
 
 from biaxial.params import points
 from biaxial.vocabulary.protocols import MIRRORED_SHEAR
-from workflow_runs import REPO, job_counts
-from workflow_runs import snakemake as run_workflow
+from workflow_runs import job_counts, smoke_study
+from workflow_runs import snakemake_with as snakemake
 
 
 def config(fit: dict | None) -> dict:
     """The smoke config at 100 discs, its study with the given fit options (None: no key)."""
-    content = yaml.safe_load((REPO / "config" / "smoke.yaml").read_text())
-    content["parameters"]["n_particles"] = 100
-    content["studies"] = {"smoke": {} if fit is None else {"fit": fit}}
-    return content
-
-
-def snakemake(workdir: Path, content: dict, *args: str) -> subprocess.CompletedProcess:
-    path = workdir / "config.yaml"
-    path.write_text(yaml.safe_dump(content))
-    return run_workflow(workdir, *args, configfile=path)
+    return smoke_study({} if fit is None else {"fit": fit})
 
 
 def test_both_directions_add_the_mirrored_runs_and_their_ensemble(tmp_path):
