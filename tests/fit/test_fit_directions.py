@@ -115,27 +115,6 @@ def test_a_mirrored_ensemble_of_other_runs_is_refused(change, message):
         fit_ensembles(isotropic, shear, BOTH, mirrored=image)
 
 
-def test_fit_command_pools_the_mirrored_ensemble(tmp_path, capsys, monkeypatch):
-    paths = {}
-    shear = model_ensemble("shear", n_realizations=3, seed=1)
-    for name, dataset in (("iso", model_ensemble("isotropic", n_realizations=3)),
-                          ("shear", shear), ("mirrored", mirrored(shear))):
-        paths[name] = tmp_path / f"{name}.nc"
-        write_netcdf(dataset, paths[name], title=name)
-    out = tmp_path / "fit.json"
-    common = ["fit", "--isotropic", str(paths["iso"]), "--shear", str(paths["shear"]),
-              "--out", str(out), "--n-bootstrap", "5"]
-    assert run_cli(monkeypatch, [*common, "--shear-directions", "2", "--mirrored-shear",
-                                 str(paths["mirrored"])]) == 0
-    record = json.loads(out.read_text())
-    assert record["settings"]["inputs"][MIRRORED_SHEAR] == "mirrored.nc"
-    assert record["settings"]["shear_directions"] == 2
-    capsys.readouterr()
-    assert run_cli(monkeypatch, [*common, "--shear-directions", "2"]) != 0
-    error = capsys.readouterr().err.strip().splitlines()
-    assert len(error) == 1 and "--mirrored-shear" in error[0]
-
-
 def shear_directions_tool():
     path = Path(__file__).resolve().parents[2] / "tools" / "shear_directions.py"
     spec = importlib.util.spec_from_file_location("shear_directions", path)
@@ -157,6 +136,21 @@ def seed_set_directory(directory, shear, image, monkeypatch):
         str(directory / f"ensemble_{MIRRORED_SHEAR}.nc"), "--shear-directions", "2",
         "--n-bootstrap", "40", "--out", str(directory / "fit.json")]) == 0
     return directory
+
+
+def test_fit_command_pools_the_mirrored_ensemble(tmp_path, capsys, monkeypatch):
+    shear = model_ensemble("shear", n_realizations=12, seed=1)
+    directory = seed_set_directory(tmp_path / "set", shear, mirrored(shear), monkeypatch)
+    record = json.loads((directory / "fit.json").read_text())
+    assert record["settings"]["inputs"][MIRRORED_SHEAR] == f"ensemble_{MIRRORED_SHEAR}.nc"
+    assert record["settings"]["shear_directions"] == 2
+    capsys.readouterr()
+    assert run_cli(monkeypatch, [
+        "fit", "--isotropic", str(directory / "ensemble_isotropic.nc"), "--shear",
+        str(directory / "ensemble_shear.nc"), "--out", str(tmp_path / "fit.json"),
+        "--shear-directions", "2"]) != 0
+    error = capsys.readouterr().err.strip().splitlines()
+    assert len(error) == 1 and "--mirrored-shear" in error[0]
 
 
 def tool_rows(capsys, *directories):
